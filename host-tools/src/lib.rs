@@ -1,0 +1,13 @@
+//! Host side of STGT. Each command of the `host-tools` binary is one module here; `main.rs` only
+//! parses arguments and calls `run`.
+
+pub mod avatar;
+pub mod bench;
+pub mod data;
+pub mod dataset;
+pub mod eval;
+pub mod graph_stats;
+pub mod infer;
+pub mod pose;
+pub mod render;
+pub mod train;

@@ -1,0 +1,56 @@
+//! `host-tools`: the operator's command line. Argument parsing only; the work is in the library.
+
+use clap::{Parser, Subcommand};
+
+/// Host tools for STGT sign-language production on signage devices.
+#[derive(Debug, Parser)]
+#[command(name = "host-tools", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Skeleton graph: joints, edge sets and Laplacians (paper §III-A).
+    Graph(host_tools::graph_stats::Args),
+    /// Read, inspect and convert pose-format `.pose` files.
+    #[command(subcommand)]
+    Pose(host_tools::pose::Command),
+    /// Fetch real recordings and build training sets.
+    #[command(subcommand)]
+    Data(host_tools::data::Command),
+    /// Train the float STGT model.
+    Train(host_tools::train::Args),
+    /// Decode glosses to a 50-joint `.pose` with a float checkpoint.
+    Infer(host_tools::infer::Args),
+    /// Evaluate a checkpoint and the baselines (DTW-MJE) on a data split.
+    Eval(host_tools::eval::Args),
+    /// Convert the MakeHuman avatar into the device avatar file.
+    ImportAvatar(host_tools::avatar::Args),
+    /// Render a `.pose` as skeleton and skinned avatar to GIF/PNG.
+    Render(host_tools::render::Args),
+    /// Benchmarks (decode, skin).
+    #[command(subcommand)]
+    Bench(host_tools::bench::Command),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Graph(a) => host_tools::graph_stats::run(a),
+        Command::Pose(c) => host_tools::pose::run(c),
+        Command::Data(c) => host_tools::data::run(c),
+        Command::Train(a) => host_tools::train::run(a),
+        Command::Infer(a) => host_tools::infer::run(a),
+        Command::Eval(a) => host_tools::eval::run(a),
+        Command::ImportAvatar(a) => host_tools::avatar::run(a),
+        Command::Render(a) => host_tools::render::run(a),
+        Command::Bench(c) => host_tools::bench::run(c),
+    };
+    if let Err(e) = result {
+        // One clear line for the operator: the chain of contexts, no backtrace.
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
