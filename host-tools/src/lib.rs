@@ -8,6 +8,7 @@ pub mod dataset;
 pub mod eval;
 pub mod graph_stats;
 pub mod infer;
+pub mod model;
 pub mod pose;
 pub mod render;
 pub mod train;

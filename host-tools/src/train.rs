@@ -1,10 +1,648 @@
-//! Placeholder until this command lands.
+//! `host-tools train`: teacher-forced training of the float STGT (DESIGN §4, §10; paper §IV-A-3).
+//!
+//! - AdamW, linear warm-up to `lr_max`, cosine decay to `lr_min` at the last step.
+//! - Decoder input t is frame t−1 (the checkpoint's rest frame before frame 0) plus Gaussian noise
+//!   (Progressive Transformers' remedy for regression to the mean); causal masks inside the model.
+//! - Loss: MSE on joints weighted by `Sample.confidence` (zero-confidence joints never contribute;
+//!   their inputs are replaced by the rest frame) + `counter_weight` · MSE on the counter t/(T−1).
+//! - Batches and noise are pure functions of (seed, step), so `--resume` continues exactly where an
+//!   uninterrupted run would be.
+//! - Output directory: `config.json`, `meta.json`, `model.safetensors` (best dev loss), `last.safetensors`
+//!   + `optimizer.safetensors` + `state.json` (for resume), `loss.png` (train blue, dev red, log y).
+//!   Every file is written atomically.
 
-/// Arguments (none yet).
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::Context;
+use candle_core::{Device, Tensor};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use stgt_core::graph::JOINTS;
+
+use crate::dataset::{Dataset, Sample};
+use crate::model::adam::AdamW;
+use crate::model::checkpoint::{self, Meta};
+use crate::model::{Buffers, Config, PAD, Rng, Stgt};
+
+/// Train a model on a data set directory.
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Data set directory (manifest.json and train/dev/test .pose files, as `host-tools data build` writes).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Model and training config JSON (e.g. configs/default.json).
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Output checkpoint directory.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Total optimiser steps (overrides train.steps of the config).
+    #[arg(long)]
+    pub steps: Option<usize>,
+    /// Samples per step (overrides train.batch).
+    #[arg(long)]
+    pub batch: Option<usize>,
+    /// Seed of initialisation, batching and noise (overrides train.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Continue the run saved in --out (same config; --steps may extend it).
+    #[arg(long)]
+    pub resume: bool,
+}
 
-/// Not available yet.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("this command is not built yet")
+/// Progress of a run, saved beside the checkpoint.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Optimiser steps done.
+    pub step: usize,
+    /// Best dev loss so far (the weights in `model.safetensors`).
+    pub best_dev: Option<f32>,
+    /// (step, mean train loss since the previous evaluation).
+    pub train_curve: Vec<(usize, f32)>,
+    /// (step, dev loss).
+    pub dev_curve: Vec<(usize, f32)>,
+    /// Seconds spent training, summed over resumed sessions.
+    pub seconds: f64,
+}
+
+/// Options of [`train`] that the command line does not expose.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Options {
+    /// Continue the run in the output directory.
+    pub resume: bool,
+    /// Stop after this many new steps (simulates an interruption in tests).
+    pub stop_after: Option<usize>,
+    /// Show a progress bar.
+    pub progress: bool,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut config = Config::load(&args.config)?;
+    if let Some(s) = args.steps {
+        config.train.steps = s;
+    }
+    if let Some(b) = args.batch {
+        anyhow::ensure!(b > 0, "--batch must be positive");
+        config.train.batch = b;
+    }
+    if let Some(s) = args.seed {
+        config.train.seed = s;
+    }
+    let data = load_dataset(&args.data)?;
+    let state = train(&data, &config, &args.out, Options { resume: args.resume, stop_after: None, progress: true })?;
+    let last_dev = state.dev_curve.last().map(|&(_, l)| l).unwrap_or(f32::NAN);
+    println!(
+        "trained {} steps in {:.0} s; dev loss {last_dev:.5} (best {:.5}); checkpoint in {}",
+        state.step,
+        state.seconds,
+        state.best_dev.unwrap_or(f32::NAN),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// The one place the data set is read from disk.
+fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
+    let _ = dir;
+    anyhow::bail!("loading data sets lands with the pose/data branch")
+}
+
+/// Sorted gloss vocabulary of the training split, [`PAD`] first.
+pub fn vocabulary(samples: &[Sample]) -> Vec<String> {
+    let mut v: Vec<String> = samples.iter().flat_map(|s| s.glosses.iter().cloned()).collect();
+    v.sort();
+    v.dedup();
+    std::iter::once(PAD.to_string()).chain(v).collect()
+}
+
+/// Rest frame (confidence-weighted mean first frame of `samples`) and which joints are ever observed.
+pub fn rest_statistics(samples: &[Sample]) -> ([[f32; 3]; JOINTS], [bool; JOINTS]) {
+    let mut sum = [[0f64; 3]; JOINTS];
+    let mut weight = [0f64; JOINTS];
+    let mut observed = [false; JOINTS];
+    for s in samples {
+        if let (Some(f), Some(c)) = (s.frames.first(), s.confidence.first()) {
+            for j in 0..JOINTS {
+                for k in 0..3 {
+                    sum[j][k] += f64::from(c[j] * f[j][k]);
+                }
+                weight[j] += f64::from(c[j]);
+            }
+        }
+        for c in &s.confidence {
+            for j in 0..JOINTS {
+                observed[j] |= c[j] > 0.0;
+            }
+        }
+    }
+    let mut rest = [[0f32; 3]; JOINTS];
+    for j in 0..JOINTS {
+        if weight[j] > 0.0 {
+            for k in 0..3 {
+                rest[j][k] = (sum[j][k] / weight[j]) as f32;
+            }
+        }
+    }
+    (rest, observed)
+}
+
+/// Learning rate before step `step` (0-based) of `total`: linear warm-up, then cosine decay.
+pub fn learning_rate(step: usize, total: usize, lr_max: f64, lr_min: f64, warmup: usize) -> f64 {
+    if step < warmup {
+        return lr_max * (step + 1) as f64 / warmup as f64;
+    }
+    let span = total.saturating_sub(warmup).max(1) as f64;
+    let progress = ((step - warmup) as f64 / span).min(1.0);
+    lr_min + 0.5 * (lr_max - lr_min) * (1.0 + (std::f64::consts::PI * progress).cos())
+}
+
+/// One padded batch on the device.
+#[derive(Debug)]
+pub struct Batch {
+    tokens: Tensor,
+    gloss_mask: Tensor,
+    inputs: Tensor,
+    targets: Tensor,
+    weights: Tensor,
+    frame_mask: Tensor,
+    counter: Tensor,
+}
+
+/// Builds a batch; `noise` (std, rng) perturbs the teacher-forced inputs.
+pub fn make_batch(
+    model: &Stgt,
+    samples: &[&Sample],
+    max_frames: usize,
+    noise: Option<(f32, &mut Rng)>,
+) -> anyhow::Result<Batch> {
+    let dev = model.device();
+    let rest: Vec<f32> = model.buffers.rest_frame.flatten_all()?.to_vec1()?;
+    let b = samples.len();
+    let s_max = samples.iter().map(|s| s.glosses.len()).max().unwrap_or(0).max(1);
+    let t_max = samples.iter().map(|s| s.frames.len().min(max_frames)).max().unwrap_or(0).max(1);
+    let fv = JOINTS * 3;
+    let mut tokens = vec![0u32; b * s_max];
+    let mut gmask = vec![0f32; b * s_max];
+    let mut inputs = vec![0f32; b * t_max * fv];
+    let mut targets = vec![0f32; b * t_max * fv];
+    let mut weights = vec![0f32; b * t_max * JOINTS];
+    let mut fmask = vec![0f32; b * t_max];
+    let mut counter = vec![0f32; b * t_max];
+    for (i, s) in samples.iter().enumerate() {
+        anyhow::ensure!(s.frames.len() == s.confidence.len(), "sample {}: frames and confidence differ in length", s.id);
+        let ids = model.tokens(&s.glosses).with_context(|| format!("sample {}", s.id))?;
+        for (k, id) in ids.into_iter().enumerate() {
+            tokens[i * s_max + k] = id;
+            gmask[i * s_max + k] = 1.0;
+        }
+        let len = s.frames.len();
+        let t_len = len.min(max_frames);
+        for t in 0..t_max {
+            let base = (i * t_max + t) * fv;
+            // Input t: frame t−1 with unknown joints at rest; the rest frame before frame 0.
+            for j in 0..JOINTS {
+                for k in 0..3 {
+                    let r = rest[j * 3 + k];
+                    inputs[base + j * 3 + k] = if t == 0 || t > t_len {
+                        r
+                    } else {
+                        let c = s.confidence[t - 1][j].clamp(0.0, 1.0);
+                        c * s.frames[t - 1][j][k] + (1.0 - c) * r
+                    };
+                }
+            }
+            if t < t_len {
+                for j in 0..JOINTS {
+                    weights[(i * t_max + t) * JOINTS + j] = s.confidence[t][j].clamp(0.0, 1.0);
+                    for k in 0..3 {
+                        targets[base + j * 3 + k] = s.frames[t][j][k];
+                    }
+                }
+                fmask[i * t_max + t] = 1.0;
+                counter[i * t_max + t] = if len > 1 { t as f32 / (len - 1) as f32 } else { 1.0 };
+            }
+        }
+    }
+    if let Some((std, rng)) = noise {
+        for x in &mut inputs {
+            *x += std * rng.normal();
+        }
+    }
+    Ok(Batch {
+        tokens: Tensor::from_vec(tokens, (b, s_max), dev)?,
+        gloss_mask: Tensor::from_vec(gmask, (b, s_max), dev)?,
+        inputs: Tensor::from_vec(inputs, (b, t_max, JOINTS, 3), dev)?,
+        targets: Tensor::from_vec(targets, (b, t_max, JOINTS, 3), dev)?,
+        weights: Tensor::from_vec(weights, (b, t_max, JOINTS, 1), dev)?,
+        frame_mask: Tensor::from_vec(fmask, (b, t_max), dev)?,
+        counter: Tensor::from_vec(counter, (b, t_max), dev)?,
+    })
+}
+
+/// Masked joint MSE + `counter_weight` · counter MSE, and the joint MSE alone.
+pub fn loss(model: &Stgt, batch: &Batch, counter_weight: f32) -> candle_core::Result<(Tensor, Tensor)> {
+    let enc = model.encode(&batch.tokens, &batch.gloss_mask)?;
+    let (joints, counter) = model.forward(&enc, &batch.inputs)?;
+    let sq = (joints - &batch.targets)?.sqr()?.broadcast_mul(&batch.weights)?;
+    let denom = (batch.weights.sum_all()? * 3.0)?.maximum(1e-6)?;
+    let joint = (sq.sum_all()? / denom)?;
+    let csq = ((counter - &batch.counter)?.sqr()? * &batch.frame_mask)?.sum_all()?;
+    let cmse = (csq / batch.frame_mask.sum_all()?.maximum(1e-6)?)?;
+    Ok(((&joint + (cmse * f64::from(counter_weight))?)?, joint))
+}
+
+/// Sample indices of `step`: a fresh permutation per epoch from (seed, epoch), cut into batches of
+/// similar length (to limit padding) whose order is shuffled too.
+pub fn batch_indices(samples: &[Sample], batch: usize, seed: u64, step: usize) -> Vec<usize> {
+    let n = samples.len();
+    let per_epoch = n.div_ceil(batch).max(1);
+    let epoch = step / per_epoch;
+    let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9).wrapping_add(epoch as u64 + 1));
+    let mut order: Vec<usize> = (0..n).collect();
+    rng.shuffle(&mut order);
+    // Sort within windows of 8 batches by length, then shuffle the batches.
+    for w in order.chunks_mut(batch * 8) {
+        w.sort_by_key(|&i| samples[i].frames.len());
+    }
+    let mut batches: Vec<Vec<usize>> = order.chunks(batch).map(<[usize]>::to_vec).collect();
+    rng.shuffle(&mut batches);
+    batches.swap_remove(step % per_epoch)
+}
+
+fn dev_loss(model: &Stgt, dev: &[&Sample], cfg: &crate::model::TrainConfig) -> anyhow::Result<f32> {
+    let mut total = 0f64;
+    let mut count = 0usize;
+    for chunk in dev.chunks(cfg.batch) {
+        let batch = make_batch(model, chunk, cfg.max_frames, None)?;
+        let (l, _) = loss(model, &batch, cfg.counter_weight)?;
+        total += f64::from(l.to_scalar::<f32>()?) * chunk.len() as f64;
+        count += chunk.len();
+    }
+    Ok(if count > 0 { (total / count as f64) as f32 } else { f32::NAN })
+}
+
+/// Trains `config` on `data` into `out`; returns the final state.
+pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyhow::Result<State> {
+    let tc = &config.train;
+    anyhow::ensure!(!data.train.is_empty(), "the data set has no training samples");
+    let device = Device::Cpu;
+    let state_path = out.join("state.json");
+    let (model, mut state, mut adam) = if opts.resume {
+        let (model, saved, _) = checkpoint::load(out, "last.safetensors", &device)
+            .with_context(|| format!("--resume: no resumable run in {}", out.display()))?;
+        anyhow::ensure!(
+            saved.model == config.model,
+            "--resume: {} was trained with a different model config",
+            out.display()
+        );
+        let mut check = saved.train.clone();
+        check.steps = tc.steps;
+        anyhow::ensure!(&check == tc, "--resume: train config differs from {} (only steps may change)", out.display());
+        let state: State = serde_json::from_str(
+            &std::fs::read_to_string(&state_path).with_context(|| format!("reading {}", state_path.display()))?,
+        )
+        .with_context(|| format!("{}: expected the training state", state_path.display()))?;
+        let mut adam = AdamW::new(model.store().vars(), tc.weight_decay)?;
+        let opt = checkpoint::load_tensors(&out.join("optimizer.safetensors"), &device)?;
+        adam.load_state(&opt, state.step)?;
+        (model, state, adam)
+    } else {
+        let vocab = vocabulary(&data.train);
+        let mut buffers = Buffers::from_graph(&config.model, &device)?;
+        let (rest, observed) = rest_statistics(&data.train);
+        buffers.rest_frame = Tensor::from_vec(rest.concat(), (JOINTS, 3), &device)?;
+        buffers.joint_observed =
+            Tensor::from_vec(observed.iter().map(|&o| f32::from(u8::from(o))).collect(), JOINTS, &device)?;
+        let model = Stgt::new(&config.model, vocab, buffers, tc.seed, &device)?;
+        let adam = AdamW::new(model.store().vars(), tc.weight_decay)?;
+        (model, State::default(), adam)
+    };
+    let meta = Meta { vocab: model.vocab.clone(), fps: data.fps };
+    let dev: Vec<&Sample> = data.dev.iter().filter(|s| model.tokens(&s.glosses).is_ok()).collect();
+
+    let end = opts.stop_after.map_or(tc.steps, |n| (state.step + n).min(tc.steps));
+    let bar = if opts.progress { ProgressBar::new(tc.steps as u64) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}  elapsed {elapsed}  ETA {eta}")
+            .context("progress bar template")?,
+    );
+    bar.set_position(state.step as u64);
+    let started = Instant::now();
+    let seconds_before = state.seconds;
+    let mut window = (0f64, 0usize);
+    while state.step < end {
+        let step = state.step;
+        let idx = batch_indices(&data.train, tc.batch, tc.seed, step);
+        let samples: Vec<&Sample> = idx.iter().map(|&i| &data.train[i]).collect();
+        let mut noise_rng = Rng::new(tc.seed ^ (step as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+        let batch = make_batch(&model, &samples, tc.max_frames, Some((tc.input_noise, &mut noise_rng)))?;
+        let (l, joint) = loss(&model, &batch, tc.counter_weight)?;
+        let grads = l.backward()?;
+        adam.step(&grads, learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup))?;
+        let lv = l.to_scalar::<f32>()?;
+        anyhow::ensure!(lv.is_finite(), "training diverged at step {step}: loss {lv}");
+        window.0 += f64::from(lv);
+        window.1 += 1;
+        state.step += 1;
+        bar.set_position(state.step as u64);
+        bar.set_message(format!("loss {lv:.5} (joints {:.5})", joint.to_scalar::<f32>()?));
+        if state.step % tc.eval_every.max(1) == 0 || state.step == end {
+            state.train_curve.push((state.step, (window.0 / window.1 as f64) as f32));
+            window = (0.0, 0);
+            let d = if dev.is_empty() { state.train_curve.last().map_or(f32::NAN, |x| x.1) } else { dev_loss(&model, &dev, tc)? };
+            state.dev_curve.push((state.step, d));
+            if state.best_dev.is_none_or(|b| d < b) {
+                state.best_dev = Some(d);
+                checkpoint::save(out, config, &meta, &model, "model.safetensors")?;
+            }
+            state.seconds = seconds_before + started.elapsed().as_secs_f64();
+            checkpoint::save(out, config, &meta, &model, "last.safetensors")?;
+            checkpoint::save_tensors(&out.join("optimizer.safetensors"), &adam.state())?;
+            checkpoint::write_atomic(&state_path, serde_json::to_string_pretty(&state)?.as_bytes())?;
+            checkpoint::write_atomic(&out.join("loss.png"), &plot::loss_png(&state.train_curve, &state.dev_curve)?)?;
+            bar.println(format!("step {}: train {:.5}  dev {d:.5}", state.step, state.train_curve.last().map_or(f32::NAN, |x| x.1)));
+        }
+    }
+    bar.finish();
+    Ok(state)
+}
+
+/// The loss-curve picture.
+pub mod plot {
+    use image::{ImageFormat, Rgb, RgbImage};
+
+    const W: u32 = 800;
+    const H: u32 = 500;
+    const MARGIN: u32 = 50;
+
+    fn line(img: &mut RgbImage, (x0, y0): (f32, f32), (x1, y1): (f32, f32), c: Rgb<u8>) {
+        let n = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
+        for i in 0..=n {
+            let f = i as f32 / n as f32;
+            let (x, y) = (x0 + (x1 - x0) * f, y0 + (y1 - y0) * f);
+            for (dx, dy) in [(0i32, 0i32), (1, 0), (0, 1)] {
+                let (px, py) = (x.round() as i32 + dx, y.round() as i32 + dy);
+                if px >= 0 && py >= 0 && (px as u32) < W && (py as u32) < H {
+                    img.put_pixel(px as u32, py as u32, c);
+                }
+            }
+        }
+    }
+
+    /// PNG of train (blue) and dev (red) loss against step, log-scale y with a grey line per decade.
+    pub fn loss_png(train: &[(usize, f32)], dev: &[(usize, f32)]) -> anyhow::Result<Vec<u8>> {
+        let mut img = RgbImage::from_pixel(W, H, Rgb([255, 255, 255]));
+        let all = train.iter().chain(dev).filter(|p| p.1.is_finite() && p.1 > 0.0);
+        let (mut lo, mut hi, mut smax) = (f32::INFINITY, f32::NEG_INFINITY, 1usize);
+        for &(s, l) in all {
+            lo = lo.min(l.log10());
+            hi = hi.max(l.log10());
+            smax = smax.max(s);
+        }
+        if !lo.is_finite() {
+            lo = -1.0;
+            hi = 0.0;
+        }
+        let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
+        let (x0, x1, y0, y1) = (MARGIN as f32, (W - MARGIN) as f32, (H - MARGIN) as f32, MARGIN as f32);
+        let to_px = |s: usize, l: f32| (x0 + (x1 - x0) * s as f32 / smax as f32, y0 + (y1 - y0) * (l.log10() - lo) / (hi - lo));
+        let mut decade = lo;
+        while decade <= hi {
+            let y = y0 + (y1 - y0) * (decade - lo) / (hi - lo);
+            line(&mut img, (x0, y), (x1, y), Rgb([220, 220, 220]));
+            line(&mut img, (x0 - 8.0, y), (x0, y), Rgb([0, 0, 0]));
+            decade += 1.0;
+        }
+        line(&mut img, (x0, y0), (x1, y0), Rgb([0, 0, 0]));
+        line(&mut img, (x0, y0), (x0, y1), Rgb([0, 0, 0]));
+        for (curve, colour) in [(train, Rgb([30, 90, 220])), (dev, Rgb([220, 40, 40]))] {
+            let pts: Vec<_> = curve.iter().filter(|p| p.1.is_finite() && p.1 > 0.0).map(|&(s, l)| to_px(s, l)).collect();
+            for w in pts.windows(2) {
+                line(&mut img, w[0], w[1], colour);
+            }
+            for &p in &pts {
+                line(&mut img, (p.0 - 2.0, p.1), (p.0 + 2.0, p.1), colour);
+            }
+        }
+        let mut bytes = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut bytes, ImageFormat::Png)?;
+        Ok(bytes.into_inner())
+    }
+}
+
+
+/// A learnable synthetic corpus shaped like the fingerspelling one: `words` words of `letters`
+/// letters (A–J), each letter a fixed pose held for `seconds` s with a smooth transition from the
+/// previous one. Joints 8–15 (part of the left hand) have confidence 0, as in the `gsg` clips.
+/// For tests and step timings only; never a substitute for real data.
+pub fn synthetic(
+    seed: u64,
+    words: usize,
+    fps: f32,
+    letters: std::ops::RangeInclusive<usize>,
+    seconds: std::ops::RangeInclusive<f32>,
+) -> Dataset {
+    let mut rng = Rng::new(seed);
+    let alphabet: Vec<char> = ('A'..='J').collect();
+    let poses: Vec<[[f32; 3]; JOINTS]> = alphabet
+        .iter()
+        .map(|_| {
+            let mut p = [[0f32; 3]; JOINTS];
+            for j in p.iter_mut() {
+                for x in j.iter_mut() {
+                    *x = 0.3 * rng.normal();
+                }
+            }
+            p
+        })
+        .collect();
+    let make = |n: usize, rng: &mut Rng| -> Vec<Sample> {
+        (0..n)
+            .map(|w| {
+                let count = letters.start() + rng.below(letters.end() - letters.start() + 1);
+                let word: Vec<usize> = (0..count).map(|_| rng.below(alphabet.len())).collect();
+                let mut frames = Vec::new();
+                let mut prev = [[0f32; 3]; JOINTS];
+                for &l in &word {
+                    let secs = seconds.start() + rng.uniform() * (seconds.end() - seconds.start());
+                    let n = ((secs * fps).round() as usize).max(1);
+                    for f in 0..n {
+                        // Smoothstep over the first third of the letter, then hold.
+                        let u = (f as f32 / (n as f32 / 3.0).max(1.0)).min(1.0);
+                        let a = u * u * (3.0 - 2.0 * u);
+                        let mut frame = [[0f32; 3]; JOINTS];
+                        for j in 0..JOINTS {
+                            for k in 0..3 {
+                                frame[j][k] = prev[j][k] + a * (poses[l][j][k] - prev[j][k]);
+                            }
+                        }
+                        frames.push(frame);
+                    }
+                    prev = poses[l];
+                }
+                let mut conf = [1f32; JOINTS];
+                conf[8..16].fill(0.0);
+                Sample {
+                    id: format!("w{w}"),
+                    glosses: word.iter().map(|&l| alphabet[l].to_string()).collect(),
+                    confidence: vec![conf; frames.len()],
+                    frames,
+                }
+            })
+            .collect()
+    };
+    let train = make(words, &mut rng);
+    let dev = make(words.div_ceil(5), &mut rng);
+    let test = make(words.div_ceil(5), &mut rng);
+    Dataset { fps, train, dev, test }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::model::{BiasInit, GraphKind, ModelConfig, TrainConfig, Variant};
+
+    pub(crate) fn tiny_train() -> TrainConfig {
+        TrainConfig {
+            steps: 4,
+            batch: 4,
+            lr_max: 3e-3,
+            lr_min: 3e-4,
+            warmup: 2,
+            weight_decay: 0.0,
+            input_noise: 0.01,
+            counter_weight: 1.0,
+            eval_every: 2,
+            seed: 3,
+            max_frames: 64,
+        }
+    }
+
+    fn tiny_config() -> Config {
+        Config {
+            model: ModelConfig {
+                variant: Variant::StGsaGcn,
+                graph: GraphKind::CM,
+                d_model: 16,
+                heads: 2,
+                encoder_layers: 1,
+                decoder_layers: 1,
+                ffn: 32,
+                laplacian_pe: 4,
+                max_offset: 16,
+                bias_init: BiasInit::Lsym,
+            },
+            train: tiny_train(),
+        }
+    }
+
+    fn data() -> Dataset {
+        synthetic(1, 8, 8.0, 2..=3, 0.5..=1.0)
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("stgt-train-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    #[test]
+    fn schedule_warms_up_then_decays_to_the_minimum() {
+        assert_eq!(learning_rate(0, 100, 1e-3, 1e-4, 10), 1e-4);
+        assert_eq!(learning_rate(9, 100, 1e-3, 1e-4, 10), 1e-3);
+        assert_eq!(learning_rate(10, 100, 1e-3, 1e-4, 10), 1e-3);
+        assert!((learning_rate(55, 100, 1e-3, 1e-4, 10) - 5.5e-4).abs() < 1e-12);
+        assert!((learning_rate(100, 100, 1e-3, 1e-4, 10) - 1e-4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rest_frame_is_the_confidence_weighted_mean_first_frame() {
+        let d = data();
+        let (rest, observed) = rest_statistics(&d.train);
+        let n = d.train.len() as f32;
+        let mean0: f32 = d.train.iter().map(|s| s.frames[0][20][1]).sum::<f32>() / n;
+        assert!((rest[20][1] - mean0).abs() < 1e-6);
+        assert_eq!(rest[9], [0.0; 3]);
+        assert!(!observed[9] && observed[16]);
+    }
+
+    #[test]
+    fn zero_confidence_joints_never_contribute() {
+        let c = tiny_config();
+        let mut d = data();
+        let vocab = vocabulary(&d.train);
+        let m = Stgt::new(&c.model, vocab, Buffers::from_graph(&c.model, &Device::Cpu).unwrap(), 1, &Device::Cpu).unwrap();
+        let l1 = loss(&m, &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(), 1.0).unwrap().0;
+        for s in &mut d.train {
+            for f in &mut s.frames {
+                f[10] = [100.0, -100.0, 7.0];
+            }
+        }
+        let l2 = loss(&m, &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(), 1.0).unwrap().0;
+        assert_eq!(l1.to_scalar::<f32>().unwrap(), l2.to_scalar::<f32>().unwrap());
+    }
+
+    #[test]
+    fn a_few_steps_lower_the_loss() {
+        let mut c = tiny_config();
+        c.train.steps = 30;
+        c.train.eval_every = 30;
+        let d = data();
+        let out = tmp("lower");
+        let state = train(&d, &c, &out, Options::default()).unwrap();
+        let (m, _, _) = checkpoint::load(&out, "last.safetensors", &Device::Cpu).unwrap();
+        let (fresh, _, _) = {
+            let vocab = vocabulary(&d.train);
+            let mut b = Buffers::from_graph(&c.model, &Device::Cpu).unwrap();
+            b.rest_frame = m.buffers.rest_frame.clone();
+            (Stgt::new(&c.model, vocab, b, c.train.seed, &Device::Cpu).unwrap(), (), ())
+        };
+        let all: Vec<&Sample> = d.train.iter().collect();
+        let before = loss(&fresh, &make_batch(&fresh, &all, 64, None).unwrap(), 1.0).unwrap().0.to_scalar::<f32>().unwrap();
+        let after = loss(&m, &make_batch(&m, &all, 64, None).unwrap(), 1.0).unwrap().0.to_scalar::<f32>().unwrap();
+        assert!(after < 0.5 * before, "loss {before} -> {after}");
+        assert_eq!(state.step, 30);
+        let png = image::load_from_memory(&std::fs::read(out.join("loss.png")).unwrap()).unwrap();
+        assert_eq!((png.width(), png.height()), (800, 500));
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+
+    #[test]
+    fn resume_continues_exactly() {
+        let c = tiny_config();
+        let d = data();
+        let (a, b) = (tmp("full"), tmp("resumed"));
+        let full = train(&d, &c, &a, Options::default()).unwrap();
+        let first = train(&d, &c, &b, Options { stop_after: Some(2), ..Options::default() }).unwrap();
+        assert_eq!(first.step, 2);
+        let resumed = train(&d, &c, &b, Options { resume: true, ..Options::default() }).unwrap();
+        assert_eq!(resumed.step, 4);
+        assert_eq!(resumed.train_curve, full.train_curve);
+        assert_eq!(resumed.dev_curve, full.dev_curve);
+        let wa = checkpoint::load_tensors(&a.join("last.safetensors"), &Device::Cpu).unwrap();
+        let wb = checkpoint::load_tensors(&b.join("last.safetensors"), &Device::Cpu).unwrap();
+        assert_eq!(wa.len(), wb.len());
+        for (name, ta) in &wa {
+            let x = ta.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            let y = wb[name].flatten_all().unwrap().to_vec1::<f32>().unwrap();
+            assert_eq!(x, y, "{name}");
+        }
+        std::fs::remove_dir_all(&a).unwrap();
+        std::fs::remove_dir_all(&b).unwrap();
+    }
+
+    #[test]
+    fn resume_rejects_another_config() {
+        let c = tiny_config();
+        let d = data();
+        let out = tmp("reject");
+        train(&d, &c, &out, Options { stop_after: Some(2), ..Options::default() }).unwrap();
+        let mut other = c.clone();
+        other.train.lr_max = 1.0;
+        let err = train(&d, &other, &out, Options { resume: true, ..Options::default() }).unwrap_err();
+        assert!(format!("{err:#}").contains("train config differs"), "{err:#}");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 }

@@ -1,0 +1,192 @@
+//! The one JSON configuration of a model and its training run (DESIGN §4).
+//!
+//! `configs/default.json` is the small device model, `configs/paper.json` the paper's hyper-parameters
+//! (§IV-A-3). Unknown fields are rejected so that a typo never silently falls back to a default.
+
+use std::path::Path;
+
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+
+/// Decoder configuration of Table 2 of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Variant {
+    /// Frame-level tokens: the Progressive Transformers decoder (Table 2 "Transformer").
+    #[serde(rename = "pt")]
+    Pt,
+    /// S-GSA over joints, temporal GCN over frames.
+    #[serde(rename = "s-gsa+gcn")]
+    SGsaGcn,
+    /// Spatial GCN over joints, T-GSA over frames.
+    #[serde(rename = "gcn+t-gsa")]
+    GcnTGsa,
+    /// S-GSA and T-GSA, no GCN.
+    #[serde(rename = "st-gsa")]
+    StGsa,
+    /// S-GSA ‖ spatial GCN and T-GSA ‖ temporal GCN, each pair gated (STGT).
+    #[serde(rename = "st-gsa+gcn")]
+    StGsaGcn,
+}
+
+impl Variant {
+    /// Every variant, in Table 2 order.
+    pub const ALL: [Variant; 5] = [
+        Variant::Pt,
+        Variant::SGsaGcn,
+        Variant::GcnTGsa,
+        Variant::StGsa,
+        Variant::StGsaGcn,
+    ];
+
+    /// Which branches the spatial sub-layer has: (attention, GCN). `None` for `pt`.
+    pub fn spatial(self) -> Option<(bool, bool)> {
+        match self {
+            Variant::Pt => None,
+            Variant::SGsaGcn | Variant::StGsa => Some((true, false)),
+            Variant::GcnTGsa => Some((false, true)),
+            Variant::StGsaGcn => Some((true, true)),
+        }
+    }
+
+    /// Which branches the temporal sub-layer has: (attention, GCN). `None` for `pt`.
+    pub fn temporal(self) -> Option<(bool, bool)> {
+        match self {
+            Variant::Pt => None,
+            Variant::SGsaGcn => Some((false, true)),
+            Variant::GcnTGsa | Variant::StGsa => Some((true, false)),
+            Variant::StGsaGcn => Some((true, true)),
+        }
+    }
+}
+
+/// Spatial edge set (paper Table 1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GraphKind {
+    /// Connectivity only.
+    #[serde(rename = "c")]
+    C,
+    /// Connectivity and the finger motion chains of eq. 1.
+    #[serde(rename = "c+m")]
+    CM,
+}
+
+/// How the learnable attention biases start (DESIGN §4 on the sign of `L_sym`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BiasInit {
+    /// `L_sym` as eq. 6 and eq. 8 say: favours the token itself, disfavours its neighbours.
+    #[serde(rename = "lsym")]
+    Lsym,
+    /// The normalised adjacency `I − L_sym = D^-1/2 A D^-1/2`: favours neighbours.
+    #[serde(rename = "adjacency")]
+    Adjacency,
+    /// All zeros: plain attention at the start.
+    #[serde(rename = "zero")]
+    Zero,
+}
+
+/// Architecture.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    /// Decoder configuration.
+    pub variant: Variant,
+    /// Spatial graph.
+    pub graph: GraphKind,
+    /// Width of every token.
+    pub d_model: usize,
+    /// Attention heads (divides `d_model`).
+    pub heads: usize,
+    /// Gloss encoder blocks.
+    pub encoder_layers: usize,
+    /// Decoder blocks.
+    pub decoder_layers: usize,
+    /// Hidden width of every FFN.
+    pub ffn: usize,
+    /// Laplacian eigenvectors in the spatial positional encoding.
+    pub laplacian_pe: usize,
+    /// Length of the learnable relative-offset temporal bias; older offsets share its last entry.
+    pub max_offset: usize,
+    /// Initialisation of the S-GSA and T-GSA biases.
+    pub bias_init: BiasInit,
+}
+
+/// Optimisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Optimiser steps.
+    pub steps: usize,
+    /// Samples per step.
+    pub batch: usize,
+    /// Peak learning rate, reached at the end of warm-up.
+    pub lr_max: f64,
+    /// Final learning rate of the cosine decay.
+    pub lr_min: f64,
+    /// Linear warm-up steps.
+    pub warmup: usize,
+    /// Decoupled weight decay (AdamW); 0 gives Adam.
+    pub weight_decay: f64,
+    /// Standard deviation of the Gaussian noise on teacher-forced decoder inputs, in shoulder widths.
+    pub input_noise: f32,
+    /// Weight of the counter MSE next to the joint MSE.
+    pub counter_weight: f32,
+    /// Dev evaluation and checkpoint every this many steps.
+    pub eval_every: usize,
+    /// Seed of initialisation, batching and noise.
+    pub seed: u64,
+    /// Longer training sequences are cut to this many frames.
+    pub max_frames: usize,
+}
+
+/// A model and its training run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Architecture.
+    pub model: ModelConfig,
+    /// Optimisation.
+    pub train: TrainConfig,
+}
+
+impl ModelConfig {
+    /// Rejects configurations no model can be built from.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        anyhow::ensure!(self.d_model > 0 && self.heads > 0, "d_model and heads must be positive");
+        anyhow::ensure!(
+            self.d_model % self.heads == 0,
+            "d_model {} is not divisible by heads {}",
+            self.d_model,
+            self.heads
+        );
+        anyhow::ensure!(self.ffn > 0, "ffn must be positive");
+        anyhow::ensure!(self.max_offset >= 2, "max_offset must be at least 2");
+        anyhow::ensure!(
+            self.laplacian_pe >= 1 && self.laplacian_pe < stgt_core::graph::JOINTS,
+            "laplacian_pe must be in 1..{}",
+            stgt_core::graph::JOINTS
+        );
+        Ok(())
+    }
+}
+
+impl Config {
+    /// Reads and validates a config file.
+    pub fn load(path: &Path) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("reading config {}", path.display()))?;
+        let config: Config = serde_json::from_str(&text).with_context(|| {
+            format!("{}: expected a model+train config JSON (see configs/default.json)", path.display())
+        })?;
+        config
+            .model
+            .validate()
+            .with_context(|| format!("{}: invalid model config", path.display()))?;
+        anyhow::ensure!(config.train.batch > 0, "{}: batch must be positive", path.display());
+        anyhow::ensure!(
+            config.train.max_frames > 0,
+            "{}: max_frames must be positive",
+            path.display()
+        );
+        Ok(config)
+    }
+}
