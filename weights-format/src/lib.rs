@@ -2,6 +2,8 @@
 //!
 //! Views never allocate and never panic: every offset, length and shape is checked once at parse time.
 //! Writers live behind the `std` feature. The byte layout is in `SPEC.md`.
+//!
+//! - [`envelope`]: the framing both files share (magic, version, length, CRC32).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -14,6 +16,7 @@
     )
 )]
 
+pub mod envelope;
 pub mod error;
 
-pub use error::Error;
+pub use error::{Decode, Error};

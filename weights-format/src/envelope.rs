@@ -1,0 +1,221 @@
+//! The envelope every STGT file shares: magic, format version, payload length, CRC32, payload.
+//!
+//! | offset | size | field                                   |
+//! |-------:|-----:|-----------------------------------------|
+//! | 0      | 4    | magic (`STGM` model, `STGA` avatar)     |
+//! | 4      | 2    | format version, u16 little-endian       |
+//! | 6      | 4    | payload length `n`, u32 little-endian   |
+//! | 10     | 4    | CRC32 (IEEE) of the payload, u32 LE     |
+//! | 14     | n    | postcard payload                        |
+//!
+//! [`open`] never panics and never allocates: any byte string gives either the payload slice or a
+//! typed [`Error`]. The file must end exactly at the payload's end, so a flipped length bit cannot
+//! silently hide bytes. The CRC is the reflected IEEE 802.3 polynomial (zlib's `crc32`), computed
+//! with a table built at compile time.
+
+use crate::Error;
+
+/// File kind tag of the model file.
+pub const MAGIC_MODEL: [u8; 4] = *b"STGM";
+/// File kind tag of the avatar file.
+pub const MAGIC_AVATAR: [u8; 4] = *b"STGA";
+
+const MAGIC_LEN: usize = 4;
+const VERSION_LEN: usize = 2;
+const LENGTH_LEN: usize = 4;
+const CRC_LEN: usize = 4;
+const VERSION_AT: usize = MAGIC_LEN;
+const LENGTH_AT: usize = VERSION_AT + VERSION_LEN;
+const CRC_AT: usize = LENGTH_AT + LENGTH_LEN;
+
+/// Bytes before the payload.
+pub const HEADER_LEN: usize = CRC_AT + CRC_LEN;
+
+const _: () = assert!(HEADER_LEN == 14, "SPEC.md documents a 14-byte header");
+const _: () = assert!(size_of::<u16>() == VERSION_LEN && size_of::<u32>() == LENGTH_LEN);
+const _: () = assert!(size_of::<u32>() == CRC_LEN);
+
+/// Reflected form of the IEEE 802.3 polynomial 0x04C11DB7.
+const POLY: u32 = 0xEDB8_8320;
+
+// Only ever evaluated at compile time (it initialises a `static`): an out-of-bounds index here would be
+// a build error, never a run-time panic.
+#[allow(clippy::indexing_slicing)]
+const fn crc_table() -> [u32; 256] {
+    let mut table = [0u32; 256];
+    let mut i = 0;
+    while i < 256 {
+        let mut c = i as u32;
+        let mut bit = 0;
+        while bit < 8 {
+            c = if c & 1 != 0 { POLY ^ (c >> 1) } else { c >> 1 };
+            bit += 1;
+        }
+        table[i] = c;
+        i += 1;
+    }
+    table
+}
+
+static CRC_TABLE: [u32; 256] = crc_table();
+
+/// CRC32 (IEEE 802.3, reflected, init and final XOR `0xFFFF_FFFF`): `crc32(b"123456789") == 0xCBF4_3926`.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = u32::MAX;
+    for &b in bytes {
+        // `(c ^ b) & 0xFF` is < 256, so the lookup is in bounds; `get` keeps the no-indexing lint honest.
+        let entry = CRC_TABLE
+            .get(((c ^ u32::from(b)) & 0xFF) as usize)
+            .copied()
+            .unwrap_or(0);
+        c = entry ^ (c >> 8);
+    }
+    !c
+}
+
+/// Reads `N` bytes at `at`, or says which field is missing.
+fn field<const N: usize>(bytes: &[u8], at: usize) -> Result<[u8; N], Error> {
+    bytes
+        .get(at..at.saturating_add(N))
+        .and_then(|s| <[u8; N]>::try_from(s).ok())
+        .ok_or(Error::Truncated {
+            offset: at,
+            needed: N,
+        })
+}
+
+/// Checks the envelope of `bytes` and returns its payload.
+///
+/// Order of checks (so the first problem found is the one reported): magic, version, payload length
+/// against the file length, then the CRC.
+pub fn open(bytes: &[u8], magic: [u8; 4], supported_version: u16) -> Result<&[u8], Error> {
+    if field::<MAGIC_LEN>(bytes, 0)? != magic {
+        return Err(Error::BadMagic);
+    }
+    let version = u16::from_le_bytes(field(bytes, VERSION_AT)?);
+    if version != supported_version {
+        return Err(Error::UnsupportedVersion(version));
+    }
+    let len = u32::from_le_bytes(field(bytes, LENGTH_AT)?);
+    let expected = u32::from_le_bytes(field(bytes, CRC_AT)?);
+    // A length beyond the address space can never be present: report it as truncation.
+    let len = usize::try_from(len).unwrap_or(usize::MAX);
+    let rest = bytes.get(HEADER_LEN..).unwrap_or(&[]);
+    let payload = rest.get(..len).ok_or(Error::Truncated {
+        offset: HEADER_LEN,
+        needed: len,
+    })?;
+    if rest.len() > len {
+        return Err(Error::TrailingBytes {
+            offset: HEADER_LEN.saturating_add(len),
+            extra: rest.len() - len,
+        });
+    }
+    let actual = crc32(payload);
+    if actual != expected {
+        return Err(Error::CrcMismatch { expected, actual });
+    }
+    Ok(payload)
+}
+
+/// Frames `payload` as a file of kind `magic` and format `version`.
+///
+/// A payload longer than `u32::MAX` bytes cannot be framed; its length field saturates and the
+/// result is rejected by [`open`] (writers check the size first and return
+/// [`Error::CapacityExceeded`]).
+#[cfg(any(test, feature = "std"))]
+pub fn seal(magic: [u8; 4], version: u16, payload: &[u8]) -> Vec<u8> {
+    let len = u32::try_from(payload.len()).unwrap_or(u32::MAX);
+    let mut out = Vec::with_capacity(HEADER_LEN.saturating_add(payload.len()));
+    out.extend_from_slice(&magic);
+    out.extend_from_slice(&version.to_le_bytes());
+    out.extend_from_slice(&len.to_le_bytes());
+    out.extend_from_slice(&crc32(payload).to_le_bytes());
+    out.extend_from_slice(payload);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crc_matches_the_standard_check_values() {
+        // Check value from the CRC catalogue (CRC-32/ISO-HDLC) and zlib's crc32("") == 0.
+        assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
+        assert_eq!(crc32(b""), 0);
+        assert_eq!(
+            crc32(b"The quick brown fox jumps over the lazy dog"),
+            0x414F_A339
+        );
+    }
+
+    #[test]
+    fn seal_writes_the_documented_header() {
+        let file = seal(*b"ABCD", 0x0102, b"123456789");
+        assert_eq!(
+            &file[..HEADER_LEN],
+            &[
+                b'A', b'B', b'C', b'D', 0x02, 0x01, 9, 0, 0, 0, 0x26, 0x39, 0xF4, 0xCB
+            ]
+        );
+        assert_eq!(&file[HEADER_LEN..], b"123456789");
+        assert_eq!(open(&file, *b"ABCD", 0x0102), Ok(&b"123456789"[..]));
+    }
+
+    #[test]
+    fn empty_payload_opens() {
+        let file = seal(MAGIC_MODEL, 1, &[]);
+        assert_eq!(file.len(), HEADER_LEN);
+        assert_eq!(open(&file, MAGIC_MODEL, 1), Ok(&[][..]));
+    }
+
+    #[test]
+    fn each_header_problem_has_its_error() {
+        let file = seal(MAGIC_MODEL, 3, b"payload");
+        assert_eq!(open(&file, MAGIC_AVATAR, 3), Err(Error::BadMagic));
+        assert_eq!(
+            open(&file, MAGIC_MODEL, 2),
+            Err(Error::UnsupportedVersion(3))
+        );
+
+        let mut longer = file.clone();
+        longer.push(0);
+        assert_eq!(
+            open(&longer, MAGIC_MODEL, 3),
+            Err(Error::TrailingBytes {
+                offset: HEADER_LEN + 7,
+                extra: 1
+            })
+        );
+
+        let mut flipped = file.clone();
+        flipped[HEADER_LEN] ^= 1;
+        assert!(matches!(
+            open(&flipped, MAGIC_MODEL, 3),
+            Err(Error::CrcMismatch { expected, .. }) if expected == crc32(b"payload")
+        ));
+
+        let mut huge = file.clone();
+        huge[LENGTH_AT..CRC_AT].copy_from_slice(&u32::MAX.to_le_bytes());
+        assert_eq!(
+            open(&huge, MAGIC_MODEL, 3),
+            Err(Error::Truncated {
+                offset: HEADER_LEN,
+                needed: u32::MAX as usize
+            })
+        );
+    }
+
+    #[test]
+    fn every_truncation_is_a_typed_error() {
+        let file = seal(MAGIC_MODEL, 1, b"some payload bytes");
+        for cut in 0..file.len() {
+            let r = open(&file[..cut], MAGIC_MODEL, 1);
+            assert!(
+                matches!(r, Err(Error::Truncated { .. })),
+                "cut {cut}: {r:?}"
+            );
+        }
+    }
+}
