@@ -4,6 +4,7 @@
 //! Writers live behind the `std` feature. The byte layout is in `SPEC.md`.
 //!
 //! - [`envelope`]: the framing both files share (magic, version, length, CRC32).
+//! - [`model`]: the model file ([`ModelView`] to read, [`ModelFile`] to write).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -18,5 +19,12 @@
 
 pub mod envelope;
 pub mod error;
+pub mod model;
 
 pub use error::{Decode, Error};
+pub use model::{
+    DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelView, NormPlacement,
+    TensorView,
+};
+#[cfg(any(test, feature = "std"))]
+pub use model::{ModelFile, TensorData};
