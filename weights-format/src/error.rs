@@ -97,6 +97,9 @@ pub enum Decode {
     BadEnum,
     /// A sequence longer than its bounded collection, or another value serde rejected.
     Invalid,
+    /// The payload decodes, but not from the shortest encoding (e.g. a varint with redundant
+    /// continuation bytes); only canonical files are accepted, so every accepted file round-trips.
+    NonCanonical,
     /// Any other postcard failure.
     Other,
 }
@@ -130,6 +133,7 @@ impl fmt::Display for Decode {
             Decode::Invalid => {
                 "value rejected by the schema (unknown variant or sequence too long)"
             }
+            Decode::NonCanonical => "not the canonical (shortest) encoding",
             Decode::Other => "postcard failure",
         })
     }

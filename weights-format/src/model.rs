@@ -463,6 +463,9 @@ impl<'a> ModelView<'a> {
             });
         }
         validate(&p)?;
+        if !is_canonical(&p, payload) {
+            return Err(Error::Postcard(crate::Decode::NonCanonical));
+        }
         Ok(Self { p })
     }
     /// Hyper-parameters and capacities.
@@ -510,6 +513,45 @@ impl<'a> ModelView<'a> {
     pub fn tensors(&self) -> impl ExactSizeIterator<Item = TensorView<'a>> + '_ {
         self.p.tensors.iter().map(TensorView::from_entry)
     }
+}
+
+/// A serializer output that compares against the bytes just parsed instead of storing anything.
+struct Compare<'a> {
+    expected: &'a [u8],
+    at: usize,
+}
+
+impl postcard::ser_flavors::Flavor for Compare<'_> {
+    type Output = bool;
+
+    fn try_push(&mut self, byte: u8) -> postcard::Result<()> {
+        self.try_extend(&[byte])
+    }
+
+    fn try_extend(&mut self, bytes: &[u8]) -> postcard::Result<()> {
+        let end = self.at.saturating_add(bytes.len());
+        if self.expected.get(self.at..end) == Some(bytes) {
+            self.at = end;
+            Ok(())
+        } else {
+            // Any error stops serialization; `is_canonical` only needs to know that it stopped.
+            Err(postcard::Error::SerializeBufferFull)
+        }
+    }
+
+    fn finalize(self) -> postcard::Result<bool> {
+        Ok(self.at == self.expected.len())
+    }
+}
+
+/// Postcard decoding accepts over-long varints; re-encoding (without allocating) and comparing
+/// rejects them, so any file that parses is exactly what the writer produces for its contents.
+fn is_canonical(p: &Payload<'_>, payload: &[u8]) -> bool {
+    let out = Compare {
+        expected: payload,
+        at: 0,
+    };
+    postcard::serialize_with_flavor(p, out).unwrap_or(false)
 }
 
 fn check_finite(
@@ -977,6 +1019,22 @@ mod tests {
     }
 
     #[test]
+    fn non_canonical_varints_are_rejected() {
+        let bytes = sample_bytes();
+        let payload = envelope::open(&bytes, MAGIC, VERSION).unwrap();
+        // Byte 3 is d_model = 8 as a one-byte varint; 0x88 0x00 decodes to the same value.
+        assert_eq!(&payload[..4], [4, 1, 0, 8]);
+        let mut p = payload[..3].to_vec();
+        p.extend([0x88, 0x00]);
+        p.extend(&payload[4..]);
+        let file = envelope::seal(MAGIC, VERSION, &p);
+        assert_eq!(
+            ModelView::parse(&file),
+            Err(Error::Postcard(Decode::NonCanonical))
+        );
+    }
+
+    #[test]
     fn trailing_payload_bytes_are_rejected() {
         let bytes = sample_bytes();
         let mut p = envelope::open(&bytes, MAGIC, VERSION).unwrap().to_vec();
@@ -1227,6 +1285,7 @@ mod tests {
     fn view_size_is_fixed_and_bounded() {
         // A firmware keeps one view in a `static`; this is its footprint on the host (64-bit).
         let size = size_of::<ModelView<'static>>();
+        println!("size_of::<ModelView>() = {size} bytes");
         assert!(size < 128 * 1024, "{size}");
     }
 }
