@@ -223,3 +223,20 @@ fn committed_fuzz_seeds_are_current() {
         );
     }
 }
+
+/// Every file under the corpus (seeds, and crash inputs moved there) parses without panicking, and
+/// whatever is accepted re-encodes to itself.
+#[test]
+fn corpus_files_parse_without_panicking() {
+    let mut files = 0;
+    for entry in std::fs::read_dir(corpus_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        let bytes = std::fs::read(&path).unwrap();
+        if let Ok(view) = ModelView::parse(&bytes) {
+            let again = ModelFile::from_view(&view).to_bytes();
+            assert_eq!(again.as_ref(), Ok(&bytes), "{}", path.display());
+        }
+        files += 1;
+    }
+    assert!(files >= 3);
+}
