@@ -2,8 +2,11 @@
 //!
 //! 0 nose, 1 neck, 2–4 right shoulder/elbow/wrist, 5–7 left shoulder/elbow/wrist, 8–28 left hand,
 //! 29–49 right hand. "Left" and "right" are the signer's own (OpenPose BODY_25 convention, from which
-//! PT took its joints). Each hand is in MediaPipe/OpenPose order: 0 wrist, 1–4 thumb (CMC, MCP, IP, tip),
-//! 5–8 index, 9–12 middle, 13–16 ring, 17–20 pinky (MCP, PIP, DIP, tip).
+//! PT took its joints); MediaPipe's `LEFT_*` body landmarks and `LEFT_HAND_LANDMARKS` are the
+//! signer's left too, measured on a real clip in `tests/tests/pose_convert.rs` (left-hand wrist
+//! ≤ 20.4 px from the body's left wrist, ≥ 126.8 px from its right, in all 24 frames). Each hand is in
+//! MediaPipe/OpenPose order: 0 wrist, 1–4 thumb (CMC, MCP, IP, tip), 5–8 index, 9–12 middle,
+//! 13–16 ring, 17–20 pinky (MCP, PIP, DIP, tip).
 
 /// Number of joints in a frame.
 pub const JOINTS: usize = 50;

@@ -1,0 +1,123 @@
+#!/usr/bin/env python3
+"""Check that .pose files written by host-tools load in pose-format's own reader with identical values.
+
+CI invocation (from the repository root, after `pip install pose-format`; CI skips this step with a
+loud message only if PyPI is unreachable):
+
+    cargo build --release -p host-tools
+    python3 scripts/check_pose_python.py --host-tools target/release/host-tools
+
+For every real clip under tests/fixtures/lexicon/ it runs `host-tools pose convert CLIP --out TMP.pose`
+(our v0.2 writer, 50-joint layout), reads TMP.pose with pose-format's Python reader and with ours
+(`host-tools pose info TMP.pose --dump-json`), and compares the header (version, canvas, component
+names, formats, point names, limbs, colours) and every data and confidence value exactly (float32
+equality, NaN equal to NaN). Extra .pose files given as arguments (e.g. a data set's samples, or
+pose-format's conformance inputs) are compared too, without converting. Exits 1 on any mismatch,
+2 when pose-format is not installed.
+"""
+
+import argparse
+import json
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+try:
+    import numpy as np
+    from pose_format import Pose
+except ImportError as e:  # pragma: no cover - environment problem, not a mismatch
+    print(f"check_pose_python: pose-format is not installed ({e}); run `pip install pose-format`", file=sys.stderr)
+    sys.exit(2)
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def ours(host_tools: str, path: pathlib.Path) -> dict:
+    out = subprocess.run(
+        [host_tools, "pose", "info", str(path), "--dump-json", "-"],
+        check=True, capture_output=True, text=True,
+    ).stdout
+    # The dump is the last line; the human-readable summary comes first.
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def floats(values) -> np.ndarray:
+    return np.array([np.nan if v is None else v for v in values], dtype=np.float32)
+
+
+def differing(a: np.ndarray, b: np.ndarray) -> int:
+    """How many values differ (NaN equals NaN); every value when the sizes differ."""
+    if a.shape != b.shape:
+        return max(a.size, b.size)
+    return int(np.sum(~((a == b) | (np.isnan(a) & np.isnan(b)))))
+
+
+def compare(host_tools: str, path: pathlib.Path) -> list:
+    problems = []
+    mine = ours(host_tools, path)
+    pose = Pose.read(path.read_bytes())
+    h = pose.header
+
+    def check(what, theirs, our):
+        if theirs != our:
+            problems.append(f"{what}: pose-format {theirs!r}, host-tools {our!r}")
+
+    check("version", round(float(h.version), 3), float(mine["version"]))
+    check("canvas", (h.dimensions.width, h.dimensions.height, h.dimensions.depth),
+          (mine["width"], mine["height"], mine["depth"]))
+    check("components", len(h.components), len(mine["components"]))
+    for c, m in zip(h.components, mine["components"]):
+        check(f"{c.name} name", c.name, m["name"])
+        check(f"{c.name} format", c.format, m["format"])
+        check(f"{c.name} points", list(c.points), m["points"])
+        check(f"{c.name} limbs", [tuple(map(int, l)) for l in c.limbs], [tuple(l) for l in m["limbs"]])
+        check(f"{c.name} colors", [tuple(map(int, x)) for x in c.colors], [tuple(x) for x in m["colors"]])
+    frames, people, points, dims = pose.body.data.shape
+    check("shape", (frames, people, points, dims), (mine["frames"], mine["people"], mine["points"], mine["dims"]))
+    check("fps", float(np.float32(pose.body.fps)), float(np.float32(mine["fps"])))
+    data = np.asarray(pose.body.data.data, dtype=np.float32).reshape(-1)
+    conf = np.asarray(pose.body.confidence, dtype=np.float32).reshape(-1)
+    for what, theirs, our in (("data", data, mine["data"]), ("confidence", conf, mine["confidence"])):
+        n = differing(theirs, floats(our))
+        if n:
+            problems.append(f"{what}: {n} of {theirs.size} values differ")
+    return problems
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--host-tools", default=str(ROOT / "target/release/host-tools"),
+                    help="path to the built host-tools binary")
+    ap.add_argument("--fixtures", default=str(ROOT / "tests/fixtures/lexicon"),
+                    help="directory searched recursively for real clips to convert")
+    ap.add_argument("extra", nargs="*", type=pathlib.Path, help="more .pose files to compare as they are")
+    args = ap.parse_args()
+
+    clips = sorted(pathlib.Path(args.fixtures).rglob("*.pose"))
+    if not clips:
+        print(f"check_pose_python: no .pose clips under {args.fixtures}", file=sys.stderr)
+        return 1
+    failed = 0
+    checked = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        targets = []
+        for clip in clips:
+            out = pathlib.Path(tmp) / (clip.stem + ".50.pose")
+            subprocess.run([args.host_tools, "pose", "convert", str(clip), "--out", str(out)],
+                           check=True, capture_output=True)
+            targets += [clip, out]
+        for path in targets + list(args.extra):
+            problems = compare(args.host_tools, path)
+            checked += 1
+            status = "ok" if not problems else "MISMATCH"
+            print(f"{status:8} {path.name}")
+            for p in problems:
+                print(f"         {p}")
+            failed += bool(problems)
+    print(f"check_pose_python: {checked - failed}/{checked} files identical in pose-format and host-tools")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
