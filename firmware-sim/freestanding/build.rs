@@ -1,0 +1,15 @@
+//! Link arguments for a binary without libc (DESIGN §11).
+//!
+//! `rustc-link-arg-bins` applies them to this package's binary only: put into RUSTFLAGS they would also
+//! reach every build script, which then has no `_start` and fails to link.
+//! - `-nostartfiles`: no crt1.o/crti.o; `rt::_start` is the entry point.
+//! - `-static`: no dynamic loader, no `.interp`.
+//! - `-no-pie`: a static PIE must relocate itself before running (glibc's `_dl_relocate_static_pie`
+//!   does that in crt code we no longer link), so it would crash on its first absolute address.
+
+fn main() {
+    for arg in ["-nostartfiles", "-static", "-no-pie"] {
+        println!("cargo:rustc-link-arg-bins={arg}");
+    }
+    println!("cargo:rerun-if-changed=build.rs");
+}
