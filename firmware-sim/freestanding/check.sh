@@ -12,6 +12,7 @@ set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 bin="${CARGO_TARGET_DIR:-$here/target}/release/stgt-freestanding"
 
+cargo test --release --manifest-path "$here/Cargo.toml" -p stgt-freestanding-mem
 cargo build --release --manifest-path "$here/Cargo.toml"
 
 fail() {

@@ -18,7 +18,11 @@ use rt::Fd;
 /// Called by `rt::_start`; the return value is the process exit status.
 fn main() -> i32 {
     let mut out = Fd::STDOUT;
-    match writeln!(out, "stgt-freestanding: {} joints", stgt_core::graph::JOINTS) {
+    match writeln!(
+        out,
+        "stgt-freestanding: {} joints",
+        stgt_core::graph::JOINTS
+    ) {
         Ok(()) => 0,
         Err(_) => 1,
     }
