@@ -214,4 +214,4 @@ impl Stgt {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
