@@ -309,6 +309,11 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         adam.load_state(&opt, state.step)?;
         (model, state, adam)
     } else {
+        anyhow::ensure!(
+            !state_path.exists(),
+            "{} already holds a training run; pass --resume to continue it or choose another --out",
+            out.display()
+        );
         let vocab = vocabulary(&data.train);
         let mut buffers = Buffers::from_graph(&config.model, &device)?;
         let (rest, observed) = rest_statistics(&data.train);

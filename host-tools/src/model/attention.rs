@@ -61,11 +61,10 @@ impl Attention {
     /// `(N, h, L_q, L_k)`.
     pub fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, add: Option<&Tensor>) -> Result<Tensor> {
         let logits = q.matmul(&k.t()?)?;
-        let logits = match add {
-            Some(a) => logits.broadcast_add(a)?,
-            None => logits,
+        let weights = match add {
+            Some(a) => super::rows::softmax_add(&logits, a)?,
+            None => super::rows::softmax(&logits)?,
         };
-        let weights = candle_nn::ops::softmax(&logits, D::Minus1)?;
         let out = weights.matmul(v)?; // (N, h, L_q, d_k)
         let (n, h, l, dk) = out.dims4()?;
         self.o.forward(&out.transpose(1, 2)?.reshape((n, l, h * dk))?)

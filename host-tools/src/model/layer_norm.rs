@@ -1,14 +1,11 @@
 //! Layer normalisation over the last dimension, differentiable.
 //!
 //! candle-nn's fused `LayerNorm` has no backward pass (`apply_op3_no_bwd`), so training through it
-//! would silently stop every gradient; this one is built from differentiable ops.
+//! would silently stop every gradient; this one uses [`super::rows::normalize`], which has one.
 
-use candle_core::{D, Result, Tensor};
+use candle_core::{Result, Tensor};
 
 use super::params::Vb;
-
-/// Matches PyTorch's default.
-const EPS: f64 = 1e-5;
 
 /// LayerNorm with affine `weight` (ones) and `bias` (zeros).
 #[derive(Debug, Clone)]
@@ -25,10 +22,6 @@ impl LayerNorm {
 
     /// Applies the normalisation.
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let mean = x.mean_keepdim(D::Minus1)?;
-        let centred = x.broadcast_sub(&mean)?;
-        let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
-        let inv = (var + EPS)?.sqrt()?.recip()?;
-        centred.broadcast_mul(&inv)?.broadcast_mul(&self.weight)?.broadcast_add(&self.bias)
+        super::rows::normalize(x)?.broadcast_mul(&self.weight)?.broadcast_add(&self.bias)
     }
 }

@@ -23,6 +23,7 @@ pub mod linear;
 pub mod params;
 pub mod pe;
 pub mod pt;
+pub mod rows;
 pub mod spatial;
 pub mod temporal;
 
