@@ -11,19 +11,32 @@ use host_tools::train::{batch_indices, learning_rate, loss, make_batch, syntheti
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
-    anyhow::ensure!(args.len() >= 4, "usage: train_step_timing CONFIG FPS BATCH [STEPS]");
+    anyhow::ensure!(
+        args.len() >= 4,
+        "usage: train_step_timing CONFIG FPS BATCH [STEPS]"
+    );
     let config = Config::load(std::path::Path::new(&args[1]))?;
     let fps: f32 = args[2].parse()?;
     let batch: usize = args[3].parse()?;
     let steps: usize = args.get(4).map_or(Ok(5), |s| s.parse())?;
     // Words of 5–10 letters at 0.5–1 s per letter, as the DGS corpus.
     let data = synthetic(1, 200, fps, 5..=10, 0.5..=1.0);
-    let mean_frames = data.train.iter().map(|s| s.frames.len()).sum::<usize>() as f64 / data.train.len() as f64;
+    let mean_frames =
+        data.train.iter().map(|s| s.frames.len()).sum::<usize>() as f64 / data.train.len() as f64;
     let dev = Device::Cpu;
     let tc = &config.train;
-    let model = Stgt::new(&config.model, vocabulary(&data.train), Buffers::from_graph(&config.model, &dev)?, 1, &dev)?;
+    let model = Stgt::new(
+        &config.model,
+        vocabulary(&data.train),
+        Buffers::from_graph(&config.model, &dev)?,
+        1,
+        &dev,
+    )?;
     let mut adam = AdamW::new(model.store().vars(), tc.weight_decay)?;
-    println!("params {}  fps {fps}  mean frames {mean_frames:.1}  batch {batch}", model.store().count());
+    println!(
+        "params {}  fps {fps}  mean frames {mean_frames:.1}  batch {batch}",
+        model.store().count()
+    );
     let mut times = Vec::new();
     for step in 0..=steps {
         let idx = batch_indices(&data.train, batch, 1, step);

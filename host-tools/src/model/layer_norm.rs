@@ -17,11 +17,16 @@ pub struct LayerNorm {
 impl LayerNorm {
     /// Normalises vectors of length `dim`.
     pub fn new(vb: &Vb, dim: usize) -> Result<Self> {
-        Ok(LayerNorm { weight: vb.constant("weight", &[dim], 1.0)?, bias: vb.constant("bias", &[dim], 0.0)? })
+        Ok(LayerNorm {
+            weight: vb.constant("weight", &[dim], 1.0)?,
+            bias: vb.constant("bias", &[dim], 0.0)?,
+        })
     }
 
     /// Applies the normalisation.
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        super::rows::normalize(x)?.broadcast_mul(&self.weight)?.broadcast_add(&self.bias)
+        super::rows::normalize(x)?
+            .broadcast_mul(&self.weight)?
+            .broadcast_add(&self.bias)
     }
 }

@@ -11,8 +11,12 @@ use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Result, S
 pub const LN_EPS: f32 = 1e-5;
 
 fn rows<'a>(s: &'a CpuStorage, l: &Layout, op: &str) -> Result<(&'a [f32], usize)> {
-    let CpuStorage::F32(v) = s else { candle_core::bail!("{op}: f32 only") };
-    let Some((a, b)) = l.contiguous_offsets() else { candle_core::bail!("{op}: contiguous input only") };
+    let CpuStorage::F32(v) = s else {
+        candle_core::bail!("{op}: f32 only")
+    };
+    let Some((a, b)) = l.contiguous_offsets() else {
+        candle_core::bail!("{op}: contiguous input only")
+    };
     let n = l.dims().last().copied().unwrap_or(1).max(1);
     Ok((&v[a..b], n))
 }
@@ -45,7 +49,9 @@ impl CustomOp1 for Softmax {
     }
 
     fn bwd(&self, _arg: &Tensor, res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(res.apply_op2_no_bwd(&grad.contiguous()?, &SoftmaxGrad)?))
+        Ok(Some(
+            res.apply_op2_no_bwd(&grad.contiguous()?, &SoftmaxGrad)?,
+        ))
     }
 }
 
@@ -55,7 +61,13 @@ impl CustomOp2 for SoftmaxAdd {
     }
 
     /// `softmax(x + a)` per row; `a` broadcasts (size-1 dims) to `x`, both 4-D and contiguous.
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> Result<(CpuStorage, Shape)> {
         let (x, n) = rows(s1, l1, self.name())?;
         let (a, _) = rows(s2, l2, self.name())?;
         let (xd, ad) = (l1.dims(), l2.dims());
@@ -90,11 +102,23 @@ impl CustomOp2 for SoftmaxAdd {
         Ok((CpuStorage::F32(y), l1.shape().clone()))
     }
 
-    fn bwd(&self, _x: &Tensor, a: &Tensor, res: &Tensor, grad: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
+    fn bwd(
+        &self,
+        _x: &Tensor,
+        a: &Tensor,
+        res: &Tensor,
+        grad: &Tensor,
+    ) -> Result<(Option<Tensor>, Option<Tensor>)> {
         let dx = res.apply_op2_no_bwd(&grad.contiguous()?, &SoftmaxGrad)?;
         let da = if a.track_op() {
-            let dims: Vec<usize> = (0..4).filter(|&k| a.dims()[k] == 1 && dx.dims()[k] != 1).collect();
-            Some(if dims.is_empty() { dx.clone() } else { dx.sum_keepdim(dims)? })
+            let dims: Vec<usize> = (0..4)
+                .filter(|&k| a.dims()[k] == 1 && dx.dims()[k] != 1)
+                .collect();
+            Some(if dims.is_empty() {
+                dx.clone()
+            } else {
+                dx.sum_keepdim(dims)?
+            })
         } else {
             None
         };
@@ -108,11 +132,21 @@ impl CustomOp2 for SoftmaxGrad {
     }
 
     /// `dx = y ⊙ (g − Σ g⊙y)` per row.
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+    ) -> Result<(CpuStorage, Shape)> {
         let (y, n) = rows(s1, l1, self.name())?;
         let (g, _) = rows(s2, l2, self.name())?;
         let mut dx = vec![0f32; y.len()];
-        for ((yr, gr), dr) in y.chunks_exact(n).zip(g.chunks_exact(n)).zip(dx.chunks_exact_mut(n)) {
+        for ((yr, gr), dr) in y
+            .chunks_exact(n)
+            .zip(g.chunks_exact(n))
+            .zip(dx.chunks_exact_mut(n))
+        {
             let dot: f32 = yr.iter().zip(gr).map(|(a, b)| a * b).sum();
             for ((d, &a), &b) in dr.iter_mut().zip(yr).zip(gr) {
                 *d = a * (b - dot);
@@ -140,7 +174,11 @@ impl CustomOp1 for Normalize {
     }
 
     fn bwd(&self, arg: &Tensor, res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(arg.apply_op3_no_bwd(res, &grad.contiguous()?, &NormalizeGrad)?))
+        Ok(Some(arg.apply_op3_no_bwd(
+            res,
+            &grad.contiguous()?,
+            &NormalizeGrad,
+        )?))
     }
 }
 
@@ -172,8 +210,11 @@ impl CustomOp3 for NormalizeGrad {
         let (g, _) = rows(s3, l3, self.name())?;
         let mut dx = vec![0f32; x.len()];
         let nf = n as f32;
-        for (((xr, hr), gr), dr) in
-            x.chunks_exact(n).zip(xh.chunks_exact(n)).zip(g.chunks_exact(n)).zip(dx.chunks_exact_mut(n))
+        for (((xr, hr), gr), dr) in x
+            .chunks_exact(n)
+            .zip(xh.chunks_exact(n))
+            .zip(g.chunks_exact(n))
+            .zip(dx.chunks_exact_mut(n))
         {
             let (_, inv) = moments(xr);
             let mg = gr.iter().sum::<f32>() / nf;
@@ -195,7 +236,8 @@ pub fn softmax(x: &Tensor) -> Result<Tensor> {
 pub fn softmax_add(x: &Tensor, a: &Tensor) -> Result<Tensor> {
     let mut dims = vec![1usize; 4 - a.rank().min(4)];
     dims.extend_from_slice(a.dims());
-    x.contiguous()?.apply_op2(&a.reshape(dims)?.contiguous()?, SoftmaxAdd)
+    x.contiguous()?
+        .apply_op2(&a.reshape(dims)?.contiguous()?, SoftmaxAdd)
 }
 
 /// `(x − mean) / √(var + ε)` over the last dimension.
@@ -213,7 +255,16 @@ mod tests {
     const TOLERANCE: f32 = 1e-5;
 
     fn close(a: &Tensor, b: &Tensor) -> f32 {
-        (a - b).unwrap().abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar().unwrap()
+        (a - b)
+            .unwrap()
+            .abs()
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .max(0)
+            .unwrap()
+            .to_scalar()
+            .unwrap()
     }
 
     fn input() -> Var {
@@ -232,18 +283,47 @@ mod tests {
         let fused = softmax(x.as_tensor()).unwrap();
         let plain = candle_nn::ops::softmax(x.as_tensor(), D::Minus1).unwrap();
         assert!(close(&fused, &plain) < TOLERANCE);
-        let gf = (fused * weights()).unwrap().sum_all().unwrap().backward().unwrap();
-        let gp = (plain * weights()).unwrap().sum_all().unwrap().backward().unwrap();
+        let gf = (fused * weights())
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .backward()
+            .unwrap();
+        let gp = (plain * weights())
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .backward()
+            .unwrap();
         assert!(close(gf.get(&x).unwrap(), gp.get(&x).unwrap()) < TOLERANCE);
     }
 
     #[test]
     fn softmax_add_and_its_gradients_match_the_composition() {
-        let x = Var::from_vec((0..48).map(|i| ((i * 5 % 13) as f32 - 6.0) * 0.3).collect(), (2, 2, 3, 4), &Device::Cpu).unwrap();
-        let a = Var::from_vec((0..12).map(|i| (i % 4) as f32 * 0.5 - 0.7).collect(), (1, 1, 3, 4), &Device::Cpu).unwrap();
-        let w = Tensor::from_vec((0..48).map(|i| (i % 7) as f32 - 3.0).collect(), (2, 2, 3, 4), &Device::Cpu).unwrap();
+        let x = Var::from_vec(
+            (0..48).map(|i| ((i * 5 % 13) as f32 - 6.0) * 0.3).collect(),
+            (2, 2, 3, 4),
+            &Device::Cpu,
+        )
+        .unwrap();
+        let a = Var::from_vec(
+            (0..12).map(|i| (i % 4) as f32 * 0.5 - 0.7).collect(),
+            (1, 1, 3, 4),
+            &Device::Cpu,
+        )
+        .unwrap();
+        let w = Tensor::from_vec(
+            (0..48).map(|i| (i % 7) as f32 - 3.0).collect(),
+            (2, 2, 3, 4),
+            &Device::Cpu,
+        )
+        .unwrap();
         let fused = softmax_add(x.as_tensor(), &a.as_tensor().reshape((3, 4)).unwrap()).unwrap();
-        let plain = candle_nn::ops::softmax(&x.as_tensor().broadcast_add(a.as_tensor()).unwrap(), D::Minus1).unwrap();
+        let plain = candle_nn::ops::softmax(
+            &x.as_tensor().broadcast_add(a.as_tensor()).unwrap(),
+            D::Minus1,
+        )
+        .unwrap();
         assert!(close(&fused, &plain) < TOLERANCE);
         let gf = (fused * &w).unwrap().sum_all().unwrap().backward().unwrap();
         let gp = (plain * &w).unwrap().sum_all().unwrap().backward().unwrap();
@@ -256,12 +336,26 @@ mod tests {
         let x = input();
         let fused = normalize(x.as_tensor()).unwrap();
         let t = x.as_tensor();
-        let c = t.broadcast_sub(&t.mean_keepdim(D::Minus1).unwrap()).unwrap();
+        let c = t
+            .broadcast_sub(&t.mean_keepdim(D::Minus1).unwrap())
+            .unwrap();
         let var = c.sqr().unwrap().mean_keepdim(D::Minus1).unwrap();
-        let plain = c.broadcast_div(&(var + f64::from(LN_EPS)).unwrap().sqrt().unwrap()).unwrap();
+        let plain = c
+            .broadcast_div(&(var + f64::from(LN_EPS)).unwrap().sqrt().unwrap())
+            .unwrap();
         assert!(close(&fused, &plain) < TOLERANCE);
-        let gf = (fused * weights()).unwrap().sum_all().unwrap().backward().unwrap();
-        let gp = (plain * weights()).unwrap().sum_all().unwrap().backward().unwrap();
+        let gf = (fused * weights())
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .backward()
+            .unwrap();
+        let gp = (plain * weights())
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .backward()
+            .unwrap();
         assert!(close(gf.get(&x).unwrap(), gp.get(&x).unwrap()) < 1e-4);
     }
 }
