@@ -445,6 +445,13 @@ impl<'a> TensorView<'a> {
     }
 }
 
+// RAM budget of one view, which a firmware keeps in a `static` (measured: 43,572 bytes on
+// thumbv7em-none-eabihf, 74,312 on x86-64); growing a capacity must be a conscious choice.
+#[cfg(target_pointer_width = "32")]
+const _: () = assert!(size_of::<ModelView<'static>>() <= 44 * 1024);
+#[cfg(target_pointer_width = "64")]
+const _: () = assert!(size_of::<ModelView<'static>>() <= 76 * 1024);
+
 /// A validated, zero-copy view of a model file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelView<'a> {
@@ -1279,13 +1286,5 @@ mod tests {
         let i = I32Le::new(&[0xFF, 0xFF, 0xFF, 0xFF, 1, 0, 0, 0]).unwrap();
         assert_eq!(i.iter().collect::<Vec<_>>(), [-1, 1]);
         assert_eq!(i.get(usize::MAX), None);
-    }
-
-    #[test]
-    fn view_size_is_fixed_and_bounded() {
-        // A firmware keeps one view in a `static`; this is its footprint on the host (64-bit).
-        let size = size_of::<ModelView<'static>>();
-        println!("size_of::<ModelView>() = {size} bytes");
-        assert!(size < 128 * 1024, "{size}");
     }
 }
