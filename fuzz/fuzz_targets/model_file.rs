@@ -1,11 +1,21 @@
 //! `ModelView::parse` on arbitrary bytes must return, never panic; whatever it accepts must keep
 //! every promise the accessors make and re-encode to exactly the input (the format is canonical).
+//!
+//! Each input is parsed twice: as it is (the envelope checks), and with bytes 14.. resealed under a
+//! correct header, so that mutations reach postcard and the validation instead of dying at the CRC.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use stgt_weights::{DType, ModelFile, ModelView};
+use stgt_weights::envelope::{HEADER_LEN, seal};
+use stgt_weights::{DType, ModelFile, ModelView, model};
 
 fuzz_target!(|data: &[u8]| {
+    check(data);
+    let resealed = seal(model::MAGIC, model::VERSION, data.get(HEADER_LEN..).unwrap_or(&[]));
+    check(&resealed);
+});
+
+fn check(data: &[u8]) {
     let Ok(m) = ModelView::parse(data) else {
         return;
     };
@@ -58,4 +68,4 @@ fuzz_target!(|data: &[u8]| {
     }
 
     assert_eq!(ModelFile::from_view(&m).to_bytes().as_deref(), Ok(data));
-});
+}
