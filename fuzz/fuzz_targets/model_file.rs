@@ -11,7 +11,11 @@ use stgt_weights::{DType, ModelFile, ModelView, model};
 
 fuzz_target!(|data: &[u8]| {
     check(data);
-    let resealed = seal(model::MAGIC, model::VERSION, data.get(HEADER_LEN..).unwrap_or(&[]));
+    let resealed = seal(
+        model::MAGIC,
+        model::VERSION,
+        data.get(HEADER_LEN..).unwrap_or(&[]),
+    );
     check(&resealed);
 });
 

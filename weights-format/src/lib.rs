@@ -4,7 +4,7 @@
 //! Writers live behind the `std` feature. The byte layout is in `SPEC.md`.
 //!
 //! - [`envelope`]: the framing both files share (magic, version, length, CRC32).
-//! - [`model`]: the model file ([`ModelView`] to read, [`ModelFile`] to write).
+//! - [`model`]: the model file ([`ModelView`] to read, `ModelFile` to write with the `std` feature).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(

@@ -5,11 +5,12 @@
 //! length against its shape and dtype, scale counts, finiteness of every float). After that no
 //! accessor can fail or panic. The view borrows the file (zero-copy: names, glosses and tensor data
 //! are sub-slices of the input, which may be unaligned flash) and never allocates; f32 and i32
-//! values are read with explicit `from_le_bytes`.
+//! values are read with explicit `from_le_bytes`. The encoding must also be canonical (re-encoding
+//! the parsed payload reproduces it), so every accepted file is exactly what the writer emits.
 //!
 //! The view holds its tables in `heapless::Vec`s bounded by the `MAX_*` constants, so its size is
 //! fixed at compile time (tens of KiB: a firmware puts it in a `static`). The writer
-//! ([`ModelFile`], `std` feature) validates its own output by parsing it before returning it.
+//! (`ModelFile`, `std` feature) validates its own output by parsing it before returning it.
 //!
 //! Tensor naming is the decoder's contract (stgt-core), not this crate's; this crate guarantees the
 //! table is sorted by name bytes with no duplicates, so lookups are a binary search.
