@@ -99,15 +99,17 @@ pub fn part_lsym(set: EdgeSet, part: Part) -> JointMatrix {
 /// The partitioned spatial Laplacian of eq. 3, over all 50 joints.
 ///
 /// Eq. 3 is block-diagonal because the paper draws the parts as disjoint blocks, yet it also says that
-/// adjacent parts share the wrist. Here the parts overlap in the body wrists 4 and 7 (see
+/// adjacent parts share the wrist. Here the parts overlap in the hands' wrist points 8 and 29 (see
 /// [`super::partition`]), so the blocks are assembled and the overlap is normalised:
 ///
 /// `L = M^-1/2 (Σ_p P_pᵀ L_p P_p) M^-1/2`, with `M = diag(mᵢ)`, `mᵢ` the number of parts holding joint `i`.
 ///
 /// - An entry between two joints of different parts is 0 (the "O" blocks of eq. 3); an entry inside one
 ///   part, away from the shared wrists, is that part's `L_p` entry unchanged.
-/// - A shared wrist keeps `1` on the diagonal (`(1 + 1)/2`) and its entries towards neighbours in either
-///   part are that part's `−1/√(dᵢdⱼ)` times `1/√2`.
+/// - A shared wrist point keeps `1` on the diagonal (`(1 + 1)/2`) and its entries towards neighbours in
+///   either part are that part's `−1/√(dᵢdⱼ)` times `1/√2`: towards a finger base `−1/√(5·d)/√2`
+///   (degree 5 inside the hand), towards the body wrist `−1/√(1·2)/√2 = −1/2` (degree 1 in the arm).
+///   The whole-graph `L_sym` has `−1/√(6·d)` and `−1/√(6·2)` there; everywhere else the two agree.
 /// - The spectrum stays in `[0, 2]`: with `y = M^-1/2 x`, `xᵀLx = Σ_p y_pᵀ L_p y_p`, which lies in
 ///   `[0, 2 Σ_p |y_p|²] = [0, 2 Σᵢ mᵢ yᵢ²] = [0, 2 |x|²]`.
 ///
@@ -304,13 +306,30 @@ mod tests {
                     }
                 }
             }
-            // Away from the shared wrists the entries are the part's own.
+            // Away from the shared wrist points the entries are the part's own.
             let lu = part_lsym(set, Part::UpperLimb);
             assert_eq!(l[NOSE][NECK], lu[NOSE][NECK]);
             assert_eq!(l[NOSE][NECK], -1.0 / 3.0f32.sqrt()); // degrees 1 and 3
-            // Body wrist 4: degree 1 in both parts (elbow; hand wrist point), whose degree is 6 in the hand.
-            assert!((l[R_WRIST][R_ELBOW] - (-h / 2.0f32.sqrt())).abs() < EPS); // −1/√(1·2) · 1/√2
-            assert!((l[R_WRIST][R_HAND] - (-h / 6.0f32.sqrt())).abs() < EPS); // −1/√(1·6) · 1/√2
+            // Hand wrist point 29: degree 1 in the upper limb (body wrist 4, degree 2 there) and 5 in the
+            // hand (finger bases; the index MCP has degree 2 in C, 3 in C&M).
+            assert!((l[R_HAND][R_WRIST] - (-0.5)).abs() < EPS); // −1/√(1·2) · 1/√2
+            let d_mcp = if set == EdgeSet::Connectivity {
+                2.0
+            } else {
+                3.0f32
+            };
+            let want = -h / (5.0 * d_mcp).sqrt();
+            assert!((l[R_HAND][R_HAND + 5] - want).abs() < EPS);
+            // The whole graph, unpartitioned, differs exactly there.
+            let g = graph_lsym(set);
+            assert!((g[R_HAND][R_WRIST] - (-1.0 / 12.0f32.sqrt())).abs() < EPS);
+            for i in 0..JOINTS {
+                for j in 0..JOINTS {
+                    if multiplicity(i) == 1 && multiplicity(j) == 1 {
+                        assert!((l[i][j] - g[i][j]).abs() < EPS, "({i},{j})");
+                    }
+                }
+            }
             // Nothing ties the left hand to the right hand or the nose to a hand.
             assert_eq!(l[L_HAND][R_HAND], 0.0);
             assert_eq!(l[L_WRIST][R_WRIST], 0.0);

@@ -2,7 +2,7 @@
 //!
 //! - [`joints`]: the layout (Progressive Transformers' 50 joints);
 //! - [`edges`]: the edge sets C and C&M as `const` data;
-//! - [`partition`]: left hand, right hand, upper limb, sharing the body wrists;
+//! - [`partition`]: left hand, right hand, upper limb, sharing the hands' wrist points;
 //! - [`laplacian`]: adjacency, degree, `L_sym` per part, block-assembled and whole-graph;
 //! - [`temporal`]: the chain Laplacian over frames and its relative-offset form.
 //!

@@ -1,32 +1,37 @@
 //! The three-part partition of the skeleton (paper §III-A-1, eq. 3): left hand, right hand, upper limb.
 //!
 //! Membership (joint indices of [`super::joints`]):
-//! - [`Part::LeftHand`] (22 joints): the body's left wrist 7 and the left hand 8–28;
-//! - [`Part::RightHand`] (22 joints): the body's right wrist 4 and the right hand 29–49;
-//! - [`Part::UpperLimb`] (8 joints): nose, neck, shoulders, elbows and body wrists 0–7.
+//! - [`Part::LeftHand`] (21 joints): the left hand 8–28, i.e. exactly its OpenPose hand graph;
+//! - [`Part::RightHand`] (21 joints): the right hand 29–49;
+//! - [`Part::UpperLimb`] (10 joints): nose, neck, shoulders, elbows, body wrists 0–7 and both hands'
+//!   wrist points 8 and 29, reached by the tie edges 7–8 and 4–29.
 //!
 //! Adjacent parts share a wrist, as the paper requires ("adjacent sub-graphs have at least one common
-//! joint (the wrist joint)"): the body wrist estimate 7 (4) belongs to both the upper limb and the left
-//! (right) hand. So the hand sub-graph contains its tie edge 7–8 (4–29) and hangs from the arm. Parts
-//! hold 8 + 22 + 22 = 52 joint slots for 50 joints; only 4 and 7 are shared.
+//! joint (the wrist joint)"): each hand's wrist point (8, 29) is the hand's root and the end of the arm.
+//! Parts hold 10 + 21 + 21 = 52 joint slots for 50 joints; only 8 and 29 are shared.
+//!
+//! Why the hand's wrist point and not the body's wrist estimate (4, 7): the body wrist has degree 1 on
+//! each side (elbow; hand), so with the overlap normalisation of [`super::laplacian::spatial_lsym`] the
+//! partitioned matrix would equal the whole-graph `L_sym` entry for entry and the partition would have
+//! no effect. Sharing the hand root (degree 5 in the hand, 1 in the arm) keeps the per-part degree
+//! normalisation that the paper's partition is for.
 //!
 //! An edge belongs to the part that contains both of its ends. Checked at compile time: every edge of
-//! C&M belongs to exactly one part (no edge joins the two shared wrists), so the part adjacencies sum
-//! to the whole-graph adjacency. How the shared joints enter the block-diagonal `L_sym` is stated in
-//! [`super::laplacian::spatial_lsym`].
+//! C&M belongs to exactly one part (no edge joins the two shared wrist points), so the part
+//! adjacencies sum to the whole-graph adjacency.
 
 use super::edges::CONNECTIVITY_MOTION;
-use super::joints::{HAND_POINTS, JOINTS, L_HAND, L_WRIST, R_HAND, R_WRIST};
+use super::joints::{HAND_POINTS, JOINTS, L_HAND, L_WRIST, R_HAND};
 
 /// One part of the partition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Part {
-    /// The signer's left hand with the body's left wrist.
+    /// The signer's left hand (its 21 points).
     LeftHand,
-    /// The signer's right hand with the body's right wrist.
+    /// The signer's right hand (its 21 points).
     RightHand,
-    /// Nose, neck, shoulders, elbows and both body wrists.
+    /// Nose, neck, shoulders, elbows, body wrists and both hands' wrist points.
     UpperLimb,
 }
 
@@ -37,11 +42,9 @@ impl Part {
     /// Whether `joint` is in this part (false for any joint `>= JOINTS`).
     pub const fn contains(self, joint: usize) -> bool {
         match self {
-            Part::LeftHand => joint == L_WRIST || (joint >= L_HAND && joint < L_HAND + HAND_POINTS),
-            Part::RightHand => {
-                joint == R_WRIST || (joint >= R_HAND && joint < R_HAND + HAND_POINTS)
-            }
-            Part::UpperLimb => joint <= L_WRIST,
+            Part::LeftHand => joint >= L_HAND && joint < L_HAND + HAND_POINTS,
+            Part::RightHand => joint >= R_HAND && joint < R_HAND + HAND_POINTS,
+            Part::UpperLimb => joint <= L_WRIST || joint == L_HAND || joint == R_HAND,
         }
     }
 
@@ -78,7 +81,8 @@ impl Part {
     }
 }
 
-/// In how many parts `joint` lies: 2 for the shared body wrists 4 and 7, 1 otherwise, 0 out of range.
+/// In how many parts `joint` lies: 2 for the shared hand wrist points 8 and 29, 1 otherwise, 0 out of
+/// range.
 pub const fn multiplicity(joint: usize) -> usize {
     Part::LeftHand.contains(joint) as usize
         + Part::RightHand.contains(joint) as usize
@@ -112,7 +116,7 @@ const fn every_joint_covered() -> bool {
     let mut j = 0;
     while j < JOINTS {
         let m = multiplicity(j);
-        let shared = j == L_WRIST || j == R_WRIST;
+        let shared = j == L_HAND || j == R_HAND;
         if (shared && m != 2) || (!shared && m != 1) {
             return false;
         }
@@ -124,7 +128,7 @@ const fn every_joint_covered() -> bool {
 const _: () = assert!(every_edge_in_one_part());
 const _: () = assert!(every_joint_covered());
 const _: () = assert!(
-    Part::LeftHand.len() == 22 && Part::RightHand.len() == 22 && Part::UpperLimb.len() == 8
+    Part::LeftHand.len() == 21 && Part::RightHand.len() == 21 && Part::UpperLimb.len() == 10
 );
 
 #[cfg(test)]
@@ -136,25 +140,27 @@ mod tests {
     fn membership() {
         assert_eq!(
             Part::ALL.map(Part::len),
-            [22, 22, 8],
+            [21, 21, 10],
             "left hand, right hand, upper limb"
         );
         for j in 0..JOINTS {
-            let want = if j == L_WRIST || j == R_WRIST { 2 } else { 1 };
+            let want = if j == L_HAND || j == R_HAND { 2 } else { 1 };
             assert_eq!(multiplicity(j), want, "joint {j}");
         }
-        assert!(Part::LeftHand.contains(L_WRIST) && Part::UpperLimb.contains(L_WRIST));
-        assert!(Part::RightHand.contains(R_WRIST) && !Part::RightHand.contains(L_WRIST));
+        assert!(Part::LeftHand.contains(L_HAND) && Part::UpperLimb.contains(L_HAND));
+        assert!(Part::RightHand.contains(R_HAND) && !Part::RightHand.contains(R_WRIST));
+        assert!(!Part::LeftHand.contains(L_WRIST) && Part::UpperLimb.contains(L_WRIST));
         assert!(Part::LeftHand.contains(L_HAND + 20) && !Part::LeftHand.contains(R_HAND));
-        assert!(Part::UpperLimb.contains(NOSE) && !Part::UpperLimb.contains(L_HAND));
+        assert!(Part::UpperLimb.contains(NOSE) && !Part::UpperLimb.contains(L_HAND + 1));
         assert_eq!(multiplicity(JOINTS), 0);
     }
 
     #[test]
-    fn wrist_ties_belong_to_the_hands() {
-        assert!(Part::RightHand.contains_edge((R_WRIST as u8, R_HAND as u8)));
-        assert!(Part::LeftHand.contains_edge((L_WRIST as u8, L_HAND as u8)));
-        assert!(!Part::UpperLimb.contains_edge((L_WRIST as u8, L_HAND as u8)));
+    fn wrist_ties_belong_to_the_upper_limb() {
+        assert!(Part::UpperLimb.contains_edge((R_WRIST as u8, R_HAND as u8)));
+        assert!(Part::UpperLimb.contains_edge((L_WRIST as u8, L_HAND as u8)));
+        assert!(!Part::LeftHand.contains_edge((L_WRIST as u8, L_HAND as u8)));
+        assert!(Part::LeftHand.contains_edge((L_HAND as u8, L_HAND as u8 + 1)));
         assert!(Part::UpperLimb.contains_edge((L_ELBOW as u8, L_WRIST as u8)));
     }
 }
