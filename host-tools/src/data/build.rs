@@ -1,0 +1,408 @@
+//! `data build`: a fingerspelling corpus from real letter clips, split by word.
+//!
+//! For each word of the list, spelled in the lexicon's letters: every letter clip is mapped to the
+//! 50 joints, its gaps filled by interpolation, normalised on its own (mean neck at the origin, unit
+//! mean shoulder width; the transform goes into the manifest), resampled to one frame rate (times a
+//! per-letter speed factor under `--speed-jitter`), and the clips are joined with a short cosine
+//! cross-fade. `--scale-jitter` varies the signer's limb proportions per word. Joints the recording
+//! never observed (the packager zeroed the left hand and left wrist of every gsg/ase/sgg clip) keep
+//! confidence 0 throughout, so training masks them.
+//!
+//! The split is by word: identical spellings are merged first, then the sorted words are shuffled with
+//! the seed and cut by the split fractions, so no test word (or a different-case twin) is in train.
+//! Jitter draws come from a generator keyed by seed and word, so a word's sample does not depend on the
+//! rest of the list.
+
+use super::lexicon::{self, Lexicon};
+use super::motion::{self, Motion, Transform};
+use super::rng::Rng;
+use crate::dataset::{Dataset, SPLITS, Sample};
+use crate::pose::{Pose, layout::Mapping};
+use anyhow::{Context, Result, bail, ensure};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::path::{Path, PathBuf};
+
+/// `host-tools data build …`
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// Signed-language code as in the lexicon's data.csv (gsg = German Sign Language).
+    #[arg(long, default_value = "gsg")]
+    pub language: String,
+    /// Word list: one word per line; blank lines and lines starting with `#` are ignored. Words with a
+    /// letter the lexicon lacks are skipped and counted. Shipped: host-tools/words/de_places.txt.
+    #[arg(long, value_name = "FILE", required_unless_present = "pt")]
+    pub words: Option<PathBuf>,
+    /// The fingerspelling lexicon folder (holding data.csv), as `data fetch` extracts it.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "data/raw/fingerspelling_lexicon"
+    )]
+    pub lexicon: PathBuf,
+    /// Output data-set directory: manifest.json and {train,dev,test}/<word>.pose. Split folders of an
+    /// earlier build there are replaced.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Frame rate every clip is resampled to.
+    #[arg(long, default_value_t = 25.0)]
+    pub fps: f32,
+    /// Seed of the split and the jitter.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Per-letter playback speed drawn uniformly from [1 − X, 1 + X] (0: real speed).
+    #[arg(long, value_name = "X", default_value_t = 0.0)]
+    pub speed_jitter: f32,
+    /// Per-word limb scale about the shoulders drawn from [1 − X, 1 + X]: arm and hand lengths
+    /// relative to the (unit) shoulder width vary as between signers (0: off).
+    #[arg(long, value_name = "X", default_value_t = 0.0)]
+    pub scale_jitter: f32,
+    /// Fractions of words for train, dev, test (summing to 1).
+    #[arg(long, value_name = "TRAIN,DEV,TEST", default_value = "0.8,0.1,0.1")]
+    pub split: String,
+    /// Length of the cross-fade between consecutive letters, in seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
+    pub blend: f32,
+    /// Keep only this many words (the first after the seeded shuffle) before splitting.
+    #[arg(long, value_name = "N")]
+    pub limit: Option<usize>,
+    /// Instead of the lexicon: import Progressive Transformers data from DIR/{train,dev,test}.{skels,
+    /// gloss,files} unchanged (its own splits; --words, --split and jitter do not apply).
+    #[arg(long, value_name = "DIR", conflicts_with = "words")]
+    pub pt: Option<PathBuf>,
+}
+
+fn parse_split(s: &str) -> Result<[f64; 3]> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("--split {s:?}: expected three numbers like 0.8,0.1,0.1"))?;
+    ensure!(
+        v.len() == 3,
+        "--split {s:?}: expected three fractions (train, dev, test)"
+    );
+    ensure!(
+        v.iter().all(|x| x.is_finite() && *x >= 0.0) && (v.iter().sum::<f64>() - 1.0).abs() < 1e-6,
+        "--split {s:?}: fractions must be non-negative and sum to 1"
+    );
+    Ok([v[0], v[1], v[2]])
+}
+
+/// Word counts for dev and test: rounded fractions, at least one each where the fraction is
+/// positive and at least three words exist, so a tiny list still yields all three splits.
+fn split_sizes(n: usize, f: [f64; 3]) -> (usize, usize) {
+    let size = |x: f64| {
+        let k = (x * n as f64).round() as usize;
+        if x > 0.0 && k == 0 && n >= 3 { 1 } else { k }
+    };
+    let test = size(f[2]).min(n);
+    let dev = size(f[1]).min(n - test);
+    (dev, test)
+}
+
+/// One letter clip, prepared once and reused by every word.
+struct Letter {
+    motion: Motion,
+    fps: f32,
+    transform: Transform,
+    clip: PathBuf,
+}
+
+fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
+    let path = lex
+        .clip_path(letter)
+        .with_context(|| format!("no clip for letter {letter}"))?;
+    let pose = Pose::read(&path)?;
+    ensure!(
+        pose.frames > 0 && pose.fps > 0.0,
+        "{}: no frames or no frame rate",
+        path.display()
+    );
+    let mapping =
+        Mapping::for_header(&pose.header).with_context(|| format!("{}", path.display()))?;
+    let mut motion = Motion::from_pose(&pose, &mapping);
+    motion.fill_missing();
+    let transform = motion
+        .normalise()
+        .with_context(|| format!("normalising {}", path.display()))?;
+    let clip = lex
+        .clips
+        .get(letter)
+        .map(|c| c.path.clone())
+        .unwrap_or_default();
+    Ok(Letter {
+        motion,
+        fps: pose.fps,
+        transform,
+        clip,
+    })
+}
+
+/// Split counts and sizes printed at the end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stats {
+    /// `(split, words, frames)`.
+    pub splits: Vec<(String, usize, usize)>,
+    /// Frames per second.
+    pub fps: f32,
+    /// Words skipped for letters missing from the lexicon.
+    pub skipped: usize,
+    /// Words merged because their spelling repeats an earlier word.
+    pub duplicates: usize,
+}
+
+impl std::fmt::Display for Stats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "{:<6} {:>6} {:>9} {:>8}",
+            "split", "words", "frames", "hours"
+        )?;
+        let (mut w, mut fr) = (0, 0);
+        for (name, words, frames) in &self.splits {
+            let h = *frames as f64 / f64::from(self.fps) / 3600.0;
+            writeln!(f, "{name:<6} {words:>6} {frames:>9} {h:>8.3}")?;
+            w += words;
+            fr += frames;
+        }
+        let h = fr as f64 / f64::from(self.fps) / 3600.0;
+        writeln!(f, "{:<6} {w:>6} {fr:>9} {h:>8.3}", "total")?;
+        write!(
+            f,
+            "at {} fps; {} words skipped (letters not in the lexicon), {} merged as repeated spellings",
+            self.fps, self.skipped, self.duplicates
+        )
+    }
+}
+
+/// Build the data set in memory, with per-sample provenance and the recipe.
+pub fn build(
+    args: &Args,
+) -> Result<(
+    Dataset,
+    HashMap<String, serde_json::Value>,
+    serde_json::Value,
+    Stats,
+)> {
+    ensure!(
+        args.fps > 0.0 && args.fps.is_finite(),
+        "--fps must be positive"
+    );
+    ensure!(
+        (0.0..1.0).contains(&args.speed_jitter) && (0.0..1.0).contains(&args.scale_jitter),
+        "--speed-jitter and --scale-jitter must be in [0, 1)"
+    );
+    ensure!(
+        args.blend >= 0.0 && args.blend.is_finite(),
+        "--blend must be ≥ 0 seconds"
+    );
+    let fractions = parse_split(&args.split)?;
+    let words_path = args.words.as_deref().context("--words is required")?;
+    let text = std::fs::read_to_string(words_path)
+        .with_context(|| format!("reading word list {}", words_path.display()))?;
+    let lex = Lexicon::open(&args.lexicon, &args.language)?;
+
+    let mut seen = HashSet::new();
+    let (mut skipped, mut duplicates) = (0, 0);
+    let mut words: Vec<(String, Vec<String>)> = Vec::new();
+    for w in text
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with('#'))
+    {
+        match lex.spell(w) {
+            Ok(letters) if seen.insert(letters.clone()) => words.push((w.to_string(), letters)),
+            Ok(_) => duplicates += 1,
+            Err(ch) => {
+                if skipped < 5 {
+                    eprintln!("skipping {w:?}: no {} clip for {ch:?}", args.language);
+                }
+                skipped += 1;
+            }
+        }
+    }
+    ensure!(
+        !words.is_empty(),
+        "{}: no word can be spelled with the lexicon",
+        words_path.display()
+    );
+    words.sort();
+    Rng::new(args.seed).shuffle(&mut words);
+    if let Some(n) = args.limit {
+        words.truncate(n);
+    }
+    let (n_dev, n_test) = split_sizes(words.len(), fractions);
+    let n_train = words.len() - n_dev - n_test;
+
+    let mut letters: BTreeMap<String, Letter> = BTreeMap::new();
+    for (_, ls) in &words {
+        for l in ls {
+            if !letters.contains_key(l) {
+                letters.insert(l.clone(), prepare(&lex, l)?);
+            }
+        }
+    }
+
+    let blend = (args.blend * args.fps).round() as usize;
+    let bar = ProgressBar::new(words.len() as u64).with_style(
+        ProgressStyle::with_template(
+            "building {bar:40} {pos}/{len} words {msg} [{elapsed} < {eta}]",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut ds = Dataset {
+        fps: args.fps,
+        ..Dataset::default()
+    };
+    let mut meta = HashMap::new();
+    for (i, (word, ls)) in words.iter().enumerate() {
+        bar.set_message(word.clone());
+        let mut rng = Rng::for_key(args.seed, word);
+        let limb_scale = rng.around_one(args.scale_jitter);
+        let mut clips = Vec::with_capacity(ls.len());
+        let mut speeds = Vec::with_capacity(ls.len());
+        for l in ls {
+            let letter = &letters[l];
+            let speed = rng.around_one(args.speed_jitter);
+            clips.push(letter.motion.resample(letter.fps, args.fps, speed));
+            speeds.push(speed);
+        }
+        let (mut m, ranges) = motion::join(&clips, blend);
+        if limb_scale != 1.0 {
+            m.scale_limbs(limb_scale);
+        }
+        let parts: Vec<_> = ls
+            .iter()
+            .zip(&ranges)
+            .zip(&speeds)
+            .map(|((l, r), speed)| {
+                let letter = &letters[l];
+                serde_json::json!({
+                    "letter": l,
+                    "clip": letter.clip,
+                    "frames": [r.0, r.1],
+                    "speed": speed,
+                    "transform": letter.transform,
+                })
+            })
+            .collect();
+        meta.insert(
+            word.clone(),
+            serde_json::json!({ "letters": parts, "limb_scale": limb_scale }),
+        );
+        let sample = Sample {
+            id: word.clone(),
+            glosses: ls.iter().map(|l| lexicon::gloss(l)).collect(),
+            frames: m.frames,
+            confidence: m.conf,
+        };
+        if i < n_test {
+            ds.test.push(sample);
+        } else if i < n_test + n_dev {
+            ds.dev.push(sample);
+        } else {
+            ds.train.push(sample);
+        }
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    debug_assert_eq!(ds.train.len(), n_train);
+
+    let recipe = serde_json::json!({
+        "source": "spoken-to-signed 0.4.0 fingerspelling lexicon (MIT)",
+        "lexicon": args.lexicon,
+        "language": args.language,
+        "words": words_path,
+        "fps": args.fps,
+        "seed": args.seed,
+        "speed_jitter": args.speed_jitter,
+        "scale_jitter": args.scale_jitter,
+        "split": fractions,
+        "blend_seconds": args.blend,
+        "blend_frames": blend,
+        "limit": args.limit,
+        "words_skipped": skipped,
+        "words_merged": duplicates,
+    });
+    let stats = Stats {
+        splits: SPLITS
+            .iter()
+            .map(|s| {
+                let v = ds.split(s).unwrap_or_default();
+                (
+                    s.to_string(),
+                    v.len(),
+                    v.iter().map(|x| x.frames.len()).sum(),
+                )
+            })
+            .collect(),
+        fps: args.fps,
+        skipped,
+        duplicates,
+    };
+    Ok((ds, meta, recipe, stats))
+}
+
+/// Remove split folders left by an earlier build in `out` (only where a manifest marks it as ours).
+fn clear_previous(out: &Path) -> Result<()> {
+    if !out.join(crate::dataset::MANIFEST).exists() {
+        return Ok(());
+    }
+    for s in SPLITS {
+        let d = out.join(s);
+        if d.is_dir() {
+            std::fs::remove_dir_all(&d).with_context(|| format!("removing old {}", d.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Run `data build`.
+pub fn run(args: &Args) -> Result<()> {
+    let (ds, meta, recipe, stats) = if let Some(pt) = &args.pt {
+        let ds = Dataset::load_pt(pt)?;
+        let stats = Stats {
+            splits: SPLITS
+                .iter()
+                .map(|s| {
+                    let v = ds.split(s).unwrap_or_default();
+                    (
+                        s.to_string(),
+                        v.len(),
+                        v.iter().map(|x| x.frames.len()).sum(),
+                    )
+                })
+                .collect(),
+            fps: ds.fps,
+            skipped: 0,
+            duplicates: 0,
+        };
+        let recipe = serde_json::json!({ "source": "Progressive Transformers .skels/.gloss/.files", "pt": pt });
+        (ds, HashMap::new(), recipe, stats)
+    } else {
+        build(args)?
+    };
+    if ds.train.is_empty() {
+        bail!("the training split is empty; use more words or another --split");
+    }
+    clear_previous(&args.out)?;
+    ds.save_with(&args.out, &recipe, &meta)?;
+    println!("{stats}");
+    println!("-> {}", args.out.join(crate::dataset::MANIFEST).display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn split_sizes_round_and_keep_every_split() {
+        assert_eq!(split_sizes(757, [0.8, 0.1, 0.1]), (76, 76));
+        assert_eq!(split_sizes(3, [0.8, 0.1, 0.1]), (1, 1));
+        assert_eq!(split_sizes(10, [1.0, 0.0, 0.0]), (0, 0));
+        assert!(parse_split("0.8,0.1").is_err());
+        assert!(parse_split("0.8,0.3,0.1").is_err());
+    }
+}
