@@ -158,8 +158,8 @@ impl Motion {
         };
         for fr in &mut self.frames {
             for p in fr.iter_mut() {
-                for k in 0..3 {
-                    p[k] = (p[k] - t.origin[k]) / t.shoulder_width;
+                for (v, o) in p.iter_mut().zip(t.origin) {
+                    *v = (*v - o) / t.shoulder_width;
                 }
             }
         }

@@ -58,7 +58,7 @@ pub fn load_split(prefix: &Path) -> Result<Vec<Sample>> {
         if tokens.len() <= 1 {
             continue;
         }
-        if tokens.len() % PT_FRAME != 0 {
+        if !tokens.len().is_multiple_of(PT_FRAME) {
             bail!(
                 "{} line {}: {} values, not a multiple of {PT_FRAME} (150 joint values + counter per frame)",
                 skels_path.display(),
