@@ -1,9 +1,12 @@
-//! Freestanding proof: parses an embedded STGT model file with no std and no libc, prints a one-line
-//! summary and exits 0; on a rejected file it prints the typed error and exits 1.
+//! Freestanding proof: parses the embedded STGT model file with no std and no libc, prints a one-line
+//! summary and exits 0; on any failure it prints the typed error and exits 1.
 //!
-//! If any dependency of `stgt-core` or `stgt-weights` used std, this crate would not compile (no
-//! `std` to link); if anything needed libc, it would not link (`-nodefaultlibs`, no crt files). `check.sh`
-//! additionally inspects the ELF for libc symbols, an interpreter or a dynamic section.
+//! If any dependency of `stgt-core` or `stgt-weights` used std, this crate would not compile (there is
+//! no std to link); if anything needed libc, it would not link (`-nodefaultlibs`, no crt files).
+//! `check.sh` additionally inspects the ELF for libc symbols, an interpreter or a dynamic section.
+//!
+//! Besides the happy path it feeds the parser the file minus its last byte and requires the typed
+//! rejection, so the error path (and its `Display`, through `core::fmt` only) is linked and run too.
 #![no_std]
 #![no_main]
 
@@ -12,18 +15,82 @@ extern crate stgt_freestanding_mem;
 
 mod rt;
 
-use core::fmt::Write;
+use core::fmt::{self, Write};
 use rt::Fd;
+use stgt_weights::ModelView;
+
+/// The model file, in the binary's read-only data as it would be in flash.
+static MODEL: &[u8] = include!("../../embedded_model.rs");
 
 /// Called by `rt::_start`; the return value is the process exit status.
 fn main() -> i32 {
-    let mut out = Fd::STDOUT;
-    match writeln!(
-        out,
-        "stgt-freestanding: {} joints",
-        stgt_core::graph::JOINTS
-    ) {
+    match run(&mut Fd::stdout()) {
         Ok(()) => 0,
-        Err(_) => 1,
+        Err(failure) => {
+            let _ = writeln!(Fd::stderr(), "stgt-freestanding: {failure}");
+            1
+        }
+    }
+}
+
+/// Why the proof failed.
+#[derive(Debug)]
+enum Failure {
+    /// The embedded model was rejected.
+    Parse(stgt_weights::Error),
+    /// A damaged copy was accepted: the parser is not checking what it must.
+    AcceptedTruncated,
+    /// stdout went away.
+    Write,
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Failure::Parse(e) => write!(f, "embedded model rejected: {e}"),
+            Failure::AcceptedTruncated => f.write_str("a truncated copy of the model was accepted"),
+            Failure::Write => f.write_str("cannot write to stdout"),
+        }
+    }
+}
+
+impl From<fmt::Error> for Failure {
+    fn from(_: fmt::Error) -> Self {
+        Failure::Write
+    }
+}
+
+fn run(out: &mut impl Write) -> Result<(), Failure> {
+    // On the stack (8 MiB on Linux); a firmware would give it a `static`. Its size is fixed by the
+    // `MAX_*` capacities of stgt-weights, hence worth printing.
+    let view = ModelView::parse(MODEL).map_err(Failure::Parse)?;
+    let c = view.config();
+    let tensor_bytes: usize = view.tensors().map(|t| t.data().len()).sum();
+    writeln!(
+        out,
+        "stgt-freestanding: model ok ({} bytes): {} {} d_model {} heads {} layers {}+{}, {} joints, {} glosses, \
+         {} tensors ({} data bytes); ModelView {} bytes; core graph has {} joints",
+        MODEL.len(),
+        c.variant.name(),
+        c.graph.name(),
+        c.d_model,
+        c.heads,
+        c.encoder_layers,
+        c.decoder_layers,
+        c.joints,
+        view.vocab().len(),
+        view.tensors().len(),
+        tensor_bytes,
+        size_of::<ModelView<'_>>(),
+        stgt_core::graph::JOINTS,
+    )?;
+
+    let truncated = MODEL.get(..MODEL.len().saturating_sub(1)).unwrap_or(&[]);
+    match ModelView::parse(truncated) {
+        Ok(_) => Err(Failure::AcceptedTruncated),
+        Err(e) => Ok(writeln!(
+            out,
+            "stgt-freestanding: truncated copy rejected: {e}"
+        )?),
     }
 }

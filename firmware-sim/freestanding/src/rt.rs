@@ -82,9 +82,13 @@ pub struct Fd(usize);
 
 impl Fd {
     /// Standard output.
-    pub const STDOUT: Fd = Fd(1);
+    pub fn stdout() -> Fd {
+        Fd(1)
+    }
     /// Standard error.
-    pub const STDERR: Fd = Fd(2);
+    pub fn stderr() -> Fd {
+        Fd(2)
+    }
 }
 
 impl fmt::Write for Fd {
@@ -108,8 +112,10 @@ impl fmt::Write for Fd {
 #[panic_handler]
 fn panic(info: &PanicInfo<'_>) -> ! {
     // Nothing can be done if stderr is gone; the exit status still says it failed.
-    let mut err = Fd::STDERR;
-    let _ = fmt::Write::write_fmt(&mut err, format_args!("stgt-freestanding: {info}\n"));
+    let _ = fmt::Write::write_fmt(
+        &mut Fd::stderr(),
+        format_args!("stgt-freestanding: {info}\n"),
+    );
     exit(PANIC_EXIT)
 }
 
