@@ -7,6 +7,8 @@
 //!
 //! Besides the happy path it feeds the parser the file minus its last byte and requires the typed
 //! rejection, so the error path (and its `Display`, through `core::fmt` only) is linked and run too.
+//! It also measures the peak stack of the parse by stack painting (`rt::peak_stack`), a RAM budget
+//! a device must meet on top of the view itself.
 #![no_std]
 #![no_main]
 
@@ -60,16 +62,30 @@ impl From<fmt::Error> for Failure {
     }
 }
 
+/// A measured stack size, or the fact that it exceeded the painted range.
+struct Bytes(Option<usize>);
+
+impl fmt::Display for Bytes {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(n) => write!(f, "{n} bytes"),
+            None => f.write_str("more than the painted range"),
+        }
+    }
+}
+
 fn run(out: &mut impl Write) -> Result<(), Failure> {
     // On the stack (8 MiB on Linux); a firmware would give it a `static`. Its size is fixed by the
-    // `MAX_*` capacities of stgt-weights, hence worth printing.
-    let view = ModelView::parse(MODEL).map_err(Failure::Parse)?;
+    // `MAX_*` capacities of stgt-weights, and with the stack the parse needs it is the RAM a device
+    // must have for loading a model, hence both are printed.
+    let (parsed, stack) = rt::peak_stack(|| ModelView::parse(MODEL));
+    let view = parsed.map_err(Failure::Parse)?;
     let c = view.config();
     let tensor_bytes: usize = view.tensors().map(|t| t.data().len()).sum();
     writeln!(
         out,
         "stgt-freestanding: model ok ({} bytes): {} {} d_model {} heads {} layers {}+{}, {} joints, {} glosses, \
-         {} tensors ({} data bytes); ModelView {} bytes; core graph has {} joints",
+         {} tensors ({} data bytes); ModelView {} bytes, parse peak stack {}; core graph has {} joints",
         MODEL.len(),
         c.variant.name(),
         c.graph.name(),
@@ -82,6 +98,7 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
         view.tensors().len(),
         tensor_bytes,
         size_of::<ModelView<'_>>(),
+        Bytes(stack),
         stgt_core::graph::JOINTS,
     )?;
 
