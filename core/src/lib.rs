@@ -6,6 +6,8 @@
 //!
 //! Layers, bottom up:
 //! - [`graph`]: the 50-joint skeleton, its edge sets, partition and Laplacians (paper §III-A).
+//! - [`math`]: vectors and quaternions shared by IK, skinning and raster.
+//! - [`ik`]: 50 joints → avatar bone rotations, and forward kinematics (paper §III-D).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -20,5 +22,7 @@
 
 pub mod error;
 pub mod graph;
+pub mod ik;
+pub mod math;
 
 pub use error::Error;
