@@ -14,6 +14,8 @@
     )
 )]
 
+pub mod avatar;
+mod envelope_interim;
 pub mod error;
 
 pub use error::Error;
