@@ -65,7 +65,10 @@ pub fn try_normalize(a: Vec3) -> Option<Vec3> {
     let n2 = dot(a, a);
     // `n2` can overflow to ∞ for huge finite input; then the direction is still defined after scaling.
     if !n2.is_finite() {
-        let m = libm::fmaxf(libm::fmaxf(libm::fabsf(a[0]), libm::fabsf(a[1])), libm::fabsf(a[2]));
+        let m = libm::fmaxf(
+            libm::fmaxf(libm::fabsf(a[0]), libm::fabsf(a[1])),
+            libm::fabsf(a[2]),
+        );
         return try_normalize(scale(a, 1.0 / m));
     }
     if n2 <= EPS_LEN2 {
@@ -251,16 +254,36 @@ pub fn from_frame(x: Vec3, y: Vec3, z: Vec3) -> Quat {
     let tr = m00 + m11 + m22;
     let q = if tr > 0.0 {
         let s = 2.0 * libm::sqrtf(1.0 + tr);
-        [(y[2] - z[1]) / s, (z[0] - x[2]) / s, (x[1] - y[0]) / s, 0.25 * s]
+        [
+            (y[2] - z[1]) / s,
+            (z[0] - x[2]) / s,
+            (x[1] - y[0]) / s,
+            0.25 * s,
+        ]
     } else if m00 > m11 && m00 > m22 {
         let s = 2.0 * libm::sqrtf(libm::fmaxf(1.0 + m00 - m11 - m22, 0.0));
-        [0.25 * s, (y[0] + x[1]) / s, (z[0] + x[2]) / s, (y[2] - z[1]) / s]
+        [
+            0.25 * s,
+            (y[0] + x[1]) / s,
+            (z[0] + x[2]) / s,
+            (y[2] - z[1]) / s,
+        ]
     } else if m11 > m22 {
         let s = 2.0 * libm::sqrtf(libm::fmaxf(1.0 + m11 - m00 - m22, 0.0));
-        [(y[0] + x[1]) / s, 0.25 * s, (z[1] + y[2]) / s, (z[0] - x[2]) / s]
+        [
+            (y[0] + x[1]) / s,
+            0.25 * s,
+            (z[1] + y[2]) / s,
+            (z[0] - x[2]) / s,
+        ]
     } else {
         let s = 2.0 * libm::sqrtf(libm::fmaxf(1.0 + m22 - m00 - m11, 0.0));
-        [(z[0] + x[2]) / s, (z[1] + y[2]) / s, 0.25 * s, (x[1] - y[0]) / s]
+        [
+            (z[0] + x[2]) / s,
+            (z[1] + y[2]) / s,
+            0.25 * s,
+            (x[1] - y[0]) / s,
+        ]
     };
     qnormalize(q)
 }
@@ -284,7 +307,12 @@ mod tests {
 
     #[test]
     fn rodrigues_round_trip_including_near_pi() {
-        for r in [[0.3, -0.2, 0.9], [0.0, 0.0, 0.0], [PI - 1e-3, 0.0, 0.0], [1e-9, 0.0, 0.0]] {
+        for r in [
+            [0.3, -0.2, 0.9],
+            [0.0, 0.0, 0.0],
+            [PI - 1e-3, 0.0, 0.0],
+            [1e-9, 0.0, 0.0],
+        ] {
             let back = to_rodrigues(from_rodrigues(r));
             assert!(close3(back, r, 1e-5), "{r:?} -> {back:?}");
         }
@@ -302,7 +330,10 @@ mod tests {
         let q = shortest_arc([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]);
         assert!(close3(rotate(q, [1.0, 0.0, 0.0]), [-1.0, 0.0, 0.0], 1e-6));
         assert_eq!(shortest_arc([0.0; 3], [1.0, 0.0, 0.0]), QUAT_IDENTITY);
-        assert_eq!(shortest_arc([f32::NAN, 0.0, 0.0], [1.0, 0.0, 0.0]), QUAT_IDENTITY);
+        assert_eq!(
+            shortest_arc([f32::NAN, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            QUAT_IDENTITY
+        );
         let q = shortest_arc([f32::MAX, f32::MAX, 0.0], [0.0, 1.0, 0.0]);
         assert!((angle(q) - PI / 4.0).abs() < 1e-6);
     }

@@ -273,10 +273,13 @@ impl<'a> AvatarView<'a> {
     /// Rest positions, metres, dequantised.
     pub fn positions(&self) -> impl Iterator<Item = [f32; 3]> + '_ {
         let (s, o) = (self.repr.position_scale, self.repr.position_offset);
-        self.repr.positions.chunks_exact(POSITION_BYTES).map(move |c| {
-            let q = |i: usize| f32::from(u16_at(c, i).cast_signed());
-            [o[0] + s[0] * q(0), o[1] + s[1] * q(1), o[2] + s[2] * q(2)]
-        })
+        self.repr
+            .positions
+            .chunks_exact(POSITION_BYTES)
+            .map(move |c| {
+                let q = |i: usize| f32::from(u16_at(c, i).cast_signed());
+                [o[0] + s[0] * q(0), o[1] + s[1] * q(1), o[2] + s[2] * q(2)]
+            })
     }
 
     /// Rest position of vertex `v`, or `None` past the end.
@@ -309,7 +312,10 @@ impl<'a> AvatarView<'a> {
 
     /// Triangle count of level `lod`.
     pub fn triangle_count(&self, lod: usize) -> usize {
-        self.repr.lods.get(lod).map_or(0, |l| l.len() / TRIANGLE_BYTES)
+        self.repr
+            .lods
+            .get(lod)
+            .map_or(0, |l| l.len() / TRIANGLE_BYTES)
     }
 
     /// Bones, parents before children.
@@ -382,14 +388,28 @@ mod tests {
                 parent: Some(0),
                 head: [0.0, 1.0, 0.0],
                 tail: [1.0, 1.0, 0.0],
-                orientation: [0.0, 0.0, -core::f32::consts::FRAC_1_SQRT_2, core::f32::consts::FRAC_1_SQRT_2],
-                drive: Some(Drive::Hinge { from: 2, to: 3, bend: 4 }),
+                orientation: [
+                    0.0,
+                    0.0,
+                    -core::f32::consts::FRAC_1_SQRT_2,
+                    core::f32::consts::FRAC_1_SQRT_2,
+                ],
+                drive: Some(Drive::Hinge {
+                    from: 2,
+                    to: 3,
+                    bend: 4,
+                }),
             })
             .unwrap();
         let mut joints = heapless::Vec::new();
         for j in 0..JOINTS {
             let bone = if j < 2 { Some(j as u8) } else { None };
-            joints.push(JointAnchor { bone, rest: [j as f32, 0.0, 0.0] }).unwrap();
+            joints
+                .push(JointAnchor {
+                    bone,
+                    rest: [j as f32, 0.0, 0.0],
+                })
+                .unwrap();
         }
         let skin_bones = [0u8, 1, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0];
         let skin_weights = [255u8, 0, 0, 0, 200, 55, 0, 0, 128, 127, 0, 0, 85, 85, 85, 0];
@@ -423,7 +443,10 @@ mod tests {
         let n: Vec<_> = view.normals().unwrap().collect();
         assert_eq!(n[2], [-1.0, 0.0, 0.0]);
         assert_eq!(view.lod_count(), 2);
-        assert_eq!(view.triangles(0).collect::<Vec<_>>(), [[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(
+            view.triangles(0).collect::<Vec<_>>(),
+            [[0, 1, 2], [0, 2, 3]]
+        );
         assert_eq!(view.triangle_count(1), 1);
         assert_eq!(view.triangles(5).count(), 0);
         assert_eq!(view.bones()[1].name, "arm");
@@ -474,19 +497,28 @@ mod tests {
         bad.skin_weights = &w;
         assert_eq!(
             write(&bad).unwrap_err(),
-            Error::InvalidAvatar { field: "skin weight sum", index: 3 }
+            Error::InvalidAvatar {
+                field: "skin weight sum",
+                index: 3
+            }
         );
         let mut bad = view.repr().clone();
         bad.bones[0].parent = Some(1);
         assert_eq!(
             write(&bad).unwrap_err(),
-            Error::InvalidAvatar { field: "bone parent", index: 0 }
+            Error::InvalidAvatar {
+                field: "bone parent",
+                index: 0
+            }
         );
         let mut bad = view.repr().clone();
         bad.lods[1] = &tri;
         assert_eq!(
             write(&bad).unwrap_err(),
-            Error::InvalidAvatar { field: "lod vertex index", index: 1 }
+            Error::InvalidAvatar {
+                field: "lod vertex index",
+                index: 1
+            }
         );
         // Every payload byte mutated and re-sealed: Err or a valid view, never a panic.
         let payload = postcard::to_stdvec(view.repr()).unwrap();
@@ -506,6 +538,9 @@ mod tests {
     fn wrong_version_is_reported() {
         let mut bytes = sample_bytes();
         bytes[4] = 2;
-        assert_eq!(AvatarView::parse(&bytes).unwrap_err(), Error::UnsupportedVersion(2));
+        assert_eq!(
+            AvatarView::parse(&bytes).unwrap_err(),
+            Error::UnsupportedVersion(2)
+        );
     }
 }

@@ -46,14 +46,22 @@ pub fn open(bytes: &[u8], magic: [u8; 4], version: u16) -> Result<&[u8], Error> 
     let crc = u32::from_le_bytes(field(bytes, 10)?);
     let payload = bytes.get(HEADER..).unwrap_or(&[]);
     if payload.len() < len {
-        return Err(Error::Truncated { offset: HEADER, needed: len });
+        return Err(Error::Truncated {
+            offset: HEADER,
+            needed: len,
+        });
     }
     if payload.len() > len {
-        return Err(Error::TrailingBytes { extra: payload.len() - len });
+        return Err(Error::TrailingBytes {
+            extra: payload.len() - len,
+        });
     }
     let found = crc32(payload);
     if found != crc {
-        return Err(Error::ChecksumMismatch { expected: crc, found });
+        return Err(Error::ChecksumMismatch {
+            expected: crc,
+            found,
+        });
     }
     Ok(payload)
 }

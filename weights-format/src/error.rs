@@ -54,7 +54,10 @@ impl fmt::Display for Error {
             Error::UnsupportedVersion(v) => write!(f, "unsupported format version {v}"),
             Error::TrailingBytes { extra } => write!(f, "{extra} bytes after the payload"),
             Error::ChecksumMismatch { expected, found } => {
-                write!(f, "CRC32 mismatch: header {expected:#010x}, payload {found:#010x}")
+                write!(
+                    f,
+                    "CRC32 mismatch: header {expected:#010x}, payload {found:#010x}"
+                )
             }
             Error::Decode => write!(f, "payload does not decode"),
             Error::InvalidAvatar { field, index } => {

@@ -19,3 +19,5 @@ mod envelope_interim;
 pub mod error;
 
 pub use error::Error;
+/// The `heapless` the schema's bounded sequences use, so writers build them with the same version.
+pub use heapless;

@@ -85,13 +85,19 @@ pub fn from_image_axes(j: Vec3) -> Vec3 {
 /// Check the caller's buffers hold `n` bones.
 fn need(n: usize, have: usize) -> Result<(), Error> {
     if have < n {
-        return Err(Error::CapacityExceeded { needed: n, max: have });
+        return Err(Error::CapacityExceeded {
+            needed: n,
+            max: have,
+        });
     }
     Ok(())
 }
 
 fn joint(joints: &[Vec3; JOINTS], j: u8) -> Option<Vec3> {
-    joints.get(usize::from(j)).copied().filter(|v| is_finite3(*v))
+    joints
+        .get(usize::from(j))
+        .copied()
+        .filter(|v| is_finite3(*v))
 }
 
 /// The direction from a bone's posed head `pivot` that puts a point `len` away on the ray
@@ -113,7 +119,11 @@ fn aim(pivot: Vec3, from: Vec3, t: Vec3, len: f32) -> Vec3 {
 /// Linear ramp from 0 at [`TWIST_NONE`] to 1 at [`TWIST_FULL`].
 fn evidence(sine: f32) -> f32 {
     let w = (sine - TWIST_NONE) / (TWIST_FULL - TWIST_NONE);
-    if w.is_finite() { w.clamp(0.0, 1.0) } else { 0.0 }
+    if w.is_finite() {
+        w.clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }
 
 /// Signed angle about the unit `axis` from `u` to `v`, and the smaller of the two sines of their

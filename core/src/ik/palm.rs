@@ -104,12 +104,17 @@ pub fn horn_rotation(rest: &[Vec3], target: &[Vec3], guess: Quat) -> Quat {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{angle, from_axis_angle, qconj, qmul, rotate, QUAT_IDENTITY};
+    use crate::math::{QUAT_IDENTITY, angle, from_axis_angle, qconj, qmul, rotate};
 
     #[test]
     fn recovers_a_known_rotation_from_four_directions() {
         let q = from_axis_angle([0.36, 0.48, 0.8], 2.1);
-        let rest = [[0.1, 1.0, 0.02], [0.0, 1.0, 0.0], [-0.08, 0.97, 0.0], [-0.17, 0.9, 0.01]];
+        let rest = [
+            [0.1, 1.0, 0.02],
+            [0.0, 1.0, 0.0],
+            [-0.08, 0.97, 0.0],
+            [-0.17, 0.9, 0.01],
+        ];
         let target = rest.map(|r| rotate(q, r));
         let got = horn_rotation(&rest, &target, QUAT_IDENTITY);
         assert!(angle(qmul(qconj(q), got)) < 1e-3, "{got:?}");

@@ -5,6 +5,7 @@ use super::*;
 use crate::graph::{L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK};
 use crate::math::{angle, angle_between, from_rodrigues, normalize_or, qconj, qmul, shortest_arc};
 use stgt_weights::avatar::{AvatarRepr, Bone, JointAnchor, write};
+use stgt_weights::heapless;
 
 const W: Vec3 = [0.45, 1.15, 0.12];
 const E: Vec3 = [0.33, 1.3, 0.0];
@@ -49,21 +50,31 @@ fn sample_avatar() -> Vec<u8> {
             Some(0),
             [0.02, 1.52, -0.01],
             S,
-            Some(Drive::Swing { from: j(NECK), to: j(L_SHOULDER) }),
+            Some(Drive::Swing {
+                from: j(NECK),
+                to: j(L_SHOULDER),
+            }),
         ),
         bone(
             "upperarm",
             Some(1),
             S,
             E,
-            Some(Drive::Hinge { from: j(L_SHOULDER), to: j(L_ELBOW), bend: j(L_WRIST) }),
+            Some(Drive::Hinge {
+                from: j(L_SHOULDER),
+                to: j(L_ELBOW),
+                bend: j(L_WRIST),
+            }),
         ),
         bone(
             "lowerarm",
             Some(2),
             E,
             W,
-            Some(Drive::Forearm { from: j(L_ELBOW), to: j(L_WRIST) }),
+            Some(Drive::Forearm {
+                from: j(L_ELBOW),
+                to: j(L_WRIST),
+            }),
         ),
         bone(
             "hand",
@@ -75,12 +86,47 @@ fn sample_avatar() -> Vec<u8> {
                 knuckles: [j(L_HAND + 5), j(L_HAND + 9), j(L_HAND + 13), j(L_HAND + 17)],
             }),
         ),
-        bone("index1", Some(4), mcp, pip, Some(Drive::Swing { from: j(L_HAND + 5), to: j(L_HAND + 6) })),
-        bone("index2", Some(5), pip, dip, Some(Drive::Swing { from: j(L_HAND + 6), to: j(L_HAND + 7) })),
-        bone("index3", Some(6), dip, tip, Some(Drive::Swing { from: j(L_HAND + 7), to: j(L_HAND + 8) })),
+        bone(
+            "index1",
+            Some(4),
+            mcp,
+            pip,
+            Some(Drive::Swing {
+                from: j(L_HAND + 5),
+                to: j(L_HAND + 6),
+            }),
+        ),
+        bone(
+            "index2",
+            Some(5),
+            pip,
+            dip,
+            Some(Drive::Swing {
+                from: j(L_HAND + 6),
+                to: j(L_HAND + 7),
+            }),
+        ),
+        bone(
+            "index3",
+            Some(6),
+            dip,
+            tip,
+            Some(Drive::Swing {
+                from: j(L_HAND + 7),
+                to: j(L_HAND + 8),
+            }),
+        ),
     ];
-    let mut anchors = [JointAnchor { bone: None, rest: [0.0; 3] }; JOINTS];
-    let mut set = |jn: usize, b: u8, rest: Vec3| anchors[jn] = JointAnchor { bone: Some(b), rest };
+    let mut anchors = [JointAnchor {
+        bone: None,
+        rest: [0.0; 3],
+    }; JOINTS];
+    let mut set = |jn: usize, b: u8, rest: Vec3| {
+        anchors[jn] = JointAnchor {
+            bone: Some(b),
+            rest,
+        }
+    };
     set(NECK, 0, [0.0, 1.5, 0.0]);
     set(L_SHOULDER, 2, S);
     set(L_ELBOW, 3, E);
@@ -126,8 +172,14 @@ fn known_rotations() -> [Quat; 8] {
         QUAT_IDENTITY,
         swing(d_clav, [0.0, 0.03, 0.02]),
         from_rodrigues([0.3, -0.5, 0.8]),
-        qmul(from_axis_angle(hinge, 0.6), from_axis_angle(normalize_or(d_fore, [1.0, 0.0, 0.0]), 0.9)),
-        from_axis_angle(normalize_or(cross(d_fore, [0.0, 0.0, 1.0]), [1.0, 0.0, 0.0]), 0.4),
+        qmul(
+            from_axis_angle(hinge, 0.6),
+            from_axis_angle(normalize_or(d_fore, [1.0, 0.0, 0.0]), 0.9),
+        ),
+        from_axis_angle(
+            normalize_or(cross(d_fore, [0.0, 0.0, 1.0]), [1.0, 0.0, 0.0]),
+            0.4,
+        ),
         swing(sub(pip, mcp), [0.0, 0.0, -0.02]),
         swing(sub(dip, pip), [0.01, 0.0, -0.02]),
         swing(sub(tip, dip), [0.0, 0.005, -0.015]),
@@ -160,11 +212,19 @@ fn recovers_known_rotations_of_every_bone() {
     solve(&view, &joints, &mut state, &mut local).unwrap();
     for (b, (got, want)) in local.iter().zip(truth.iter()).enumerate() {
         let err = angle(qmul(qconj(*want), *got));
-        assert!(err < 2e-3, "bone {b}: error {err} rad, got {got:?} want {want:?}");
+        assert!(
+            err < 2e-3,
+            "bone {b}: error {err} rad, got {got:?} want {want:?}"
+        );
     }
     // And the posed skeleton reproduces every target segment direction.
     let back = pose_from(&view, &local);
-    for (a, b) in [(NECK, L_SHOULDER), (L_SHOULDER, L_ELBOW), (L_ELBOW, L_WRIST), (L_HAND + 7, L_HAND + 8)] {
+    for (a, b) in [
+        (NECK, L_SHOULDER),
+        (L_SHOULDER, L_ELBOW),
+        (L_ELBOW, L_WRIST),
+        (L_HAND + 7, L_HAND + 8),
+    ] {
         let e = angle_between(sub(back[b], back[a]), sub(joints[b], joints[a]));
         assert!(e < 1e-3, "{a}->{b}: {e}");
     }
@@ -179,7 +239,10 @@ fn straight_elbow_carries_the_previous_twist() {
     let mut local = [QUAT_IDENTITY; 8];
     solve(&view, &pose_from(&view, &truth), &mut state, &mut local).unwrap();
     let twist = state.twist[2];
-    assert!(twist.abs() > 0.1, "the test pose must twist the upper arm: {twist}");
+    assert!(
+        twist.abs() > 0.1,
+        "the test pose must twist the upper arm: {twist}"
+    );
     // Next frame: the wrist moves onto the shoulder–elbow line, so the bend plane is gone.
     let mut joints = pose_from(&view, &truth);
     let up = sub(joints[L_ELBOW], joints[L_SHOULDER]);
@@ -198,14 +261,22 @@ fn nan_inf_coincident_and_zero_input_stay_finite_and_carry_the_last_frame() {
     let mut local = [QUAT_IDENTITY; 8];
     solve(&view, &good, &mut state, &mut local).unwrap();
     let before = local;
-    for bad in [[f32::NAN; 3], [f32::INFINITY, 0.0, f32::NEG_INFINITY], [0.0; 3], [f32::MAX; 3]] {
+    for bad in [
+        [f32::NAN; 3],
+        [f32::INFINITY, 0.0, f32::NEG_INFINITY],
+        [0.0; 3],
+        [f32::MAX; 3],
+    ] {
         let joints = [bad; JOINTS];
         solve(&view, &joints, &mut state, &mut local).unwrap();
         for (b, q) in local.iter().enumerate() {
             assert!(q.iter().all(|x| x.is_finite()), "{bad:?} bone {b}: {q:?}");
             let n: f32 = q.iter().map(|x| x * x).sum();
             assert!((n - 1.0).abs() < 1e-5);
-            assert!(angle(qmul(qconj(before[b]), *q)) < 1e-4, "{bad:?} bone {b} not carried");
+            assert!(
+                angle(qmul(qconj(before[b]), *q)) < 1e-4,
+                "{bad:?} bone {b} not carried"
+            );
         }
     }
     // One zero-length bone (the elbow on the shoulder) leaves the others solved.

@@ -1,0 +1,291 @@
+//! Measurements of the imported avatar: what keeping four skin influences costs, and how well IK +
+//! forward kinematics reproduce target bone directions (issue 5 item 5).
+
+use anyhow::{Result, bail};
+use std::fmt;
+use std::path::Path;
+
+use stgt_core::graph::JOINTS;
+use stgt_core::ik::{self, IkState};
+use stgt_core::math::{self, QUAT_IDENTITY, Quat, Vec3};
+use stgt_weights::avatar::{AvatarView, Drive, MAX_BONES};
+
+use super::convert::Imported;
+
+/// Issue 5's bar on the mean angle, degrees.
+pub const BAR_MEAN_DEG: f64 = 3.0;
+/// Issue 5's bar on the 95th percentile, degrees.
+pub const BAR_P95_DEG: f64 = 10.0;
+
+/// One pose frame in avatar axes; a missing joint is NaN.
+pub type Frame = [Vec3; JOINTS];
+
+/// The test pose for the top-4 measurement: every bone turned 0.44 rad (25°) about one fixed axis,
+/// a strong, reproducible deformation of every joint at once.
+pub const TEST_POSE_RODRIGUES: Vec3 = [0.25, 0.2, -0.3];
+
+/// Vertex displacement between skinning with all source influences and with the file's top-4,
+/// 8-bit weights, in the test pose.
+#[derive(Debug, Clone, Copy)]
+pub struct Top4Cost {
+    /// Largest displacement, metres.
+    pub max_m: f32,
+    /// Mean over vertices that had more than four influences, metres.
+    pub mean_affected_m: f32,
+    /// Mean over all vertices, metres.
+    pub mean_all_m: f32,
+}
+
+fn pose_bones(view: &AvatarView<'_>, local: &[Quat]) -> Result<(Vec<Quat>, Vec<Vec3>)> {
+    let n = view.bones().len();
+    let mut g = vec![QUAT_IDENTITY; n];
+    let mut h = vec![[0.0; 3]; n];
+    ik::forward(view, local, &mut g, &mut h)
+        .map_err(|e| anyhow::anyhow!("forward kinematics: {e}"))?;
+    Ok((g, h))
+}
+
+fn skin_point(
+    p: Vec3,
+    inf: impl Iterator<Item = (usize, f32)>,
+    g: &[Quat],
+    h: &[Vec3],
+    view: &AvatarView<'_>,
+) -> Vec3 {
+    let mut out = [0.0f32; 3];
+    for (b, w) in inf {
+        let rest_head = view.bones()[b].head;
+        let x = math::add(h[b], math::rotate(g[b], math::sub(p, rest_head)));
+        out = math::add(out, math::scale(x, w));
+    }
+    out
+}
+
+/// Skin the test pose both ways and compare.
+pub fn top4_cost(imported: &Imported, view: &AvatarView<'_>) -> Result<Top4Cost> {
+    let n = view.bones().len();
+    let local = vec![math::from_rodrigues(TEST_POSE_RODRIGUES); n];
+    let (g, h) = pose_bones(view, &local)?;
+    let (mut max, mut sum_aff, mut n_aff, mut sum_all) = (0.0f32, 0.0f64, 0usize, 0.0f64);
+    for ((p, inf), (bi, wi)) in imported
+        .positions
+        .iter()
+        .zip(&imported.influences)
+        .zip(view.skin())
+    {
+        let total: f32 = inf.iter().map(|x| x.1).sum();
+        let full = skin_point(
+            *p,
+            inf.iter().map(|&(b, w)| (usize::from(b), w / total)),
+            &g,
+            &h,
+            view,
+        );
+        let four = skin_point(
+            *p,
+            bi.iter()
+                .zip(wi.iter())
+                .map(|(&b, &w)| (usize::from(b), f32::from(w) / 255.0)),
+            &g,
+            &h,
+            view,
+        );
+        let d = math::norm(math::sub(full, four));
+        max = max.max(d);
+        sum_all += f64::from(d);
+        if inf.len() > 4 {
+            sum_aff += f64::from(d);
+            n_aff += 1;
+        }
+    }
+    Ok(Top4Cost {
+        max_m: max,
+        mean_affected_m: if n_aff > 0 {
+            (sum_aff / n_aff as f64) as f32
+        } else {
+            0.0
+        },
+        mean_all_m: (sum_all / imported.positions.len().max(1) as f64) as f32,
+    })
+}
+
+/// Angles between target and avatar bone directions after IK + FK.
+#[derive(Debug, Clone, Default)]
+pub struct Alignment {
+    /// Frames solved.
+    pub frames: usize,
+    /// Angles (degrees) over bones with a single child, every observed frame.
+    pub single_child: Vec<f64>,
+    /// Angles (degrees) over every segment-driven bone (adds the finger tips).
+    pub all: Vec<f64>,
+    /// Per-bone mean (degrees) over the single-child set: `(name, mean, samples)`.
+    pub per_bone: Vec<(String, f64, usize)>,
+}
+
+fn summary(v: &[f64]) -> (f64, f64, f64) {
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let mean = s.iter().sum::<f64>() / s.len() as f64;
+    // Nearest-rank 95th percentile.
+    let k = ((0.95 * s.len() as f64).ceil() as usize).clamp(1, s.len()) - 1;
+    (mean, s[k], s[s.len() - 1])
+}
+
+impl Alignment {
+    /// Mean, 95th percentile and maximum over the single-child bones, degrees.
+    pub fn stats(&self) -> (f64, f64, f64) {
+        summary(&self.single_child)
+    }
+
+    /// The issue's bar.
+    pub fn passes(&self) -> bool {
+        let (mean, p95, _) = self.stats();
+        !self.single_child.is_empty() && mean <= BAR_MEAN_DEG && p95 <= BAR_P95_DEG
+    }
+}
+
+impl fmt::Display for Alignment {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (m, p, x) = self.stats();
+        let (am, ap, ax) = summary(&self.all);
+        writeln!(f, "frames {}", self.frames)?;
+        writeln!(
+            f,
+            "single-child bones: {} angles, mean {m:.4}°, p95 {p:.4}°, max {x:.4}° (bar: mean ≤ {BAR_MEAN_DEG}°, p95 ≤ {BAR_P95_DEG}°) {}",
+            self.single_child.len(),
+            if self.passes() { "PASS" } else { "FAIL" }
+        )?;
+        writeln!(
+            f,
+            "all driven segments: {} angles, mean {am:.4}°, p95 {ap:.4}°, max {ax:.4}°",
+            self.all.len()
+        )?;
+        let mut worst = self.per_bone.clone();
+        worst.sort_by(|a, b| b.1.total_cmp(&a.1));
+        write!(f, "worst bones (mean °):")?;
+        for (n, m, c) in worst.iter().take(5) {
+            write!(f, " {n} {m:.4} (n={c})")?;
+        }
+        Ok(())
+    }
+}
+
+/// Segment joints of a drive whose direction is a target bone direction.
+fn segment(d: Drive) -> Option<(usize, usize)> {
+    match d {
+        Drive::Swing { from, to } | Drive::Hinge { from, to, .. } | Drive::Forearm { from, to } => {
+            Some((usize::from(from), usize::from(to)))
+        }
+        Drive::Palm { .. } => None,
+    }
+}
+
+/// Solve every frame in order (twist carried between frames), pose the avatar and measure.
+pub fn ik_alignment(view: &AvatarView<'_>, frames: &[Frame]) -> Result<Alignment> {
+    let bones = view.bones();
+    let n = bones.len();
+    let children: Vec<usize> = (0..n)
+        .map(|b| {
+            bones
+                .iter()
+                .filter(|x| x.parent.map(usize::from) == Some(b))
+                .count()
+        })
+        .collect();
+    let mut state = IkState::new();
+    let mut local = vec![QUAT_IDENTITY; n];
+    let mut out = Alignment {
+        frames: frames.len(),
+        ..Default::default()
+    };
+    let mut per: Vec<(f64, usize)> = vec![(0.0, 0); n];
+    for frame in frames {
+        ik::solve(view, frame, &mut state, &mut local).map_err(|e| anyhow::anyhow!("IK: {e}"))?;
+        let (g, h) = pose_bones(view, &local)?;
+        let mut posed = [[0.0f32; 3]; JOINTS];
+        ik::joint_positions(view, &g, &h, &mut posed)
+            .map_err(|e| anyhow::anyhow!("joint positions: {e}"))?;
+        for (b, bone) in bones.iter().enumerate() {
+            let Some((a, c)) = bone.drive.and_then(segment) else {
+                continue;
+            };
+            let t = math::sub(frame[c], frame[a]);
+            // Unobserved targets are not measured: there is no direction to match.
+            if math::try_normalize(t).is_none() {
+                continue;
+            }
+            let deg = f64::from(math::angle_between(t, math::sub(posed[c], posed[a]))).to_degrees();
+            out.all.push(deg);
+            if children[b] == 1 {
+                out.single_child.push(deg);
+                per[b].0 += deg;
+                per[b].1 += 1;
+            }
+        }
+    }
+    out.per_bone = per
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.1 > 0)
+        .map(|(b, p)| (bones[b].name.to_string(), p.0 / p.1 as f64, p.1))
+        .collect();
+    Ok(out)
+}
+
+/// SplitMix64: a tiny seeded generator so synthetic checks are reproducible.
+fn splitmix(s: &mut u64) -> f32 {
+    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *s;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 40) as f32 / (1u64 << 24) as f32
+}
+
+/// Random poses of the avatar's own skeleton: every driven bone turned up to 0.8 rad about a random
+/// axis, posed by forward kinematics; the joints are the posed anchors.
+pub fn synthetic_frames(view: &AvatarView<'_>, count: usize, seed: u64) -> Result<Vec<Frame>> {
+    let n = view.bones().len();
+    if n > MAX_BONES {
+        bail!("avatar has {n} bones, more than {MAX_BONES}");
+    }
+    let mut s = seed;
+    let mut frames = Vec::with_capacity(count);
+    for _ in 0..count {
+        let local: Vec<Quat> = view
+            .bones()
+            .iter()
+            .map(|b| {
+                let r: Vec3 = [0, 1, 2].map(|_| splitmix(&mut s) * 2.0 - 1.0);
+                let a = splitmix(&mut s) * 0.8;
+                if b.drive.is_some() {
+                    math::from_axis_angle(math::normalize_or(r, [1.0, 0.0, 0.0]), a)
+                } else {
+                    QUAT_IDENTITY
+                }
+            })
+            .collect();
+        let (g, h) = pose_bones(view, &local)?;
+        let mut j = [[f32::NAN; 3]; JOINTS];
+        ik::joint_positions(view, &g, &h, &mut j)
+            .map_err(|e| anyhow::anyhow!("joint positions: {e}"))?;
+        for (k, a) in view.joints().iter().enumerate() {
+            if a.bone.is_none() {
+                j[k] = [f32::NAN; 3];
+            }
+        }
+        frames.push(j);
+    }
+    Ok(frames)
+}
+
+/// Every frame of a `.pose` clip (first person) in avatar axes, missing joints NaN.
+pub fn read_clip(path: &Path) -> Result<Vec<Frame>> {
+    bail!(
+        "{}: reading .pose clips needs host_tools::pose (lands from wip/pose); use --check-ik synthetic",
+        path.display()
+    )
+}

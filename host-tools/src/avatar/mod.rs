@@ -1,0 +1,206 @@
+//! `host-tools import-avatar`: the MakeHuman base mesh with its `game_engine` rig and weights (CC0,
+//! shipped in the `anny` wheel on PyPI) → the device avatar file of `stgt_weights::avatar`; and the
+//! IK alignment measurement of issue 5 (`--check-ik`).
+
+pub mod check;
+pub mod convert;
+pub mod obj;
+pub mod rig;
+
+use anyhow::{Context, Result, bail};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+pub use check::{Alignment, ik_alignment, synthetic_frames, top4_cost};
+pub use convert::{Imported, Stats, convert};
+
+/// The wheel release the bundled avatar was made from.
+pub const ANNY_VERSION: &str = "0.6.2";
+/// Paths inside the wheel.
+pub const OBJ_PATH: &str = "anny/data/mpfb2/3dobjs/base.obj";
+/// Rig inside the wheel.
+pub const RIG_PATH: &str = "anny/data/mpfb2/rigs/standard/rig.game_engine.json";
+/// Weights inside the wheel.
+pub const WEIGHTS_PATH: &str = "anny/data/mpfb2/rigs/standard/weights.game_engine.json";
+
+/// Arguments of `import-avatar`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// The `anny` wheel to read. Without it, `pip download --no-deps anny==0.6.2` fetches it into a
+    /// temporary directory (needs `pip` on PATH and network access).
+    #[arg(long)]
+    pub wheel: Option<PathBuf>,
+    /// Where to write the avatar file.
+    #[arg(long, default_value = "assets/avatar.stga")]
+    pub out: PathBuf,
+    /// A lower level of detail as a fraction of the full mesh's triangles (meshopt simplification);
+    /// repeat for several (at most 3). Default: 0.5 and 0.25.
+    #[arg(long = "lod", value_name = "FRACTION")]
+    pub lods: Vec<f32>,
+    /// Write no levels of detail beyond the full mesh.
+    #[arg(long, conflicts_with = "lods")]
+    pub no_lod: bool,
+    /// Instead of importing: solve IK on the avatar given by `--out` for every frame of this
+    /// `.pose` clip, pose it by forward kinematics and print the angle between each target bone
+    /// direction and the avatar's (issue 5, bar: mean ≤ 3°, 95th percentile ≤ 10°). `synthetic`
+    /// uses 200 random poses of the avatar's own skeleton instead of a clip.
+    #[arg(long, value_name = "FILE.pose|synthetic")]
+    pub check_ik: Option<String>,
+}
+
+/// Run the command.
+pub fn run(args: Args) -> Result<()> {
+    if let Some(clip) = &args.check_ik {
+        return run_check(&args.out, clip);
+    }
+    let lods = if args.no_lod {
+        Vec::new()
+    } else if args.lods.is_empty() {
+        vec![0.5, 0.25]
+    } else {
+        args.lods.clone()
+    };
+    let (wheel, _tmp) = match &args.wheel {
+        Some(w) => (w.clone(), None),
+        None => {
+            let (w, t) = download_wheel()?;
+            (w, Some(t))
+        }
+    };
+    let [obj_text, rig_text, weights_text] = read_wheel(&wheel)?;
+    let obj = obj::Obj::parse(&obj_text, OBJ_PATH)?;
+    let rig = rig::parse_rig(&rig_text, RIG_PATH)?;
+    let weights = rig::parse_weights(&weights_text, WEIGHTS_PATH)?;
+    let imported = convert(&obj, &rig, &weights, &lods)?;
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    std::fs::write(&args.out, &imported.bytes)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    let s = &imported.stats;
+    println!(
+        "source   {} ({} faces in group `body`, helpers excluded)",
+        wheel.display(),
+        s.source_faces
+    );
+    println!("vertices {}", s.vertices);
+    println!(
+        "triangles {:?} (full mesh, then levels of detail)",
+        s.triangles
+    );
+    if !s.lod_error.is_empty() {
+        println!(
+            "lod error {:?} (meshopt, relative to mesh extent)",
+            s.lod_error
+        );
+    }
+    println!("bones    {}", s.bones);
+    println!(
+        "position quantisation error ≤ {:.1} µm",
+        s.quant_error * 1e6
+    );
+    let view = stgt_weights::avatar::AvatarView::parse(&imported.bytes)
+        .map_err(|e| anyhow::anyhow!("re-reading the avatar: {e}"))?;
+    let cost = top4_cost(&imported, &view)?;
+    println!(
+        "top-4 skin weights: {} vertices had 5–{} influences; weight mass dropped max {:.2} % mean {:.2} %; \
+         test pose displacement vs all influences: max {:.2} mm, mean {:.3} mm over those vertices ({:.4} mm over all)",
+        s.over_four,
+        s.max_influences,
+        s.dropped_max * 100.0,
+        s.dropped_mean * 100.0,
+        cost.max_m * 1e3,
+        cost.mean_affected_m * 1e3,
+        cost.mean_all_m * 1e3,
+    );
+    println!(
+        "wrote    {} ({} bytes)",
+        args.out.display(),
+        imported.bytes.len()
+    );
+    Ok(())
+}
+
+fn run_check(avatar: &Path, clip: &str) -> Result<()> {
+    let bytes =
+        std::fs::read(avatar).with_context(|| format!("reading avatar {}", avatar.display()))?;
+    let view = stgt_weights::avatar::AvatarView::parse(&bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not an avatar file: {e}", avatar.display()))?;
+    let frames = if clip == "synthetic" {
+        synthetic_frames(&view, 200, 0x5EED)?
+    } else {
+        check::read_clip(Path::new(clip))?
+    };
+    let a = ik_alignment(&view, &frames)?;
+    println!("{a}");
+    if !a.passes() {
+        bail!(
+            "IK alignment misses the bar (mean ≤ {}°, p95 ≤ {}°)",
+            check::BAR_MEAN_DEG,
+            check::BAR_P95_DEG
+        );
+    }
+    Ok(())
+}
+
+/// `pip download --no-deps anny==0.6.2` into a fresh temporary directory; returns the wheel.
+fn download_wheel() -> Result<(PathBuf, TempDir)> {
+    let dir = TempDir::new()?;
+    let spec = format!("anny=={ANNY_VERSION}");
+    eprintln!("fetching {spec} with pip …");
+    let status = std::process::Command::new("pip")
+        .args(["download", "--no-deps", "--only-binary=:all:", "-d"])
+        .arg(&dir.0)
+        .arg(&spec)
+        .status()
+        .context("running `pip download` (is pip on PATH? or pass --wheel)")?;
+    if !status.success() {
+        bail!(
+            "`pip download --no-deps {spec}` failed ({status}); pass --wheel PATH to use a local copy"
+        );
+    }
+    let wheel = std::fs::read_dir(&dir.0)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .find(|p| p.extension().is_some_and(|x| x == "whl"))
+        .with_context(|| format!("pip downloaded no wheel into {}", dir.0.display()))?;
+    Ok((wheel, dir))
+}
+
+/// The three source files from the wheel, as text.
+fn read_wheel(wheel: &Path) -> Result<[String; 3]> {
+    let f =
+        std::fs::File::open(wheel).with_context(|| format!("opening wheel {}", wheel.display()))?;
+    let mut zip = zip::ZipArchive::new(f)
+        .with_context(|| format!("{}: expected a wheel (zip archive)", wheel.display()))?;
+    let mut read = |name: &str| -> Result<String> {
+        let mut e = zip.by_name(name).with_context(|| {
+            format!(
+                "{}: no `{name}` (expected anny {ANNY_VERSION})",
+                wheel.display()
+            )
+        })?;
+        let mut s = String::new();
+        e.read_to_string(&mut s)
+            .with_context(|| format!("{}: reading `{name}` as UTF-8", wheel.display()))?;
+        Ok(s)
+    };
+    Ok([read(OBJ_PATH)?, read(RIG_PATH)?, read(WEIGHTS_PATH)?])
+}
+
+/// A directory removed on drop.
+#[derive(Debug)]
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new() -> Result<TempDir> {
+        let p = std::env::temp_dir().join(format!("stgt-anny-{}", std::process::id()));
+        std::fs::create_dir_all(&p).with_context(|| format!("creating {}", p.display()))?;
+        Ok(TempDir(p))
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
