@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::Error;
 
 /// File magic: "STGA" (STGT avatar).
-pub const MAGIC: [u8; 4] = *b"STGA";
+pub const MAGIC: [u8; 4] = crate::envelope::MAGIC_AVATAR;
 /// The one format version this build reads.
 pub const VERSION: u16 = 1;
 /// Most bones a file may hold; bone indices are `u8`.
@@ -155,9 +155,15 @@ pub struct AvatarView<'a> {
 }
 
 fn invalid(field: &'static str, index: usize) -> Error {
-    Error::InvalidAvatar {
-        field,
-        index: u32::try_from(index).unwrap_or(u32::MAX),
+    Error::InvalidAvatar { field, index }
+}
+
+fn shape(what: &'static str, expected: usize, actual: usize) -> Error {
+    Error::Shape {
+        what,
+        index: 0,
+        expected,
+        actual,
     }
 }
 
@@ -175,8 +181,12 @@ fn u16_at(chunk: &[u8], i: usize) -> u16 {
 impl<'a> AvatarView<'a> {
     /// Check the envelope and every field of an avatar file.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, Error> {
-        let payload = crate::envelope_interim::open(bytes, MAGIC, VERSION)?;
-        let repr: AvatarRepr<'a> = postcard::from_bytes(payload).map_err(|_| Error::Decode)?;
+        let payload = crate::envelope::open(bytes, MAGIC, VERSION)?;
+        let repr: AvatarRepr<'a> = postcard::from_bytes(payload)?;
+        // Only the writer's own (shortest) encoding is accepted, so every file round-trips exactly.
+        if !crate::model::is_canonical(&repr, payload) {
+            return Err(Error::Postcard(crate::Decode::NonCanonical));
+        }
         Self::validate(&repr)?;
         Ok(AvatarView { repr })
     }
@@ -186,16 +196,22 @@ impl<'a> AvatarView<'a> {
         if n == 0 || n > MAX_VERTICES {
             return Err(invalid("vertex_count", n));
         }
-        if !finite(&r.position_scale) || !finite(&r.position_offset) {
-            return Err(invalid("position_scale/offset", 0));
+        if !finite(&r.position_scale)
+            || !finite(&r.position_offset)
+            || r.position_scale.iter().any(|&s| s <= 0.0)
+        {
+            return Err(Error::NonFinite {
+                what: "position scale/offset",
+                index: 0,
+            });
         }
         if r.positions.len() != n * POSITION_BYTES {
-            return Err(invalid("positions length", r.positions.len()));
+            return Err(shape("positions", n * POSITION_BYTES, r.positions.len()));
         }
         if let Some(nrm) = r.normals
             && nrm.len() != n * NORMAL_BYTES
         {
-            return Err(invalid("normals length", nrm.len()));
+            return Err(shape("normals", n * NORMAL_BYTES, nrm.len()));
         }
         if r.lods.is_empty() {
             return Err(invalid("lods", 0));
@@ -220,7 +236,10 @@ impl<'a> AvatarView<'a> {
                 return Err(invalid("bone parent", b));
             }
             if !finite(&bone.head) || !finite(&bone.tail) || !finite(&bone.orientation) {
-                return Err(invalid("bone geometry", b));
+                return Err(Error::NonFinite {
+                    what: "bone head/tail/orientation",
+                    index: b,
+                });
             }
             let q = bone.orientation;
             let n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
@@ -233,8 +252,10 @@ impl<'a> AvatarView<'a> {
                 return Err(invalid("bone drive joint", b));
             }
         }
-        if r.skin_bones.len() != n * INFLUENCES || r.skin_weights.len() != n * INFLUENCES {
-            return Err(invalid("skin length", r.skin_bones.len()));
+        for (what, s) in [("skin bones", r.skin_bones), ("skin weights", r.skin_weights)] {
+            if s.len() != n * INFLUENCES {
+                return Err(shape(what, n * INFLUENCES, s.len()));
+            }
         }
         if let Some(i) = r.skin_bones.iter().position(|&b| usize::from(b) >= nb) {
             return Err(invalid("skin bone index", i / INFLUENCES));
@@ -245,7 +266,7 @@ impl<'a> AvatarView<'a> {
             }
         }
         if r.joints.len() != JOINTS {
-            return Err(invalid("joints", r.joints.len()));
+            return Err(shape("joint anchors", JOINTS, r.joints.len()));
         }
         for (j, a) in r.joints.iter().enumerate() {
             if a.bone.is_some_and(|b| usize::from(b) >= nb) || !finite(&a.rest) {
@@ -346,8 +367,8 @@ impl<'a> AvatarView<'a> {
 #[cfg(feature = "std")]
 pub fn write(repr: &AvatarRepr<'_>) -> Result<Vec<u8>, Error> {
     AvatarView::validate(repr)?;
-    let payload = postcard::to_stdvec(repr).map_err(|_| Error::Decode)?;
-    let bytes = crate::envelope_interim::seal(&payload, MAGIC, VERSION);
+    let payload = postcard::to_stdvec(repr)?;
+    let bytes = crate::envelope::seal(MAGIC, VERSION, &payload);
     AvatarView::parse(&bytes)?;
     Ok(bytes)
 }
@@ -466,6 +487,8 @@ mod tests {
                 matches!(e, Error::Truncated { .. } | Error::BadMagic),
                 "len {len}: {e:?}"
             );
+            // Only a prefix shorter than the magic itself can fail to be recognised.
+            assert!(len < 4 || matches!(e, Error::Truncated { .. }), "len {len}: {e:?}");
         }
     }
 
@@ -526,7 +549,7 @@ mod tests {
             for x in [0x01u8, 0x80, 0xff] {
                 let mut p = payload.clone();
                 p[i] ^= x;
-                let sealed = crate::envelope_interim::seal(&p, MAGIC, VERSION);
+                let sealed = crate::envelope::seal(MAGIC, VERSION, &p);
                 if let Ok(v) = AvatarView::parse(&sealed) {
                     assert_eq!(v.positions().count(), v.vertex_count());
                 }

@@ -2,6 +2,10 @@
 //!
 //! Views never allocate and never panic: every offset, length and shape is checked once at parse time.
 //! Writers live behind the `std` feature. The byte layout is in `SPEC.md`.
+//!
+//! - [`envelope`]: the framing both files share (magic, version, length, CRC32).
+//! - [`model`]: the model file ([`ModelView`] to read, [`ModelFile`] to write).
+//! - [`avatar`]: the avatar file ([`avatar::AvatarView`] to read, [`avatar::write`] to write).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -15,9 +19,16 @@
 )]
 
 pub mod avatar;
-mod envelope_interim;
+pub mod envelope;
 pub mod error;
+pub mod model;
 
-pub use error::Error;
-/// The `heapless` the schema's bounded sequences use, so writers build them with the same version.
+pub use error::{Decode, Error};
+/// The `heapless` the schemas' bounded sequences use, so writers build them with the same version.
 pub use heapless;
+pub use model::{
+    DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelView, NormPlacement,
+    TensorView,
+};
+#[cfg(any(test, feature = "std"))]
+pub use model::{ModelFile, TensorData};
