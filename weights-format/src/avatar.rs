@@ -252,7 +252,10 @@ impl<'a> AvatarView<'a> {
                 return Err(invalid("bone drive joint", b));
             }
         }
-        for (what, s) in [("skin bones", r.skin_bones), ("skin weights", r.skin_weights)] {
+        for (what, s) in [
+            ("skin bones", r.skin_bones),
+            ("skin weights", r.skin_weights),
+        ] {
             if s.len() != n * INFLUENCES {
                 return Err(shape(what, n * INFLUENCES, s.len()));
             }
@@ -488,7 +491,10 @@ mod tests {
                 "len {len}: {e:?}"
             );
             // Only a prefix shorter than the magic itself can fail to be recognised.
-            assert!(len < 4 || matches!(e, Error::Truncated { .. }), "len {len}: {e:?}");
+            assert!(
+                len < 4 || matches!(e, Error::Truncated { .. }),
+                "len {len}: {e:?}"
+            );
         }
     }
 

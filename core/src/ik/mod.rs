@@ -44,8 +44,15 @@ const _: () = assert!(stgt_weights::avatar::JOINTS == JOINTS);
 pub const TWIST_NONE: f32 = 0.10;
 /// See [`TWIST_NONE`]; sin 15° ≈ 0.26.
 pub const TWIST_FULL: f32 = 0.26;
-/// A palm whose index and pinky knuckle directions are closer than this (sine) is degenerate.
-pub const PALM_MIN_SPAN: f32 = 0.05;
+/// Palm evidence: the sine of the angle between the wrist → index and wrist → pinky knuckle
+/// directions, as a fraction of the avatar's own. Below [`PALM_NONE`] (a palm seen edge-on, its
+/// knuckles nearly in line) the rotation about the hand's long axis is noise and the previous
+/// frame's is kept; above [`PALM_FULL`] the Kabsch fit is used alone; between, the two are blended.
+/// Measured on the fixture clips: a palm facing the camera gives 0.6–1.3 of the avatar's span, edge-on
+/// frames 0.15–0.3.
+pub const PALM_NONE: f32 = 0.3;
+/// See [`PALM_NONE`].
+pub const PALM_FULL: f32 = 0.6;
 
 /// What IK carries from one frame to the next: the last local rotation and the last twist of each
 /// bone. Caller-owned, a firmware can keep it in a `static`.
@@ -196,7 +203,9 @@ impl Posed<'_, '_> {
     }
 }
 
-/// The palm's target global rotation: rest wrist → knuckle directions onto the target's.
+/// The palm's target global rotation: rest wrist → knuckle directions onto the target's (Kabsch),
+/// blended towards `guess` turned onto the observed wrist → middle knuckle direction as the palm
+/// turns edge-on (see [`PALM_NONE`]). `None` when a palm joint is missing or coincident.
 fn palm_global(
     posed: &Posed<'_, '_>,
     joints: &[Vec3; JOINTS],
@@ -213,12 +222,32 @@ fn palm_global(
         *t = try_normalize(sub(joint(joints, k)?, wrist))?;
         *r = try_normalize(sub(posed.rest(k), rest_wrist))?;
     }
-    let [t0, _, _, t3] = target;
-    let [r0, _, _, r3] = rest;
-    if norm(cross(t0, t3)) < PALM_MIN_SPAN || norm(cross(r0, r3)) < PALM_MIN_SPAN {
-        return None;
+    let [t0, t1, _, t3] = target;
+    let [r0, r1, _, r3] = rest;
+    let span = norm(cross(t0, t3)) / norm(cross(r0, r3));
+    let w = (span - PALM_NONE) / (PALM_FULL - PALM_NONE);
+    let w = if w.is_finite() {
+        w.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let guess = qnormalize(guess);
+    // Only the hand's long axis is observed: keep the previous roll about it.
+    let carried = qnormalize(qmul(shortest_arc(rotate(guess, r1), t1), guess));
+    if w <= 0.0 {
+        return Some(carried);
     }
-    Some(horn_rotation(&rest, &target, guess))
+    let fit = horn_rotation(&rest, &target, carried);
+    Some(nlerp(carried, fit, w))
+}
+
+/// Normalised linear blend of two rotations along the shorter way (`t` in [0, 1]).
+fn nlerp(a: Quat, b: Quat, t: f32) -> Quat {
+    let d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
+    let s = if d < 0.0 { -t } else { t };
+    qnormalize(core::array::from_fn(|i| {
+        a.get(i).copied().unwrap_or(0.0) * (1.0 - t) + b.get(i).copied().unwrap_or(0.0) * s
+    }))
 }
 
 /// Solve one frame: `joints` (avatar axes) → local rotations of every bone into `local`, which must

@@ -319,3 +319,27 @@ fn rest_pose_solves_to_identity() {
         assert!(angle(q) < 1e-3, "{q:?}");
     }
 }
+
+#[test]
+fn edge_on_palm_keeps_the_previous_roll_about_the_hand_axis() {
+    let bytes = sample_avatar();
+    let view = AvatarView::parse(&bytes).unwrap();
+    let truth = known_rotations();
+    let mut state = IkState::new();
+    let mut local = [QUAT_IDENTITY; 8];
+    let good = pose_from(&view, &truth);
+    solve(&view, &good, &mut state, &mut local).unwrap();
+    let before = local;
+    // All four knuckles collapse onto the wrist → middle knuckle line: no palm plane.
+    let mut joints = good;
+    let (w, m) = (joints[L_HAND], joints[L_HAND + 9]);
+    for k in [5, 13, 17] {
+        let d = norm(sub(joints[L_HAND + k], w));
+        joints[L_HAND + k] = add(w, scale(normalize_or(sub(m, w), [1.0, 0.0, 0.0]), d));
+    }
+    solve(&view, &joints, &mut state, &mut local).unwrap();
+    // Same hand and forearm as before: the observed axis did not move, the roll was carried.
+    for b in [3, 4] {
+        assert!(angle(qmul(qconj(before[b]), local[b])) < 2e-3, "bone {b}");
+    }
+}

@@ -1,7 +1,7 @@
 //! Measurements of the imported avatar: what keeping four skin influences costs, and how well IK +
 //! forward kinematics reproduce target bone directions (issue 5 item 5).
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use std::fmt;
 use std::path::Path;
 
@@ -120,6 +120,13 @@ pub struct Alignment {
     pub all: Vec<f64>,
     /// Per-bone mean (degrees) over the single-child set: `(name, mean, samples)`.
     pub per_bone: Vec<(String, f64, usize)>,
+    /// Palm fit (not part of the bar: the hand has five children): angles (degrees) between each
+    /// target wrist → knuckle direction and the avatar's after the Kabsch rotation. Non-zero where
+    /// the signer's palm shape differs from the avatar's.
+    pub palm: Vec<f64>,
+    /// Largest change of a driven bone's global rotation between consecutive frames (degrees),
+    /// `(name, degrees)`, largest first: a twist flip would show here.
+    pub jumps: Vec<(String, f64)>,
 }
 
 fn summary(v: &[f64]) -> (f64, f64, f64) {
@@ -165,9 +172,20 @@ impl fmt::Display for Alignment {
         )?;
         let mut worst = self.per_bone.clone();
         worst.sort_by(|a, b| b.1.total_cmp(&a.1));
-        write!(f, "worst bones (mean °):")?;
+        writeln!(f, "worst bones (mean °):")?;
         for (n, m, c) in worst.iter().take(5) {
             write!(f, " {n} {m:.4} (n={c})")?;
+        }
+        let (pm, pp, px) = summary(&self.palm);
+        writeln!(f)?;
+        writeln!(
+            f,
+            "palm knuckle directions (Kabsch fit, not in the bar): {} angles, mean {pm:.2}°, p95 {pp:.2}°, max {px:.2}°",
+            self.palm.len()
+        )?;
+        write!(f, "largest frame-to-frame rotation change (°):")?;
+        for (n, d) in self.jumps.iter().take(5) {
+            write!(f, " {n} {d:.1}")?;
         }
         Ok(())
     }
@@ -202,12 +220,33 @@ pub fn ik_alignment(view: &AvatarView<'_>, frames: &[Frame]) -> Result<Alignment
         ..Default::default()
     };
     let mut per: Vec<(f64, usize)> = vec![(0.0, 0); n];
+    let mut jump = vec![0.0f64; n];
+    let mut last: Option<Vec<Quat>> = None;
     for frame in frames {
         ik::solve(view, frame, &mut state, &mut local).map_err(|e| anyhow::anyhow!("IK: {e}"))?;
         let (g, h) = pose_bones(view, &local)?;
         let mut posed = [[0.0f32; 3]; JOINTS];
         ik::joint_positions(view, &g, &h, &mut posed)
             .map_err(|e| anyhow::anyhow!("joint positions: {e}"))?;
+        if let Some(prev) = &last {
+            for (b, (p, q)) in prev.iter().zip(&g).enumerate() {
+                let d = f64::from(math::angle(math::qmul(math::qconj(*p), *q))).to_degrees();
+                jump[b] = jump[b].max(d);
+            }
+        }
+        for bone in bones {
+            if let Some(Drive::Palm { from, knuckles }) = bone.drive {
+                let w = usize::from(from);
+                for k in knuckles.map(usize::from) {
+                    let t = math::sub(frame[k], frame[w]);
+                    if math::try_normalize(t).is_some() {
+                        let a = math::angle_between(t, math::sub(posed[k], posed[w]));
+                        out.palm.push(f64::from(a).to_degrees());
+                    }
+                }
+            }
+        }
+        last = Some(g);
         for (b, bone) in bones.iter().enumerate() {
             let Some((a, c)) = bone.drive.and_then(segment) else {
                 continue;
@@ -232,6 +271,13 @@ pub fn ik_alignment(view: &AvatarView<'_>, frames: &[Frame]) -> Result<Alignment
         .filter(|(_, p)| p.1 > 0)
         .map(|(b, p)| (bones[b].name.to_string(), p.0 / p.1 as f64, p.1))
         .collect();
+    out.jumps = bones
+        .iter()
+        .zip(&jump)
+        .filter(|(b, _)| b.drive.is_some())
+        .map(|(b, &d)| (b.name.to_string(), d))
+        .collect();
+    out.jumps.sort_by(|a, b| b.1.total_cmp(&a.1));
     Ok(out)
 }
 
@@ -284,8 +330,86 @@ pub fn synthetic_frames(view: &AvatarView<'_>, count: usize, seed: u64) -> Resul
 
 /// Every frame of a `.pose` clip (first person) in avatar axes, missing joints NaN.
 pub fn read_clip(path: &Path) -> Result<Vec<Frame>> {
-    bail!(
-        "{}: reading .pose clips needs host_tools::pose (lands from wip/pose); use --check-ik synthetic",
-        path.display()
-    )
+    let pose = crate::pose::read(path)?;
+    let map = crate::pose::layout::Mapping::for_header(&pose.header)
+        .with_context(|| format!("{}: mapping to 50 joints", path.display()))?;
+    if pose.people == 0 {
+        bail!("{}: no person in the recording", path.display());
+    }
+    Ok((0..pose.frames)
+        .map(|f| {
+            let (xyz, conf) = map.frame(&pose, f, 0);
+            // Pixels, y down, MediaPipe z away from the camera: only directions matter to IK.
+            core::array::from_fn(|j| {
+                if conf[j] > 0.0 {
+                    ik::from_image_axes(xyz[j])
+                } else {
+                    [f32::NAN; 3]
+                }
+            })
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stgt_core::graph::{L_SHOULDER, NECK, NOSE, R_HAND, R_SHOULDER};
+
+    fn root() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    fn avatar() -> Vec<u8> {
+        std::fs::read(root().join("assets/avatar.stga")).unwrap()
+    }
+
+    #[test]
+    fn committed_avatar_has_the_documented_counts_and_anchors() {
+        let bytes = avatar();
+        let v = AvatarView::parse(&bytes).unwrap();
+        assert_eq!(v.vertex_count(), 13_380);
+        assert_eq!(v.triangle_count(0), 26_756);
+        assert_eq!(v.lod_count(), 3);
+        assert_eq!(v.bones().len(), 53);
+        assert!(
+            v.skin()
+                .all(|(_, w)| w.iter().map(|&x| u32::from(x)).sum::<u32>() == 255)
+        );
+        // Signer's left is the avatar's +x; the nose is in front of and above the neck.
+        let j = v.joints();
+        assert!(j[L_SHOULDER].rest[0] > 0.1 && j[R_SHOULDER].rest[0] < -0.1);
+        assert!(j[NOSE].rest[1] > j[NECK].rest[1] + 0.1 && j[NOSE].rest[2] > j[NECK].rest[2]);
+        // The right hand's wrist anchor is the hand bone's head.
+        let b = j[R_HAND].bone.unwrap() as usize;
+        assert_eq!(v.bones()[b].name, "hand_r");
+        assert_eq!(j[R_HAND].rest, v.bones()[b].head);
+    }
+
+    #[test]
+    fn synthetic_poses_of_the_avatar_align_exactly() {
+        let bytes = avatar();
+        let v = AvatarView::parse(&bytes).unwrap();
+        let frames = synthetic_frames(&v, 20, 7).unwrap();
+        let a = ik_alignment(&v, &frames).unwrap();
+        let (mean, p95, max) = a.stats();
+        assert_eq!(a.single_child.len(), 20 * 27);
+        assert!(max < 0.01 && mean < 0.01 && p95 < 0.01, "{a}");
+        // The synthetic palms are the avatar's own, so the Kabsch fit is exact too.
+        assert!(summary(&a.palm).2 < 0.05, "{a}");
+    }
+
+    #[test]
+    fn real_fixture_clip_meets_the_bar() {
+        let bytes = avatar();
+        let v = AvatarView::parse(&bytes).unwrap();
+        // Czech B: both hands tracked in every frame.
+        let clip =
+            root().join("tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose");
+        let frames = read_clip(&clip).unwrap();
+        assert_eq!(frames.len(), 24);
+        let a = ik_alignment(&v, &frames).unwrap();
+        assert!(a.passes(), "{a}");
+        assert_eq!(a.single_child.len(), 24 * 27);
+    }
 }
