@@ -554,7 +554,7 @@ impl postcard::ser_flavors::Flavor for Compare<'_> {
 
 /// Postcard decoding accepts over-long varints; re-encoding (without allocating) and comparing
 /// rejects them, so any file that parses is exactly what the writer produces for its contents.
-fn is_canonical(p: &Payload<'_>, payload: &[u8]) -> bool {
+pub(crate) fn is_canonical<T: Serialize>(p: &T, payload: &[u8]) -> bool {
     let out = Compare {
         expected: payload,
         at: 0,
