@@ -16,6 +16,34 @@ pub enum Error {
     },
     /// The model or avatar file was rejected by `stgt-weights`.
     Format(stgt_weights::Error),
+    /// Two per-vertex (or per-element) inputs that must have equal lengths do not.
+    LengthMismatch {
+        /// Elements in the reference input (e.g. rest positions).
+        expected: usize,
+        /// Elements in the mismatching input.
+        found: usize,
+    },
+    /// A skinning influence names a bone that has no skinning matrix.
+    BoneOutOfRange {
+        /// The bone index found in the influences.
+        bone: usize,
+        /// Skinning matrices supplied.
+        bones: usize,
+    },
+    /// A triangle names a vertex that does not exist.
+    VertexOutOfRange {
+        /// The vertex index found in the triangle list.
+        vertex: usize,
+        /// Vertices supplied.
+        vertices: usize,
+    },
+    /// A framebuffer dimension is zero or above the rasterizer's supported maximum.
+    FramebufferSize {
+        /// Requested width in pixels.
+        width: usize,
+        /// Requested height in pixels.
+        height: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -25,6 +53,27 @@ impl fmt::Display for Error {
                 write!(f, "capacity exceeded: needed {needed}, have {max}")
             }
             Error::Format(e) => write!(f, "file format: {e}"),
+            Error::LengthMismatch { expected, found } => {
+                write!(
+                    f,
+                    "length mismatch: expected {expected} elements, found {found}"
+                )
+            }
+            Error::BoneOutOfRange { bone, bones } => {
+                write!(
+                    f,
+                    "bone index {bone} out of range for {bones} skinning matrices"
+                )
+            }
+            Error::VertexOutOfRange { vertex, vertices } => {
+                write!(
+                    f,
+                    "vertex index {vertex} out of range for {vertices} vertices"
+                )
+            }
+            Error::FramebufferSize { width, height } => {
+                write!(f, "unsupported framebuffer size {width}x{height}")
+            }
         }
     }
 }

@@ -6,6 +6,9 @@
 //!
 //! Layers, bottom up:
 //! - [`graph`]: the 50-joint skeleton, its edge sets, partition and Laplacians (paper §III-A).
+//! - [`skin`]: linear blend skinning with ≤4 influences into caller buffers (paper §III-D).
+//! - [`raster`]: fixed-point edge-function triangles, z-buffer, Lambert shading and a skeleton
+//!   overlay into a caller RGB565/RGB888 framebuffer.
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -20,5 +23,7 @@
 
 pub mod error;
 pub mod graph;
+pub mod raster;
+pub mod skin;
 
 pub use error::Error;

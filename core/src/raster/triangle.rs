@@ -1,0 +1,819 @@
+//! Triangle meshes: projection, culling, edge-function scan with the top-left rule, z-buffer and
+//! Lambert shading (flat from the face normal, or smooth from per-vertex normals).
+
+use super::target::{P565, P888, Pixels};
+use super::{Camera, Color, Error, GUARD_PX, SUBPIXEL_BITS, Target};
+
+/// A vertex after projection: 28.4 fixed-point pixel position, depth in `0..=65534`, Lambert shade
+/// in `0..=255` (used only with vertex normals). `valid` is false for non-finite or out-of-band input.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ScreenVertex {
+    /// x in 1/16 pixel.
+    pub x: i32,
+    /// y in 1/16 pixel, down.
+    pub y: i32,
+    /// Depth, 0 nearest.
+    pub depth: f32,
+    /// Shade level.
+    pub shade: f32,
+    /// Whether the vertex may be used.
+    pub valid: bool,
+}
+
+/// Which triangles to drop before scanning.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cull {
+    /// Drop triangles facing away from the camera (clockwise as seen; meshes wind front faces
+    /// counter-clockwise, as OBJ and the MakeHuman mesh do).
+    Back,
+    /// Draw both sides; back faces are shaded with their normal flipped towards the viewer.
+    None,
+}
+
+/// Surface colour and lighting: `colour · clamp(ambient + diffuse · max(0, n·l), 0, 1)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shading {
+    /// Base colour (RGB888).
+    pub color: [u8; 3],
+    /// Direction towards the light, world space (normalised here; zero means +z, the viewer).
+    pub light: [f32; 3],
+    /// Ambient term.
+    pub ambient: f32,
+    /// Diffuse (Lambert) term.
+    pub diffuse: f32,
+    /// Face culling.
+    pub cull: Cull,
+}
+
+/// What one [`draw_mesh`] call did, for tests and budgets.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DrawStats {
+    /// Triangles scanned (possibly covering no pixel centre).
+    pub drawn: usize,
+    /// Triangles dropped as back faces.
+    pub culled: usize,
+    /// Triangles dropped as degenerate, non-finite or outside the guard band.
+    pub skipped: usize,
+    /// Pixels that passed the depth test and were written.
+    pub pixels: usize,
+}
+
+const ONE: i64 = 1 << SUBPIXEL_BITS;
+const HALF: i64 = ONE / 2;
+const FIXED: f32 = ONE as f32;
+
+/// Draws `triangles` (indices into `positions`) into `target`.
+///
+/// `normals`, if given, must have one entry per position and switches to smooth shading (the shade
+/// is computed per vertex and interpolated); without them each triangle is shaded flat from its
+/// world-space face normal. `scratch` holds the projected vertices and needs `positions.len()`
+/// entries. Errors ([`Error::LengthMismatch`], [`Error::CapacityExceeded`],
+/// [`Error::VertexOutOfRange`]) are returned before anything is drawn.
+pub fn draw_mesh(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    positions: &[[f32; 3]],
+    normals: Option<&[[f32; 3]]>,
+    triangles: &[[u16; 3]],
+    shading: &Shading,
+    scratch: &mut [ScreenVertex],
+) -> Result<DrawStats, Error> {
+    let n = positions.len();
+    if let Some(nr) = normals
+        && nr.len() != n
+    {
+        return Err(Error::LengthMismatch {
+            expected: n,
+            found: nr.len(),
+        });
+    }
+    if scratch.len() < n {
+        return Err(Error::CapacityExceeded {
+            needed: n,
+            max: scratch.len(),
+        });
+    }
+    if let Some(&vertex) = triangles.iter().flatten().find(|&&i| usize::from(i) >= n) {
+        return Err(Error::VertexOutOfRange {
+            vertex: usize::from(vertex),
+            vertices: n,
+        });
+    }
+    let light = {
+        let l = unit(shading.light);
+        if l == [0.0; 3] { [0.0, 0.0, 1.0] } else { l }
+    };
+    let lambert = |nrm: [f32; 3]| {
+        let d = (nrm[0] * light[0] + nrm[1] * light[1] + nrm[2] * light[2]).max(0.0);
+        // `max` already maps a NaN dot product to 0; a NaN ambient or diffuse term would still
+        // reach `clamp`, which passes NaN through, so it is mapped to black here.
+        let i = shading.ambient + shading.diffuse * d;
+        if i.is_nan() {
+            0.0
+        } else {
+            255.0 * i.clamp(0.0, 1.0)
+        }
+    };
+
+    for (k, (p, s)) in positions.iter().zip(scratch.iter_mut()).enumerate() {
+        let ([sx, sy], depth) = camera.project(*p);
+        // `!(a <= b)` is also true for NaN, so one test rejects NaN, ±∞ and out-of-band.
+        let inside = |v: f32| v.abs() <= GUARD_PX;
+        let valid = inside(sx) && inside(sy) && depth.is_finite();
+        let shade = match normals.and_then(|nr| nr.get(k)) {
+            Some(nrm) => lambert(*nrm),
+            None => 0.0,
+        };
+        *s = ScreenVertex {
+            // In the band, |v·16| ≤ 2^17: the casts are exact after rounding.
+            x: if valid {
+                libm::roundf(sx * FIXED) as i32
+            } else {
+                0
+            },
+            y: if valid {
+                libm::roundf(sy * FIXED) as i32
+            } else {
+                0
+            },
+            depth,
+            shade,
+            valid,
+        };
+    }
+
+    let (w, h) = (target.width, target.height);
+    let ctx = Ctx {
+        width: w,
+        height: h,
+        positions,
+        scratch: &*scratch,
+        triangles,
+        shading,
+        smooth: normals.is_some(),
+        lambert: &lambert,
+    };
+    let depth = &mut *target.depth;
+    let stats = match &mut target.color {
+        Color::Rgb565(c) => ctx.run(&mut P565(c), depth),
+        Color::Rgb888(c) => ctx.run(&mut P888(c), depth),
+    };
+    Ok(stats)
+}
+
+struct Ctx<'c, L: Fn([f32; 3]) -> f32> {
+    width: usize,
+    height: usize,
+    positions: &'c [[f32; 3]],
+    scratch: &'c [ScreenVertex],
+    triangles: &'c [[u16; 3]],
+    shading: &'c Shading,
+    smooth: bool,
+    lambert: &'c L,
+}
+
+impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
+    fn run<P: Pixels>(&self, px: &mut P, depth: &mut [u16]) -> DrawStats {
+        // Shade level → packed colour, so the inner loop does one table load per pixel.
+        let mut lut = [0u32; 256];
+        for (i, e) in lut.iter_mut().enumerate() {
+            let scale = |c: u8| ((u32::from(c) * i as u32 + 127) / 255) as u8;
+            let [r, g, b] = self.shading.color;
+            *e = P::pack([scale(r), scale(g), scale(b)]);
+        }
+        let mut stats = DrawStats::default();
+        for t in self.triangles {
+            let get = |i: u16| self.scratch.get(usize::from(i)).copied();
+            let (Some(a), Some(b), Some(c)) = (get(t[0]), get(t[1]), get(t[2])) else {
+                stats.skipped += 1;
+                continue;
+            };
+            if !(a.valid && b.valid && c.valid) {
+                stats.skipped += 1;
+                continue;
+            }
+            let area = edge([a.x, a.y], [b.x, b.y], [c.x, c.y]);
+            // Front faces are counter-clockwise in the world (y up), hence negative area in screen
+            // coordinates (y down); the scan wants positive area, so front faces swap b and c.
+            let (v, area, back) = if area < 0 {
+                ([a, c, b], -area, false)
+            } else if area > 0 {
+                if self.shading.cull == Cull::Back {
+                    stats.culled += 1;
+                    continue;
+                }
+                ([a, b, c], area, true)
+            } else {
+                stats.skipped += 1;
+                continue;
+            };
+            let flat = if self.smooth {
+                0.0
+            } else {
+                let p = |i: u16| {
+                    self.positions
+                        .get(usize::from(i))
+                        .copied()
+                        .unwrap_or([0.0; 3])
+                };
+                let nrm = unit(cross(sub(p(t[1]), p(t[0])), sub(p(t[2]), p(t[0]))));
+                let nrm = if back { nrm.map(|x| -x) } else { nrm };
+                (self.lambert)(nrm)
+            };
+            stats.drawn += 1;
+            stats.pixels += if self.smooth {
+                scan::<P, true>(v, area, flat, &lut, self.width, self.height, px, depth)
+            } else {
+                scan::<P, false>(v, area, flat, &lut, self.width, self.height, px, depth)
+            };
+        }
+        stats
+    }
+}
+
+/// Edge function of `a → b` at `p`, in 1/256 pixel²: positive when `p` is on the right of `a → b`
+/// as seen on a y-down screen. Bounded by 2³⁷ in the guard band (module docs).
+#[inline(always)]
+fn edge(a: [i32; 2], b: [i32; 2], p: [i32; 2]) -> i64 {
+    let (ax, ay) = (i64::from(a[0]), i64::from(a[1]));
+    (i64::from(b[0]) - ax) * (i64::from(p[1]) - ay)
+        - (i64::from(b[1]) - ay) * (i64::from(p[0]) - ax)
+}
+
+/// Bounding box, edge values at the first pixel centre, per-pixel steps and fill-rule biases of a
+/// positive-area triangle clipped to the framebuffer; `None` if no pixel centre can be inside.
+struct Setup {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+    row: [i64; 3],
+    step_x: [i64; 3],
+    step_y: [i64; 3],
+    bias: [i64; 3],
+}
+
+fn setup(v: [[i32; 2]; 3], width: usize, height: usize) -> Option<Setup> {
+    let xs = v.map(|p| i64::from(p[0]));
+    let ys = v.map(|p| i64::from(p[1]));
+    let lo = |c: [i64; 3]| c[0].min(c[1]).min(c[2]);
+    let hi = |c: [i64; 3]| c[0].max(c[1]).max(c[2]);
+    // Pixel i has its centre at 16·i + 8; the first centre ≥ min is ceil((min − 8) / 16) and the
+    // last ≤ max is floor((max − 8) / 16); `>>` floors for negative values too.
+    let first = |m: i64| (m - HALF + ONE - 1) >> SUBPIXEL_BITS;
+    let last = |m: i64| (m - HALF) >> SUBPIXEL_BITS;
+    let x0 = first(lo(xs)).max(0);
+    let y0 = first(lo(ys)).max(0);
+    let x1 = last(hi(xs)).min(width as i64 - 1);
+    let y1 = last(hi(ys)).min(height as i64 - 1);
+    if x0 > x1 || y0 > y1 {
+        return None;
+    }
+    let p = [x0 * ONE + HALF, y0 * ONE + HALF];
+    let [v0, v1, v2] = v.map(|q| [i64::from(q[0]), i64::from(q[1])]);
+    // Edge k is opposite vertex k, so its value is vertex k's barycentric weight × area.
+    let e = [
+        edge_setup(v1, v2, p),
+        edge_setup(v2, v0, p),
+        edge_setup(v0, v1, p),
+    ];
+    Some(Setup {
+        x0: x0 as usize,
+        x1: x1 as usize,
+        y0: y0 as usize,
+        y1: y1 as usize,
+        row: e.map(|e| e.0),
+        step_x: e.map(|e| e.1),
+        step_y: e.map(|e| e.2),
+        bias: e.map(|e| e.3),
+    })
+}
+
+/// Biased value at the first sample `p`, x step, y step and bias of the edge `a → b`.
+fn edge_setup(a: [i64; 2], b: [i64; 2], p: [i64; 2]) -> (i64, i64, i64, i64) {
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    // Top edge: horizontal with the interior below (dx > 0); left edge: interior to its right
+    // (dy < 0). Only those own the samples lying exactly on them.
+    let top_left = dy < 0 || (dy == 0 && dx > 0);
+    let bias = if top_left { 0 } else { -1 };
+    (
+        dx * (p[1] - a[1]) - dy * (p[0] - a[0]) + bias,
+        -dy * ONE,
+        dx * ONE,
+        bias,
+    )
+}
+
+/// Calls `f(x, y, w1, w2)` for every pixel whose centre the top-left rule puts inside the
+/// positive-area triangle `v`, with the unbiased edge values of vertices 1 and 2.
+#[inline(always)]
+fn for_each_pixel(
+    v: [[i32; 2]; 3],
+    width: usize,
+    height: usize,
+    mut f: impl FnMut(usize, usize, i64, i64),
+) {
+    let Some(s) = setup(v, width, height) else {
+        return;
+    };
+    let mut row = s.row;
+    for y in s.y0..=s.y1 {
+        let mut e = row;
+        for x in s.x0..=s.x1 {
+            // All three non-negative ⇔ the OR has a clear sign bit.
+            if (e[0] | e[1] | e[2]) >= 0 {
+                f(x, y, e[1] - s.bias[1], e[2] - s.bias[2]);
+            }
+            e = [e[0] + s.step_x[0], e[1] + s.step_x[1], e[2] + s.step_x[2]];
+        }
+        row = [
+            row[0] + s.step_y[0],
+            row[1] + s.step_y[1],
+            row[2] + s.step_y[2],
+        ];
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn scan<P: Pixels, const SMOOTH: bool>(
+    v: [ScreenVertex; 3],
+    area: i64,
+    flat: f32,
+    lut: &[u32; 256],
+    width: usize,
+    height: usize,
+    px: &mut P,
+    depth: &mut [u16],
+) -> usize {
+    let [a, b, c] = v;
+    let inv = 1.0 / area as f32;
+    let (dz1, dz2) = ((b.depth - a.depth) * inv, (c.depth - a.depth) * inv);
+    let (ds1, ds2) = ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv);
+    let flat_color = lut.get(flat as usize).copied().unwrap_or(0);
+    let mut written = 0usize;
+    for_each_pixel(
+        [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
+        width,
+        height,
+        |x, y, w1, w2| {
+            let (w1, w2) = (w1 as f32, w2 as f32);
+            let z = a.depth + w1 * dz1 + w2 * dz2;
+            let i = y * width + x;
+            if let Some(d) = depth.get_mut(i) {
+                // Saturating cast: rounding overshoot past 0 or 65534 cannot wrap.
+                let zq = z as u16;
+                if zq < *d {
+                    *d = zq;
+                    let color = if SMOOTH {
+                        let s = a.shade + w1 * ds1 + w2 * ds2;
+                        lut.get(s as usize).copied().unwrap_or(0)
+                    } else {
+                        flat_color
+                    };
+                    px.put(i, color);
+                    written += 1;
+                }
+            }
+        },
+    );
+    written
+}
+
+/// Area-weighted vertex normals of a triangle mesh (rest normals for skinning), unit length or zero
+/// for vertices on no finite, non-degenerate triangle. `out` needs `positions.len()` entries.
+pub fn vertex_normals(
+    positions: &[[f32; 3]],
+    triangles: &[[u16; 3]],
+    out: &mut [[f32; 3]],
+) -> Result<(), Error> {
+    let n = positions.len();
+    if out.len() < n {
+        return Err(Error::CapacityExceeded {
+            needed: n,
+            max: out.len(),
+        });
+    }
+    if let Some(&vertex) = triangles.iter().flatten().find(|&&i| usize::from(i) >= n) {
+        return Err(Error::VertexOutOfRange {
+            vertex: usize::from(vertex),
+            vertices: n,
+        });
+    }
+    out.iter_mut().take(n).for_each(|o| *o = [0.0; 3]);
+    for t in triangles {
+        let p = |i: u16| positions.get(usize::from(i)).copied().unwrap_or([0.0; 3]);
+        // The unnormalised cross product is twice the area times the unit normal: area weighting.
+        let fnrm = cross(sub(p(t[1]), p(t[0])), sub(p(t[2]), p(t[0])));
+        if !fnrm.iter().all(|v| v.is_finite()) {
+            continue;
+        }
+        for &i in t {
+            if let Some(o) = out.get_mut(usize::from(i)) {
+                *o = [o[0] + fnrm[0], o[1] + fnrm[1], o[2] + fnrm[2]];
+            }
+        }
+    }
+    out.iter_mut().take(n).for_each(|o| *o = unit(*o));
+    Ok(())
+}
+
+fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+fn unit(v: [f32; 3]) -> [f32; 3] {
+    let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if l2 > 0.0 && l2.is_finite() {
+        let inv = 1.0 / libm::sqrtf(l2);
+        [v[0] * inv, v[1] * inv, v[2] * inv]
+    } else {
+        [0.0; 3]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Bounds, DEPTH_FAR};
+    use super::*;
+
+    /// Pixel → fixed point.
+    fn fx(x: f32, y: f32) -> [i32; 2] {
+        [(x * 16.0) as i32, (y * 16.0) as i32]
+    }
+
+    fn coverage(tris: &[[[i32; 2]; 3]], w: usize, h: usize) -> Vec<u32> {
+        let mut cov = vec![0u32; w * h];
+        for t in tris {
+            let mut v = *t;
+            if edge(v[0], v[1], v[2]) < 0 {
+                v.swap(1, 2);
+            }
+            for_each_pixel(v, w, h, |x, y, _, _| cov[y * w + x] += 1);
+        }
+        cov
+    }
+
+    #[test]
+    fn single_triangle_covers_what_the_top_left_rule_says() {
+        // Right triangle with its legs on pixel centres: the top edge (y = 0.5) and the left edge
+        // (x = 0.5) own their samples, the hypotenuse x + y = 4 does not, so the centres
+        // (i + .5, j + .5) with i + j ≤ 2 are in and i + j = 3 is out.
+        let t = [fx(0.5, 0.5), fx(3.5, 0.5), fx(0.5, 3.5)];
+        let cov = coverage(&[t], 5, 5);
+        let expect: Vec<u32> = (0..25).map(|k| u32::from((k % 5) + (k / 5) <= 2)).collect();
+        assert_eq!(cov, expect);
+
+        // Its complement in the square: the shared hypotenuse is now a top-left edge and owns the
+        // diagonal; the right edge x = 3.5 and bottom edge y = 3.5 do not own their samples.
+        let u = [fx(3.5, 0.5), fx(3.5, 3.5), fx(0.5, 3.5)];
+        let cov = coverage(&[u], 5, 5);
+        let expect: Vec<u32> = (0..25)
+            .map(|k| {
+                let (i, j) = (k % 5, k / 5);
+                u32::from(i + j >= 3 && i <= 2 && j <= 2)
+            })
+            .collect();
+        assert_eq!(cov, expect);
+        // Together: exactly the 3 × 3 centres of the half-open square [0.5, 3.5)², once each.
+        let cov = coverage(&[t, u], 5, 5);
+        let expect: Vec<u32> = (0..25)
+            .map(|k| u32::from(k % 5 <= 2 && k / 5 <= 2))
+            .collect();
+        assert_eq!(cov, expect);
+    }
+
+    #[test]
+    fn shared_edges_never_double_write_or_leave_gaps() {
+        // A jittered 9 × 7 vertex grid extending beyond a 40 × 30 framebuffer, two triangles per
+        // cell with alternating diagonals: every pixel must be covered exactly once.
+        let (w, h) = (40usize, 30usize);
+        let (nx, ny) = (9usize, 7usize);
+        let mut seed = 0x2545_f491u32;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            i32::try_from(seed % 33).unwrap() - 16 // ±1 pixel in 1/16 units, no fold-overs
+        };
+        let mut grid = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let bx = -64 + i32::try_from(i).unwrap() * 96;
+                let by = -64 + i32::try_from(j).unwrap() * 96;
+                let edge_x = i == 0 || i == nx - 1;
+                let edge_y = j == 0 || j == ny - 1;
+                grid.push([
+                    bx + if edge_x { 0 } else { rnd() },
+                    by + if edge_y { 0 } else { rnd() },
+                ]);
+            }
+        }
+        let mut tris = Vec::new();
+        for j in 0..ny - 1 {
+            for i in 0..nx - 1 {
+                let g = |a: usize, b: usize| grid[b * nx + a];
+                let (p00, p10, p01, p11) = (g(i, j), g(i + 1, j), g(i, j + 1), g(i + 1, j + 1));
+                if (i + j) % 2 == 0 {
+                    tris.push([p00, p10, p11]);
+                    tris.push([p00, p11, p01]);
+                } else {
+                    tris.push([p00, p10, p01]);
+                    tris.push([p10, p11, p01]);
+                }
+            }
+        }
+        let cov = coverage(&tris, w, h);
+        assert!(cov.iter().all(|&c| c == 1), "{cov:?}");
+
+        // A fan around a centre on a pixel centre, with spokes through other pixel centres: the
+        // samples on the spokes are the hard case. Interior centres are covered exactly once.
+        let c = fx(10.5, 10.5);
+        let rim = [
+            fx(18.5, 10.5),
+            fx(15.5, 16.5),
+            fx(10.5, 18.5),
+            fx(4.5, 14.5),
+            fx(2.5, 10.5),
+            fx(6.5, 4.5),
+            fx(10.5, 2.5),
+            fx(16.5, 4.5),
+        ];
+        let fan: Vec<_> = (0..rim.len())
+            .map(|k| [c, rim[k], rim[(k + 1) % rim.len()]])
+            .collect();
+        let cov = coverage(&fan, 21, 21);
+        assert!(cov.iter().all(|&n| n <= 1));
+        assert_eq!(
+            cov[10 * 21 + 10],
+            1,
+            "the shared centre vertex is drawn once"
+        );
+        for (k, &n) in cov.iter().enumerate() {
+            let p = fx((k % 21) as f32 + 0.5, (k / 21) as f32 + 0.5);
+            // Strictly inside the (convex) rim polygon ⇒ covered.
+            let strictly_inside =
+                (0..rim.len()).all(|e| edge(rim[e], rim[(e + 1) % rim.len()], p) > 0);
+            if strictly_inside {
+                assert_eq!(n, 1, "gap at pixel {k}");
+            }
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn draw(
+        positions: &[[f32; 3]],
+        tris: &[[u16; 3]],
+        color: [u8; 3],
+        cull: Cull,
+        cam: &Camera,
+        fb: &mut [u16],
+        zb: &mut [u16],
+        w: usize,
+        h: usize,
+    ) -> DrawStats {
+        let mut scratch = vec![ScreenVertex::default(); positions.len()];
+        let mut t = Target::new(w, h, Color::Rgb565(fb), zb).unwrap();
+        let shading = Shading {
+            color,
+            light: [0.0, 0.0, 1.0],
+            ambient: 0.0,
+            diffuse: 1.0,
+            cull,
+        };
+        draw_mesh(&mut t, cam, positions, None, tris, &shading, &mut scratch).unwrap()
+    }
+
+    /// Camera mapping world (x, y) to pixels 1:1 with the origin at the top-left corner, z ∈ [−1, 1].
+    fn unit_camera(w: usize, h: usize) -> Camera {
+        let mut c = Camera::frame(
+            &Bounds::of(&[[0.0, 0.0, -1.0], [w as f32, -(h as f32), 1.0]]),
+            &Bounds::of(&[[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]]),
+            w,
+            h,
+            0.0,
+        );
+        c.scale = 1.0;
+        c
+    }
+
+    #[test]
+    fn z_buffer_keeps_the_nearer_triangle_in_either_order() {
+        let (w, h) = (8usize, 8usize);
+        let cam = unit_camera(w, h);
+        // Two front-facing (counter-clockwise in y-up world) triangles over the same pixels; world
+        // y = −screen y with this camera.
+        let near = [[0.0, 0.0, 0.5], [0.0, -8.0, 0.5], [8.0, 0.0, 0.5]];
+        let far = [[0.0, 0.0, -0.5], [0.0, -8.0, -0.5], [8.0, 0.0, -0.5]];
+        let tri = [[0u16, 1, 2]];
+        for order in [[near, far], [far, near]] {
+            let mut fb = vec![0u16; w * h];
+            let mut zb = vec![DEPTH_FAR; w * h];
+            let colors = if order[0] == near {
+                [[255, 0, 0], [0, 0, 255]]
+            } else {
+                [[0, 0, 255], [255, 0, 0]]
+            };
+            for (p, col) in order.iter().zip(colors) {
+                let s = draw(p, &tri, col, Cull::Back, &cam, &mut fb, &mut zb, w, h);
+                assert_eq!((s.drawn, s.culled, s.skipped), (1, 0, 0));
+            }
+            // Lit head-on with diffuse 1: the near triangle's pure red, everywhere it covers.
+            let covered = fb.iter().filter(|&&p| p != 0).count();
+            // Centres (i + .5, j + .5) with i + j ≤ 6: the hypotenuse i + j = 7 is not top-left.
+            assert_eq!(covered, 28);
+            assert!(fb.iter().all(|&p| p == 0 || p == 0xF800));
+        }
+    }
+
+    #[test]
+    fn back_faces_are_culled_and_drawn_flipped_without_culling() {
+        let (w, h) = (8usize, 8usize);
+        let cam = unit_camera(w, h);
+        // Clockwise in the y-up world: a back face.
+        let back = [[0.0, 0.0, 0.0], [8.0, 0.0, 0.0], [0.0, -8.0, 0.0]];
+        let tri = [[0u16, 1, 2]];
+        let mut fb = vec![0u16; w * h];
+        let mut zb = vec![DEPTH_FAR; w * h];
+        let s = draw(
+            &back,
+            &tri,
+            [0, 255, 0],
+            Cull::Back,
+            &cam,
+            &mut fb,
+            &mut zb,
+            w,
+            h,
+        );
+        assert_eq!((s.drawn, s.culled, s.pixels), (0, 1, 0));
+        let s = draw(
+            &back,
+            &tri,
+            [0, 255, 0],
+            Cull::None,
+            &cam,
+            &mut fb,
+            &mut zb,
+            w,
+            h,
+        );
+        assert_eq!((s.drawn, s.culled, s.pixels), (1, 0, 28));
+        // The flipped face normal points at the light, so it is fully lit green.
+        assert!(fb.iter().all(|&p| p == 0 || p == 0x07E0));
+    }
+
+    #[test]
+    fn nan_huge_and_degenerate_triangles_do_not_panic() {
+        let (w, h) = (16usize, 16usize);
+        let cam = unit_camera(w, h);
+        let positions = [
+            [0.0, 0.0, 0.0],
+            [0.0, -8.0, 0.0],
+            [8.0, 0.0, 0.0],
+            [f32::NAN, 0.0, 0.0],
+            [1e30, -1e30, 0.0],
+            [f32::INFINITY, 0.0, f32::NEG_INFINITY],
+            [4.0, -4.0, f32::NAN],
+            // In the guard band but far outside the framebuffer: a huge triangle that is drawn.
+            [-8000.0, 8000.0, 0.0],
+            [-8000.0, -8000.0, 0.0],
+            [8000.0, 0.0, 0.0],
+            [8000.0, -8000.0, 0.0],
+            [9000.0, -9000.0, 0.0],
+        ];
+        let tris = [
+            [0u16, 1, 3],
+            [0, 4, 2],
+            [5, 1, 2],
+            [0, 1, 1],  // repeated vertex
+            [0, 2, 10], // collinear? no: (0,0),(8,0),(8000,-8000) → a thin real triangle
+            [0, 11, 2], // out of the guard band
+            [7, 8, 9],  // covers the whole framebuffer
+            [6, 1, 2],  // NaN depth
+        ];
+        let mut fb = vec![0u16; w * h];
+        let mut zb = vec![DEPTH_FAR; w * h];
+        let s = draw(
+            &positions,
+            &tris,
+            [255; 3],
+            Cull::None,
+            &cam,
+            &mut fb,
+            &mut zb,
+            w,
+            h,
+        );
+        assert_eq!(s.skipped, 6);
+        assert_eq!(s.drawn, 2);
+        assert!(
+            fb.iter().all(|&p| p == 0xFFFF),
+            "the huge triangle covers every pixel"
+        );
+        // Out-of-range indices are a typed error, before drawing.
+        let mut scratch = vec![ScreenVertex::default(); 3];
+        let mut t = Target::new(w, h, Color::Rgb565(&mut fb), &mut zb).unwrap();
+        let shading = Shading {
+            color: [1, 2, 3],
+            light: [f32::NAN; 3],
+            ambient: 0.2,
+            diffuse: 0.8,
+            cull: Cull::Back,
+        };
+        assert_eq!(
+            draw_mesh(
+                &mut t,
+                &cam,
+                &positions[..3],
+                None,
+                &[[0, 1, 3]],
+                &shading,
+                &mut scratch
+            )
+            .unwrap_err(),
+            Error::VertexOutOfRange {
+                vertex: 3,
+                vertices: 3
+            }
+        );
+        assert_eq!(
+            draw_mesh(&mut t, &cam, &positions, None, &[], &shading, &mut scratch).unwrap_err(),
+            Error::CapacityExceeded { needed: 12, max: 3 }
+        );
+    }
+
+    #[test]
+    fn smooth_shading_interpolates_vertex_shades() {
+        // One front triangle lit by a light along +x; vertex normals +z (unlit) at two corners and
+        // +x (fully lit) at the third: shades rise towards that corner, RGB888 output.
+        let (w, h) = (8usize, 8usize);
+        let cam = unit_camera(w, h);
+        let p = [[0.0, 0.0, 0.0], [0.0, -8.0, 0.0], [8.0, 0.0, 0.0]];
+        let n = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]];
+        let mut fb = vec![0u8; 3 * w * h];
+        let mut zb = vec![DEPTH_FAR; w * h];
+        let mut scratch = [ScreenVertex::default(); 3];
+        let mut t = Target::new(w, h, Color::Rgb888(&mut fb), &mut zb).unwrap();
+        let shading = Shading {
+            color: [200, 100, 50],
+            light: [2.0, 0.0, 0.0],
+            ambient: 0.0,
+            diffuse: 1.0,
+            cull: Cull::Back,
+        };
+        let s = draw_mesh(
+            &mut t,
+            &cam,
+            &p,
+            Some(&n),
+            &[[0, 1, 2]],
+            &shading,
+            &mut scratch,
+        )
+        .unwrap();
+        assert_eq!(s.pixels, 28);
+        let red = |x: usize, y: usize| fb[3 * (y * w + x)];
+        // Pixel (x, 0) has the centre (x + .5, .5): the +x vertex's weight is (x + .5) / 8 there.
+        for x in 0..7 {
+            let expect = (255.0 * (x as f32 + 0.5) / 8.0) as u32;
+            let expect = ((200 * expect + 127) / 255) as u8;
+            assert!(
+                red(x, 0).abs_diff(expect) <= 1,
+                "x {x}: {} vs {expect}",
+                red(x, 0)
+            );
+        }
+        assert!(red(0, 0) < red(6, 0));
+    }
+
+    #[test]
+    fn vertex_normals_of_a_flat_quad() {
+        let p = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [5.0; 3],
+        ];
+        let mut out = [[9.0; 3]; 5];
+        vertex_normals(&p, &[[0, 1, 2], [0, 2, 3]], &mut out).unwrap();
+        assert_eq!(&out[..4], &[[0.0, 0.0, 1.0]; 4]);
+        assert_eq!(out[4], [0.0; 3], "unused vertex");
+        assert_eq!(
+            vertex_normals(&p, &[[0, 1, 5]], &mut out).unwrap_err(),
+            Error::VertexOutOfRange {
+                vertex: 5,
+                vertices: 5
+            }
+        );
+    }
+}
