@@ -18,14 +18,14 @@ pub fn draw_lines(
     target: &mut Target<'_>,
     camera: &Camera,
     points: &[[f32; 3]],
-    edges: &[[u8; 2]],
+    edges: &[(u8, u8)],
     rgb: [u8; 3],
     radius: u8,
 ) -> Result<usize, Error> {
-    if let Some(&vertex) = edges
+    if let Some(vertex) = edges
         .iter()
-        .flatten()
-        .find(|&&i| usize::from(i) >= points.len())
+        .flat_map(|&(a, b)| [a, b])
+        .find(|&i| usize::from(i) >= points.len())
     {
         return Err(Error::VertexOutOfRange {
             vertex: usize::from(vertex),
@@ -38,7 +38,7 @@ pub fn draw_lines(
     let mut each = |plot: &mut Plot<'_>| {
         for e in edges {
             let p = |i: u8| points.get(usize::from(i)).and_then(|p| screen(camera, *p));
-            let (Some(a), Some(b)) = (p(e[0]), p(e[1])) else {
+            let (Some(a), Some(b)) = (p(e.0), p(e.1)) else {
                 continue;
             };
             // Both ends beyond the same side: nothing to walk.
@@ -162,11 +162,11 @@ mod tests {
         ];
         {
             let mut t = Target::new(w, h, Color::Rgb565(&mut fb), &mut zb).unwrap();
-            let edges = [[0, 1], [1, 2], [2, 3]];
+            let edges = [(0, 1), (1, 2), (2, 3)];
             let n = draw_lines(&mut t, &cam, &pts, &edges, [255; 3], 0).unwrap();
             assert_eq!(n, 2, "the edge to the NaN joint is skipped");
             assert_eq!(
-                draw_lines(&mut t, &cam, &pts, &[[0, 4]], [0; 3], 0).unwrap_err(),
+                draw_lines(&mut t, &cam, &pts, &[(0, 4)], [0; 3], 0).unwrap_err(),
                 Error::VertexOutOfRange {
                     vertex: 4,
                     vertices: 4
@@ -190,7 +190,7 @@ mod tests {
         {
             let mut t = Target::new(w, h, Color::Rgb565(&mut fb), &mut zb).unwrap();
             t.clear([0; 3]);
-            let n = draw_lines(&mut t, &cam, &far, &[[0, 1], [1, 2]], [9; 3], 255).unwrap();
+            let n = draw_lines(&mut t, &cam, &far, &[(0, 1), (1, 2)], [9; 3], 255).unwrap();
             assert_eq!(n, 0);
             assert_eq!(draw_points(&mut t, &cam, &far, [9; 3], 255), 2);
         }

@@ -280,6 +280,47 @@ fn normalise(v: [f32; 3]) -> [f32; 3] {
     }
 }
 
+/// The skinning matrix of a bone posed rigidly about its head: a rest point `p` carried by the bone
+/// goes to `posed_head + R (p − rest_head)`, with `R` the global rotation `[x, y, z, w]` (the
+/// forward-kinematics convention of `stgt_core::ik`). This is `global × inverse bind` for a bind
+/// pose that is a pure translation to the rest head. The quaternion is normalised here; a zero or
+/// non-finite one means no rotation.
+pub fn rigid(rotation: [f32; 4], rest_head: [f32; 3], posed_head: [f32; 3]) -> Mat3x4 {
+    let [x, y, z, w] = rotation;
+    let n2 = x * x + y * y + z * z + w * w;
+    let r = if n2 > 0.0 && n2.is_finite() {
+        // 2/|q|² folds the normalisation into the usual unit-quaternion formula.
+        let s = 2.0 / n2;
+        [
+            [
+                1.0 - s * (y * y + z * z),
+                s * (x * y - z * w),
+                s * (x * z + y * w),
+            ],
+            [
+                s * (x * y + z * w),
+                1.0 - s * (x * x + z * z),
+                s * (y * z - x * w),
+            ],
+            [
+                s * (x * z - y * w),
+                s * (y * z + x * w),
+                1.0 - s * (x * x + y * y),
+            ],
+        ]
+    } else {
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    };
+    let t = |row: [f32; 3], k: f32| {
+        k - (row[0] * rest_head[0] + row[1] * rest_head[1] + row[2] * rest_head[2])
+    };
+    [
+        [r[0][0], r[0][1], r[0][2], t(r[0], posed_head[0])],
+        [r[1][0], r[1][1], r[1][2], t(r[1], posed_head[1])],
+        [r[2][0], r[2][1], r[2][2], t(r[2], posed_head[2])],
+    ]
+}
+
 /// Composes two skinning matrices as affine maps: `a ∘ b` (apply `b` first).
 pub fn compose(a: &Mat3x4, b: &Mat3x4) -> Mat3x4 {
     let mut out = [[0.0f32; 4]; 3];
@@ -480,6 +521,28 @@ mod tests {
         mesh.skin(&m, &mut o, Some(&mut on)).unwrap();
         assert!(o[0].iter().all(|v| v.is_nan()));
         assert_eq!(on[0], [0.0; 3]);
+    }
+
+    #[test]
+    fn rigid_turns_about_the_rest_head_and_moves_it() {
+        // A quarter turn about z (q = [0, 0, sin 45°, cos 45°], given unnormalised ×3) about the
+        // rest head (1, 0, 0), moved to (5, 5, 5): the point (2, 0, 0) goes to (5, 6, 5).
+        let h = core::f32::consts::FRAC_1_SQRT_2 * 3.0;
+        let m = rigid([0.0, 0.0, h, h], [1.0, 0.0, 0.0], [5.0, 5.0, 5.0]);
+        let p = [2.0, 0.0, 0.0];
+        let out: [f32; 3] =
+            core::array::from_fn(|r| m[r][0] * p[0] + m[r][1] * p[1] + m[r][2] * p[2] + m[r][3]);
+        assert!(close(out, [5.0, 6.0, 5.0], TOL), "{out:?}");
+        // Degenerate rotation: a pure translation.
+        let m = rigid([0.0; 4], [1.0, 2.0, 3.0], [1.0, 2.0, 4.0]);
+        assert_eq!(
+            m,
+            [
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0, 1.0]
+            ]
+        );
     }
 
     #[test]

@@ -1,0 +1,191 @@
+//! What a frame is made of: the skinned mesh panel and the skeleton panel, drawn with
+//! `stgt_core::skin` and `stgt_core::raster` exactly as a device would, into RGB888 buffers.
+
+use anyhow::{Context, Result};
+use stgt_core::raster::{
+    Bounds, Camera, Color, Cull, DrawStats, ScreenVertex, Shading, Target, draw_lines, draw_mesh,
+    draw_points,
+};
+use stgt_core::skin::{Mat3x4, Mesh, RestPositions};
+
+/// Panel background.
+pub const BACKGROUND: [u8; 3] = [24, 26, 32];
+/// Avatar surface colour.
+pub const SKIN: [u8; 3] = [222, 178, 148];
+
+/// Lighting of the avatar panel: a key light from the upper front left of the viewer, ambient fill.
+pub const SHADING: Shading = Shading {
+    color: SKIN,
+    light: [-0.35, 0.45, 1.0],
+    ambient: 0.22,
+    diffuse: 0.78,
+    cull: Cull::Back,
+};
+
+/// A skinned mesh held by the host: dequantised rest positions, rest normals, influences and one
+/// triangle list per level of detail (0 = full mesh).
+#[derive(Debug, Clone, Default)]
+pub struct SkinnedMesh {
+    /// Rest positions.
+    pub rest: Vec<[f32; 3]>,
+    /// Rest unit normals.
+    pub normals: Vec<[f32; 3]>,
+    /// Bone indices per vertex.
+    pub bones: Vec<[u8; 4]>,
+    /// Weights per vertex (sum 255).
+    pub weights: Vec<[u8; 4]>,
+    /// Triangle lists, full mesh first.
+    pub lods: Vec<Vec<[u16; 3]>>,
+}
+
+impl SkinnedMesh {
+    /// The validated core view (done once; skinning afterwards only checks matrix count).
+    pub fn view(&self) -> Result<Mesh<'_>> {
+        let normals = (!self.normals.is_empty()).then_some(&self.normals[..]);
+        Mesh::new(
+            RestPositions::Float(&self.rest),
+            normals,
+            &self.bones,
+            &self.weights,
+        )
+        .context("skinned mesh: inconsistent per-vertex arrays")
+    }
+
+    /// Triangles of `lod`, or an error naming the levels there are.
+    pub fn triangles(&self, lod: usize) -> Result<&[[u16; 3]]> {
+        self.lods.get(lod).map(Vec::as_slice).with_context(|| {
+            format!(
+                "level of detail {lod} requested, the mesh has {}",
+                self.lods.len()
+            )
+        })
+    }
+}
+
+/// Per-frame working memory, sized once for a mesh (what a firmware would put in statics).
+#[derive(Debug, Clone)]
+pub struct Work {
+    /// Posed positions.
+    pub posed: Vec<[f32; 3]>,
+    /// Posed normals.
+    pub posed_normals: Vec<[f32; 3]>,
+    /// Projected vertices.
+    pub scratch: Vec<ScreenVertex>,
+}
+
+impl Work {
+    /// Buffers for `vertices` vertices.
+    pub fn new(vertices: usize) -> Work {
+        Work {
+            posed: vec![[0.0; 3]; vertices],
+            posed_normals: vec![[0.0; 3]; vertices],
+            scratch: vec![ScreenVertex::default(); vertices],
+        }
+    }
+}
+
+/// An RGB888 panel with its depth buffer.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Width in pixels.
+    pub width: usize,
+    /// Height in pixels.
+    pub height: usize,
+    /// RGB888 pixels, row-major.
+    pub rgb: Vec<u8>,
+    /// Depth buffer.
+    pub depth: Vec<u16>,
+}
+
+impl Panel {
+    /// A cleared panel.
+    pub fn new(width: usize, height: usize) -> Panel {
+        Panel {
+            width,
+            height,
+            rgb: vec![0; 3 * width * height],
+            depth: vec![0; width * height],
+        }
+    }
+
+    /// The core's view of this panel.
+    pub fn target(&mut self) -> Result<Target<'_>> {
+        Target::new(
+            self.width,
+            self.height,
+            Color::Rgb888(&mut self.rgb),
+            &mut self.depth,
+        )
+        .with_context(|| format!("framebuffer {}x{}", self.width, self.height))
+    }
+}
+
+/// Skins `mesh` with `matrices` into `work`.
+pub fn skin(mesh: &Mesh<'_>, matrices: &[Mat3x4], work: &mut Work) -> Result<()> {
+    let normals = mesh.has_normals().then_some(&mut work.posed_normals[..]);
+    mesh.skin(matrices, &mut work.posed, normals)
+        .context("skinning")
+}
+
+/// Clears `target` and draws the posed mesh of `work` (smooth-shaded when the mesh has normals).
+pub fn draw_avatar(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    triangles: &[[u16; 3]],
+    smooth: bool,
+    work: &mut Work,
+) -> Result<DrawStats> {
+    target.clear(BACKGROUND);
+    let normals = smooth.then_some(&work.posed_normals[..]);
+    draw_mesh(
+        target,
+        camera,
+        &work.posed,
+        normals,
+        triangles,
+        &SHADING,
+        &mut work.scratch,
+    )
+    .context("rasterising the avatar")
+}
+
+/// Colours of the skeleton panel: body, signer's left hand, signer's right hand.
+pub const BODY_COLOR: [u8; 3] = [235, 235, 235];
+/// Signer's left hand (joints 8–28).
+pub const LEFT_COLOR: [u8; 3] = [255, 160, 40];
+/// Signer's right hand (joints 29–49).
+pub const RIGHT_COLOR: [u8; 3] = [60, 200, 255];
+
+/// Edge groups of the skeleton overlay, each with its colour.
+pub struct Skeleton<'a> {
+    /// (edges, colour) drawn in order.
+    pub groups: &'a [(&'a [(u8, u8)], [u8; 3])],
+}
+
+impl std::fmt::Debug for Skeleton<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Skeleton({} groups)", self.groups.len())
+    }
+}
+
+/// Draws the joints (avatar axes: y up, +z towards the viewer) as lines and dots on top of what
+/// `target` holds; the caller clears it first when the skeleton is a panel of its own.
+pub fn draw_skeleton(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    joints: &[[f32; 3]],
+    skeleton: &Skeleton<'_>,
+) -> Result<()> {
+    for (edges, color) in skeleton.groups {
+        draw_lines(target, camera, joints, edges, *color, 0).context("skeleton overlay")?;
+    }
+    draw_points(target, camera, joints, BODY_COLOR, 1);
+    Ok(())
+}
+
+/// Bounds of the finite points over all frames.
+pub fn bounds_over<'a>(frames: impl IntoIterator<Item = &'a [[f32; 3]]>) -> Bounds {
+    frames
+        .into_iter()
+        .fold(Bounds::EMPTY, |b, f| b.union(&Bounds::of(f)))
+}
