@@ -156,10 +156,13 @@ pub const LEFT_COLOR: [u8; 3] = [255, 160, 40];
 /// Signer's right hand (joints 29–49).
 pub const RIGHT_COLOR: [u8; 3] = [60, 200, 255];
 
-/// Edge groups of the skeleton overlay, each with its colour.
+/// Bones (pairs of joint indices) drawn in one colour.
+pub type EdgeGroup<'a> = (&'a [(u8, u8)], [u8; 3]);
+
+/// Edge groups of the skeleton overlay, drawn in order.
 pub struct Skeleton<'a> {
-    /// (edges, colour) drawn in order.
-    pub groups: &'a [(&'a [(u8, u8)], [u8; 3])],
+    /// The groups.
+    pub groups: &'a [EdgeGroup<'a>],
 }
 
 impl std::fmt::Debug for Skeleton<'_> {
