@@ -15,7 +15,12 @@ use anyhow::{Context, Result};
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbImage, RgbaImage};
 
-use scene::Panel;
+use scene::{EdgeGroup, Panel, Skeleton, draw_skeleton};
+use stgt_core::graph::JOINTS;
+use stgt_core::graph::edges::{LEFT_HAND_EDGES, RIGHT_HAND_EDGES, UPPER_LIMB_EDGES, WRIST_TIES};
+use stgt_core::raster::{Bounds, Camera};
+
+use crate::pose::{Pose, layout};
 
 /// Arguments of `host-tools render`.
 #[derive(Debug, clap::Args)]
@@ -46,10 +51,146 @@ pub struct Args {
 
 /// Renders the clip.
 pub fn run(args: Args) -> Result<()> {
-    anyhow::bail!(
-        "{}: rendering needs the .pose reader, not merged yet",
+    anyhow::ensure!(
+        (1..=stgt_core::raster::MAX_DIM).contains(&args.width)
+            && (1..=stgt_core::raster::MAX_DIM).contains(&args.height),
+        "--width/--height {}x{}: each must be 1..={}",
+        args.width,
+        args.height,
+        stgt_core::raster::MAX_DIM
+    );
+    let clip = Clip::read(&args.pose)?;
+    anyhow::ensure!(
+        clip.frames.len() > 0,
+        "{}: the clip has no frames",
         args.pose.display()
-    )
+    );
+    let skeleton_cam = {
+        let b = scene::bounds_over(clip.frames.iter().map(|f| &f[..]));
+        let frame = framing_bounds(clip.frames.iter());
+        Camera::frame(&frame, &b, args.width, args.height, 0.08)
+    };
+    let groups = skeleton_groups();
+    let skeleton = Skeleton { groups: &groups };
+    let mut left = Panel::new(args.width, args.height);
+    let mut images = Vec::with_capacity(clip.frames.len());
+    let bar = indicatif::ProgressBar::new(clip.frames.len() as u64).with_message("render");
+    for joints in &clip.frames {
+        {
+            let mut t = left.target()?;
+            t.clear(scene::BACKGROUND);
+            draw_skeleton(&mut t, &skeleton_cam, joints, &skeleton)?;
+        }
+        images.push(compose(&[&left]));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    write_gif(&args.out, &images, clip.fps)?;
+    if let Some(dir) = &args.png_dir {
+        write_pngs(dir, &images)?;
+    }
+    println!(
+        "{}: {} frames at {} fps -> {}",
+        args.pose.display(),
+        images.len(),
+        clip.fps,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// A clip as 50 joints per frame in avatar axes (y up, +z towards the viewer, +x the signer's
+/// left); missing joints are NaN, so the rasterizer skips them.
+#[derive(Debug, Clone)]
+pub struct Clip {
+    /// Frames per second.
+    pub fps: f32,
+    /// Joints per frame.
+    pub frames: Vec<[[f32; 3]; JOINTS]>,
+}
+
+impl Clip {
+    /// Reads a 50-joint `.pose`, or maps a MediaPipe/OpenPose one to the 50 joints first.
+    pub fn read(path: &Path) -> Result<Clip> {
+        let pose = Pose::read(path)?;
+        let pose = if pose.header.component_offset(layout::COMPONENT).is_some() {
+            pose
+        } else {
+            layout::convert(&pose)
+                .with_context(|| format!("mapping {} to 50 joints", path.display()))?
+        };
+        anyhow::ensure!(
+            pose.points() == JOINTS && pose.people > 0,
+            "{}: expected {JOINTS} joints of at least one person, found {} points, {} people",
+            path.display(),
+            pose.points(),
+            pose.people
+        );
+        let frames = (0..pose.frames)
+            .map(|f| {
+                std::array::from_fn(|j| {
+                    let p = pose.point(f, 0, j);
+                    if pose.conf(f, 0, j) > 0.0 {
+                        let c = |k: usize| p.get(k).copied().unwrap_or(0.0);
+                        image_to_avatar_axes([c(0), c(1), c(2)])
+                    } else {
+                        [f32::NAN; 3]
+                    }
+                })
+            })
+            .collect();
+        Ok(Clip {
+            fps: pose.fps,
+            frames,
+        })
+    }
+}
+
+/// Bounds of the head, shoulders, wrists and hands over all frames: the upper-body framing. Elbows
+/// are left out so that a clip with the arms low still shows the hands large; lines to joints
+/// outside the panel are clipped, not dropped.
+pub fn framing_bounds<'a>(frames: impl Iterator<Item = &'a [[f32; 3]; JOINTS]>) -> Bounds {
+    use stgt_core::graph::{L_SHOULDER, L_WRIST, NECK, NOSE, R_SHOULDER, R_WRIST};
+    let mut b = Bounds::EMPTY;
+    for f in frames {
+        for (j, p) in f.iter().enumerate() {
+            let body = [NOSE, NECK, R_SHOULDER, L_SHOULDER, R_WRIST, L_WRIST].contains(&j);
+            if body || j >= stgt_core::graph::L_HAND {
+                b.include(*p);
+            }
+        }
+    }
+    b
+}
+
+/// Image axes (x right, y down, z away from the camera, as MediaPipe and pose-format store them)
+/// to avatar axes: a half turn about x, so handedness is kept. The image's right is the signer's
+/// left when the signer faces the camera, which is the avatar's +x.
+pub fn image_to_avatar_axes(p: [f32; 3]) -> [f32; 3] {
+    [p[0], -p[1], -p[2]]
+}
+
+/// Bones of the overlay: upper body and wrist ties, then each hand in its colour.
+pub fn skeleton_groups() -> [EdgeGroup<'static>; 3] {
+    const BODY: [(u8, u8); UPPER_LIMB_EDGES.len() + WRIST_TIES.len()] = {
+        let mut e = [(0u8, 0u8); UPPER_LIMB_EDGES.len() + WRIST_TIES.len()];
+        let mut i = 0;
+        while i < UPPER_LIMB_EDGES.len() {
+            e[i] = UPPER_LIMB_EDGES[i];
+            i += 1;
+        }
+        let mut k = 0;
+        while k < WRIST_TIES.len() {
+            e[i + k] = WRIST_TIES[k];
+            k += 1;
+        }
+        e
+    };
+    [
+        (&BODY, scene::BODY_COLOR),
+        (&LEFT_HAND_EDGES, scene::LEFT_COLOR),
+        (&RIGHT_HAND_EDGES, scene::RIGHT_COLOR),
+    ]
 }
 
 /// Panels side by side (left to right) into one image.
@@ -110,7 +251,7 @@ pub fn write_pngs(dir: &Path, frames: &[RgbImage]) -> Result<()> {
 mod tests {
     use super::scene::*;
     use super::*;
-    use stgt_core::raster::{Bounds, Camera};
+    use stgt_core::raster::Camera;
 
     #[test]
     fn synthetic_arm_renders_lit_and_bent() {
