@@ -61,7 +61,7 @@ pub fn run(args: Args) -> Result<()> {
     );
     let clip = Clip::read(&args.pose)?;
     anyhow::ensure!(
-        clip.frames.len() > 0,
+        !clip.frames.is_empty(),
         "{}: the clip has no frames",
         args.pose.display()
     );
