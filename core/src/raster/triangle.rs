@@ -117,7 +117,7 @@ pub fn draw_mesh(
 
     for (k, (p, s)) in positions.iter().zip(scratch.iter_mut()).enumerate() {
         let ([sx, sy], depth) = camera.project(*p);
-        // `!(a <= b)` is also true for NaN, so one test rejects NaN, ±∞ and out-of-band.
+        // `<=` is false for NaN, so one test rejects NaN, ±∞ and out-of-band.
         let inside = |v: f32| v.abs() <= GUARD_PX;
         let valid = inside(sx) && inside(sy) && depth.is_finite();
         let shade = match normals.and_then(|nr| nr.get(k)) {
@@ -125,17 +125,8 @@ pub fn draw_mesh(
             None => 0.0,
         };
         *s = ScreenVertex {
-            // In the band, |v·16| ≤ 2^17: the casts are exact after rounding.
-            x: if valid {
-                libm::roundf(sx * FIXED) as i32
-            } else {
-                0
-            },
-            y: if valid {
-                libm::roundf(sy * FIXED) as i32
-            } else {
-                0
-            },
+            x: if valid { to_fixed(sx) } else { 0 },
+            y: if valid { to_fixed(sy) } else { 0 },
             depth,
             shade,
             valid,
@@ -416,6 +407,14 @@ pub fn vertex_normals(
     }
     out.iter_mut().take(n).for_each(|o| *o = unit(*o));
     Ok(())
+}
+
+/// Pixels → 28.4, rounding half away from zero. In the guard band |v·16| ≤ 2¹⁷, so the
+/// truncating cast of `v·16 ± 0.5` is exact and is the rounding (one instruction, no libm call).
+#[inline(always)]
+fn to_fixed(v: f32) -> i32 {
+    let f = v * FIXED;
+    (if f >= 0.0 { f + 0.5 } else { f - 0.5 }) as i32
 }
 
 fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {

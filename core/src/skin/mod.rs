@@ -200,36 +200,37 @@ impl<'a> Mesh<'a> {
         matrices: &[Mat3x4],
         rest: impl Iterator<Item = [f32; 3]>,
         out: &mut [[f32; 3]],
-        mut normal_io: NormalIo<'_>,
+        normal_io: NormalIo<'_>,
     ) {
-        for (i, ((p, (b, w)), o)) in rest
-            .zip(self.bones.iter().zip(self.weights))
-            .zip(out.iter_mut())
-            .enumerate()
-        {
-            let (m, sum) = blend(matrices, b, w);
-            if sum == 0 {
-                *o = p;
-                if let Some((rn, on)) = normal_io.as_mut()
-                    && let (Some(r), Some(d)) = (rn.get(i), on.get_mut(i))
-                {
-                    *d = *r;
+        let influences = self.bones.iter().zip(self.weights);
+        // Two loops rather than a per-vertex `Option` test: the position-only one is what a flat
+        // shaded device runs.
+        match normal_io {
+            None => {
+                for ((p, (b, w)), o) in rest.zip(influences).zip(out.iter_mut()) {
+                    *o = match blend(matrices, b, w) {
+                        Some(m) => apply(&m, p),
+                        None => p,
+                    };
                 }
-                continue;
             }
-            *o = [
-                m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2] + m[0][3],
-                m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2] + m[1][3],
-                m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2] + m[2][3],
-            ];
-            if let Some((rn, on)) = normal_io.as_mut()
-                && let (Some(r), Some(d)) = (rn.get(i), on.get_mut(i))
-            {
-                *d = normalise([
-                    m[0][0] * r[0] + m[0][1] * r[1] + m[0][2] * r[2],
-                    m[1][0] * r[0] + m[1][1] * r[1] + m[1][2] * r[2],
-                    m[2][0] * r[0] + m[2][1] * r[1] + m[2][2] * r[2],
-                ]);
+            Some((rn, on)) => {
+                for (((p, (b, w)), o), (r, d)) in rest
+                    .zip(influences)
+                    .zip(out.iter_mut())
+                    .zip(rn.iter().zip(on.iter_mut()))
+                {
+                    match blend(matrices, b, w) {
+                        Some(m) => {
+                            *o = apply(&m, p);
+                            *d = normalise(linear(&m, *r));
+                        }
+                        None => {
+                            *o = p;
+                            *d = *r;
+                        }
+                    }
+                }
             }
         }
     }
@@ -238,34 +239,51 @@ impl<'a> Mesh<'a> {
 /// Rest normals in, posed normals out.
 type NormalIo<'n> = Option<(&'n [[f32; 3]], &'n mut [[f32; 3]])>;
 
-/// `Σ wᵢ Mᵢ / Σ wᵢ` over the non-zero weights, and the weight sum. Bones were range-checked against
-/// `matrices` by [`Mesh::skin`]; a missing one (unreachable) contributes nothing.
+/// `Σ (wᵢ / Σw) Mᵢ` over the non-zero weights, or `None` when all weights are zero. Bones were
+/// range-checked against `matrices` by [`Mesh::skin`]; a missing one (unreachable) contributes
+/// nothing. The division is folded into the weights so the blend is 12 multiply-adds per
+/// influence and no final scaling pass.
 #[inline(always)]
-fn blend(matrices: &[Mat3x4], b: &[u8; INFLUENCES], w: &[u8; INFLUENCES]) -> (Mat3x4, u32) {
+fn blend(matrices: &[Mat3x4], b: &[u8; INFLUENCES], w: &[u8; INFLUENCES]) -> Option<Mat3x4> {
+    let sum = w.iter().map(|&x| u32::from(x)).sum::<u32>();
+    if sum == 0 {
+        return None;
+    }
+    // For the avatar's sum of 255 this is the same 1/255 every time.
+    let inv = 1.0 / sum as f32;
     let mut acc = [[0.0f32; 4]; 3];
-    let mut sum = 0u32;
     for (&bi, &wi) in b.iter().zip(w) {
         if wi == 0 {
             continue;
         }
         if let Some(m) = matrices.get(usize::from(bi)) {
-            let wf = f32::from(wi);
+            let wf = f32::from(wi) * inv;
             for (ar, mr) in acc.iter_mut().zip(m) {
                 for (a, &v) in ar.iter_mut().zip(mr) {
                     *a += wf * v;
                 }
             }
-            sum += u32::from(wi);
         }
     }
-    if sum != 0 {
-        // One reciprocal per vertex; for the avatar's sum of 255 this is the same 1/255 every time.
-        let inv = 1.0 / sum as f32;
-        for a in acc.iter_mut().flatten() {
-            *a *= inv;
-        }
-    }
-    (acc, sum)
+    Some(acc)
+}
+
+#[inline(always)]
+fn apply(m: &Mat3x4, p: [f32; 3]) -> [f32; 3] {
+    [
+        m[0][0] * p[0] + m[0][1] * p[1] + m[0][2] * p[2] + m[0][3],
+        m[1][0] * p[0] + m[1][1] * p[1] + m[1][2] * p[2] + m[1][3],
+        m[2][0] * p[0] + m[2][1] * p[1] + m[2][2] * p[2] + m[2][3],
+    ]
+}
+
+#[inline(always)]
+fn linear(m: &Mat3x4, v: [f32; 3]) -> [f32; 3] {
+    [
+        m[0][0] * v[0] + m[0][1] * v[1] + m[0][2] * v[2],
+        m[1][0] * v[0] + m[1][1] * v[1] + m[1][2] * v[2],
+        m[2][0] * v[0] + m[2][1] * v[1] + m[2][2] * v[2],
+    ]
 }
 
 /// Unit vector, or zero when the input has zero or non-finite length.
