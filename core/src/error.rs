@@ -14,6 +14,22 @@ pub enum Error {
         /// Elements available.
         max: usize,
     },
+    /// A slice does not have the length its shape requires (kernel arguments, weight views).
+    LengthMismatch {
+        /// Elements the shape requires.
+        expected: usize,
+        /// Elements passed.
+        actual: usize,
+    },
+    /// A quantisation scale is zero, negative or not finite.
+    InvalidScale,
+    /// A value that must be finite (a weight being quantised) is NaN or infinite.
+    NonFinite {
+        /// Flat index of the first offending element.
+        index: usize,
+    },
+    /// The requested SIMD kernel needs CPU features this machine lacks.
+    KernelUnavailable,
     /// The model or avatar file was rejected by `stgt-weights`.
     Format(stgt_weights::Error),
 }
@@ -24,6 +40,12 @@ impl fmt::Display for Error {
             Error::CapacityExceeded { needed, max } => {
                 write!(f, "capacity exceeded: needed {needed}, have {max}")
             }
+            Error::LengthMismatch { expected, actual } => {
+                write!(f, "length mismatch: expected {expected} elements, got {actual}")
+            }
+            Error::InvalidScale => write!(f, "quantisation scale is not a positive finite number"),
+            Error::NonFinite { index } => write!(f, "non-finite value at index {index}"),
+            Error::KernelUnavailable => write!(f, "SIMD kernel not supported by this CPU"),
             Error::Format(e) => write!(f, "file format: {e}"),
         }
     }

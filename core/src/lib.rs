@@ -6,6 +6,8 @@
 //!
 //! Layers, bottom up:
 //! - [`graph`]: the 50-joint skeleton, its edge sets, partition and Laplacians (paper §III-A).
+//! - [`quant`]: the int8 W8A8 kernels (scalar reference + run-time-dispatched x86-64 SIMD) and the
+//!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -20,5 +22,6 @@
 
 pub mod error;
 pub mod graph;
+pub mod quant;
 
 pub use error::Error;

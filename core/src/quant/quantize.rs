@@ -1,0 +1,122 @@
+//! Symmetric per-tensor int8 quantisation of activations and its inverse.
+//!
+//! `q = clamp(round(x / scale), −127, 127)`, real value `x ≈ q · scale`.
+//! - Rounding is half away from zero (`libm::roundf`, C's `round`): `0.5 → 1`, `−2.5 → −3`. It is
+//!   the one rule for weights and activations, on host and device (the host calls these functions
+//!   through stgt-core), so calibration and the device see the same grid. (PyTorch's `torch.round`
+//!   is half-to-even; a float reference that fake-quantises must use this function instead.)
+//! - Saturation to `[−127, 127]` (never −128, see [`Q_MAX`]); ±∞ saturate; NaN maps to 0, so a NaN
+//!   never crosses a matmul.
+//! - `x / scale` is one correctly rounded IEEE division, not a multiply by a stored reciprocal, so
+//!   the result does not depend on how a caller precomputed `1/scale`.
+
+use super::{Q_MAX, check_len};
+use crate::Error;
+
+/// Quantises one value with a scale already known to be positive and finite.
+#[inline]
+pub fn quantize_one(x: f32, scale: f32) -> i8 {
+    let q = libm::roundf(x / scale);
+    // `clamp` passes NaN through and `as i8` maps NaN to 0; after the clamp the cast is exact.
+    q.clamp(-f32::from(Q_MAX), f32::from(Q_MAX)) as i8
+}
+
+/// `Ok` when `scale` is positive and finite (subnormals included), else [`Error::InvalidScale`].
+pub(super) fn check_scale(scale: f32) -> Result<(), Error> {
+    if scale > 0.0 && scale.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidScale)
+    }
+}
+
+/// Quantises `x` (a vector, or a matrix flattened row-major) with one static `scale` into `out`.
+///
+/// Errors: [`Error::InvalidScale`] unless `scale` is positive and finite;
+/// [`Error::LengthMismatch`] unless `out.len() == x.len()`.
+pub fn quantize(x: &[f32], scale: f32, out: &mut [i8]) -> Result<(), Error> {
+    check_scale(scale)?;
+    check_len(x.len(), out.len())?;
+    for (o, &v) in out.iter_mut().zip(x) {
+        *o = quantize_one(v, scale);
+    }
+    Ok(())
+}
+
+/// `out[i] = q[i] · scale` (exact for every int8 when `scale` is a power of two; otherwise one rounding).
+///
+/// Errors: [`Error::LengthMismatch`] unless `out.len() == q.len()`. The scale is not checked: any
+/// value gives a defined IEEE result.
+pub fn dequantize(q: &[i8], scale: f32, out: &mut [f32]) -> Result<(), Error> {
+    check_len(q.len(), out.len())?;
+    for (o, &v) in out.iter_mut().zip(q) {
+        *o = f32::from(v) * scale;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rounds_half_away_from_zero_and_saturates() {
+        let x = [
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.49,
+            2.5,
+            -2.5,
+            126.5,
+            127.4,
+            200.0,
+            -128.0,
+            -1e30,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ];
+        let mut q = [0i8; 15];
+        quantize(&x, 1.0, &mut q).unwrap();
+        assert_eq!(
+            q,
+            [0, 0, 1, -1, 1, 3, -3, 127, 127, 127, -127, -127, 127, -127, 0]
+        );
+    }
+
+    #[test]
+    fn scale_divides() {
+        let mut q = [0i8; 3];
+        quantize(&[0.3, -0.25, 10.0], 0.1, &mut q).unwrap();
+        // 0.3 / 0.1 = 2.9999998 in f32, −0.25 / 0.1 = −2.5 → −3 (half away from zero).
+        assert_eq!(q, [3, -3, 100]);
+        let mut back = [0f32; 3];
+        dequantize(&q, 0.5, &mut back).unwrap();
+        assert_eq!(back, [1.5, -1.5, 50.0]);
+    }
+
+    #[test]
+    fn errors() {
+        let mut q = [0i8; 2];
+        for s in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert_eq!(quantize(&[1.0, 2.0], s, &mut q), Err(Error::InvalidScale));
+        }
+        assert_eq!(
+            quantize(&[1.0], 1.0, &mut q),
+            Err(Error::LengthMismatch {
+                expected: 1,
+                actual: 2
+            })
+        );
+        let mut f = [0f32; 1];
+        assert_eq!(
+            dequantize(&q, 1.0, &mut f),
+            Err(Error::LengthMismatch {
+                expected: 2,
+                actual: 1
+            })
+        );
+    }
+}

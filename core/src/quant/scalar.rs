@@ -1,0 +1,89 @@
+//! The scalar reference kernels: plain loops over `i32`, the twin every SIMD kernel is tested against.
+//!
+//! `matvec_scalar` computes `y[o] = Σ_j w[o][j] · x[j]` in i32 for each row, then the shared
+//! epilogue. No overflow is possible (module bound, `cols ≤ MAX_IN`), so plain `+` and `*` are used;
+//! in debug builds the overflow checks would catch a violation of that bound.
+
+use super::{QMatrix, check_len, epilogue::epilogue, matrix::Int8};
+use crate::Error;
+
+/// Exact dot product of an int8 row and int8 activations of the same length.
+#[inline]
+pub(super) fn dot<W: Int8>(w: &[W], x: &[i8]) -> i32 {
+    let mut acc = 0i32;
+    for (&a, &b) in w.iter().zip(x) {
+        acc += i32::from(a.to_i8()) * i32::from(b);
+    }
+    acc
+}
+
+/// Checks the arguments of a matrix product over `tokens` activation rows.
+pub(super) fn check_args<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    bias: Option<&[f32]>,
+    out: &[f32],
+) -> Result<(), Error> {
+    let x_len = tokens.checked_mul(w.cols()).ok_or(Error::LengthMismatch {
+        expected: usize::MAX,
+        actual: x.len(),
+    })?;
+    check_len(x_len, x.len())?;
+    let out_len = tokens.checked_mul(w.rows()).ok_or(Error::LengthMismatch {
+        expected: usize::MAX,
+        actual: out.len(),
+    })?;
+    check_len(out_len, out.len())?;
+    if let Some(b) = bias {
+        check_len(w.rows(), b.len())?;
+    }
+    Ok(())
+}
+
+/// Reference `out = W x · (w_scale, x_scale) + bias` for one activation vector.
+///
+/// `x` holds `w.cols()` values quantised with `x_scale`, `bias` (if any) and `out` hold `w.rows()`.
+/// Errors: [`Error::LengthMismatch`] on any other length.
+pub fn matvec_scalar<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    x_scale: f32,
+    bias: Option<&[f32]>,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    matmul_scalar(w, x, 1, x_scale, bias, out)
+}
+
+/// Reference product for `tokens` activation rows: `x` is `[tokens × cols]`, `out` is
+/// `[tokens × rows]`, both row-major; token `t` gets `out[t] = W x[t] + bias`.
+///
+/// Errors: [`Error::LengthMismatch`] on any length that does not match the shapes.
+pub fn matmul_scalar<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    x_scale: f32,
+    bias: Option<&[f32]>,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    check_args(w, x, tokens, bias, out)?;
+    if w.rows() == 0 {
+        return Ok(());
+    }
+    for (t, y) in out.chunks_exact_mut(w.rows()).enumerate() {
+        let xt = token(x, w.cols(), t);
+        for (o, yo) in y.iter_mut().enumerate() {
+            let acc = dot(w.row(o), xt);
+            *yo = epilogue(acc, w.scale(o), x_scale, bias.and_then(|b| b.get(o).copied()));
+        }
+    }
+    Ok(())
+}
+
+/// Activation row `t` of a `[tokens × cols]` batch (empty when `cols == 0` or past the end).
+#[inline]
+pub(super) fn token(x: &[i8], cols: usize, t: usize) -> &[i8] {
+    let start = t.saturating_mul(cols);
+    x.get(start..start.saturating_add(cols)).unwrap_or(&[])
+}

@@ -1,0 +1,36 @@
+//! Logistic sigmoid `σ(x) = 1 / (1 + e^{−x})`, the gate of the fusion (paper eq. 9–10).
+//!
+//! For `x → −∞`, `e^{−x}` overflows to +∞ and the quotient is exactly 0; for `x → +∞` it is 1.
+//! So every finite or infinite input gives a value in `[0, 1]`; NaN stays NaN.
+
+/// σ of one value.
+#[inline]
+pub fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + libm::expf(-x))
+}
+
+/// Applies σ to every element of `x`.
+pub fn sigmoid_in_place(x: &mut [f32]) {
+    for v in x {
+        *v = sigmoid(*v);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values() {
+        assert_eq!(sigmoid(0.0), 0.5);
+        assert_eq!(sigmoid(-200.0), 0.0);
+        assert_eq!(sigmoid(200.0), 1.0);
+        assert_eq!(sigmoid(f32::NEG_INFINITY), 0.0);
+        assert_eq!(sigmoid(f32::INFINITY), 1.0);
+        // σ(ln 3) = 3/4.
+        assert!((sigmoid(3f32.ln()) - 0.75).abs() < 1e-7);
+        let mut x = [0.0, 0.0];
+        sigmoid_in_place(&mut x);
+        assert_eq!(x, [0.5, 0.5]);
+    }
+}
