@@ -11,6 +11,8 @@
 //! - [`skin`]: linear blend skinning with ≤4 influences into caller buffers (paper §III-D).
 //! - [`raster`]: fixed-point edge-function triangles, z-buffer, Lambert shading and a skeleton
 //!   overlay into a caller RGB565/RGB888 framebuffer.
+//! - [`quant`]: the int8 W8A8 kernels (scalar reference + run-time-dispatched x86-64 SIMD) and the
+//!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -29,5 +31,6 @@ pub mod ik;
 pub mod math;
 pub mod raster;
 pub mod skin;
+pub mod quant;
 
 pub use error::Error;
