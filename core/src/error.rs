@@ -32,13 +32,6 @@ pub enum Error {
     KernelUnavailable,
     /// The model or avatar file was rejected by `stgt-weights`.
     Format(stgt_weights::Error),
-    /// Two per-vertex (or per-element) inputs that must have equal lengths do not.
-    LengthMismatch {
-        /// Elements in the reference input (e.g. rest positions).
-        expected: usize,
-        /// Elements in the mismatching input.
-        found: usize,
-    },
     /// A skinning influence names a bone that has no skinning matrix.
     BoneOutOfRange {
         /// The bone index found in the influences.
@@ -69,18 +62,15 @@ impl fmt::Display for Error {
                 write!(f, "capacity exceeded: needed {needed}, have {max}")
             }
             Error::LengthMismatch { expected, actual } => {
-                write!(f, "length mismatch: expected {expected} elements, got {actual}")
+                write!(
+                    f,
+                    "length mismatch: expected {expected} elements, got {actual}"
+                )
             }
             Error::InvalidScale => write!(f, "quantisation scale is not a positive finite number"),
             Error::NonFinite { index } => write!(f, "non-finite value at index {index}"),
             Error::KernelUnavailable => write!(f, "SIMD kernel not supported by this CPU"),
             Error::Format(e) => write!(f, "file format: {e}"),
-            Error::LengthMismatch { expected, found } => {
-                write!(
-                    f,
-                    "length mismatch: expected {expected} elements, found {found}"
-                )
-            }
             Error::BoneOutOfRange { bone, bones } => {
                 write!(
                     f,

@@ -29,8 +29,8 @@ pub mod error;
 pub mod graph;
 pub mod ik;
 pub mod math;
+pub mod quant;
 pub mod raster;
 pub mod skin;
-pub mod quant;
 
 pub use error::Error;

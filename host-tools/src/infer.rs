@@ -67,7 +67,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         sample.id,
         sample.frames.len(),
         meta.fps,
-        if stopped { "counter reached the end" } else { "stopped at --max-frames" },
+        if stopped {
+            "counter reached the end"
+        } else {
+            "stopped at --max-frames"
+        },
         args.out.display()
     );
     Ok(())
@@ -80,7 +84,11 @@ pub fn spell(word: &str) -> Vec<String> {
         .filter(|c| !c.is_whitespace())
         .map(|c| {
             let up: String = c.to_uppercase().collect();
-            if up.chars().count() == 1 { up } else { c.to_string() }
+            if up.chars().count() == 1 {
+                up
+            } else {
+                c.to_string()
+            }
         })
         .collect()
 }
@@ -95,7 +103,8 @@ fn write_pose(sample: &Sample, fps: f32, path: &Path) -> anyhow::Result<()> {
         data: sample.frames.iter().flatten().flatten().copied().collect(),
         confidence: sample.confidence.iter().flatten().copied().collect(),
     };
-    pose.write(path).with_context(|| format!("writing {}", path.display()))
+    pose.write(path)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Decodes `glosses` from the rest frame until the counter reaches `stop_at` or `max_frames`
@@ -116,7 +125,8 @@ pub fn decode(
     let mut frames = Vec::new();
     for _ in 0..max_frames {
         let (joints, counter) = model.step(&enc, &mut state, &prev)?;
-        let joints = (joints.broadcast_mul(&keep)? + rest.broadcast_mul(&keep.affine(-1.0, 1.0)?)?)?;
+        let joints =
+            (joints.broadcast_mul(&keep)? + rest.broadcast_mul(&keep.affine(-1.0, 1.0)?)?)?;
         frames.push(to_frame(&joints.i(0)?)?);
         prev = joints;
         if counter.i(0)?.to_scalar::<f32>()? >= stop_at {
@@ -144,7 +154,10 @@ mod tests {
     fn model() -> Stgt {
         let dev = Device::Cpu;
         let cfg = tiny(Variant::StGsaGcn);
-        let vocab = [PAD, "A", "B", "Ä", "ß"].iter().map(|s| s.to_string()).collect();
+        let vocab = [PAD, "A", "B", "Ä", "ß"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         let mut b = Buffers::from_graph(&cfg, &dev).unwrap();
         b.rest_frame = Tensor::full(0.25f32, (JOINTS, 3), &dev).unwrap();
         let mut obs = vec![1f32; JOINTS];
@@ -182,7 +195,8 @@ mod tests {
         // Inputs: rest, then the decoded frames 0..3.
         let mut inputs = vec![[[0.25f32; 3]; JOINTS]];
         inputs.extend_from_slice(&frames[..4]);
-        let x = Tensor::from_vec(inputs.concat().concat(), (1, 5, JOINTS, 3), &Device::Cpu).unwrap();
+        let x =
+            Tensor::from_vec(inputs.concat().concat(), (1, 5, JOINTS, 3), &Device::Cpu).unwrap();
         let enc = m.encode_one(&m.tokens(&g).unwrap()).unwrap();
         let (j, _) = m.forward(&enc, &x).unwrap();
         let last = j.i((0, 4)).unwrap().to_vec2::<f32>().unwrap();
@@ -195,7 +209,9 @@ mod tests {
 
     #[test]
     fn unknown_glosses_are_a_clear_error() {
-        let err = decode(&model(), &["A".into(), "Z".into()], 5, 0.9).unwrap_err().to_string();
+        let err = decode(&model(), &["A".into(), "Z".into()], 5, 0.9)
+            .unwrap_err()
+            .to_string();
         assert_eq!(err, "unknown gloss \"Z\"; the model knows: A B Ä ß");
     }
 }

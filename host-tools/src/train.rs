@@ -91,7 +91,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.train.seed = s;
     }
     let data = load_dataset(&args.data)?;
-    let state = train(&data, &config, &args.out, Options { resume: args.resume, stop_after: None, progress: true })?;
+    let state = train(
+        &data,
+        &config,
+        &args.out,
+        Options {
+            resume: args.resume,
+            stop_after: None,
+            progress: true,
+        },
+    )?;
     let last_dev = state.dev_curve.last().map(|&(_, l)| l).unwrap_or(f32::NAN);
     println!(
         "trained {} steps in {:.0} s; dev loss {last_dev:.5} (best {:.5}); checkpoint in {}",
@@ -111,7 +120,10 @@ fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
 
 /// Sorted gloss vocabulary of the training split, [`PAD`] first.
 pub fn vocabulary(samples: &[Sample]) -> Vec<String> {
-    let mut v: Vec<String> = samples.iter().flat_map(|s| s.glosses.iter().cloned()).collect();
+    let mut v: Vec<String> = samples
+        .iter()
+        .flat_map(|s| s.glosses.iter().cloned())
+        .collect();
     v.sort();
     v.dedup();
     std::iter::once(PAD.to_string()).chain(v).collect()
@@ -180,8 +192,18 @@ pub fn make_batch(
     let dev = model.device();
     let rest: Vec<f32> = model.buffers.rest_frame.flatten_all()?.to_vec1()?;
     let b = samples.len();
-    let s_max = samples.iter().map(|s| s.glosses.len()).max().unwrap_or(0).max(1);
-    let t_max = samples.iter().map(|s| s.frames.len().min(max_frames)).max().unwrap_or(0).max(1);
+    let s_max = samples
+        .iter()
+        .map(|s| s.glosses.len())
+        .max()
+        .unwrap_or(0)
+        .max(1);
+    let t_max = samples
+        .iter()
+        .map(|s| s.frames.len().min(max_frames))
+        .max()
+        .unwrap_or(0)
+        .max(1);
     let fv = JOINTS * 3;
     let mut tokens = vec![0u32; b * s_max];
     let mut gmask = vec![0f32; b * s_max];
@@ -191,8 +213,14 @@ pub fn make_batch(
     let mut fmask = vec![0f32; b * t_max];
     let mut counter = vec![0f32; b * t_max];
     for (i, s) in samples.iter().enumerate() {
-        anyhow::ensure!(s.frames.len() == s.confidence.len(), "sample {}: frames and confidence differ in length", s.id);
-        let ids = model.tokens(&s.glosses).with_context(|| format!("sample {}", s.id))?;
+        anyhow::ensure!(
+            s.frames.len() == s.confidence.len(),
+            "sample {}: frames and confidence differ in length",
+            s.id
+        );
+        let ids = model
+            .tokens(&s.glosses)
+            .with_context(|| format!("sample {}", s.id))?;
         for (k, id) in ids.into_iter().enumerate() {
             tokens[i * s_max + k] = id;
             gmask[i * s_max + k] = 1.0;
@@ -221,7 +249,11 @@ pub fn make_batch(
                     }
                 }
                 fmask[i * t_max + t] = 1.0;
-                counter[i * t_max + t] = if len > 1 { t as f32 / (len - 1) as f32 } else { 1.0 };
+                counter[i * t_max + t] = if len > 1 {
+                    t as f32 / (len - 1) as f32
+                } else {
+                    1.0
+                };
             }
         }
     }
@@ -242,10 +274,16 @@ pub fn make_batch(
 }
 
 /// Masked joint MSE + `counter_weight` · counter MSE, and the joint MSE alone.
-pub fn loss(model: &Stgt, batch: &Batch, counter_weight: f32) -> candle_core::Result<(Tensor, Tensor)> {
+pub fn loss(
+    model: &Stgt,
+    batch: &Batch,
+    counter_weight: f32,
+) -> candle_core::Result<(Tensor, Tensor)> {
     let enc = model.encode(&batch.tokens, &batch.gloss_mask)?;
     let (joints, counter) = model.forward(&enc, &batch.inputs)?;
-    let sq = (joints - &batch.targets)?.sqr()?.broadcast_mul(&batch.weights)?;
+    let sq = (joints - &batch.targets)?
+        .sqr()?
+        .broadcast_mul(&batch.weights)?;
     let denom = (batch.weights.sum_all()? * 3.0)?.maximum(1e-6)?;
     let joint = (sq.sum_all()? / denom)?;
     let csq = ((counter - &batch.counter)?.sqr()? * &batch.frame_mask)?.sum_all()?;
@@ -259,7 +297,10 @@ pub fn batch_indices(samples: &[Sample], batch: usize, seed: u64, step: usize) -
     let n = samples.len();
     let per_epoch = n.div_ceil(batch).max(1);
     let epoch = step / per_epoch;
-    let mut rng = Rng::new(seed.wrapping_mul(0x9E37_79B9).wrapping_add(epoch as u64 + 1));
+    let mut rng = Rng::new(
+        seed.wrapping_mul(0x9E37_79B9)
+            .wrapping_add(epoch as u64 + 1),
+    );
     let mut order: Vec<usize> = (0..n).collect();
     rng.shuffle(&mut order);
     // Sort within windows of 8 batches by length, then shuffle the batches.
@@ -280,13 +321,20 @@ fn dev_loss(model: &Stgt, dev: &[&Sample], cfg: &crate::model::TrainConfig) -> a
         total += f64::from(l.to_scalar::<f32>()?) * chunk.len() as f64;
         count += chunk.len();
     }
-    Ok(if count > 0 { (total / count as f64) as f32 } else { f32::NAN })
+    Ok(if count > 0 {
+        (total / count as f64) as f32
+    } else {
+        f32::NAN
+    })
 }
 
 /// Trains `config` on `data` into `out`; returns the final state.
 pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyhow::Result<State> {
     let tc = &config.train;
-    anyhow::ensure!(!data.train.is_empty(), "the data set has no training samples");
+    anyhow::ensure!(
+        !data.train.is_empty(),
+        "the data set has no training samples"
+    );
     let device = Device::Cpu;
     let state_path = out.join("state.json");
     let (model, mut state, mut adam) = if opts.resume {
@@ -299,9 +347,14 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         );
         let mut check = saved.train.clone();
         check.steps = tc.steps;
-        anyhow::ensure!(&check == tc, "--resume: train config differs from {} (only steps may change)", out.display());
+        anyhow::ensure!(
+            &check == tc,
+            "--resume: train config differs from {} (only steps may change)",
+            out.display()
+        );
         let state: State = serde_json::from_str(
-            &std::fs::read_to_string(&state_path).with_context(|| format!("reading {}", state_path.display()))?,
+            &std::fs::read_to_string(&state_path)
+                .with_context(|| format!("reading {}", state_path.display()))?,
         )
         .with_context(|| format!("{}: expected the training state", state_path.display()))?;
         let mut adam = AdamW::new(model.store().vars(), tc.weight_decay)?;
@@ -313,20 +366,38 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         let mut buffers = Buffers::from_graph(&config.model, &device)?;
         let (rest, observed) = rest_statistics(&data.train);
         buffers.rest_frame = Tensor::from_vec(rest.concat(), (JOINTS, 3), &device)?;
-        buffers.joint_observed =
-            Tensor::from_vec(observed.iter().map(|&o| f32::from(u8::from(o))).collect(), JOINTS, &device)?;
+        buffers.joint_observed = Tensor::from_vec(
+            observed.iter().map(|&o| f32::from(u8::from(o))).collect(),
+            JOINTS,
+            &device,
+        )?;
         let model = Stgt::new(&config.model, vocab, buffers, tc.seed, &device)?;
         let adam = AdamW::new(model.store().vars(), tc.weight_decay)?;
         (model, State::default(), adam)
     };
-    let meta = Meta { vocab: model.vocab.clone(), fps: data.fps };
-    let dev: Vec<&Sample> = data.dev.iter().filter(|s| model.tokens(&s.glosses).is_ok()).collect();
+    let meta = Meta {
+        vocab: model.vocab.clone(),
+        fps: data.fps,
+    };
+    let dev: Vec<&Sample> = data
+        .dev
+        .iter()
+        .filter(|s| model.tokens(&s.glosses).is_ok())
+        .collect();
 
-    let end = opts.stop_after.map_or(tc.steps, |n| (state.step + n).min(tc.steps));
-    let bar = if opts.progress { ProgressBar::new(tc.steps as u64) } else { ProgressBar::hidden() };
+    let end = opts
+        .stop_after
+        .map_or(tc.steps, |n| (state.step + n).min(tc.steps));
+    let bar = if opts.progress {
+        ProgressBar::new(tc.steps as u64)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}  elapsed {elapsed}  ETA {eta}")
-            .context("progress bar template")?,
+        ProgressStyle::with_template(
+            "{bar:30} {pos}/{len} steps  {msg}  elapsed {elapsed}  ETA {eta}",
+        )
+        .context("progress bar template")?,
     );
     bar.set_position(state.step as u64);
     let started = Instant::now();
@@ -337,21 +408,41 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         let idx = batch_indices(&data.train, tc.batch, tc.seed, step);
         let samples: Vec<&Sample> = idx.iter().map(|&i| &data.train[i]).collect();
         let mut noise_rng = Rng::new(tc.seed ^ (step as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
-        let batch = make_batch(&model, &samples, tc.max_frames, Some((tc.input_noise, &mut noise_rng)))?;
+        let batch = make_batch(
+            &model,
+            &samples,
+            tc.max_frames,
+            Some((tc.input_noise, &mut noise_rng)),
+        )?;
         let (l, joint) = loss(&model, &batch, tc.counter_weight)?;
         let grads = l.backward()?;
-        adam.step(&grads, learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup))?;
+        adam.step(
+            &grads,
+            learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup),
+        )?;
         let lv = l.to_scalar::<f32>()?;
-        anyhow::ensure!(lv.is_finite(), "training diverged at step {step}: loss {lv}");
+        anyhow::ensure!(
+            lv.is_finite(),
+            "training diverged at step {step}: loss {lv}"
+        );
         window.0 += f64::from(lv);
         window.1 += 1;
         state.step += 1;
         bar.set_position(state.step as u64);
-        bar.set_message(format!("loss {lv:.5} (joints {:.5})", joint.to_scalar::<f32>()?));
+        bar.set_message(format!(
+            "loss {lv:.5} (joints {:.5})",
+            joint.to_scalar::<f32>()?
+        ));
         if state.step % tc.eval_every.max(1) == 0 || state.step == end {
-            state.train_curve.push((state.step, (window.0 / window.1 as f64) as f32));
+            state
+                .train_curve
+                .push((state.step, (window.0 / window.1 as f64) as f32));
             window = (0.0, 0);
-            let d = if dev.is_empty() { state.train_curve.last().map_or(f32::NAN, |x| x.1) } else { dev_loss(&model, &dev, tc)? };
+            let d = if dev.is_empty() {
+                state.train_curve.last().map_or(f32::NAN, |x| x.1)
+            } else {
+                dev_loss(&model, &dev, tc)?
+            };
             state.dev_curve.push((state.step, d));
             if state.best_dev.is_none_or(|b| d < b) {
                 state.best_dev = Some(d);
@@ -360,9 +451,19 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
             state.seconds = seconds_before + started.elapsed().as_secs_f64();
             checkpoint::save(out, config, &meta, &model, "last.safetensors")?;
             checkpoint::save_tensors(&out.join("optimizer.safetensors"), &adam.state())?;
-            checkpoint::write_atomic(&state_path, serde_json::to_string_pretty(&state)?.as_bytes())?;
-            checkpoint::write_atomic(&out.join("loss.png"), &plot::loss_png(&state.train_curve, &state.dev_curve)?)?;
-            bar.println(format!("step {}: train {:.5}  dev {d:.5}", state.step, state.train_curve.last().map_or(f32::NAN, |x| x.1)));
+            checkpoint::write_atomic(
+                &state_path,
+                serde_json::to_string_pretty(&state)?.as_bytes(),
+            )?;
+            checkpoint::write_atomic(
+                &out.join("loss.png"),
+                &plot::loss_png(&state.train_curve, &state.dev_curve)?,
+            )?;
+            bar.println(format!(
+                "step {}: train {:.5}  dev {d:.5}",
+                state.step,
+                state.train_curve.last().map_or(f32::NAN, |x| x.1)
+            ));
         }
     }
     bar.finish();
@@ -394,7 +495,10 @@ pub mod plot {
     /// PNG of train (blue) and dev (red) loss against step, log-scale y with a grey line per decade.
     pub fn loss_png(train: &[(usize, f32)], dev: &[(usize, f32)]) -> anyhow::Result<Vec<u8>> {
         let mut img = RgbImage::from_pixel(W, H, Rgb([255, 255, 255]));
-        let all = train.iter().chain(dev).filter(|p| p.1.is_finite() && p.1 > 0.0);
+        let all = train
+            .iter()
+            .chain(dev)
+            .filter(|p| p.1.is_finite() && p.1 > 0.0);
         let (mut lo, mut hi, mut smax) = (f32::INFINITY, f32::NEG_INFINITY, 1usize);
         for &(s, l) in all {
             lo = lo.min(l.log10());
@@ -406,8 +510,18 @@ pub mod plot {
             hi = 0.0;
         }
         let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
-        let (x0, x1, y0, y1) = (MARGIN as f32, (W - MARGIN) as f32, (H - MARGIN) as f32, MARGIN as f32);
-        let to_px = |s: usize, l: f32| (x0 + (x1 - x0) * s as f32 / smax as f32, y0 + (y1 - y0) * (l.log10() - lo) / (hi - lo));
+        let (x0, x1, y0, y1) = (
+            MARGIN as f32,
+            (W - MARGIN) as f32,
+            (H - MARGIN) as f32,
+            MARGIN as f32,
+        );
+        let to_px = |s: usize, l: f32| {
+            (
+                x0 + (x1 - x0) * s as f32 / smax as f32,
+                y0 + (y1 - y0) * (l.log10() - lo) / (hi - lo),
+            )
+        };
         let mut decade = lo;
         while decade <= hi {
             let y = y0 + (y1 - y0) * (decade - lo) / (hi - lo);
@@ -418,7 +532,11 @@ pub mod plot {
         line(&mut img, (x0, y0), (x1, y0), Rgb([0, 0, 0]));
         line(&mut img, (x0, y0), (x0, y1), Rgb([0, 0, 0]));
         for (curve, colour) in [(train, Rgb([30, 90, 220])), (dev, Rgb([220, 40, 40]))] {
-            let pts: Vec<_> = curve.iter().filter(|p| p.1.is_finite() && p.1 > 0.0).map(|&(s, l)| to_px(s, l)).collect();
+            let pts: Vec<_> = curve
+                .iter()
+                .filter(|p| p.1.is_finite() && p.1 > 0.0)
+                .map(|&(s, l)| to_px(s, l))
+                .collect();
             for w in pts.windows(2) {
                 line(&mut img, w[0], w[1], colour);
             }
@@ -431,7 +549,6 @@ pub mod plot {
         Ok(bytes.into_inner())
     }
 }
-
 
 /// A learnable synthetic corpus shaped like the fingerspelling one: `words` words of `letters`
 /// letters (A–J), each letter a fixed pose held for `seconds` s with a smooth transition from the
@@ -496,7 +613,12 @@ pub fn synthetic(
     let train = make(words, &mut rng);
     let dev = make(words.div_ceil(5), &mut rng);
     let test = make(words.div_ceil(5), &mut rng);
-    Dataset { fps, train, dev, test }
+    Dataset {
+        fps,
+        train,
+        dev,
+        test,
+    }
 }
 
 #[cfg(test)]
@@ -573,15 +695,37 @@ pub(crate) mod tests {
         let c = tiny_config();
         let mut d = data();
         let vocab = vocabulary(&d.train);
-        let m = Stgt::new(&c.model, vocab, Buffers::from_graph(&c.model, &Device::Cpu).unwrap(), 1, &Device::Cpu).unwrap();
-        let l1 = loss(&m, &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(), 1.0).unwrap().0;
+        let m = Stgt::new(
+            &c.model,
+            vocab,
+            Buffers::from_graph(&c.model, &Device::Cpu).unwrap(),
+            1,
+            &Device::Cpu,
+        )
+        .unwrap();
+        let l1 = loss(
+            &m,
+            &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(),
+            1.0,
+        )
+        .unwrap()
+        .0;
         for s in &mut d.train {
             for f in &mut s.frames {
                 f[10] = [100.0, -100.0, 7.0];
             }
         }
-        let l2 = loss(&m, &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(), 1.0).unwrap().0;
-        assert_eq!(l1.to_scalar::<f32>().unwrap(), l2.to_scalar::<f32>().unwrap());
+        let l2 = loss(
+            &m,
+            &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(),
+            1.0,
+        )
+        .unwrap()
+        .0;
+        assert_eq!(
+            l1.to_scalar::<f32>().unwrap(),
+            l2.to_scalar::<f32>().unwrap()
+        );
     }
 
     #[test]
@@ -597,11 +741,23 @@ pub(crate) mod tests {
             let vocab = vocabulary(&d.train);
             let mut b = Buffers::from_graph(&c.model, &Device::Cpu).unwrap();
             b.rest_frame = m.buffers.rest_frame.clone();
-            (Stgt::new(&c.model, vocab, b, c.train.seed, &Device::Cpu).unwrap(), (), ())
+            (
+                Stgt::new(&c.model, vocab, b, c.train.seed, &Device::Cpu).unwrap(),
+                (),
+                (),
+            )
         };
         let all: Vec<&Sample> = d.train.iter().collect();
-        let before = loss(&fresh, &make_batch(&fresh, &all, 64, None).unwrap(), 1.0).unwrap().0.to_scalar::<f32>().unwrap();
-        let after = loss(&m, &make_batch(&m, &all, 64, None).unwrap(), 1.0).unwrap().0.to_scalar::<f32>().unwrap();
+        let before = loss(&fresh, &make_batch(&fresh, &all, 64, None).unwrap(), 1.0)
+            .unwrap()
+            .0
+            .to_scalar::<f32>()
+            .unwrap();
+        let after = loss(&m, &make_batch(&m, &all, 64, None).unwrap(), 1.0)
+            .unwrap()
+            .0
+            .to_scalar::<f32>()
+            .unwrap();
         assert!(after < 0.5 * before, "loss {before} -> {after}");
         assert_eq!(state.step, 30);
         let png = image::load_from_memory(&std::fs::read(out.join("loss.png")).unwrap()).unwrap();
@@ -615,9 +771,27 @@ pub(crate) mod tests {
         let d = data();
         let (a, b) = (tmp("full"), tmp("resumed"));
         let full = train(&d, &c, &a, Options::default()).unwrap();
-        let first = train(&d, &c, &b, Options { stop_after: Some(2), ..Options::default() }).unwrap();
+        let first = train(
+            &d,
+            &c,
+            &b,
+            Options {
+                stop_after: Some(2),
+                ..Options::default()
+            },
+        )
+        .unwrap();
         assert_eq!(first.step, 2);
-        let resumed = train(&d, &c, &b, Options { resume: true, ..Options::default() }).unwrap();
+        let resumed = train(
+            &d,
+            &c,
+            &b,
+            Options {
+                resume: true,
+                ..Options::default()
+            },
+        )
+        .unwrap();
         assert_eq!(resumed.step, 4);
         assert_eq!(resumed.train_curve, full.train_curve);
         assert_eq!(resumed.dev_curve, full.dev_curve);
@@ -638,11 +812,32 @@ pub(crate) mod tests {
         let c = tiny_config();
         let d = data();
         let out = tmp("reject");
-        train(&d, &c, &out, Options { stop_after: Some(2), ..Options::default() }).unwrap();
+        train(
+            &d,
+            &c,
+            &out,
+            Options {
+                stop_after: Some(2),
+                ..Options::default()
+            },
+        )
+        .unwrap();
         let mut other = c.clone();
         other.train.lr_max = 1.0;
-        let err = train(&d, &other, &out, Options { resume: true, ..Options::default() }).unwrap_err();
-        assert!(format!("{err:#}").contains("train config differs"), "{err:#}");
+        let err = train(
+            &d,
+            &other,
+            &out,
+            Options {
+                resume: true,
+                ..Options::default()
+            },
+        )
+        .unwrap_err();
+        assert!(
+            format!("{err:#}").contains("train config differs"),
+            "{err:#}"
+        );
         std::fs::remove_dir_all(&out).unwrap();
     }
 }

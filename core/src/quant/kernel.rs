@@ -146,26 +146,59 @@ fn drive<K: Tiler, W: Int8, const R: usize, const T: usize>(
     out: &mut [f32],
 ) {
     let rows = w.rows();
-    let block = |out: &mut [f32], o0: usize, t0: usize, nr: usize, nt: usize| match (nr == R, nt == T) {
-        (true, true) => store(out, w, x_scale, bias, o0, t0, k.tile::<W, R, T>(rows_at(w, o0), tokens_at(x, w.cols(), t0))),
-        (true, false) => {
-            for t in t0..t0 + nt {
-                store(out, w, x_scale, bias, o0, t, k.tile::<W, R, 1>(rows_at(w, o0), tokens_at(x, w.cols(), t)));
-            }
-        }
-        (false, true) => {
-            for o in o0..o0 + nr {
-                store(out, w, x_scale, bias, o, t0, k.tile::<W, 1, T>(rows_at(w, o), tokens_at(x, w.cols(), t0)));
-            }
-        }
-        (false, false) => {
-            for t in t0..t0 + nt {
-                for o in o0..o0 + nr {
-                    store(out, w, x_scale, bias, o, t, k.tile::<W, 1, 1>(rows_at(w, o), tokens_at(x, w.cols(), t)));
+    let block =
+        |out: &mut [f32], o0: usize, t0: usize, nr: usize, nt: usize| match (nr == R, nt == T) {
+            (true, true) => store(
+                out,
+                w,
+                x_scale,
+                bias,
+                o0,
+                t0,
+                k.tile::<W, R, T>(rows_at(w, o0), tokens_at(x, w.cols(), t0)),
+            ),
+            (true, false) => {
+                for t in t0..t0 + nt {
+                    store(
+                        out,
+                        w,
+                        x_scale,
+                        bias,
+                        o0,
+                        t,
+                        k.tile::<W, R, 1>(rows_at(w, o0), tokens_at(x, w.cols(), t)),
+                    );
                 }
             }
-        }
-    };
+            (false, true) => {
+                for o in o0..o0 + nr {
+                    store(
+                        out,
+                        w,
+                        x_scale,
+                        bias,
+                        o,
+                        t0,
+                        k.tile::<W, 1, T>(rows_at(w, o), tokens_at(x, w.cols(), t0)),
+                    );
+                }
+            }
+            (false, false) => {
+                for t in t0..t0 + nt {
+                    for o in o0..o0 + nr {
+                        store(
+                            out,
+                            w,
+                            x_scale,
+                            bias,
+                            o,
+                            t,
+                            k.tile::<W, 1, 1>(rows_at(w, o), tokens_at(x, w.cols(), t)),
+                        );
+                    }
+                }
+            }
+        };
     let mut t0 = 0;
     while t0 < tokens {
         let nt = T.min(tokens - t0);

@@ -20,7 +20,6 @@
 
 #![allow(unsafe_code)]
 
-use core::array;
 use core::arch::x86_64::{
     __cpuid, __cpuid_count, __m256i, __m512i, _mm_add_epi32, _mm_cvtsi128_si32, _mm_loadu_si128,
     _mm_shuffle_epi32, _mm256_add_epi32, _mm256_castsi256_si128, _mm256_cvtepi8_epi16,
@@ -28,6 +27,7 @@ use core::arch::x86_64::{
     _mm512_loadu_si512, _mm512_maskz_loadu_epi8, _mm512_reduce_add_epi32, _mm512_set1_epi8,
     _mm512_setzero_si512, _mm512_xor_si512, _xgetbv,
 };
+use core::array;
 use core::sync::atomic::{AtomicU8, Ordering};
 
 use super::kernel::Tiler;

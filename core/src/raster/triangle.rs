@@ -84,7 +84,7 @@ pub fn draw_mesh(
     {
         return Err(Error::LengthMismatch {
             expected: n,
-            found: nr.len(),
+            actual: nr.len(),
         });
     }
     if scratch.len() < n {

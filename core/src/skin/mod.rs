@@ -93,7 +93,10 @@ impl<'a> Mesh<'a> {
             .chain(normals.map(<[_]>::len))
         {
             if found != n {
-                return Err(Error::LengthMismatch { expected: n, found });
+                return Err(Error::LengthMismatch {
+                    expected: n,
+                    actual: found,
+                });
             }
         }
         let mut bones_needed = 0usize;
@@ -167,7 +170,7 @@ impl<'a> Mesh<'a> {
             (None, Some(_)) => {
                 return Err(Error::LengthMismatch {
                     expected: n,
-                    found: 0,
+                    actual: 0,
                 });
             }
             (_, None) => None,
@@ -493,7 +496,7 @@ mod tests {
             Mesh::new(RestPositions::Float(&rest), None, &bones[..2], &weights).unwrap_err(),
             Error::LengthMismatch {
                 expected: 3,
-                found: 2
+                actual: 2,
             }
         );
         let n2 = [[0.0; 3]; 2];
@@ -501,7 +504,7 @@ mod tests {
             Mesh::new(RestPositions::Float(&rest), Some(&n2), &bones, &weights).unwrap_err(),
             Error::LengthMismatch {
                 expected: 3,
-                found: 2
+                actual: 2,
             }
         );
         let mesh = Mesh::new(RestPositions::Float(&rest), None, &bones, &weights).unwrap();
@@ -522,7 +525,7 @@ mod tests {
                 .unwrap_err(),
             Error::LengthMismatch {
                 expected: 3,
-                found: 0
+                actual: 0,
             }
         );
     }

@@ -30,7 +30,14 @@ impl AdamW {
                 Ok((name, var, m, v))
             })
             .collect::<Result<_>>()?;
-        Ok(AdamW { params, t: 0, beta1: 0.9, beta2: 0.999, eps: 1e-8, weight_decay })
+        Ok(AdamW {
+            params,
+            t: 0,
+            beta1: 0.9,
+            beta2: 0.999,
+            eps: 1e-8,
+            weight_decay,
+        })
     }
 
     /// One update with learning rate `lr`.
@@ -56,7 +63,10 @@ impl AdamW {
         self.params
             .iter()
             .flat_map(|(name, _, m, v)| {
-                [(format!("m.{name}"), m.as_tensor().clone()), (format!("v.{name}"), v.as_tensor().clone())]
+                [
+                    (format!("m.{name}"), m.as_tensor().clone()),
+                    (format!("v.{name}"), v.as_tensor().clone()),
+                ]
             })
             .collect()
     }
@@ -65,9 +75,15 @@ impl AdamW {
     pub fn load_state(&mut self, state: &HashMap<String, Tensor>, t: usize) -> Result<()> {
         for (name, theta, m, v) in &self.params {
             for (key, var) in [(format!("m.{name}"), m), (format!("v.{name}"), v)] {
-                let Some(saved) = state.get(&key) else { candle_core::bail!("optimizer state lacks {key}") };
+                let Some(saved) = state.get(&key) else {
+                    candle_core::bail!("optimizer state lacks {key}")
+                };
                 if saved.shape() != theta.shape() {
-                    candle_core::bail!("optimizer state {key} has shape {:?}, expected {:?}", saved.shape(), theta.shape());
+                    candle_core::bail!(
+                        "optimizer state {key} has shape {:?}, expected {:?}",
+                        saved.shape(),
+                        theta.shape()
+                    );
                 }
                 var.set(saved)?;
             }

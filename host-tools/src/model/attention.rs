@@ -43,7 +43,9 @@ impl Attention {
     /// `(N, L, d) → (N, h, L, d_k)`.
     fn split(&self, x: &Tensor) -> Result<Tensor> {
         let (n, l, d) = x.dims3()?;
-        x.reshape((n, l, self.heads, d / self.heads))?.transpose(1, 2)?.contiguous()
+        x.reshape((n, l, self.heads, d / self.heads))?
+            .transpose(1, 2)?
+            .contiguous()
     }
 
     /// Scaled queries `q / √d_k`, `(N, L, d) → (N, h, L, d_k)`.
@@ -54,12 +56,21 @@ impl Attention {
 
     /// Keys and values, each `(N, L, d) → (N, h, L, d_k)`.
     pub fn keys_values(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
-        Ok((self.split(&self.k.forward(x)?)?, self.split(&self.v.forward(x)?)?))
+        Ok((
+            self.split(&self.k.forward(x)?)?,
+            self.split(&self.v.forward(x)?)?,
+        ))
     }
 
     /// Attention output `(N, L_q, d)` from split queries, keys and values; `add` broadcasts to
     /// `(N, h, L_q, L_k)`.
-    pub fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, add: Option<&Tensor>) -> Result<Tensor> {
+    pub fn attend(
+        &self,
+        q: &Tensor,
+        k: &Tensor,
+        v: &Tensor,
+        add: Option<&Tensor>,
+    ) -> Result<Tensor> {
         let logits = q.matmul(&k.t()?)?;
         let logits = match add {
             Some(a) => logits.broadcast_add(a)?,
@@ -68,7 +79,8 @@ impl Attention {
         let weights = candle_nn::ops::softmax(&logits, D::Minus1)?;
         let out = weights.matmul(v)?; // (N, h, L_q, d_k)
         let (n, h, l, dk) = out.dims4()?;
-        self.o.forward(&out.transpose(1, 2)?.reshape((n, l, h * dk))?)
+        self.o
+            .forward(&out.transpose(1, 2)?.reshape((n, l, h * dk))?)
     }
 
     /// Self- or cross-attention in one call: queries from `x`, keys and values from `src`.

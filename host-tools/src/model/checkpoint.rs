@@ -24,15 +24,18 @@ pub struct Meta {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let tmp = path.with_extension("tmp");
     std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
 /// Saves named tensors as safetensors, atomically.
 pub fn save_tensors(path: &Path, tensors: &[(String, Tensor)]) -> anyhow::Result<()> {
     let map: HashMap<String, Tensor> = tensors.iter().cloned().collect();
     let tmp = path.with_extension("tmp");
-    candle_core::safetensors::save(&map, &tmp).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    candle_core::safetensors::save(&map, &tmp)
+        .with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
 /// Loads a safetensors file.
@@ -43,16 +46,32 @@ pub fn load_tensors(path: &Path, device: &Device) -> anyhow::Result<HashMap<Stri
 
 /// Parameters and buffers of `model` by name.
 pub fn named_tensors(model: &Stgt) -> Vec<(String, Tensor)> {
-    let mut out: Vec<(String, Tensor)> =
-        model.store().vars().into_iter().map(|(n, v)| (n, v.as_tensor().clone())).collect();
-    out.extend(model.buffers.named().into_iter().map(|(n, t)| (n.to_string(), t.clone())));
+    let mut out: Vec<(String, Tensor)> = model
+        .store()
+        .vars()
+        .into_iter()
+        .map(|(n, v)| (n, v.as_tensor().clone()))
+        .collect();
+    out.extend(
+        model
+            .buffers
+            .named()
+            .into_iter()
+            .map(|(n, t)| (n.to_string(), t.clone())),
+    );
     out
 }
 
 /// Copies saved parameters into `model`; every parameter must be present with its shape.
-pub fn assign(model: &Stgt, tensors: &HashMap<String, Tensor>, origin: &Path) -> anyhow::Result<()> {
+pub fn assign(
+    model: &Stgt,
+    tensors: &HashMap<String, Tensor>,
+    origin: &Path,
+) -> anyhow::Result<()> {
     for (name, var) in model.store().vars() {
-        let t = tensors.get(&name).with_context(|| format!("{}: missing tensor {name}", origin.display()))?;
+        let t = tensors
+            .get(&name)
+            .with_context(|| format!("{}: missing tensor {name}", origin.display()))?;
         anyhow::ensure!(
             t.shape() == var.shape(),
             "{}: tensor {name} has shape {:?}, expected {:?}",
@@ -67,7 +86,10 @@ pub fn assign(model: &Stgt, tensors: &HashMap<String, Tensor>, origin: &Path) ->
 
 fn buffers_from(tensors: &HashMap<String, Tensor>, origin: &Path) -> anyhow::Result<Buffers> {
     let get = |n: &str| {
-        tensors.get(n).cloned().with_context(|| format!("{}: missing buffer {n}", origin.display()))
+        tensors
+            .get(n)
+            .cloned()
+            .with_context(|| format!("{}: missing buffer {n}", origin.display()))
     };
     Ok(Buffers {
         lsym: get("buffers.lsym")?,
@@ -78,10 +100,22 @@ fn buffers_from(tensors: &HashMap<String, Tensor>, origin: &Path) -> anyhow::Res
 }
 
 /// Writes `config.json`, `meta.json` and `weights` (a file name inside `dir`).
-pub fn save(dir: &Path, config: &Config, meta: &Meta, model: &Stgt, weights: &str) -> anyhow::Result<()> {
+pub fn save(
+    dir: &Path,
+    config: &Config,
+    meta: &Meta,
+    model: &Stgt,
+    weights: &str,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(&dir.join("config.json"), serde_json::to_string_pretty(config)?.as_bytes())?;
-    write_atomic(&dir.join("meta.json"), serde_json::to_string_pretty(meta)?.as_bytes())?;
+    write_atomic(
+        &dir.join("config.json"),
+        serde_json::to_string_pretty(config)?.as_bytes(),
+    )?;
+    write_atomic(
+        &dir.join("meta.json"),
+        serde_json::to_string_pretty(meta)?.as_bytes(),
+    )?;
     save_tensors(&dir.join(weights), &named_tensors(model))
 }
 
@@ -90,9 +124,15 @@ pub fn load(dir: &Path, weights: &str, device: &Device) -> anyhow::Result<(Stgt,
     let config = Config::load(&dir.join("config.json"))?;
     let meta_path = dir.join("meta.json");
     let meta: Meta = serde_json::from_str(
-        &std::fs::read_to_string(&meta_path).with_context(|| format!("reading {}", meta_path.display()))?,
+        &std::fs::read_to_string(&meta_path)
+            .with_context(|| format!("reading {}", meta_path.display()))?,
     )
-    .with_context(|| format!("{}: expected {{\"vocab\": [...], \"fps\": ...}}", meta_path.display()))?;
+    .with_context(|| {
+        format!(
+            "{}: expected {{\"vocab\": [...], \"fps\": ...}}",
+            meta_path.display()
+        )
+    })?;
     let path = dir.join(weights);
     let tensors = load_tensors(&path, device)?;
     let buffers = buffers_from(&tensors, &path)?;

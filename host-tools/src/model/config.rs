@@ -151,7 +151,10 @@ pub struct Config {
 impl ModelConfig {
     /// Rejects configurations no model can be built from.
     pub fn validate(&self) -> anyhow::Result<()> {
-        anyhow::ensure!(self.d_model > 0 && self.heads > 0, "d_model and heads must be positive");
+        anyhow::ensure!(
+            self.d_model > 0 && self.heads > 0,
+            "d_model and heads must be positive"
+        );
         anyhow::ensure!(
             self.d_model % self.heads == 0,
             "d_model {} is not divisible by heads {}",
@@ -175,13 +178,20 @@ impl Config {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading config {}", path.display()))?;
         let config: Config = serde_json::from_str(&text).with_context(|| {
-            format!("{}: expected a model+train config JSON (see configs/default.json)", path.display())
+            format!(
+                "{}: expected a model+train config JSON (see configs/default.json)",
+                path.display()
+            )
         })?;
         config
             .model
             .validate()
             .with_context(|| format!("{}: invalid model config", path.display()))?;
-        anyhow::ensure!(config.train.batch > 0, "{}: batch must be positive", path.display());
+        anyhow::ensure!(
+            config.train.batch > 0,
+            "{}: batch must be positive",
+            path.display()
+        );
         anyhow::ensure!(
             config.train.max_frames > 0,
             "{}: max_frames must be positive",

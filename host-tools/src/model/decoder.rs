@@ -53,7 +53,13 @@ pub struct JointDecoder {
 
 impl JointDecoder {
     /// `lsym` (G × G) and `laplacian_pe` (G × k) are fixed buffers; `chain` the temporal Laplacian row.
-    pub fn new(vb: &Vb, cfg: &ModelConfig, lsym: &Tensor, laplacian_pe: &Tensor, chain: &[f32]) -> Result<Self> {
+    pub fn new(
+        vb: &Vb,
+        cfg: &ModelConfig,
+        lsym: &Tensor,
+        laplacian_pe: &Tensor,
+        chain: &[f32],
+    ) -> Result<Self> {
         let d = cfg.d_model;
         let (spatial, temporal) = match (cfg.variant.spatial(), cfg.variant.temporal()) {
             (Some(s), Some(t)) => (s, t),
@@ -64,9 +70,23 @@ impl JointDecoder {
             .map(|i| {
                 let vb = vb.pp("layers").pp(i);
                 Ok(Block {
-                    spatial: Spatial::new(&vb.pp("spatial"), d, cfg.heads, spatial, lsym, cfg.bias_init)?,
+                    spatial: Spatial::new(
+                        &vb.pp("spatial"),
+                        d,
+                        cfg.heads,
+                        spatial,
+                        lsym,
+                        cfg.bias_init,
+                    )?,
                     norm_s: LayerNorm::new(&vb.pp("norm_s"), d)?,
-                    temporal: Temporal::new(&vb.pp("temporal"), d, cfg.heads, temporal, chain, cfg.bias_init)?,
+                    temporal: Temporal::new(
+                        &vb.pp("temporal"),
+                        d,
+                        cfg.heads,
+                        temporal,
+                        chain,
+                        cfg.bias_init,
+                    )?,
                     norm_t: LayerNorm::new(&vb.pp("norm_t"), d)?,
                     cross: Attention::new(&vb.pp("cross_attn"), d, cfg.heads)?,
                     norm_c: LayerNorm::new(&vb.pp("norm_c"), d)?,
@@ -91,7 +111,10 @@ impl JointDecoder {
         let (_, t, _, _) = inputs.dims4()?;
         let spatial = self.pe_proj.forward(&self.laplacian_pe)?; // (G, d)
         let temporal = sinusoidal(start, t, self.d, inputs.device())?.unsqueeze(1)?; // (T, 1, d)
-        self.joint_in.forward(inputs)?.broadcast_add(&spatial)?.broadcast_add(&temporal)
+        self.joint_in
+            .forward(inputs)?
+            .broadcast_add(&spatial)?
+            .broadcast_add(&temporal)
     }
 
     fn heads(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
@@ -102,18 +125,33 @@ impl JointDecoder {
     }
 
     /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` for inputs `(B, T, G, 3)`.
-    pub fn forward(&self, memory: &Tensor, key_add: &Tensor, inputs: &Tensor) -> Result<(Tensor, Tensor)> {
+    pub fn forward(
+        &self,
+        memory: &Tensor,
+        key_add: &Tensor,
+        inputs: &Tensor,
+    ) -> Result<(Tensor, Tensor)> {
         let (b, t, g, _) = inputs.dims4()?;
         let d = self.d;
         let mut x = self.embed(inputs, 0)?.reshape((b * t, g, d))?; // (B·T, G, d)
         for block in &self.layers {
             let y = block.norm_s.forward(&(&x + block.spatial.forward(&x)?)?)?;
-            let y = y.reshape((b, t, g, d))?.transpose(1, 2)?.contiguous()?.reshape((b * g, t, d))?;
+            let y = y
+                .reshape((b, t, g, d))?
+                .transpose(1, 2)?
+                .contiguous()?
+                .reshape((b * g, t, d))?;
             let y = block.norm_t.forward(&(&y + block.temporal.forward(&y)?)?)?;
             let y = y.reshape((b, g * t, d))?;
-            let y = block.norm_c.forward(&(&y + block.cross.forward(&y, memory, Some(key_add))?)?)?;
+            let y = block
+                .norm_c
+                .forward(&(&y + block.cross.forward(&y, memory, Some(key_add))?)?)?;
             let y = block.norm_f.forward(&(&y + block.ffn.forward(&y)?)?)?;
-            x = y.reshape((b, g, t, d))?.transpose(1, 2)?.contiguous()?.reshape((b * t, g, d))?;
+            x = y
+                .reshape((b, g, t, d))?
+                .transpose(1, 2)?
+                .contiguous()?
+                .reshape((b * t, g, d))?;
         }
         self.heads(&x.reshape((b, t, g, d))?)
     }
@@ -123,24 +161,37 @@ impl JointDecoder {
         self.layers
             .iter()
             .map(|block| {
-                Ok(LayerCache { temporal: TemporalCache::default(), memory_kv: block.cross.keys_values(memory)? })
+                Ok(LayerCache {
+                    temporal: TemporalCache::default(),
+                    memory_kv: block.cross.keys_values(memory)?,
+                })
             })
             .collect()
     }
 
     /// Decodes frame `t` from the previous frame `(B, G, 3)`: joints `(B, G, 3)`, counter `(B)`.
-    pub fn step(&self, key_add: &Tensor, prev: &Tensor, t: usize, caches: &mut [LayerCache]) -> Result<(Tensor, Tensor)> {
+    pub fn step(
+        &self,
+        key_add: &Tensor,
+        prev: &Tensor,
+        t: usize,
+        caches: &mut [LayerCache],
+    ) -> Result<(Tensor, Tensor)> {
         let (b, g, _) = prev.dims3()?;
         let d = self.d;
         let mut x = self.embed(&prev.unsqueeze(1)?, t)?.reshape((b, g, d))?;
         for (block, cache) in self.layers.iter().zip(caches.iter_mut()) {
             let y = block.norm_s.forward(&(&x + block.spatial.forward(&x)?)?)?;
             let y = y.reshape((b * g, 1, d))?;
-            let y = block.norm_t.forward(&(&y + block.temporal.step(&y, t, &mut cache.temporal)?)?)?;
+            let y = block
+                .norm_t
+                .forward(&(&y + block.temporal.step(&y, t, &mut cache.temporal)?)?)?;
             let y = y.reshape((b, g, d))?;
             let q = block.cross.queries(&y)?;
             let (k, v) = &cache.memory_kv;
-            let y = block.norm_c.forward(&(&y + block.cross.attend(&q, k, v, Some(key_add))?)?)?;
+            let y = block
+                .norm_c
+                .forward(&(&y + block.cross.attend(&q, k, v, Some(key_add))?)?)?;
             x = block.norm_f.forward(&(&y + block.ffn.forward(&y)?)?)?;
         }
         let (joints, counter) = self.heads(&x.unsqueeze(1)?)?;

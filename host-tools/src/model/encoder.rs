@@ -28,8 +28,17 @@ pub struct Encoder {
 
 impl Encoder {
     /// `vocab` tokens (index 0 is padding), `layers` blocks.
-    pub fn new(vb: &Vb, vocab: usize, d: usize, heads: usize, ffn: usize, layers: usize) -> Result<Self> {
-        let embed = vb.pp("embed").normal("weight", &[vocab, d], (1.0 / d as f32).sqrt())?;
+    pub fn new(
+        vb: &Vb,
+        vocab: usize,
+        d: usize,
+        heads: usize,
+        ffn: usize,
+        layers: usize,
+    ) -> Result<Self> {
+        let embed = vb
+            .pp("embed")
+            .normal("weight", &[vocab, d], (1.0 / d as f32).sqrt())?;
         let layers = (0..layers)
             .map(|i| {
                 let vb = vb.pp("layers").pp(i);
@@ -47,11 +56,16 @@ impl Encoder {
     /// Encodes `tokens` (B × S, u32) into memory `B × S × d`; `key_add` (B × 1 × 1 × S) masks padding.
     pub fn forward(&self, tokens: &Tensor, key_add: &Tensor) -> Result<Tensor> {
         let (b, s) = tokens.dims2()?;
-        let emb = self.embed.index_select(&tokens.flatten_all()?, 0)?.reshape((b, s, self.d))?;
+        let emb = self
+            .embed
+            .index_select(&tokens.flatten_all()?, 0)?
+            .reshape((b, s, self.d))?;
         let pe = sinusoidal(0, s, self.d, tokens.device())?;
         let mut x = (emb * (self.d as f64).sqrt())?.broadcast_add(&pe)?;
         for block in &self.layers {
-            x = block.norm1.forward(&(&x + block.attn.forward(&x, &x, Some(key_add))?)?)?;
+            x = block
+                .norm1
+                .forward(&(&x + block.attn.forward(&x, &x, Some(key_add))?)?)?;
             x = block.norm2.forward(&(&x + block.ffn.forward(&x)?)?)?;
         }
         Ok(x)

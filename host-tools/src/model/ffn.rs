@@ -15,7 +15,10 @@ pub struct Ffn {
 impl Ffn {
     /// `d → hidden → d`.
     pub fn new(vb: &Vb, d: usize, hidden: usize) -> Result<Self> {
-        Ok(Ffn { fc1: Linear::new(&vb.pp("fc1"), d, hidden, true)?, fc2: Linear::new(&vb.pp("fc2"), hidden, d, true)? })
+        Ok(Ffn {
+            fc1: Linear::new(&vb.pp("fc1"), d, hidden, true)?,
+            fc2: Linear::new(&vb.pp("fc2"), hidden, d, true)?,
+        })
     }
 
     /// Applies the network per token.

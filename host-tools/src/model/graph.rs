@@ -31,7 +31,10 @@ pub fn laplacian_pe(kind: GraphKind, k: usize) -> anyhow::Result<Vec<[f32; JOINT
     let mut order: Vec<usize> = (0..JOINTS).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
     let skip = order.iter().filter(|&&i| eig.eigenvalues[i] < 1e-6).count();
-    anyhow::ensure!(skip + k <= JOINTS, "laplacian_pe {k} exceeds the non-trivial eigenvectors");
+    anyhow::ensure!(
+        skip + k <= JOINTS,
+        "laplacian_pe {k} exceeds the non-trivial eigenvectors"
+    );
     Ok(order[skip..skip + k]
         .iter()
         .map(|&c| {

@@ -20,7 +20,10 @@ pub struct LayerNorm {
 impl LayerNorm {
     /// Normalises vectors of length `dim`.
     pub fn new(vb: &Vb, dim: usize) -> Result<Self> {
-        Ok(LayerNorm { weight: vb.constant("weight", &[dim], 1.0)?, bias: vb.constant("bias", &[dim], 0.0)? })
+        Ok(LayerNorm {
+            weight: vb.constant("weight", &[dim], 1.0)?,
+            bias: vb.constant("bias", &[dim], 0.0)?,
+        })
     }
 
     /// Applies the normalisation.
@@ -29,6 +32,9 @@ impl LayerNorm {
         let centred = x.broadcast_sub(&mean)?;
         let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
         let inv = (var + EPS)?.sqrt()?.recip()?;
-        centred.broadcast_mul(&inv)?.broadcast_mul(&self.weight)?.broadcast_add(&self.bias)
+        centred
+            .broadcast_mul(&inv)?
+            .broadcast_mul(&self.weight)?
+            .broadcast_add(&self.bias)
     }
 }

@@ -19,7 +19,11 @@ impl Linear {
     pub fn new(vb: &Vb, in_dim: usize, out_dim: usize, bias: bool) -> Result<Self> {
         let bound = 1.0 / (in_dim as f32).sqrt();
         let weight = vb.uniform("weight", &[out_dim, in_dim], bound)?;
-        let bias = if bias { Some(vb.uniform("bias", &[out_dim], bound)?) } else { None };
+        let bias = if bias {
+            Some(vb.uniform("bias", &[out_dim], bound)?)
+        } else {
+            None
+        };
         Ok(Linear { weight, bias })
     }
 

@@ -58,7 +58,9 @@ impl Buffers {
         let pe = graph::laplacian_pe(cfg.graph, cfg.laplacian_pe)?;
         let lsym = Tensor::from_vec(l.concat(), (JOINTS, JOINTS), device)?;
         let k = pe.len();
-        let pe_values: Vec<f32> = (0..JOINTS).flat_map(|j| pe.iter().map(move |v| v[j])).collect();
+        let pe_values: Vec<f32> = (0..JOINTS)
+            .flat_map(|j| pe.iter().map(move |v| v[j]))
+            .collect();
         Ok(Buffers {
             lsym,
             laplacian_pe: Tensor::from_vec(pe_values, (JOINTS, k), device)?,
@@ -130,21 +132,53 @@ pub struct Stgt {
 
 impl Stgt {
     /// A freshly initialised model.
-    pub fn new(config: &ModelConfig, vocab: Vec<String>, buffers: Buffers, seed: u64, device: &Device) -> anyhow::Result<Self> {
+    pub fn new(
+        config: &ModelConfig,
+        vocab: Vec<String>,
+        buffers: Buffers,
+        seed: u64,
+        device: &Device,
+    ) -> anyhow::Result<Self> {
         config.validate()?;
-        anyhow::ensure!(vocab.first().map(String::as_str) == Some(PAD), "vocabulary must start with {PAD}");
+        anyhow::ensure!(
+            vocab.first().map(String::as_str) == Some(PAD),
+            "vocabulary must start with {PAD}"
+        );
         let store = Store::new(seed, device);
         let root = store.root();
         let d = config.d_model;
-        let encoder = encoder::Encoder::new(&root.pp("encoder"), vocab.len(), d, config.heads, config.ffn, config.encoder_layers)?;
+        let encoder = encoder::Encoder::new(
+            &root.pp("encoder"),
+            vocab.len(),
+            d,
+            config.heads,
+            config.ffn,
+            config.encoder_layers,
+        )?;
         let decoder = match config.variant {
-            Variant::Pt => Decoder::Frame(pt::FrameDecoder::new(&root.pp("decoder"), config, JOINTS)?),
+            Variant::Pt => {
+                Decoder::Frame(pt::FrameDecoder::new(&root.pp("decoder"), config, JOINTS)?)
+            }
             _ => {
                 let chain = graph::temporal_offsets(config.max_offset);
-                Decoder::Joint(decoder::JointDecoder::new(&root.pp("decoder"), config, &buffers.lsym, &buffers.laplacian_pe, &chain)?)
+                Decoder::Joint(decoder::JointDecoder::new(
+                    &root.pp("decoder"),
+                    config,
+                    &buffers.lsym,
+                    &buffers.laplacian_pe,
+                    &chain,
+                )?)
             }
         };
-        Ok(Stgt { config: config.clone(), vocab, buffers, store, encoder, decoder, device: device.clone() })
+        Ok(Stgt {
+            config: config.clone(),
+            vocab,
+            buffers,
+            store,
+            encoder,
+            decoder,
+            device: device.clone(),
+        })
     }
 
     /// The trainable parameters.
@@ -162,9 +196,17 @@ impl Stgt {
         glosses
             .iter()
             .map(|g| {
-                self.vocab.iter().skip(1).position(|v| v == g).map(|i| i as u32 + 1).with_context(|| {
-                    format!("unknown gloss {g:?}; the model knows: {}", self.vocab[1..].join(" "))
-                })
+                self.vocab
+                    .iter()
+                    .skip(1)
+                    .position(|v| v == g)
+                    .map(|i| i as u32 + 1)
+                    .with_context(|| {
+                        format!(
+                            "unknown gloss {g:?}; the model knows: {}",
+                            self.vocab[1..].join(" ")
+                        )
+                    })
             })
             .collect()
     }
@@ -172,14 +214,22 @@ impl Stgt {
     /// Encodes a padded gloss batch: `tokens` `B × S` (u32), `mask` `B × S` (1 gloss, 0 padding).
     pub fn encode(&self, tokens: &Tensor, mask: &Tensor) -> candle_core::Result<Encoded> {
         let (b, s) = mask.dims2()?;
-        let key_add = mask.affine(-f64::from(MASKED), f64::from(MASKED))?.reshape((b, 1, 1, s))?;
-        Ok(Encoded { memory: self.encoder.forward(tokens, &key_add)?, key_add })
+        let key_add = mask
+            .affine(-f64::from(MASKED), f64::from(MASKED))?
+            .reshape((b, 1, 1, s))?;
+        Ok(Encoded {
+            memory: self.encoder.forward(tokens, &key_add)?,
+            key_add,
+        })
     }
 
     /// Encodes one gloss sequence.
     pub fn encode_one(&self, tokens: &[u32]) -> candle_core::Result<Encoded> {
         let t = Tensor::from_vec(tokens.to_vec(), (1, tokens.len()), &self.device)?;
-        self.encode(&t, &Tensor::ones((1, tokens.len()), DType::F32, &self.device)?)
+        self.encode(
+            &t,
+            &Tensor::ones((1, tokens.len()), DType::F32, &self.device)?,
+        )
     }
 
     /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` from inputs `(B, T, G, 3)`,
@@ -201,7 +251,12 @@ impl Stgt {
     }
 
     /// Decodes the next frame from the previous one `(B, G, 3)`: joints `(B, G, 3)`, counter `(B)`.
-    pub fn step(&self, enc: &Encoded, state: &mut DecodeState, prev: &Tensor) -> candle_core::Result<(Tensor, Tensor)> {
+    pub fn step(
+        &self,
+        enc: &Encoded,
+        state: &mut DecodeState,
+        prev: &Tensor,
+    ) -> candle_core::Result<(Tensor, Tensor)> {
         let t = state.t;
         let out = match (&self.decoder, &mut state.caches) {
             (Decoder::Joint(d), Caches::Joint(c)) => d.step(&enc.key_add, prev, t, c)?,

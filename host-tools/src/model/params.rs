@@ -79,24 +79,40 @@ impl Store {
     /// An empty store whose initial values come from `seed`.
     pub fn new(seed: u64, device: &Device) -> Self {
         Store {
-            inner: Rc::new(RefCell::new(Inner { vars: BTreeMap::new(), rng: Rng::new(seed) })),
+            inner: Rc::new(RefCell::new(Inner {
+                vars: BTreeMap::new(),
+                rng: Rng::new(seed),
+            })),
             device: device.clone(),
         }
     }
 
     /// The root view.
     pub fn root(&self) -> Vb {
-        Vb { store: self.clone(), prefix: String::new() }
+        Vb {
+            store: self.clone(),
+            prefix: String::new(),
+        }
     }
 
     /// Every parameter, sorted by name.
     pub fn vars(&self) -> Vec<(String, Var)> {
-        self.inner.borrow().vars.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+        self.inner
+            .borrow()
+            .vars
+            .iter()
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect()
     }
 
     /// Number of scalar parameters.
     pub fn count(&self) -> usize {
-        self.inner.borrow().vars.values().map(|v| v.elem_count()).sum()
+        self.inner
+            .borrow()
+            .vars
+            .values()
+            .map(|v| v.elem_count())
+            .sum()
     }
 }
 
@@ -108,7 +124,10 @@ impl Vb {
         } else {
             format!("{}.{name}", self.prefix)
         };
-        Vb { store: self.store.clone(), prefix }
+        Vb {
+            store: self.store.clone(),
+            prefix,
+        }
     }
 
     /// Device of the parameters.
@@ -117,11 +136,20 @@ impl Vb {
     }
 
     fn full(&self, name: &str) -> String {
-        if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) }
+        if self.prefix.is_empty() {
+            name.to_string()
+        } else {
+            format!("{}.{name}", self.prefix)
+        }
     }
 
     /// Registers a parameter with the given initial values.
-    pub fn from_values(&self, name: &str, dims: &[usize], values: Vec<f32>) -> candle_core::Result<Tensor> {
+    pub fn from_values(
+        &self,
+        name: &str,
+        dims: &[usize],
+        values: Vec<f32>,
+    ) -> candle_core::Result<Tensor> {
         let var = Var::from_vec(values, dims, &self.store.device)?;
         let t = var.as_tensor().clone();
         let full = self.full(name);
@@ -137,7 +165,9 @@ impl Vb {
         let n = dims.iter().product();
         let values = {
             let mut inner = self.store.inner.borrow_mut();
-            (0..n).map(|_| (inner.rng.uniform() * 2.0 - 1.0) * bound).collect()
+            (0..n)
+                .map(|_| (inner.rng.uniform() * 2.0 - 1.0) * bound)
+                .collect()
         };
         self.from_values(name, dims, values)
     }

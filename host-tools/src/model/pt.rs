@@ -72,7 +72,9 @@ impl FrameDecoder {
     fn embed(&self, inputs: &Tensor, start: usize) -> Result<Tensor> {
         let (b, t, g, c) = inputs.dims4()?;
         let pe = sinusoidal(start, t, self.d, inputs.device())?;
-        self.frame_in.forward(&inputs.reshape((b, t, g * c))?)?.broadcast_add(&pe)
+        self.frame_in
+            .forward(&inputs.reshape((b, t, g * c))?)?
+            .broadcast_add(&pe)
     }
 
     fn heads(&self, x: &Tensor) -> Result<(Tensor, Tensor)> {
@@ -82,14 +84,25 @@ impl FrameDecoder {
     }
 
     /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` for inputs `(B, T, G, 3)`.
-    pub fn forward(&self, memory: &Tensor, key_add: &Tensor, inputs: &Tensor) -> Result<(Tensor, Tensor)> {
+    pub fn forward(
+        &self,
+        memory: &Tensor,
+        key_add: &Tensor,
+        inputs: &Tensor,
+    ) -> Result<(Tensor, Tensor)> {
         let (_, t, _, _) = inputs.dims4()?;
-        let mask: Vec<f32> = (0..t * t).map(|n| if n % t <= n / t { 0.0 } else { MASKED }).collect();
+        let mask: Vec<f32> = (0..t * t)
+            .map(|n| if n % t <= n / t { 0.0 } else { MASKED })
+            .collect();
         let mask = Tensor::from_vec(mask, (t, t), inputs.device())?;
         let mut x = self.embed(inputs, 0)?;
         for block in &self.layers {
-            x = block.norm1.forward(&(&x + block.self_attn.forward(&x, &x, Some(&mask))?)?)?;
-            x = block.norm2.forward(&(&x + block.cross.forward(&x, memory, Some(key_add))?)?)?;
+            x = block
+                .norm1
+                .forward(&(&x + block.self_attn.forward(&x, &x, Some(&mask))?)?)?;
+            x = block
+                .norm2
+                .forward(&(&x + block.cross.forward(&x, memory, Some(key_add))?)?)?;
             x = block.norm3.forward(&(&x + block.ffn.forward(&x)?)?)?;
         }
         self.heads(&x)
@@ -99,21 +112,36 @@ impl FrameDecoder {
     pub fn start(&self, memory: &Tensor) -> Result<Vec<LayerCache>> {
         self.layers
             .iter()
-            .map(|block| Ok(LayerCache { kv: KvCache::default(), memory_kv: block.cross.keys_values(memory)? }))
+            .map(|block| {
+                Ok(LayerCache {
+                    kv: KvCache::default(),
+                    memory_kv: block.cross.keys_values(memory)?,
+                })
+            })
             .collect()
     }
 
     /// Decodes frame `t` from the previous frame `(B, G, 3)`: joints `(B, G, 3)`, counter `(B)`.
-    pub fn step(&self, key_add: &Tensor, prev: &Tensor, t: usize, caches: &mut [LayerCache]) -> Result<(Tensor, Tensor)> {
+    pub fn step(
+        &self,
+        key_add: &Tensor,
+        prev: &Tensor,
+        t: usize,
+        caches: &mut [LayerCache],
+    ) -> Result<(Tensor, Tensor)> {
         let mut x = self.embed(&prev.unsqueeze(1)?, t)?; // (B, 1, d)
         for (block, cache) in self.layers.iter().zip(caches.iter_mut()) {
             let q = block.self_attn.queries(&x)?;
             let (k, v) = block.self_attn.keys_values(&x)?;
             let (k, v) = cache.kv.append(k, v)?;
-            x = block.norm1.forward(&(&x + block.self_attn.attend(&q, &k, &v, None)?)?)?;
+            x = block
+                .norm1
+                .forward(&(&x + block.self_attn.attend(&q, &k, &v, None)?)?)?;
             let q = block.cross.queries(&x)?;
             let (k, v) = &cache.memory_kv;
-            x = block.norm2.forward(&(&x + block.cross.attend(&q, k, v, Some(key_add))?)?)?;
+            x = block
+                .norm2
+                .forward(&(&x + block.cross.attend(&q, k, v, Some(key_add))?)?)?;
             x = block.norm3.forward(&(&x + block.ffn.forward(&x)?)?)?;
         }
         let (joints, counter) = self.heads(&x)?;

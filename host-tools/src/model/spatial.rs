@@ -35,9 +35,9 @@ impl Spatial {
             let l = lsym.flatten_all()?.to_vec1::<f32>()?;
             let one: Vec<f32> = match init {
                 BiasInit::Lsym => l,
-                BiasInit::Adjacency => {
-                    (0..g * g).map(|i| if i / g == i % g { 0.0 } else { -l[i] }).collect()
-                }
+                BiasInit::Adjacency => (0..g * g)
+                    .map(|i| if i / g == i % g { 0.0 } else { -l[i] })
+                    .collect(),
                 BiasInit::Zero => vec![0.0; g * g],
             };
             let values = one.iter().copied().cycle().take(heads * g * g).collect();
@@ -46,9 +46,23 @@ impl Spatial {
         } else {
             None
         };
-        let gcn = if with_gcn { Some(Linear::new(&vb.pp("gcn"), d, d, true)?) } else { None };
-        let gate = if with_attn && with_gcn { Some(Gate::new(&vb.pp("gate"), d)?) } else { None };
-        Ok(Spatial { attn, gcn, gate, lsym: lsym.clone(), d })
+        let gcn = if with_gcn {
+            Some(Linear::new(&vb.pp("gcn"), d, d, true)?)
+        } else {
+            None
+        };
+        let gate = if with_attn && with_gcn {
+            Some(Gate::new(&vb.pp("gate"), d)?)
+        } else {
+            None
+        };
+        Ok(Spatial {
+            attn,
+            gcn,
+            gate,
+            lsym: lsym.clone(),
+            d,
+        })
     }
 
     /// Sub-layer output for `y` of shape `(N, G, d)`, before the residual.
@@ -73,6 +87,10 @@ impl Spatial {
     fn propagate(&self, y: &Tensor) -> Result<Tensor> {
         let (n, g, d) = y.dims3()?;
         let cols = y.transpose(0, 1)?.contiguous()?.reshape((g, n * d))?;
-        self.lsym.matmul(&cols)?.reshape((g, n, d))?.transpose(0, 1)?.contiguous()
+        self.lsym
+            .matmul(&cols)?
+            .reshape((g, n, d))?
+            .transpose(0, 1)?
+            .contiguous()
     }
 }

@@ -49,9 +49,11 @@ impl Temporal {
         let attn = if with_attn {
             let one: Vec<f32> = match init {
                 BiasInit::Lsym => chain.to_vec(),
-                BiasInit::Adjacency => {
-                    chain.iter().enumerate().map(|(i, &c)| if i == 0 { 0.0 } else { -c }).collect()
-                }
+                BiasInit::Adjacency => chain
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &c)| if i == 0 { 0.0 } else { -c })
+                    .collect(),
                 BiasInit::Zero => vec![0.0; w],
             };
             let values = one.iter().copied().cycle().take(heads * w).collect();
@@ -60,15 +62,35 @@ impl Temporal {
         } else {
             None
         };
-        let gcn = if with_gcn { Some(Linear::new(&vb.pp("gcn"), d, d, true)?) } else { None };
-        let gate = if with_attn && with_gcn { Some(Gate::new(&vb.pp("gate"), d)?) } else { None };
+        let gcn = if with_gcn {
+            Some(Linear::new(&vb.pp("gcn"), d, d, true)?)
+        } else {
+            None
+        };
+        let gate = if with_attn && with_gcn {
+            Some(Gate::new(&vb.pp("gate"), d)?)
+        } else {
+            None
+        };
         let chain = (f64::from(chain[0]), f64::from(chain[1]));
-        Ok(Temporal { attn, gcn, gate, chain, max_offset: w, d })
+        Ok(Temporal {
+            attn,
+            gcn,
+            gate,
+            chain,
+            max_offset: w,
+            d,
+        })
     }
 
     /// Offsets `i − j` (clamped to the bias length) for query rows `rows` and key columns `0..cols`,
     /// with the additive causal mask.
-    fn offsets(&self, rows: std::ops::Range<usize>, cols: usize, device: &Device) -> Result<(Tensor, Tensor)> {
+    fn offsets(
+        &self,
+        rows: std::ops::Range<usize>,
+        cols: usize,
+        device: &Device,
+    ) -> Result<(Tensor, Tensor)> {
         let n = rows.len() * cols;
         let mut idx = Vec::with_capacity(n);
         let mut mask = Vec::with_capacity(n);
@@ -78,11 +100,20 @@ impl Temporal {
                 mask.push(if j <= i { 0f32 } else { MASKED });
             }
         }
-        Ok((Tensor::from_vec(idx, n, device)?, Tensor::from_vec(mask, (rows.len(), cols), device)?))
+        Ok((
+            Tensor::from_vec(idx, n, device)?,
+            Tensor::from_vec(mask, (rows.len(), cols), device)?,
+        ))
     }
 
     /// `(h, rows, cols)` additive logits: scaled relative-offset bias plus the causal mask.
-    fn logit_add(&self, bias: &Tensor, scale: f64, rows: std::ops::Range<usize>, cols: usize) -> Result<Tensor> {
+    fn logit_add(
+        &self,
+        bias: &Tensor,
+        scale: f64,
+        rows: std::ops::Range<usize>,
+        cols: usize,
+    ) -> Result<Tensor> {
         let (idx, mask) = self.offsets(rows.clone(), cols, bias.device())?;
         let h = bias.dim(0)?;
         (bias.index_select(&idx, 1)?.reshape((h, rows.len(), cols))? * scale)?.broadcast_add(&mask)
@@ -115,7 +146,11 @@ impl Temporal {
         let gcn = match &self.gcn {
             Some(w) => {
                 // y_{t−1}, zero before the first frame.
-                let prev = if t > 1 { y.narrow(1, 0, t - 1)?.pad_with_zeros(1, 1, 0)? } else { y.zeros_like()? };
+                let prev = if t > 1 {
+                    y.narrow(1, 0, t - 1)?.pad_with_zeros(1, 1, 0)?
+                } else {
+                    y.zeros_like()?
+                };
                 Some(self.gcn_out(w, y, &prev)?)
             }
             None => None,

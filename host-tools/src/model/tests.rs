@@ -30,12 +30,21 @@ fn vocab() -> Vec<String> {
 fn model(variant: Variant) -> Stgt {
     let dev = Device::Cpu;
     let cfg = tiny(variant);
-    Stgt::new(&cfg, vocab(), Buffers::from_graph(&cfg, &dev).unwrap(), 7, &dev).unwrap()
+    Stgt::new(
+        &cfg,
+        vocab(),
+        Buffers::from_graph(&cfg, &dev).unwrap(),
+        7,
+        &dev,
+    )
+    .unwrap()
 }
 
 fn inputs(b: usize, t: usize, seed: u64) -> Tensor {
     let mut rng = Rng::new(seed);
-    let v: Vec<f32> = (0..b * t * JOINTS * 3).map(|_| rng.normal() * 0.3).collect();
+    let v: Vec<f32> = (0..b * t * JOINTS * 3)
+        .map(|_| rng.normal() * 0.3)
+        .collect();
     Tensor::from_vec(v, (b, t, JOINTS, 3), &Device::Cpu).unwrap()
 }
 
@@ -48,7 +57,16 @@ fn encoded(m: &Stgt) -> Encoded {
 }
 
 fn max_abs_diff(a: &Tensor, b: &Tensor) -> f32 {
-    (a - b).unwrap().abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap()
+    (a - b)
+        .unwrap()
+        .abs()
+        .unwrap()
+        .flatten_all()
+        .unwrap()
+        .max(0)
+        .unwrap()
+        .to_scalar::<f32>()
+        .unwrap()
 }
 
 #[test]
@@ -71,10 +89,21 @@ fn outputs_never_depend_on_later_frames() {
         let b = Tensor::cat(&[a.narrow(1, 0, 3).unwrap(), inputs(2, 3, 9)], 1).unwrap();
         let (ja, ca) = m.forward(&enc, &a).unwrap();
         let (jb, cb) = m.forward(&enc, &b).unwrap();
-        assert_eq!(max_abs_diff(&ja.narrow(1, 0, 3).unwrap(), &jb.narrow(1, 0, 3).unwrap()), 0.0, "{v:?}");
-        assert_eq!(max_abs_diff(&ca.narrow(1, 0, 3).unwrap(), &cb.narrow(1, 0, 3).unwrap()), 0.0, "{v:?}");
+        assert_eq!(
+            max_abs_diff(&ja.narrow(1, 0, 3).unwrap(), &jb.narrow(1, 0, 3).unwrap()),
+            0.0,
+            "{v:?}"
+        );
+        assert_eq!(
+            max_abs_diff(&ca.narrow(1, 0, 3).unwrap(), &cb.narrow(1, 0, 3).unwrap()),
+            0.0,
+            "{v:?}"
+        );
         // And the change is visible from frame 3 on, so the test can fail.
-        assert!(max_abs_diff(&ja.narrow(1, 3, 3).unwrap(), &jb.narrow(1, 3, 3).unwrap()) > 1e-4, "{v:?}");
+        assert!(
+            max_abs_diff(&ja.narrow(1, 3, 3).unwrap(), &jb.narrow(1, 3, 3).unwrap()) > 1e-4,
+            "{v:?}"
+        );
     }
 }
 
@@ -85,7 +114,10 @@ fn padding_glosses_are_ignored() {
     let x = inputs(1, 3, 2);
     let short = m.encode_one(&[3, 1]).unwrap();
     let padded = m
-        .encode(&Tensor::new(&[[3u32, 1, 2]], &dev).unwrap(), &Tensor::new(&[[1f32, 1., 0.]], &dev).unwrap())
+        .encode(
+            &Tensor::new(&[[3u32, 1, 2]], &dev).unwrap(),
+            &Tensor::new(&[[1f32, 1., 0.]], &dev).unwrap(),
+        )
         .unwrap();
     let (a, _) = m.forward(&short, &x).unwrap();
     let (b, _) = m.forward(&padded, &x).unwrap();
@@ -105,7 +137,10 @@ fn step_decoding_matches_teacher_forcing() {
             let (js, cs) = m.step(&enc, &mut state, &x.i((.., t)).unwrap()).unwrap();
             let dj = max_abs_diff(&js, &jf.i((.., t)).unwrap());
             let dc = max_abs_diff(&cs, &cf.i((.., t)).unwrap());
-            assert!(dj < STEP_TOLERANCE && dc < STEP_TOLERANCE, "{v:?} frame {t}: {dj} {dc}");
+            assert!(
+                dj < STEP_TOLERANCE && dc < STEP_TOLERANCE,
+                "{v:?} frame {t}: {dj} {dc}"
+            );
         }
         assert_eq!(state.frames(), 10);
     }
@@ -122,7 +157,10 @@ fn bias_starts_from_lsym_and_gcn_uses_it() {
     let v = bias.i((1, 0, 1)).unwrap().to_scalar::<f32>().unwrap();
     assert!((v + 1.0 / 3f32.sqrt()).abs() < 1e-6, "{v}");
     let t = vars["decoder.layers.1.temporal.bias"].as_tensor();
-    assert_eq!(t.i(0).unwrap().to_vec1::<f32>().unwrap(), vec![1.0, -0.5, 0., 0., 0., 0., 0., 0.]);
+    assert_eq!(
+        t.i(0).unwrap().to_vec1::<f32>().unwrap(),
+        vec![1.0, -0.5, 0., 0., 0., 0., 0., 0.]
+    );
 }
 
 #[test]
@@ -140,17 +178,28 @@ fn same_seed_same_weights() {
 fn checkpoint_round_trips_exactly() {
     let dir = std::env::temp_dir().join(format!("stgt-ckpt-{}", std::process::id()));
     let m = model(Variant::StGsaGcn);
-    let config = Config { model: m.config.clone(), train: crate::train::tests::tiny_train() };
-    let meta = checkpoint::Meta { vocab: m.vocab.clone(), fps: 25.0 };
+    let config = Config {
+        model: m.config.clone(),
+        train: crate::train::tests::tiny_train(),
+    };
+    let meta = checkpoint::Meta {
+        vocab: m.vocab.clone(),
+        fps: 25.0,
+    };
     checkpoint::save(&dir, &config, &meta, &m, "model.safetensors").unwrap();
-    let (back, config_back, meta_back) = checkpoint::load(&dir, "model.safetensors", &Device::Cpu).unwrap();
+    let (back, config_back, meta_back) =
+        checkpoint::load(&dir, "model.safetensors", &Device::Cpu).unwrap();
     assert_eq!(config_back, config);
     assert_eq!(meta_back, meta);
     let a = checkpoint::named_tensors(&m);
     let b = checkpoint::named_tensors(&back);
     for ((na, ta), (nb, tb)) in a.iter().zip(&b) {
         assert_eq!(na, nb);
-        assert_eq!(ta.flatten_all().unwrap().to_vec1::<f32>().unwrap(), tb.flatten_all().unwrap().to_vec1::<f32>().unwrap(), "{na}");
+        assert_eq!(
+            ta.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+            tb.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+            "{na}"
+        );
     }
     let enc = encoded(&m);
     let (j1, _) = m.forward(&enc, &inputs(2, 3, 4)).unwrap();
