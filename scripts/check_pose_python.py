@@ -1,23 +1,27 @@
 #!/usr/bin/env python3
 """Check that .pose files written by host-tools load in pose-format's own reader with identical values.
 
-CI invocation (from the repository root, after `pip install pose-format`; CI skips this step with a
-loud message only if PyPI is unreachable):
+CI invocation (.ci/run, from the repository root, after `python3 -m pip install pose-format`; CI skips
+this step with a loud message only if PyPI is unreachable):
 
-    cargo build --release -p host-tools
-    python3 scripts/check_pose_python.py --host-tools target/release/host-tools
+    python3 scripts/check_pose_python.py
+
+Without --host-tools the script first runs `cargo build --release -p host-tools` (a no-op when it is
+built) and uses ${CARGO_TARGET_DIR:-target}/release/host-tools.
 
 For every real clip under tests/fixtures/lexicon/ it runs `host-tools pose convert CLIP --out TMP.pose`
-(our v0.2 writer, 50-joint layout), reads TMP.pose with pose-format's Python reader and with ours
-(`host-tools pose info TMP.pose --dump-json`), and compares the header (version, canvas, component
-names, formats, point names, limbs, colours) and every data and confidence value exactly (float32
-equality, NaN equal to NaN). Extra .pose files given as arguments (e.g. a data set's samples, or
+(our v0.2 writer, 50-joint layout), and it builds a three-word corpus from those clips with
+`host-tools data build`; it reads each clip, each converted file and each corpus sample with
+pose-format's Python reader and with ours (`host-tools pose info FILE --dump-json -`), and compares
+the header (version, canvas, component names, formats, point names, limbs, colours) and every data
+and confidence value exactly (float32 equality, NaN equal to NaN). Extra .pose files given as arguments (e.g. a data set's samples, or
 pose-format's conformance inputs) are compared too, without converting. Exits 1 on any mismatch,
 2 when pose-format is not installed.
 """
 
 import argparse
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -87,12 +91,16 @@ def compare(host_tools: str, path: pathlib.Path) -> list:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--host-tools", default=str(ROOT / "target/release/host-tools"),
-                    help="path to the built host-tools binary")
+    ap.add_argument("--host-tools", help="path to a built host-tools binary (default: build it with cargo)")
     ap.add_argument("--fixtures", default=str(ROOT / "tests/fixtures/lexicon"),
                     help="directory searched recursively for real clips to convert")
     ap.add_argument("extra", nargs="*", type=pathlib.Path, help="more .pose files to compare as they are")
     args = ap.parse_args()
+
+    if args.host_tools is None:
+        subprocess.run(["cargo", "build", "--release", "--quiet", "-p", "host-tools"], check=True, cwd=ROOT)
+        target = pathlib.Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
+        args.host_tools = str((ROOT / target / "release" / "host-tools").resolve())
 
     clips = sorted(pathlib.Path(args.fixtures).rglob("*.pose"))
     if not clips:
@@ -107,6 +115,14 @@ def main() -> int:
             subprocess.run([args.host_tools, "pose", "convert", str(clip), "--out", str(out)],
                            check=True, capture_output=True)
             targets += [clip, out]
+        # A tiny corpus from the German fixture letters (A, B, C, ß): `data build` output must load too.
+        words = pathlib.Path(tmp) / "words.txt"
+        words.write_text("Abc\nCab\nBaß\n", encoding="utf-8")
+        subprocess.run([args.host_tools, "data", "build", "--lexicon", args.fixtures, "--words", str(words),
+                        "--out", str(pathlib.Path(tmp) / "set"), "--split", "0.34,0.33,0.33",
+                        "--speed-jitter", "0.1", "--scale-jitter", "0.05"],
+                       check=True, capture_output=True)
+        targets += sorted((pathlib.Path(tmp) / "set").rglob("*.pose"))
         for path in targets + list(args.extra):
             problems = compare(args.host_tools, path)
             checked += 1

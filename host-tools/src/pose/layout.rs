@@ -20,8 +20,8 @@
 use super::format::{Component, Header, Pose};
 use anyhow::{Context, Result, bail, ensure};
 use stgt_core::graph::{
-    HAND_POINTS, JOINT_NAMES, JOINTS, L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE, R_ELBOW,
-    R_HAND, R_SHOULDER, R_WRIST,
+    EdgeSet, HAND_POINTS, JOINT_NAMES, JOINTS, L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE,
+    R_ELBOW, R_HAND, R_SHOULDER, R_WRIST,
 };
 
 /// Name of the single component of converted files.
@@ -43,31 +43,14 @@ pub struct Mapping {
     sources: [Source; JOINTS],
 }
 
-/// Edges drawn as limbs in converted files. One place to swap for
-/// `stgt_core::graph::EdgeSet::ConnectivityMotion.edges()` once that lands: until then the
-/// connectivity tree of DESIGN §3 (upper limbs, body wrist to hand wrist, hand trees).
+/// Edges drawn as limbs in converted files: the graph's connectivity and motion edges (C&M of
+/// `stgt_core::graph`, paper eq. 1), so a viewer shows exactly the skeleton the model uses.
 pub fn limbs() -> Vec<(u16, u16)> {
-    let mut e: Vec<(usize, usize)> = vec![
-        (NOSE, NECK),
-        (NECK, R_SHOULDER),
-        (R_SHOULDER, R_ELBOW),
-        (R_ELBOW, R_WRIST),
-        (R_WRIST, R_HAND),
-        (NECK, L_SHOULDER),
-        (L_SHOULDER, L_ELBOW),
-        (L_ELBOW, L_WRIST),
-        (L_WRIST, L_HAND),
-    ];
-    for hand in [L_HAND, R_HAND] {
-        for finger in 0..5 {
-            let base = hand + 1 + 4 * finger;
-            e.push((hand, base));
-            for k in 0..3 {
-                e.push((base + k, base + k + 1));
-            }
-        }
-    }
-    e.into_iter().map(|(a, b)| (a as u16, b as u16)).collect()
+    EdgeSet::ConnectivityMotion
+        .edges()
+        .iter()
+        .map(|&(a, b)| (u16::from(a), u16::from(b)))
+        .collect()
 }
 
 /// Per-point colours: body grey, signer's left hand red, right hand blue (pose-format's visualiser
@@ -243,16 +226,14 @@ mod tests {
     use super::*;
 
     #[test]
-    fn limbs_form_a_tree_over_all_joints() {
+    fn limbs_are_the_graphs_c_and_m_edges_and_reach_every_joint() {
         let l = limbs();
-        // A spanning tree over 50 joints has 49 edges.
-        assert_eq!(l.len(), JOINTS - 1);
-        let mut seen = [false; JOINTS];
-        seen[NOSE] = true;
+        assert_eq!(l.len(), EdgeSet::ConnectivityMotion.edges().len());
+        let mut touched = [false; JOINTS];
         for &(a, b) in &l {
-            assert!(seen[a as usize], "edge ({a}, {b}) starts outside the tree");
-            seen[b as usize] = true;
+            touched[usize::from(a)] = true;
+            touched[usize::from(b)] = true;
         }
-        assert!(seen.iter().all(|&s| s));
+        assert!(touched.iter().all(|&t| t));
     }
 }
