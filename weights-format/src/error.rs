@@ -76,6 +76,14 @@ pub enum Error {
         /// Index of the entry (tensor, element), 0 where there is only one.
         index: usize,
     },
+    /// An avatar entry breaks a rule of its own: an index out of range, skin weights not summing to
+    /// 255, a parent after its child, a non-unit orientation.
+    InvalidAvatar {
+        /// The field and the rule.
+        field: &'static str,
+        /// The entry (vertex, bone, joint, level of detail).
+        index: usize,
+    },
 }
 
 /// Postcard decode failures, reduced to a `Copy` kind (postcard's own error is not `Copy`).
@@ -186,6 +194,9 @@ impl fmt::Display for Error {
             }
             Error::NonFinite { what, index } => {
                 write!(f, "{what} #{index} is not a finite (positive) number")
+            }
+            Error::InvalidAvatar { field, index } => {
+                write!(f, "invalid avatar: {field} at entry #{index}")
             }
         }
     }

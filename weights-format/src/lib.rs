@@ -4,7 +4,8 @@
 //! Writers live behind the `std` feature. The byte layout is in `SPEC.md`.
 //!
 //! - [`envelope`]: the framing both files share (magic, version, length, CRC32).
-//! - [`model`]: the model file ([`ModelView`] to read, [`ModelFile`] to write).
+//! - [`model`]: the model file ([`ModelView`] to read, `ModelFile` to write with the `std` feature).
+//! - [`avatar`]: the avatar file ([`avatar::AvatarView`] to read, [`avatar::write`] to write).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -17,11 +18,14 @@
     )
 )]
 
+pub mod avatar;
 pub mod envelope;
 pub mod error;
 pub mod model;
 
 pub use error::{Decode, Error};
+/// The `heapless` the schemas' bounded sequences use, so writers build them with the same version.
+pub use heapless;
 pub use model::{
     DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelView, NormPlacement,
     TensorView,
