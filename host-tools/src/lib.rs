@@ -3,6 +3,7 @@
 
 pub mod avatar;
 pub mod bench;
+pub mod convert;
 pub mod data;
 pub mod dataset;
 pub mod eval;
