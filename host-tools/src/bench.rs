@@ -17,11 +17,15 @@ use stgt_core::skin::Mat3x4;
 use crate::render::scene::{self, Panel, SkinnedMesh, Work};
 use crate::render::synthetic;
 
+pub mod decode;
+
 /// Benchmarks.
 #[derive(Debug, clap::Subcommand)]
 pub enum Command {
     /// Skinning + raster time per frame for the full mesh and each level of detail.
     Skin(SkinArgs),
+    /// Per-frame decode time: int8 device decoder vs candle f32, one thread each.
+    Decode(decode::DecodeArgs),
 }
 
 /// Arguments of `bench skin`.
@@ -92,6 +96,7 @@ pub struct SkinReport {
 /// Runs a benchmark.
 pub fn run(command: Command) -> Result<()> {
     match command {
+        Command::Decode(a) => decode::run(a),
         Command::Skin(a) => {
             let report = if a.synthetic {
                 let mesh = synthetic::arm(104, 128);

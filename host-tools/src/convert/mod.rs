@@ -199,6 +199,13 @@ pub fn build(ckpt: &Checkpoint, limits: Limits) -> Result<(ModelFile, Vec<Weight
         } else {
             tensors.push(quantize::float(name, t.dims(), &values)?);
         }
+        // Attention products multiply two activations: their static scales are one-element F32
+        // tensors beside the block's weights (stgt-core `model`), 0 until calibrated.
+        if let Some(prefix) = name.strip_suffix(".q.weight") {
+            for s in ATTENTION_SCALES {
+                tensors.push(TensorData::f32(&format!("{prefix}{s}"), &[1], &[0.0]));
+            }
+        }
     }
     Ok((
         ModelFile {
@@ -212,31 +219,45 @@ pub fn build(ckpt: &Checkpoint, limits: Limits) -> Result<(ModelFile, Vec<Weight
     ))
 }
 
-/// Sets the input scale of every int8 weight named in `scales`; a scale without such a weight is an
-/// activation-by-activation product (q, k, v, attention probabilities) and becomes a one-element
-/// `F32` tensor of that name. Every int8 weight but the embedding (a lookup, no matmul input) must
-/// be covered.
+/// Suffixes of the attention scale tensors (stgt-core `model`): query, key, value, probabilities.
+pub const ATTENTION_SCALES: [&str; 4] = [".q_scale", ".k_scale", ".v_scale", ".p_scale"];
+
+/// Sets every static activation scale from calibration: the `input_scale` of each int8 weight and
+/// the value of each attention scale tensor. Every one must have been observed except the
+/// embedding's (a lookup, not a product); an observed name with no such tensor is an error too, so
+/// host and decoder can never silently disagree on names.
 pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> Result<()> {
     let by_name: HashMap<&str, f32> = scales.iter().map(|s| (s.name.as_str(), s.scale)).collect();
+    let mut used = 0;
     for t in &mut file.tensors {
-        if t.dtype != stgt_weights::model::DType::I8 {
+        let is_weight = t.dtype == stgt_weights::model::DType::I8 && t.name != "encoder.embed.weight";
+        let is_scale = ATTENTION_SCALES.iter().any(|s| t.name.ends_with(s));
+        if !(is_weight || is_scale) {
             continue;
         }
-        match by_name.get(t.name.as_str()) {
-            Some(&s) => t.input_scale = s,
-            None if t.name == "encoder.embed.weight" => {}
-            None => anyhow::bail!(
-                "calibration never observed the input of {} (is the decoder calibrating every matmul?)",
+        let &s = by_name.get(t.name.as_str()).with_context(|| {
+            format!(
+                "calibration never observed the input of {} (does the decoder report every product?)",
                 t.name
-            ),
+            )
+        })?;
+        anyhow::ensure!(
+            s > 0.0 && s.is_finite(),
+            "calibrated scale of {} is {s}: its input was all zeros on the calibration data",
+            t.name
+        );
+        used += 1;
+        if is_weight {
+            t.input_scale = s;
+        } else {
+            t.data = s.to_le_bytes().to_vec();
         }
     }
-    let known: std::collections::HashSet<String> =
-        file.tensors.iter().map(|t| t.name.clone()).collect();
-    for s in scales {
-        if !known.contains(&s.name) {
-            file.tensors.push(TensorData::f32(&s.name, &[1], &[s.scale]));
-        }
+    if used != by_name.len() {
+        let known: std::collections::HashSet<&str> =
+            file.tensors.iter().map(|t| t.name.as_str()).collect();
+        let stray: Vec<&str> = by_name.keys().copied().filter(|n| !known.contains(n)).collect();
+        anyhow::bail!("calibration observed inputs of unknown tensors: {}", stray.join(", "));
     }
     Ok(())
 }

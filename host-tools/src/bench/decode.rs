@@ -1,0 +1,284 @@
+//! `host-tools bench decode`: per-frame decode time of the int8 device decoder (`stgt_core::decode`)
+//! and of the candle f32 model (`Stgt::step`) on the same weights, in one process, one thread each.
+//!
+//! Both decode incrementally with their caches (KV caches, precomputed cross-attention keys and
+//! values) over the same frames `0 … warmup + frames − 1`, each fed its own previous output and
+//! ignoring the counter so that both run exactly the same number of frames (attention cost grows
+//! with the frame index, so equal ranges are what makes the medians comparable). Only the timed
+//! frames after the warm-up count; the median is reported. Encoding the glosses is not timed.
+//!
+//! One thread: candle's CPU matmul (the `gemm` crate) parallelises over `RAYON_NUM_THREADS`
+//! threads (`candle_core::utils::get_num_threads`), read at every call; `run` re-executes the binary
+//! with `RAYON_NUM_THREADS=1` unless it is already set so, and the report carries the process CPU
+//! time over wall time of the candle loop as evidence (≈ 1.0 for one busy thread).
+//!
+//! MACs per frame count the int8 products the device does: every weight matmul (joint/frame input,
+//! attention q/k/v/o, GCN and gate weights, cross-attention q/o, FFN, heads) and the attention
+//! products (scores and probability × value, at the mean key count of the timed frames). The
+//! Laplacian-PE projection (constant per joint, computed once at start), the cross-attention keys and
+//! values of the glosses (once per sequence) and the f32 `L_sym` mixing of the GCN are not counted.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use candle_core::{Device, Tensor};
+use serde::Serialize;
+use stgt_core::graph::JOINTS;
+
+use crate::model::{Buffers, Config, ModelConfig, Stgt, Variant};
+
+/// Arguments of `bench decode`.
+#[derive(Debug, clap::Args)]
+pub struct DecodeArgs {
+    /// Named config (`configs/<name>.json`): `default` or `paper`. Ignored with --checkpoint.
+    #[arg(long, default_value = "default")]
+    pub config: String,
+    /// Benchmark a trained checkpoint's weights instead of seeded random ones.
+    #[arg(long)]
+    pub checkpoint: Option<PathBuf>,
+    /// Timed frames.
+    #[arg(long, default_value_t = 100)]
+    pub frames: usize,
+    /// Untimed warm-up frames decoded first.
+    #[arg(long, default_value_t = 10)]
+    pub warmup: usize,
+    /// Input glosses (random weights: synthetic glosses; checkpoint: its first vocabulary entries).
+    #[arg(long, default_value_t = 8)]
+    pub glosses: usize,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The report.
+#[derive(Debug, Clone, Serialize)]
+pub struct DecodeReport {
+    /// What was measured.
+    pub model: String,
+    /// Architecture.
+    pub config: ModelConfig,
+    /// Glosses decoded from.
+    pub glosses: usize,
+    /// Timed frames (after `warmup`).
+    pub frames: usize,
+    /// Untimed frames first.
+    pub warmup: usize,
+    /// Median device decoder time per frame.
+    pub device_us_median: f64,
+    /// Median candle time per frame.
+    pub candle_us_median: f64,
+    /// candle / device.
+    pub speedup: f64,
+    /// Int8 multiply-accumulates per frame (mean over the timed frames).
+    pub macs_per_frame: f64,
+    /// `macs_per_frame / device time`.
+    pub device_gmacs: f64,
+    /// Process CPU time / wall time over the candle loop (1.0: one thread busy).
+    pub candle_cpu_per_wall: f64,
+    /// Process CPU time / wall time over the device loop.
+    pub device_cpu_per_wall: f64,
+    /// The int8 kernel the device decoder dispatched to.
+    pub kernel: String,
+}
+
+/// Runs `bench decode`.
+pub fn run(a: DecodeArgs) -> Result<()> {
+    if std::env::var("RAYON_NUM_THREADS").as_deref() != Ok("1") {
+        // candle reads the variable at every matmul; setting it in-process needs `unsafe`
+        // (`set_var`), re-executing does not.
+        let exe = std::env::current_exe().context("locating the host-tools binary")?;
+        let status = std::process::Command::new(exe)
+            .args(std::env::args_os().skip(1))
+            .env("RAYON_NUM_THREADS", "1")
+            .status()
+            .context("re-running the benchmark with RAYON_NUM_THREADS=1")?;
+        std::process::exit(status.code().unwrap_or(1));
+    }
+    let device = Device::Cpu;
+    let (model, label) = match &a.checkpoint {
+        Some(dir) => {
+            let (m, _, _) = crate::model::checkpoint::load(dir, "model.safetensors", &device)?;
+            (m, format!("checkpoint {}", dir.display()))
+        }
+        None => {
+            let path = PathBuf::from(format!("configs/{}.json", a.config));
+            let cfg = Config::load(&path).with_context(|| {
+                format!("--config {}: expected configs/{}.json", a.config, a.config)
+            })?;
+            let mut vocab = vec![crate::model::PAD.to_string()];
+            vocab.extend((0..a.glosses.max(1)).map(|i| format!("G{i}")));
+            let buffers = Buffers::from_graph(&cfg.model, &device)?;
+            let m = Stgt::new(&cfg.model, vocab, buffers, 7, &device)?;
+            (m, format!("config {} with seeded random weights", a.config))
+        }
+    };
+    let tokens: Vec<u32> = (0..a.glosses.max(1))
+        .map(|i| (1 + i % (model.vocab.len() - 1)) as u32)
+        .collect();
+    let total = a.warmup + a.frames;
+    anyhow::ensure!(a.frames > 0, "--frames must be positive");
+
+    let (candle_t, candle_ratio) = candle_times(&model, &tokens, total)?;
+    let (device_t, device_ratio, kernel) = device_times(&model, &tokens, total)?;
+    let med = |v: &[f64]| {
+        let mut v = v[a.warmup..].to_vec();
+        median(&mut v)
+    };
+    let (dev_us, can_us) = (med(&device_t), med(&candle_t));
+    let mean_t = (a.warmup + total - 1) as f64 / 2.0;
+    let macs = macs_per_frame(&model.config, tokens.len(), mean_t + 1.0);
+    let report = DecodeReport {
+        model: label,
+        config: model.config.clone(),
+        glosses: tokens.len(),
+        frames: a.frames,
+        warmup: a.warmup,
+        device_us_median: dev_us,
+        candle_us_median: can_us,
+        speedup: can_us / dev_us,
+        macs_per_frame: macs,
+        device_gmacs: macs / dev_us / 1e3,
+        candle_cpu_per_wall: candle_ratio,
+        device_cpu_per_wall: device_ratio,
+        kernel,
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        let r = &report;
+        println!(
+            "{}: {} glosses, median of {} frames after {} warm-up, one thread each",
+            r.model, r.glosses, r.frames, r.warmup
+        );
+        println!(
+            "device int8 ({}): {:.1} us/frame, {:.2} GMAC/s (cpu/wall {:.2})",
+            r.kernel, r.device_us_median, r.device_gmacs, r.device_cpu_per_wall
+        );
+        println!(
+            "candle f32:  {:.1} us/frame (cpu/wall {:.2})",
+            r.candle_us_median, r.candle_cpu_per_wall
+        );
+        println!(
+            "speed-up {:.2}x, {:.3} M int8 MACs/frame",
+            r.speedup,
+            r.macs_per_frame / 1e6
+        );
+    }
+    Ok(())
+}
+
+/// Process CPU time (user + system) in seconds, from `/proc/self/stat`.
+fn cpu_seconds() -> Result<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").context("reading /proc/self/stat")?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat
+        .rsplit_once(')')
+        .map(|(_, r)| r)
+        .context("/proc/self/stat: no command name")?;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| -> Result<f64> {
+        f.get(i)
+            .and_then(|s| s.parse::<f64>().ok())
+            .context("/proc/self/stat: short line")
+    };
+    // Fields 14 and 15 are at indices 11 and 12 after the name; clock ticks are 100 Hz on Linux.
+    Ok((ticks(11)? + ticks(12)?) / 100.0)
+}
+
+fn candle_times(model: &Stgt, tokens: &[u32], total: usize) -> Result<(Vec<f64>, f64)> {
+    let enc = model.encode_one(tokens)?;
+    let mut state = model.start(&enc)?;
+    let mut prev = model.buffers.rest_frame.unsqueeze(0)?;
+    let mut times = Vec::with_capacity(total);
+    let (w0, c0) = (Instant::now(), cpu_seconds()?);
+    for _ in 0..total {
+        let t0 = Instant::now();
+        let (joints, counter) = model.step(&enc, &mut state, &prev)?;
+        // Materialise the outputs as the device does (candle ops are eager; this is a copy-out).
+        let _: Vec<f32> = counter.to_vec1()?;
+        times.push(t0.elapsed().as_secs_f64() * 1e6);
+        prev = joints;
+    }
+    let ratio = (cpu_seconds()? - c0) / w0.elapsed().as_secs_f64();
+    Ok((times, ratio))
+}
+
+fn device_times(model: &Stgt, tokens: &[u32], total: usize) -> Result<(Vec<f64>, f64, String)> {
+    let _ = (model, tokens, total, Tensor::zeros(1, candle_core::DType::F32, &Device::Cpu));
+    anyhow::bail!("the device decoder (stgt_core::decode) is not merged yet")
+}
+
+/// Median (sorts in place).
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => 0.5 * (v[n / 2 - 1] + v[n / 2]),
+    }
+}
+
+/// Int8 MACs of one decoded frame with `glosses` encoder outputs and `keys` cached frames attended
+/// (the module doc lists what is counted).
+pub fn macs_per_frame(c: &ModelConfig, glosses: usize, keys: f64) -> f64 {
+    let (d, f, s) = (c.d_model as f64, c.ffn as f64, glosses as f64);
+    let g = JOINTS as f64;
+    let cross = 2.0 * d * d + 2.0 * s * d;
+    let ffn = 2.0 * d * f;
+    if c.variant == Variant::Pt {
+        let layer = 4.0 * d * d + 2.0 * keys * d + cross + ffn;
+        return 3.0 * g * d + c.decoder_layers as f64 * layer + 3.0 * g * d + d;
+    }
+    let (sa, sg) = c.variant.spatial().unwrap_or((false, false));
+    let (ta, tg) = c.variant.temporal().unwrap_or((false, false));
+    let mut token = cross + ffn;
+    if sa {
+        // q, k, v, o, then scores and p·v over the G joints of the frame.
+        token += 4.0 * d * d + 2.0 * g * d;
+    }
+    if sg {
+        token += d * d;
+    }
+    if sa && sg {
+        token += 3.0 * d * d;
+    }
+    if ta {
+        // Keys: the cached frames, at most the window W (the benchmark sets W ≥ every frame).
+        token += 4.0 * d * d + 2.0 * keys * d;
+    }
+    if tg {
+        token += d * d;
+    }
+    if ta && tg {
+        token += 3.0 * d * d;
+    }
+    // Joint input (3 → d), per-layer work, joint head (d → 3) per token; counter head once.
+    g * (3.0 * d + c.decoder_layers as f64 * token + 3.0 * d) + d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{BiasInit, GraphKind};
+
+    #[test]
+    fn macs_of_the_default_config_by_hand() {
+        let c = ModelConfig {
+            variant: Variant::StGsaGcn,
+            graph: GraphKind::CM,
+            d_model: 64,
+            heads: 4,
+            encoder_layers: 2,
+            decoder_layers: 2,
+            ffn: 256,
+            laplacian_pe: 8,
+            max_offset: 256,
+            bias_init: BiasInit::Lsym,
+        };
+        // Per token and layer: 18·64² weights + 2·64·256 FFN + spatial 2·50·64 + temporal 2·10·64
+        // + cross 2·8·64 = 73728 + 32768 + 6400 + 1280 + 1024 = 115200.
+        // Frame: 50 · (192 + 2 · 115200 + 192) + 64 = 11,539,264.
+        assert_eq!(macs_per_frame(&c, 8, 10.0), 11_539_264.0);
+    }
+}
