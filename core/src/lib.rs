@@ -13,6 +13,8 @@
 //!   overlay into a caller RGB565/RGB888 framebuffer.
 //! - [`quant`]: the int8 W8A8 kernels (scalar reference + run-time-dispatched x86-64 SIMD) and the
 //!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
+//! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
+//! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -25,10 +27,12 @@
     )
 )]
 
+pub mod decode;
 pub mod error;
 pub mod graph;
 pub mod ik;
 pub mod math;
+pub mod model;
 pub mod quant;
 pub mod raster;
 pub mod skin;

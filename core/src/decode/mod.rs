@@ -1,0 +1,555 @@
+//! The streaming decoder: gloss ids in, one 50-joint frame per call out, until the predicted
+//! counter ends the sequence (DESIGN §4–§6).
+//!
+//! Contract:
+//! - No heap. All working memory is the caller's two buffers; [`MemoryPlan::for_model`] gives
+//!   their exact sizes for a gloss capacity before anything runs (longer buffers are fine, their
+//!   tail is unused). Buffers are re-split on every call, so a [`Decoder`] holds no pointers into
+//!   itself and can live in a `static` with its buffers.
+//! - No panic for any gloss id, any model file that parsed, any buffer length: an unknown id is
+//!   [`Error::UnknownGloss`], a short buffer [`Error::CapacityExceeded`], a model that lacks a
+//!   tensor or has the wrong shape [`Error::MissingTensor`] / [`Error::TensorShape`], and
+//!   NaN/∞ input joints quantise to 0/±127 (a defined, finite result).
+//! - Deterministic: integer products are exact, every f32 sum runs in one fixed order, no FMA.
+//! - Honest decoding: [`Decoder::next_frame`] starts from the model's rest frame
+//!   (`buffers.rest_frame`) and feeds back its own output; it never sees a ground-truth length.
+//!
+//! Numerics (DESIGN §5) and the tensor conventions are in `crate::model` and weights-format/SPEC.md
+//! ("Tensor conventions"). It computes the float model's incremental `Stgt::step`; like host-tools
+//! `infer::decode`, [`Decoder::next_frame`] replaces joints never observed in training
+//! (`buffers.joint_observed` = 0) by the rest frame, in the output and in what it feeds back, and
+//! stops after the first frame whose counter reaches `config.counter_stop`, or after
+//! `config.max_frames` frames.
+//!
+//! API notes against the brief: calibration keeps its attention caches in f32, so it needs the
+//! larger buffers of [`MemoryPlan::for_calibration`]; taps (per-block outputs) and the observer are
+//! passed together to [`Decoder::start_with`]; [`Decoder::start`] and
+//! [`Decoder::start_calibrating`] are its two common cases.
+
+use stgt_weights::ModelView;
+
+use crate::Error;
+use crate::graph::JOINTS;
+use crate::model::{
+    Bank, Ctx, Dims, EncBufs, Hooks, Scratch8, StepBufs, check_scales, cross_kv, encoder_block,
+    encoder_embed,
+};
+pub use crate::model::{Observer, Tap};
+
+/// Exact sizes of the caller's buffers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MemoryPlan {
+    /// Length of the f32 buffer.
+    pub f32_words: usize,
+    /// Length of the i8 buffer.
+    pub i8_bytes: usize,
+}
+
+impl MemoryPlan {
+    /// Buffers for decoding any sentence of at most `max_glosses` glosses with `model`.
+    ///
+    /// Errors: the model's own [`Error`]s (missing or mis-shaped tensors, unsupported config);
+    /// [`Error::CapacityExceeded`] if `max_glosses` exceeds the config's `max_glosses`.
+    pub fn for_model(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
+        Ok(Sizes::new(&dims_for(model, max_glosses)?, false)?.plan())
+    }
+
+    /// Buffers for [`Decoder::start_calibrating`]: as [`for_model`](Self::for_model) plus the
+    /// attention caches in f32.
+    pub fn for_calibration(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
+        Ok(Sizes::new(&dims_for(model, max_glosses)?, true)?.plan())
+    }
+}
+
+fn dims_for(model: &ModelView<'_>, glosses: usize) -> Result<Dims, Error> {
+    let mut dims = Dims::new(model)?;
+    if glosses > dims.smax {
+        return Err(Error::CapacityExceeded {
+            needed: glosses,
+            max: dims.smax,
+        });
+    }
+    dims.smax = glosses.max(1);
+    Ok(dims)
+}
+
+fn cap(a: usize, b: usize) -> Result<usize, Error> {
+    a.checked_mul(b).ok_or(Error::CapacityExceeded {
+        needed: usize::MAX,
+        max: usize::MAX,
+    })
+}
+
+/// Region lengths, in the order [`split`] takes them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Sizes {
+    calib: bool,
+    pe_g: usize,
+    prev_y: usize,
+    cross: usize,
+    cache: usize,
+    tmp: usize,
+    s8x: usize,
+    s8q: usize,
+    logits: usize,
+    rd: usize,
+    hid: usize,
+    inp: usize,
+    row: usize,
+}
+
+impl Sizes {
+    fn new(d: &Dims, calib: bool) -> Result<Self, Error> {
+        let g = JOINTS;
+        let r = d.smax.max(d.n);
+        let rd = cap(r, d.d)?;
+        let mut logits = d.smax;
+        if d.s_attn {
+            logits = logits.max(g);
+        }
+        if d.cached() {
+            logits = logits.max(d.window);
+        }
+        let inp = (3 * g).max(cap(g, d.pe_k)?);
+        Ok(Sizes {
+            calib,
+            pe_g: if d.joint { cap(g, d.d)? } else { 0 },
+            prev_y: if d.joint && d.t_gcn {
+                cap(cap(d.dec_layers, g)?, d.d)?
+            } else {
+                0
+            },
+            cross: cap(cap(d.dec_layers, d.smax)?, d.d)?,
+            cache: if d.cached() {
+                cap(cap(cap(d.dec_layers, d.n)?, d.window)?, d.d)?
+            } else {
+                0
+            },
+            tmp: rd,
+            s8x: rd.max(cap(r, d.ffn)?).max(inp),
+            s8q: d.d,
+            logits,
+            rd,
+            hid: cap(r, d.ffn)?,
+            inp,
+            row: d.d,
+        })
+    }
+
+    fn banks(&self) -> Result<usize, Error> {
+        let s = self
+            .cross
+            .checked_add(self.cache)
+            .and_then(|v| v.checked_add(self.tmp));
+        s.and_then(|v| v.checked_mul(2))
+            .ok_or(Error::CapacityExceeded {
+                needed: usize::MAX,
+                max: usize::MAX,
+            })
+    }
+
+    fn plan(&self) -> MemoryPlan {
+        let banks = self.banks().unwrap_or(usize::MAX);
+        let scratch = [
+            self.pe_g,
+            self.prev_y,
+            cap(self.rd, 7).unwrap_or(usize::MAX),
+            self.hid,
+            self.logits,
+            self.inp,
+            self.row,
+        ];
+        let f = scratch.iter().fold(0usize, |a, &b| a.saturating_add(b));
+        let i = self
+            .s8x
+            .saturating_add(self.s8q)
+            .saturating_add(self.logits);
+        if self.calib {
+            MemoryPlan {
+                f32_words: f.saturating_add(banks),
+                i8_bytes: i,
+            }
+        } else {
+            MemoryPlan {
+                f32_words: f,
+                i8_bytes: i.saturating_add(banks),
+            }
+        }
+    }
+}
+
+fn take<'x, T>(buf: &mut &'x mut [T], n: usize) -> Result<&'x mut [T], Error> {
+    let b = core::mem::take(buf);
+    let len = b.len();
+    let (a, rest) = b.split_at_mut_checked(n).ok_or(Error::CapacityExceeded {
+        needed: n,
+        max: len,
+    })?;
+    *buf = rest;
+    Ok(a)
+}
+
+fn bank<'x>(
+    sz: &Sizes,
+    f: &mut &'x mut [f32],
+    i: &mut &'x mut [i8],
+    n: usize,
+) -> Result<Bank<'x>, Error> {
+    Ok(if sz.calib {
+        Bank::F32 {
+            k: take(f, n)?,
+            v: take(f, n)?,
+        }
+    } else {
+        Bank::I8 {
+            k: take(i, n)?,
+            v: take(i, n)?,
+        }
+    })
+}
+
+/// The caller's buffers cut into regions (the same cut on every call).
+#[derive(Debug)]
+struct Parts<'x> {
+    pe_g: &'x mut [f32],
+    prev_y: &'x mut [f32],
+    cross: Bank<'x>,
+    cache: Bank<'x>,
+    tmp: Bank<'x>,
+    s8: Scratch8<'x>,
+    step: StepBufs<'x>,
+}
+
+fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result<Parts<'x>, Error> {
+    let plan = sz.plan();
+    if f32_buf.len() < plan.f32_words {
+        return Err(Error::CapacityExceeded {
+            needed: plan.f32_words,
+            max: f32_buf.len(),
+        });
+    }
+    if i8_buf.len() < plan.i8_bytes {
+        return Err(Error::CapacityExceeded {
+            needed: plan.i8_bytes,
+            max: i8_buf.len(),
+        });
+    }
+    let (mut f, mut i) = (f32_buf, i8_buf);
+    let pe_g = take(&mut f, sz.pe_g)?;
+    let prev_y = take(&mut f, sz.prev_y)?;
+    let cross = bank(sz, &mut f, &mut i, sz.cross)?;
+    let cache = bank(sz, &mut f, &mut i, sz.cache)?;
+    let tmp = bank(sz, &mut f, &mut i, sz.tmp)?;
+    let s8 = Scratch8 {
+        x: take(&mut i, sz.s8x)?,
+        q: take(&mut i, sz.s8q)?,
+        p: take(&mut i, sz.logits)?,
+    };
+    let step = StepBufs {
+        x: take(&mut f, sz.rd)?,
+        a: take(&mut f, sz.rd)?,
+        b: take(&mut f, sz.rd)?,
+        c: take(&mut f, sz.rd)?,
+        e: take(&mut f, sz.rd)?,
+        q: take(&mut f, sz.rd)?,
+        att: take(&mut f, sz.rd)?,
+        hid: take(&mut f, sz.hid)?,
+        logits: take(&mut f, sz.logits)?,
+        inp: take(&mut f, sz.inp)?,
+        row: take(&mut f, sz.row)?,
+    };
+    Ok(Parts {
+        pe_g,
+        prev_y,
+        cross,
+        cache,
+        tmp,
+        s8,
+        step,
+    })
+}
+
+/// One frame of 50 joints × (x, y, z), in shoulder widths.
+pub type Frame = [[f32; 3]; JOINTS];
+
+/// A decoding in progress: borrows the model and the caller's buffers.
+pub struct Decoder<'m, 'b> {
+    model: &'m ModelView<'m>,
+    dims: Dims,
+    sizes: Sizes,
+    hooks: Hooks<'b>,
+    f32_buf: &'b mut [f32],
+    i8_buf: &'b mut [i8],
+    glosses: usize,
+    t: usize,
+    done: bool,
+    prev: Frame,
+    rest: Frame,
+    observed: [bool; JOINTS],
+}
+
+impl core::fmt::Debug for Decoder<'_, '_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Decoder")
+            .field("dims", &self.dims)
+            .field("glosses", &self.glosses)
+            .field("frames_decoded", &self.t)
+            .field("done", &self.done)
+            .field("hooks", &self.hooks)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'m, 'b> Decoder<'m, 'b> {
+    /// Encodes the glosses (ids from `ModelView::gloss_id`) and prepares the rest frame; no frame
+    /// decoded yet. Buffers at least [`MemoryPlan::for_model`]`(model, glosses.len())` long.
+    pub fn start(
+        model: &'m ModelView<'m>,
+        glosses: &[u16],
+        f32_buf: &'b mut [f32],
+        i8_buf: &'b mut [i8],
+    ) -> Result<Self, Error> {
+        Self::start_with(model, glosses, f32_buf, i8_buf, None, None)
+    }
+
+    /// The same decoder with f32 activations (no activation quantisation; weights are the int8
+    /// ones dequantised), calling `observer` with every matrix-product input before it would be
+    /// quantised (see [`Observer`] for the keys). Buffers from [`MemoryPlan::for_calibration`].
+    pub fn start_calibrating(
+        model: &'m ModelView<'m>,
+        glosses: &[u16],
+        f32_buf: &'b mut [f32],
+        i8_buf: &'b mut [i8],
+        observer: &'b mut dyn Observer,
+    ) -> Result<Self, Error> {
+        Self::start_with(model, glosses, f32_buf, i8_buf, Some(observer), None)
+    }
+
+    /// [`start`](Self::start) with optional hooks: an `observer` switches to calibration mode,
+    /// a `tap` receives every block's output (encoder blocks during this call, decoder blocks
+    /// during each frame).
+    pub fn start_with(
+        model: &'m ModelView<'m>,
+        glosses: &[u16],
+        f32_buf: &'b mut [f32],
+        i8_buf: &'b mut [i8],
+        observer: Option<&'b mut dyn Observer>,
+        tap: Option<&'b mut dyn Tap>,
+    ) -> Result<Self, Error> {
+        let calib = observer.is_some();
+        let dims = dims_for(model, glosses.len())?;
+        if glosses.is_empty() {
+            return Err(Error::NoGlosses);
+        }
+        #[allow(clippy::cast_possible_truncation)] // vocab_size is a u16
+        for &id in glosses {
+            if usize::from(id) >= dims.vocab {
+                return Err(Error::UnknownGloss {
+                    id,
+                    vocab: dims.vocab as u16,
+                });
+            }
+        }
+        if !calib {
+            check_scales(model)?;
+        }
+        let sizes = Sizes::new(&dims, calib)?;
+        let mut dec = Decoder {
+            model,
+            dims,
+            sizes,
+            hooks: Hooks { observer, tap },
+            f32_buf,
+            i8_buf,
+            glosses: glosses.len(),
+            t: 0,
+            done: false,
+            prev: [[0.0; 3]; JOINTS],
+            rest: [[0.0; 3]; JOINTS],
+            observed: [true; JOINTS],
+        };
+        let rest = model
+            .tensor("buffers.rest_frame")
+            .and_then(|t| t.f32s())
+            .ok_or(Error::MissingTensor(crate::error::TensorName::new(
+                "buffers.rest_frame",
+            )))?;
+        for (j, xyz) in dec.rest.iter_mut().enumerate() {
+            for (c, v) in xyz.iter_mut().enumerate() {
+                *v = rest.get(j * 3 + c).unwrap_or(0.0);
+            }
+        }
+        if let Some(obs) = model
+            .tensor("buffers.joint_observed")
+            .and_then(|t| t.f32s())
+        {
+            for (j, o) in dec.observed.iter_mut().enumerate() {
+                *o = obs.get(j).unwrap_or(1.0) > 0.5;
+            }
+        }
+        dec.prev = dec.rest;
+        dec.encode(glosses)?;
+        Ok(dec)
+    }
+
+    fn encode(&mut self, glosses: &[u16]) -> Result<(), Error> {
+        let dims = self.dims;
+        let s = glosses.len();
+        let d = dims.d;
+        // Fresh state: caches, previous GCN inputs (y_{−1} = 0) and scratch all start at zero.
+        self.f32_buf.fill(0.0);
+        self.i8_buf.fill(0);
+        let p = split(&self.sizes, self.f32_buf, self.i8_buf)?;
+        let Parts {
+            pe_g,
+            mut cross,
+            mut tmp,
+            s8,
+            step,
+            ..
+        } = p;
+        let mut ctx = Ctx {
+            model: self.model,
+            hooks: &mut self.hooks,
+            s8,
+        };
+        let mut b = EncBufs {
+            x: step.x,
+            q: step.q,
+            k: step.a,
+            v: step.b,
+            att: step.att,
+            y: step.c,
+            hid: step.hid,
+            logits: step.logits,
+        };
+        encoder_embed(&ctx, d, glosses, b.x)?;
+        for layer in 0..dims.enc_layers {
+            encoder_block(&mut ctx, &dims, layer, s, &mut b, &mut tmp)?;
+        }
+        let sd = cap(s, d)?;
+        let stride = cap(dims.smax, d)?;
+        for layer in 0..dims.dec_layers {
+            let mut bank = cross.part(cap(layer, stride)?, sd)?;
+            cross_kv(&mut ctx, &dims, layer, s, b.x, b.k, b.v, &mut bank)?;
+        }
+        if dims.joint {
+            crate::model::joint_pe(&mut ctx, &dims, step.inp, pe_g)?;
+        }
+        Ok(())
+    }
+
+    fn step(&mut self, prev: &Frame, out: &mut Frame) -> Result<f32, Error> {
+        if self.t >= self.dims.max_frames {
+            return Err(Error::CapacityExceeded {
+                needed: self.t + 1,
+                max: self.dims.max_frames,
+            });
+        }
+        let dims = self.dims;
+        let p = split(&self.sizes, self.f32_buf, self.i8_buf)?;
+        let Parts {
+            pe_g,
+            prev_y,
+            cross,
+            cache,
+            tmp,
+            s8,
+            mut step,
+        } = p;
+        let mut ctx = Ctx {
+            model: self.model,
+            hooks: &mut self.hooks,
+            s8,
+        };
+        let mut flat = [0f32; 3 * JOINTS];
+        for (o, v) in flat.iter_mut().zip(prev.iter().flatten()) {
+            *o = *v;
+        }
+        let mut joints = [0f32; 3 * JOINTS];
+        let counter = if dims.joint {
+            let mut st = crate::model::JointState {
+                pe_g,
+                prev_y,
+                cache,
+                cross,
+                tmp,
+            };
+            crate::model::joint_step(
+                &mut ctx,
+                &dims,
+                self.t,
+                self.glosses,
+                &flat,
+                &mut st,
+                &mut step,
+                &mut joints,
+            )?
+        } else {
+            let mut st = crate::model::FrameState { cache, cross };
+            crate::model::frame_step(
+                &mut ctx,
+                &dims,
+                self.t,
+                self.glosses,
+                &flat,
+                &mut st,
+                &mut step,
+                &mut joints,
+            )?
+        };
+        for (o, v) in out.iter_mut().flatten().zip(joints.iter()) {
+            *o = *v;
+        }
+        self.t += 1;
+        Ok(counter)
+    }
+
+    /// Decodes the next frame into `out` (50 joints × 3, shoulder widths) from the previous
+    /// output (the rest frame at first). Returns the frame's counter; `Ok(None)` (and `out`
+    /// untouched) once the counter has ended the sequence or `max_frames` frames were decoded.
+    pub fn next_frame(&mut self, out: &mut Frame) -> Result<Option<f32>, Error> {
+        if self.done || self.t >= self.dims.max_frames {
+            return Ok(None);
+        }
+        let prev = self.prev;
+        let mut raw = [[0f32; 3]; JOINTS];
+        let counter = self.step(&prev, &mut raw)?;
+        for (((o, r), &rest), &keep) in out
+            .iter_mut()
+            .zip(raw.iter())
+            .zip(self.rest.iter())
+            .zip(self.observed.iter())
+        {
+            *o = if keep { *r } else { rest };
+        }
+        self.prev = *out;
+        if counter >= self.dims.counter_stop {
+            self.done = true;
+        }
+        Ok(Some(counter))
+    }
+
+    /// Teacher forcing (the float-vs-device check): decodes the next frame from `prev` instead of
+    /// the decoder's own output. `out` is the raw model output (what the float `Stgt::step`
+    /// returns, no rest-frame substitution). Errors with [`Error::CapacityExceeded`] after
+    /// `max_frames` frames; ignores the counter.
+    pub fn next_frame_forced(&mut self, prev: &Frame, out: &mut Frame) -> Result<f32, Error> {
+        self.step(prev, out)
+    }
+
+    /// Frames decoded so far.
+    pub fn frames_decoded(&self) -> usize {
+        self.t
+    }
+
+    /// The rest frame decoding starts from (`buffers.rest_frame`).
+    pub fn rest_frame(&self) -> &Frame {
+        &self.rest
+    }
+
+    /// Whether the counter has ended the sequence.
+    pub fn finished(&self) -> bool {
+        self.done
+    }
+}

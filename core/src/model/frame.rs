@@ -1,0 +1,87 @@
+//! One decoding step of the frame-token `pt` decoder (Progressive Transformers; host-tools
+//! `model/pt.rs` `FrameDecoder::step`): one token per frame, `frame_in(y_{t−1}) + PE(t)`, post-LN
+//! blocks of causal self-attention (int8 KV ring of `W` frames), cross-attention and FFN.
+
+use super::joint::{counter, cross_ffn};
+use super::ops::{AttnScales, Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
+use super::{Ctx, Dims, Name};
+use crate::Error;
+use crate::graph::JOINTS;
+
+/// Decoder state that lives across frames.
+#[derive(Debug)]
+pub(crate) struct FrameState<'a> {
+    /// Self-attention KV rings, `layers × W·d` keys and values.
+    pub cache: Bank<'a>,
+    /// Cross-attention banks, `layers × S_max·d`.
+    pub cross: Bank<'a>,
+}
+
+/// Decodes frame `t` from `prev` (`G × 3` flattened): joints into `joints` (`3·G`), returns the counter.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn frame_step(
+    ctx: &mut Ctx<'_, '_>,
+    dims: &Dims,
+    t: usize,
+    s_len: usize,
+    prev: &[f32],
+    st: &mut FrameState<'_>,
+    b: &mut StepBufs<'_>,
+    joints: &mut [f32],
+) -> Result<f32, Error> {
+    let d = dims.d;
+    let inv = inv_sqrt(dims.dk);
+    ctx.linear(&Name::new("decoder.frame_in"), prev, 1, b.x)?;
+    let row = sub_mut(b.row, 0, d)?;
+    sinusoid(t, row);
+    for (o, &p) in sub_mut(b.x, 0, d)?.iter_mut().zip(row.iter()) {
+        *o += p;
+    }
+    ctx.tap(&Name::new("decoder.embed"), sub(b.x, 0, d)?);
+    let ring = mul(dims.window, d)?;
+    let slot = t % dims.window.max(1);
+    let n_keys = (t + 1).min(dims.window);
+    let geom = Geom {
+        heads: dims.heads,
+        dk: dims.dk,
+        cap: dims.window,
+    };
+    for layer in 0..dims.dec_layers {
+        let l = Name::layer("decoder.layers.", layer);
+        let a = l.with(".self_attn");
+        let sc = AttnScales::read(ctx, &a)?;
+        ctx.linear(&a.with(".q"), b.x, 1, b.q)?;
+        for v in sub_mut(b.q, 0, d)? {
+            *v *= inv;
+        }
+        ctx.linear(&a.with(".k"), b.x, 1, b.a)?;
+        ctx.linear(&a.with(".v"), b.x, 1, b.b)?;
+        let mut bank = st.cache.part(mul(layer, ring)?, ring)?;
+        bank.store(ctx, &a, geom, slot, b.a, b.b, sc)?;
+        bank.attend(ctx, &a, geom, n_keys, b.q, &|_, _| 0.0, sc, b.logits, b.att)?;
+        ctx.linear(&a.with(".o"), b.att, 1, b.c)?;
+        ctx.add_norm(
+            &l.with(".norm1"),
+            sub_mut(b.x, 0, d)?,
+            sub_mut(b.c, 0, d)?,
+            d,
+            dims.eps,
+        )?;
+        cross_ffn(
+            ctx,
+            dims,
+            &l,
+            layer,
+            s_len,
+            1,
+            &mut st.cross,
+            b,
+            [".norm2", ".norm3"],
+        )?;
+        ctx.tap(&l, sub(b.x, 0, d)?);
+    }
+    ctx.linear(&Name::new("decoder.joint_out"), b.x, 1, joints)?;
+    ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * JOINTS)?);
+    sub_mut(b.row, 0, d)?.copy_from_slice(sub(b.x, 0, d)?);
+    counter(ctx, b)
+}

@@ -1,0 +1,369 @@
+//! One decoding step of the joint-token decoder (paper §III-C; host-tools `model/decoder.rs`
+//! `JointDecoder::step`): 50 tokens per frame, each block spatial sub-layer → temporal sub-layer →
+//! cross-attention → FFN, post-LN, then the joint and counter heads.
+//!
+//! Temporal state per layer and joint: an int8 key/value ring of `W` frames (frame `t` in slot
+//! `t mod W`; attention over the last `min(t + 1, W)` frames, offset bias by age, clamped to
+//! `max_offset − 1`) and the previous frame's sub-layer input for the temporal GCN
+//! (`1·y_t − 0.5·y_{t−1}`, `y_{−1} = 0`).
+
+use super::ops::{AttnScales, Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
+use super::{Ctx, Dims, Name};
+use crate::Error;
+use crate::graph::JOINTS;
+use crate::graph::temporal_offset_bias;
+use crate::quant::{relu_in_place, sigmoid_in_place};
+
+/// Decoder state that lives across frames.
+#[derive(Debug)]
+pub(crate) struct JointState<'a> {
+    /// `pe_proj(laplacian_pe)`, `G × d`, fixed at start.
+    pub pe_g: &'a mut [f32],
+    /// Temporal-GCN inputs of the previous frame, `layers × G × d` (empty without temporal GCN).
+    pub prev_y: &'a mut [f32],
+    /// Temporal KV rings, `layers × G × W·d` keys and values.
+    pub cache: Bank<'a>,
+    /// Cross-attention banks, `layers × S_max·d`, the first `S·d` of each used.
+    pub cross: Bank<'a>,
+    /// Spatial-attention bank of the current frame, `G·d`.
+    pub tmp: Bank<'a>,
+}
+
+/// `pe_g = pe_proj(laplacian_pe)` (no bias), once per sequence.
+pub(crate) fn joint_pe(
+    ctx: &mut Ctx<'_, '_>,
+    dims: &Dims,
+    inp: &mut [f32],
+    pe_g: &mut [f32],
+) -> Result<(), Error> {
+    let k = dims.pe_k;
+    let pe = ctx.model.laplacian_pe();
+    let inp = sub_mut(inp, 0, mul(JOINTS, k)?)?;
+    for (o, v) in inp.iter_mut().zip(pe.iter()) {
+        *o = v;
+    }
+    ctx.linear(&Name::new("decoder.pe_proj"), inp, JOINTS, pe_g)
+}
+
+/// `c ← (1 − σ) ⊙ e + σ ⊙ c` with `σ = sigmoid(w1 y + w2 e + w3 c)` (eq. 9–10), as the float
+/// model writes it: `e + σ ⊙ (c − e)`. `a`, `b` are work areas.
+#[allow(clippy::too_many_arguments)]
+fn gate(
+    ctx: &mut Ctx<'_, '_>,
+    prefix: &Name,
+    n: usize,
+    y: &[f32],
+    e: &[f32],
+    c: &mut [f32],
+    a: &mut [f32],
+    b: &mut [f32],
+) -> Result<(), Error> {
+    let nd = y.len();
+    ctx.linear(&prefix.with(".gate.w1"), y, n, a)?;
+    ctx.linear(&prefix.with(".gate.w2"), e, n, b)?;
+    for (p, &v) in sub_mut(a, 0, nd)?.iter_mut().zip(b.iter()) {
+        *p += v;
+    }
+    ctx.linear(&prefix.with(".gate.w3"), c, n, b)?;
+    let a = sub_mut(a, 0, nd)?;
+    for (p, &v) in a.iter_mut().zip(b.iter()) {
+        *p += v;
+    }
+    sigmoid_in_place(a);
+    for ((o, &g), &l) in c.iter_mut().zip(a.iter()).zip(e.iter()) {
+        *o = l + g * (*o - l);
+    }
+    Ok(())
+}
+
+/// Decodes frame `t` from `prev` (`G × 3`, flattened joint-major): joints into `joints` (`G × 3`),
+/// returns the counter.
+#[allow(clippy::too_many_lines, clippy::too_many_arguments)]
+pub(crate) fn joint_step(
+    ctx: &mut Ctx<'_, '_>,
+    dims: &Dims,
+    t: usize,
+    s_len: usize,
+    prev: &[f32],
+    st: &mut JointState<'_>,
+    b: &mut StepBufs<'_>,
+    joints: &mut [f32],
+) -> Result<f32, Error> {
+    let (d, g) = (dims.d, JOINTS);
+    let nd = mul(g, d)?;
+    let inv = inv_sqrt(dims.dk);
+    let geom = |cap| Geom {
+        heads: dims.heads,
+        dk: dims.dk,
+        cap,
+    };
+
+    // Tokens: joint_in(y_{t−1, g}) + pe_proj(PE_g) + PE(t).
+    ctx.linear(&Name::new("decoder.joint_in"), prev, g, b.x)?;
+    let row = sub_mut(b.row, 0, d)?;
+    sinusoid(t, row);
+    let x = sub_mut(b.x, 0, nd)?;
+    for ((xt, pt), _) in x
+        .chunks_exact_mut(d.max(1))
+        .zip(st.pe_g.chunks_exact(d.max(1)))
+        .zip(0..g)
+    {
+        for ((o, &p), &r) in xt.iter_mut().zip(pt).zip(row.iter()) {
+            *o = *o + p + r;
+        }
+    }
+    ctx.tap(&Name::new("decoder.embed"), x);
+
+    let ring = mul(dims.window, d)?;
+    let slot = t % dims.window.max(1);
+    let n_keys = (t + 1).min(dims.window);
+    for layer in 0..dims.dec_layers {
+        let l = Name::layer("decoder.layers.", layer);
+
+        // Spatial sub-layer: S-GSA over the G joints of this frame ‖ σ(gcn(L_sym · Y_t)).
+        let sp = l.with(".spatial");
+        if dims.s_attn {
+            let a = sp.with(".attn");
+            let sc = AttnScales::read(ctx, &a)?;
+            ctx.linear(&a.with(".q"), b.x, g, b.q)?;
+            for v in sub_mut(b.q, 0, nd)? {
+                *v *= inv;
+            }
+            ctx.linear(&a.with(".k"), b.x, g, b.a)?;
+            ctx.linear(&a.with(".v"), b.x, g, b.b)?;
+            for j in 0..g {
+                st.tmp.store(
+                    ctx,
+                    &a,
+                    geom(g),
+                    j,
+                    sub(b.a, j * d, d)?,
+                    sub(b.b, j * d, d)?,
+                    sc,
+                )?;
+            }
+            let bias = ctx.f32s(&sp.with(".bias"))?;
+            for i in 0..g {
+                let add = |h: usize, j: usize| bias.get((h * g + i) * g + j).unwrap_or(0.0) * inv;
+                let q = sub(b.q, i * d, d)?;
+                let o = sub_mut(b.att, i * d, d)?;
+                st.tmp
+                    .attend(ctx, &a, geom(g), g, q, &add, sc, b.logits, o)?;
+            }
+            ctx.linear(&a.with(".o"), b.att, g, b.c)?;
+        }
+        if dims.s_gcn {
+            let lsym = ctx.f32s(&Name::new("buffers.lsym"))?;
+            let x = sub(b.x, 0, nd)?;
+            let z = sub_mut(b.a, 0, nd)?;
+            for (i, zi) in z.chunks_exact_mut(d.max(1)).enumerate() {
+                zi.fill(0.0);
+                for (j, xj) in x.chunks_exact(d.max(1)).enumerate() {
+                    let w = lsym.get(i * g + j).unwrap_or(0.0);
+                    for (o, &v) in zi.iter_mut().zip(xj) {
+                        *o += w * v;
+                    }
+                }
+            }
+            ctx.linear(&sp.with(".gcn"), b.a, g, b.e)?;
+            sigmoid_in_place(sub_mut(b.e, 0, nd)?);
+        }
+        fuse(
+            ctx,
+            dims,
+            &sp,
+            dims.s_attn,
+            dims.s_gcn,
+            g,
+            b,
+            &l.with(".norm_s"),
+        )?;
+        ctx.tap(&sp, sub(b.x, 0, nd)?);
+
+        // Temporal sub-layer, one token per joint: causal T-GSA over the ring ‖ temporal GCN.
+        let tp = l.with(".temporal");
+        if dims.t_attn {
+            let a = tp.with(".attn");
+            let sc = AttnScales::read(ctx, &a)?;
+            ctx.linear(&a.with(".q"), b.x, g, b.q)?;
+            for v in sub_mut(b.q, 0, nd)? {
+                *v *= inv;
+            }
+            ctx.linear(&a.with(".k"), b.x, g, b.a)?;
+            ctx.linear(&a.with(".v"), b.x, g, b.b)?;
+            let bias = ctx.f32s(&tp.with(".bias"))?;
+            let w = dims.window;
+            let last = dims.offsets.saturating_sub(1);
+            let add = |h: usize, s: usize| {
+                let age = (slot + w - s) % w.max(1);
+                bias.get(h * dims.offsets + age.min(last)).unwrap_or(0.0) * inv
+            };
+            for j in 0..g {
+                let mut bank = st.cache.part(mul(layer * g + j, ring)?, ring)?;
+                bank.store(
+                    ctx,
+                    &a,
+                    geom(w),
+                    slot,
+                    sub(b.a, j * d, d)?,
+                    sub(b.b, j * d, d)?,
+                    sc,
+                )?;
+                let q = sub(b.q, j * d, d)?;
+                let o = sub_mut(b.att, j * d, d)?;
+                bank.attend(ctx, &a, geom(w), n_keys, q, &add, sc, b.logits, o)?;
+            }
+            ctx.linear(&a.with(".o"), b.att, g, b.c)?;
+        }
+        if dims.t_gcn {
+            let (c0, c1) = (temporal_offset_bias(0), temporal_offset_bias(1));
+            let prev_y = sub_mut(st.prev_y, mul(layer, nd)?, nd)?;
+            let x = sub(b.x, 0, nd)?;
+            let z = sub_mut(b.a, 0, nd)?;
+            for ((o, &v), p) in z.iter_mut().zip(x).zip(prev_y.iter_mut()) {
+                // y_{−1} = 0: the ring of previous inputs starts zeroed.
+                *o = v * c0 + *p * c1;
+                *p = v;
+            }
+            ctx.linear(&tp.with(".gcn"), b.a, g, b.e)?;
+            sigmoid_in_place(sub_mut(b.e, 0, nd)?);
+        }
+        fuse(
+            ctx,
+            dims,
+            &tp,
+            dims.t_attn,
+            dims.t_gcn,
+            g,
+            b,
+            &l.with(".norm_t"),
+        )?;
+        ctx.tap(&tp, sub(b.x, 0, nd)?);
+
+        cross_ffn(
+            ctx,
+            dims,
+            &l,
+            layer,
+            s_len,
+            g,
+            &mut st.cross,
+            b,
+            [".norm_c", ".norm_f"],
+        )?;
+        ctx.tap(&l, sub(b.x, 0, nd)?);
+    }
+
+    // Heads: joints per token; the counter from the mean token.
+    ctx.linear(&Name::new("decoder.joint_out"), b.x, g, joints)?;
+    ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * g)?);
+    let mean = sub_mut(b.row, 0, d)?;
+    mean.fill(0.0);
+    for xt in sub(b.x, 0, nd)?.chunks_exact(d.max(1)) {
+        for (m, &v) in mean.iter_mut().zip(xt) {
+            *m += v;
+        }
+    }
+    #[allow(clippy::cast_precision_loss)]
+    let inv_g = (1.0 / g as f64) as f32;
+    for m in mean.iter_mut() {
+        *m *= inv_g;
+    }
+    counter(ctx, b)
+}
+
+/// The counter head on `b.row` (one token).
+pub(crate) fn counter(ctx: &mut Ctx<'_, '_>, b: &mut StepBufs<'_>) -> Result<f32, Error> {
+    let mut out = [0f32; 1];
+    ctx.linear(&Name::new("decoder.counter_out"), b.row, 1, &mut out)?;
+    ctx.tap(&Name::new("decoder.counter_out"), &out);
+    Ok(out[0])
+}
+
+/// Residual + LayerNorm `norm` of the sub-layer output: the gated fusion of GSA (`b.c`) and GCN
+/// (`b.e`), or the one branch present.
+#[allow(clippy::too_many_arguments)]
+fn fuse(
+    ctx: &mut Ctx<'_, '_>,
+    dims: &Dims,
+    prefix: &Name,
+    attn: bool,
+    gcn: bool,
+    n: usize,
+    b: &mut StepBufs<'_>,
+    norm: &Name,
+) -> Result<(), Error> {
+    let nd = mul(n, dims.d)?;
+    let x = sub_mut(b.x, 0, nd)?;
+    let f = match (attn, gcn) {
+        (true, true) => {
+            let e = sub(b.e, 0, nd)?;
+            let c = sub_mut(b.c, 0, nd)?;
+            gate(ctx, prefix, n, x, e, c, b.a, b.b)?;
+            c
+        }
+        (true, false) => sub_mut(b.c, 0, nd)?,
+        (false, true) => sub_mut(b.e, 0, nd)?,
+        (false, false) => {
+            return Err(Error::UnsupportedModel {
+                what: "a sub-layer without a branch",
+            });
+        }
+    };
+    ctx.add_norm(norm, x, f, dims.d, dims.eps)
+}
+
+/// Cross-attention over the encoder memory and the FFN, each post-LN, on `n` tokens of `b.x`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn cross_ffn(
+    ctx: &mut Ctx<'_, '_>,
+    dims: &Dims,
+    l: &Name,
+    layer: usize,
+    s_len: usize,
+    n: usize,
+    cross: &mut Bank<'_>,
+    b: &mut StepBufs<'_>,
+    norms: [&str; 2],
+) -> Result<(), Error> {
+    let d = dims.d;
+    let nd = mul(n, d)?;
+    let inv = inv_sqrt(dims.dk);
+    let a = l.with(".cross_attn");
+    let sc = AttnScales::read(ctx, &a)?;
+    ctx.linear(&a.with(".q"), b.x, n, b.q)?;
+    for v in sub_mut(b.q, 0, nd)? {
+        *v *= inv;
+    }
+    let sd = mul(s_len, d)?;
+    let bank = cross.part(mul(layer, mul(dims.smax, d)?)?, sd)?;
+    let geom = Geom {
+        heads: dims.heads,
+        dk: dims.dk,
+        cap: s_len,
+    };
+    for i in 0..n {
+        let q = sub(b.q, i * d, d)?;
+        let o = sub_mut(b.att, i * d, d)?;
+        bank.attend(ctx, &a, geom, s_len, q, &|_, _| 0.0, sc, b.logits, o)?;
+    }
+    ctx.linear(&a.with(".o"), b.att, n, b.c)?;
+    ctx.add_norm(
+        &l.with(norms[0]),
+        sub_mut(b.x, 0, nd)?,
+        sub_mut(b.c, 0, nd)?,
+        d,
+        dims.eps,
+    )?;
+    ctx.tap(&l.with(".cross"), sub(b.x, 0, nd)?);
+    ctx.linear(&l.with(".ffn.fc1"), b.x, n, b.hid)?;
+    relu_in_place(sub_mut(b.hid, 0, mul(n, dims.ffn)?)?);
+    ctx.linear(&l.with(".ffn.fc2"), b.hid, n, b.c)?;
+    ctx.add_norm(
+        &l.with(norms[1]),
+        sub_mut(b.x, 0, nd)?,
+        sub_mut(b.c, 0, nd)?,
+        d,
+        dims.eps,
+    )
+}

@@ -1,0 +1,460 @@
+//! The operations every block is made of, each in one place: Linear (int8 or calibrating f32),
+//! residual + LayerNorm, multi-head attention over an int8 (or f32) key/value bank, KV stores,
+//! and the sinusoidal PE.
+//!
+//! Bank layout, per head: keys `[cap × d_k]` row-major (one row per key: the key matrix of
+//! `q · kᵀ`), values transposed `[d_k × cap]` (one row per output feature: the matrix of `p · v`),
+//! so both products are plain [`crate::quant::matvec`] calls with a per-tensor scale. Only rows
+//! (keys) `0..n` are valid; value columns `n..cap` meet probability 0.
+
+use stgt_weights::{DType, F32Le, ModelView};
+
+use super::{Name, Observer, Tap};
+use crate::Error;
+use crate::error::TensorName;
+use crate::quant::{
+    QMatrix, Scales, layer_norm, matmul, matvec, quantize, quantize_one, softmax_in_place,
+};
+
+/// Optional callbacks: with an observer the network runs in f32 (calibration).
+#[derive(Default)]
+pub(crate) struct Hooks<'h> {
+    pub observer: Option<&'h mut dyn Observer>,
+    pub tap: Option<&'h mut dyn Tap>,
+}
+
+impl core::fmt::Debug for Hooks<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Hooks")
+            .field("observer", &self.observer.is_some())
+            .field("tap", &self.tap.is_some())
+            .finish()
+    }
+}
+
+/// Capacity error for a slice of `len` that needed `end`.
+fn short(end: usize, len: usize) -> Error {
+    Error::CapacityExceeded {
+        needed: end,
+        max: len,
+    }
+}
+
+/// `&s[a..a + n]`, or a capacity error.
+pub(crate) fn sub<T>(s: &[T], a: usize, n: usize) -> Result<&[T], Error> {
+    let end = a.checked_add(n).ok_or(short(usize::MAX, s.len()))?;
+    s.get(a..end).ok_or(short(end, s.len()))
+}
+
+/// `&mut s[a..a + n]`, or a capacity error.
+pub(crate) fn sub_mut<T>(s: &mut [T], a: usize, n: usize) -> Result<&mut [T], Error> {
+    let len = s.len();
+    let end = a.checked_add(n).ok_or(short(usize::MAX, len))?;
+    s.get_mut(a..end).ok_or(short(end, len))
+}
+
+/// `a · b` with overflow as a capacity error.
+pub(crate) fn mul(a: usize, b: usize) -> Result<usize, Error> {
+    a.checked_mul(b).ok_or(Error::CapacityExceeded {
+        needed: usize::MAX,
+        max: usize::MAX,
+    })
+}
+
+/// The int8 scratch of the quantized path.
+#[derive(Debug)]
+pub(crate) struct Scratch8<'a> {
+    /// Quantised Linear inputs, `tokens × in`.
+    pub x: &'a mut [i8],
+    /// One quantised query.
+    pub q: &'a mut [i8],
+    /// One quantised probability row.
+    pub p: &'a mut [i8],
+}
+
+/// Everything an operation needs besides its f32 operands.
+pub(crate) struct Ctx<'a, 'h> {
+    pub model: &'a ModelView<'a>,
+    pub hooks: &'a mut Hooks<'h>,
+    pub s8: Scratch8<'a>,
+}
+
+impl<'a> Ctx<'a, '_> {
+    pub fn calibrating(&self) -> bool {
+        self.hooks.observer.is_some()
+    }
+
+    fn observe(&mut self, name: &str, x: &[f32]) {
+        if let Some(o) = self.hooks.observer.as_mut() {
+            o.observe(name, x);
+        }
+    }
+
+    pub fn tap(&mut self, name: &Name, x: &[f32]) {
+        if let Some(t) = self.hooks.tap.as_mut() {
+            t.tap(name.as_str(), x);
+        }
+    }
+
+    fn tensor(&self, name: &Name) -> Result<stgt_weights::TensorView<'a>, Error> {
+        self.model
+            .tensor(name.as_str())
+            .ok_or(Error::MissingTensor(TensorName::new(name.as_str())))
+    }
+
+    /// An F32 tensor's values (validated by `Dims::new`).
+    pub fn f32s(&self, name: &Name) -> Result<F32Le<'a>, Error> {
+        self.tensor(name)?
+            .f32s()
+            .ok_or(Error::TensorDType(TensorName::new(name.as_str())))
+    }
+
+    /// A one-element F32 tensor (an attention scale).
+    pub fn scalar(&self, name: &Name) -> Result<f32, Error> {
+        self.f32s(name)?
+            .get(0)
+            .ok_or(Error::MissingTensor(TensorName::new(name.as_str())))
+    }
+
+    /// `out[t] = W x[t] + b` for `tokens` rows of `x`, with `W = <prefix>.weight` (`I8 [out, in]`)
+    /// and the optional `b = <prefix>.bias`. Quantized: `x` is quantised with the weight's
+    /// `input_scale`, multiplied in i32, then the bias is added (the same single rounding the
+    /// kernel epilogue would do). Calibrating: the observer sees `x`, and the product is f32 over
+    /// the dequantised weights, summed in index order.
+    pub fn linear(
+        &mut self,
+        prefix: &Name,
+        x: &[f32],
+        tokens: usize,
+        out: &mut [f32],
+    ) -> Result<(), Error> {
+        let wname = prefix.with(".weight");
+        let model = self.model;
+        let w = model
+            .tensor(wname.as_str())
+            .ok_or(Error::MissingTensor(TensorName::new(wname.as_str())))?;
+        if w.dtype() != DType::I8 {
+            return Err(Error::TensorDType(TensorName::new(wname.as_str())));
+        }
+        let dim = |i: usize| {
+            w.shape()
+                .get(i)
+                .map_or(0, |&v| usize::try_from(v).unwrap_or(0))
+        };
+        let (rows, cols) = (dim(0), dim(1));
+        let x = sub(x, 0, mul(tokens, cols)?)?;
+        let out = sub_mut(out, 0, mul(tokens, rows)?)?;
+        let m = QMatrix::new(w.data(), Scales::PerChannelLe(w.scales()), rows, cols)?;
+        if self.calibrating() {
+            self.observe(wname.as_str(), x);
+            let scales = w.scales();
+            for (xt, yt) in x
+                .chunks_exact(cols.max(1))
+                .zip(out.chunks_exact_mut(rows.max(1)))
+            {
+                for (o, y) in yt.iter_mut().enumerate() {
+                    let s = scales.get(o).unwrap_or(0.0);
+                    let mut acc = 0.0f32;
+                    for (&q, &v) in m.row(o).iter().zip(xt) {
+                        acc += f32::from(q.cast_signed()) * s * v;
+                    }
+                    *y = acc;
+                }
+            }
+        } else {
+            let xs = w.input_scale();
+            let xq = sub_mut(self.s8.x, 0, x.len())?;
+            quantize(x, xs, xq)?;
+            matmul(&m, xq, tokens, xs, None, out)?;
+        }
+        let bname = prefix.with(".bias");
+        if let Some(b) = model.tensor(bname.as_str()).and_then(|t| t.f32s()) {
+            for yt in out.chunks_exact_mut(rows.max(1)) {
+                for (y, bv) in yt.iter_mut().zip(b.iter()) {
+                    *y += bv;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `x ← LN(x + f)` per token (post-LN), with `<prefix>.weight` / `.bias`; `f` is overwritten
+    /// by the sum.
+    pub fn add_norm(
+        &mut self,
+        prefix: &Name,
+        x: &mut [f32],
+        f: &mut [f32],
+        d: usize,
+        eps: f32,
+    ) -> Result<(), Error> {
+        let g = self.f32s(&prefix.with(".weight"))?;
+        let b = self.f32s(&prefix.with(".bias"))?;
+        let mut gamma = [0f32; MAX_D];
+        let mut beta = [0f32; MAX_D];
+        let gamma = sub_mut(&mut gamma, 0, d)?;
+        let beta = sub_mut(&mut beta, 0, d)?;
+        for ((o, p), (gv, bv)) in gamma
+            .iter_mut()
+            .zip(beta.iter_mut())
+            .zip(g.iter().zip(b.iter()))
+        {
+            *o = gv;
+            *p = bv;
+        }
+        for (xt, ft) in x
+            .chunks_exact_mut(d.max(1))
+            .zip(f.chunks_exact_mut(d.max(1)))
+        {
+            for (s, &v) in ft.iter_mut().zip(xt.iter()) {
+                *s += v;
+            }
+            layer_norm(ft, gamma, beta, eps, xt)?;
+        }
+        Ok(())
+    }
+}
+
+/// f32 work areas of one decoding step: `N × d` each (N tokens per frame) unless noted.
+#[derive(Debug)]
+pub(crate) struct StepBufs<'a> {
+    pub x: &'a mut [f32],
+    pub a: &'a mut [f32],
+    pub b: &'a mut [f32],
+    pub c: &'a mut [f32],
+    pub e: &'a mut [f32],
+    pub q: &'a mut [f32],
+    pub att: &'a mut [f32],
+    /// `N × ffn`.
+    pub hid: &'a mut [f32],
+    /// One attention row (the longest key set).
+    pub logits: &'a mut [f32],
+    /// Head input / output staging: `max(3·G, G·pe_k)`.
+    pub inp: &'a mut [f32],
+    /// `d`: a PE row or a token mean.
+    pub row: &'a mut [f32],
+}
+
+/// Largest model width (the model file's `MAX_D_MODEL`): LayerNorm affine copies live on the stack.
+pub(crate) const MAX_D: usize = stgt_weights::model::MAX_D_MODEL as usize;
+
+/// Keys and values of one attention, per head (module doc for the layout).
+#[derive(Debug)]
+pub(crate) enum Bank<'a> {
+    /// Quantized path: int8 with the attention's `k_scale` / `v_scale`.
+    I8 { k: &'a mut [i8], v: &'a mut [i8] },
+    /// Calibration path.
+    F32 { k: &'a mut [f32], v: &'a mut [f32] },
+}
+
+/// Static scales of one attention (`<prefix>.{q,k,v,p}_scale`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AttnScales {
+    pub q: f32,
+    pub k: f32,
+    pub v: f32,
+    pub p: f32,
+}
+
+impl AttnScales {
+    pub fn read(ctx: &Ctx<'_, '_>, prefix: &Name) -> Result<Self, Error> {
+        Ok(AttnScales {
+            q: ctx.scalar(&prefix.with(".q_scale"))?,
+            k: ctx.scalar(&prefix.with(".k_scale"))?,
+            v: ctx.scalar(&prefix.with(".v_scale"))?,
+            p: ctx.scalar(&prefix.with(".p_scale"))?,
+        })
+    }
+}
+
+/// Geometry of a bank: heads, head width, rows per head.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Geom {
+    pub heads: usize,
+    pub dk: usize,
+    pub cap: usize,
+}
+
+impl Bank<'_> {
+    /// The sub-bank of `len` keys and `len` values starting at element `at` of both regions.
+    pub fn part(&mut self, at: usize, len: usize) -> Result<Bank<'_>, Error> {
+        Ok(match self {
+            Bank::I8 { k, v } => Bank::I8 {
+                k: sub_mut(k, at, len)?,
+                v: sub_mut(v, at, len)?,
+            },
+            Bank::F32 { k, v } => Bank::F32 {
+                k: sub_mut(k, at, len)?,
+                v: sub_mut(v, at, len)?,
+            },
+        })
+    }
+
+    /// Stores key `k` and value `v` (each `heads · d_k`, head-major as PyTorch splits) at `slot`.
+    /// Calibrating, the observer sees both first.
+    #[allow(clippy::too_many_arguments)]
+    pub fn store(
+        &mut self,
+        ctx: &mut Ctx<'_, '_>,
+        prefix: &Name,
+        g: Geom,
+        slot: usize,
+        k: &[f32],
+        v: &[f32],
+        sc: AttnScales,
+    ) -> Result<(), Error> {
+        let d = mul(g.heads, g.dk)?;
+        let k = sub(k, 0, d)?;
+        let v = sub(v, 0, d)?;
+        if slot >= g.cap {
+            return Err(short(slot + 1, g.cap));
+        }
+        ctx.observe(prefix.with(".k_scale").as_str(), k);
+        ctx.observe(prefix.with(".v_scale").as_str(), v);
+        let block = mul(g.cap, g.dk)?;
+        for h in 0..g.heads {
+            let kh = sub(k, h * g.dk, g.dk)?;
+            let vh = sub(v, h * g.dk, g.dk)?;
+            match self {
+                Bank::I8 { k: bk, v: bv } => {
+                    let row = sub_mut(bk, h * block + slot * g.dk, g.dk)?;
+                    for (o, &x) in row.iter_mut().zip(kh) {
+                        *o = quantize_one(x, sc.k);
+                    }
+                    let vt = sub_mut(bv, h * block, block)?;
+                    for (c, &x) in vh.iter().enumerate() {
+                        if let Some(o) = vt.get_mut(c * g.cap + slot) {
+                            *o = quantize_one(x, sc.v);
+                        }
+                    }
+                }
+                Bank::F32 { k: bk, v: bv } => {
+                    sub_mut(bk, h * block + slot * g.dk, g.dk)?.copy_from_slice(kh);
+                    let vt = sub_mut(bv, h * block, block)?;
+                    for (c, &x) in vh.iter().enumerate() {
+                        if let Some(o) = vt.get_mut(c * g.cap + slot) {
+                            *o = x;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Multi-head attention of one query `q` (already scaled by `1/√d_k`) over keys `0..n`:
+    /// `out_h = softmax(q_h · K_hᵀ + add(h, s)) · V_h`, written head-major into `out` (`heads · d_k`).
+    /// `logits` needs `cap` values.
+    #[allow(clippy::too_many_arguments)]
+    pub fn attend(
+        &self,
+        ctx: &mut Ctx<'_, '_>,
+        prefix: &Name,
+        g: Geom,
+        n: usize,
+        q: &[f32],
+        add: &dyn Fn(usize, usize) -> f32,
+        sc: AttnScales,
+        logits: &mut [f32],
+        out: &mut [f32],
+    ) -> Result<(), Error> {
+        let d = mul(g.heads, g.dk)?;
+        let q = sub(q, 0, d)?;
+        let out = sub_mut(out, 0, d)?;
+        if n > g.cap {
+            return Err(short(n, g.cap));
+        }
+        let logits = sub_mut(logits, 0, g.cap)?;
+        ctx.observe(prefix.with(".q_scale").as_str(), q);
+        let pname = prefix.with(".p_scale");
+        let block = mul(g.cap, g.dk)?;
+        for h in 0..g.heads {
+            let qh = sub(q, h * g.dk, g.dk)?;
+            let oh = sub_mut(out, h * g.dk, g.dk)?;
+            let lg = sub_mut(logits, 0, n)?;
+            match self {
+                Bank::I8 { k, .. } => {
+                    let qq = sub_mut(ctx.s8.q, 0, g.dk)?;
+                    quantize(qh, sc.q, qq)?;
+                    let km = QMatrix::new(
+                        sub(k, h * block, n * g.dk)?,
+                        Scales::PerTensor(sc.k),
+                        n,
+                        g.dk,
+                    )?;
+                    matvec(&km, qq, sc.q, None, lg)?;
+                }
+                Bank::F32 { k, .. } => {
+                    let kh = sub(k, h * block, n * g.dk)?;
+                    for (l, kr) in lg.iter_mut().zip(kh.chunks_exact(g.dk.max(1))) {
+                        let mut acc = 0.0f32;
+                        for (&a, &b) in qh.iter().zip(kr) {
+                            acc += a * b;
+                        }
+                        *l = acc;
+                    }
+                }
+            }
+            for (s, l) in lg.iter_mut().enumerate() {
+                *l += add(h, s);
+            }
+            softmax_in_place(lg);
+            let full = &mut logits[..];
+            for p in full.iter_mut().skip(n) {
+                *p = 0.0;
+            }
+            match self {
+                Bank::I8 { v, .. } => {
+                    let pq = sub_mut(ctx.s8.p, 0, g.cap)?;
+                    quantize(full, sc.p, pq)?;
+                    let vm = QMatrix::new(
+                        sub(v, h * block, block)?,
+                        Scales::PerTensor(sc.v),
+                        g.dk,
+                        g.cap,
+                    )?;
+                    matvec(&vm, pq, sc.p, None, oh)?;
+                }
+                Bank::F32 { v, .. } => {
+                    ctx.observe(pname.as_str(), sub(full, 0, n)?);
+                    let vt = sub(v, h * block, block)?;
+                    for (o, vr) in oh.iter_mut().zip(vt.chunks_exact(g.cap.max(1))) {
+                        let mut acc = 0.0f32;
+                        for (&p, &x) in full.iter().zip(vr) {
+                            acc += p * x;
+                        }
+                        *o = acc;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Row `p` of the sinusoidal PE of eq. 4 (`sin` on even features, `cos` on odd), computed in f64
+/// and rounded once to f32, as the float model does.
+pub(crate) fn sinusoid(p: usize, out: &mut [f32]) {
+    let d = out.len();
+    #[allow(clippy::cast_precision_loss)] // positions and widths are far below 2^52
+    for (c, o) in out.iter_mut().enumerate() {
+        let i2 = (c - c % 2) as f64;
+        let angle = p as f64 / libm::pow(10000.0, i2 / d as f64);
+        #[allow(clippy::cast_possible_truncation)]
+        {
+            *o = if c % 2 == 0 {
+                libm::sin(angle)
+            } else {
+                libm::cos(angle)
+            } as f32;
+        }
+    }
+}
+
+/// `1/√d_k` rounded once to f32, as candle's `Tensor * f64` does.
+pub(crate) fn inv_sqrt(dk: usize) -> f32 {
+    #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
+    {
+        (1.0 / libm::sqrt(dk as f64)) as f32
+    }
+}
