@@ -196,6 +196,12 @@ impl Calibration {
     }
 }
 
+impl stgt_core::decode::Observer for Calibration {
+    fn observe(&mut self, tensor: &str, input: &[f32]) {
+        Calibration::observe(self, tensor, input);
+    }
+}
+
 /// Chosen scale of one activation input, with its statistics.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct InputScale {

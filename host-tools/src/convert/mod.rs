@@ -15,11 +15,14 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use candle_core::{Device, Tensor};
+use stgt_core::decode::{Decoder, Frame, MemoryPlan};
+use stgt_core::graph::JOINTS;
 use stgt_weights::model::{
     DecoderVariant, GraphKind as FileGraph, ModelConfig as FileConfig, ModelFile, NormPlacement,
-    TensorData,
+    ModelView, TensorData,
 };
 
+use crate::dataset::{Dataset, Sample};
 use crate::model::checkpoint::{self, Meta};
 use crate::model::{Config, Variant};
 use calibrate::Method;
@@ -41,7 +44,7 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Method::Mse)]
     pub method: Method,
     /// Train-split sequences decoded for calibration (the first N in manifest order).
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 16)]
     pub samples: usize,
     /// Most glosses a device input may have (model header `max_glosses`).
     #[arg(long, default_value_t = 64)]
@@ -155,7 +158,7 @@ fn file_config(c: &Config, meta: &Meta, limits: Limits) -> Result<FileConfig> {
         decoder_layers: small(m.decoder_layers, "decoder_layers")?,
         ffn_dim: wide(m.ffn, "ffn")?,
         vocab_size: wide(meta.vocab.len(), "vocabulary size")?,
-        joints: small(stgt_core::graph::JOINTS, "joints")?,
+        joints: small(JOINTS, "joints")?,
         pe_k: small(pe_k, "laplacian_pe")?,
         max_glosses: limits.max_glosses,
         max_frames: limits.max_frames,
@@ -262,8 +265,184 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
     Ok(())
 }
 
+impl calibrate::Calibration {
+    /// Decodes each sample twice in the decoder's float calibration mode, observing every product
+    /// input: teacher-forced on its ground-truth frames (the real pose distribution the model was
+    /// trained on) and free-running from the rest frame until the counter stops it (what the device
+    /// actually sees at run time: its own outputs, drift included, and frames past the true end).
+    /// Samples with a gloss the model does not know are skipped and counted.
+    pub fn decode(view: &ModelView<'_>, samples: &[Sample]) -> Result<(Self, usize, usize)> {
+        let max_glosses = samples.iter().map(|s| s.glosses.len()).max().unwrap_or(1);
+        let max_glosses = max_glosses.min(usize::from(view.config().max_glosses));
+        let plan = MemoryPlan::for_calibration(view, max_glosses).map_err(core_err)?;
+        let mut f32_buf = vec![0f32; plan.f32_words];
+        let mut i8_buf = vec![0i8; plan.i8_bytes];
+        let mut cal = calibrate::Calibration::default();
+        let observed = observed_joints(view);
+        let (mut used, mut frames) = (0, 0);
+        let bar = indicatif::ProgressBar::new(samples.len() as u64);
+        bar.set_message("calibrating");
+        let max_frames = usize::from(view.config().max_frames);
+        for s in samples {
+            bar.inc(1);
+            let Some(ids) = s
+                .glosses
+                .iter()
+                .map(|g| view.gloss_id(g))
+                .collect::<Option<Vec<u16>>>()
+            else {
+                continue;
+            };
+            if ids.len() > max_glosses {
+                continue;
+            }
+            used += 1;
+            let mut out = [[0f32; 3]; JOINTS];
+            {
+                let mut dec =
+                    Decoder::start_calibrating(view, &ids, &mut f32_buf, &mut i8_buf, &mut cal)
+                        .map_err(core_err)?;
+                let rest = *dec.rest_frame();
+                let mut prev = rest;
+                for gt in s.frames.iter().take(max_frames) {
+                    dec.next_frame_forced(&prev, &mut out).map_err(core_err)?;
+                    prev = forced_input(gt, &rest, &observed);
+                    frames += 1;
+                }
+            }
+            let mut dec =
+                Decoder::start_calibrating(view, &ids, &mut f32_buf, &mut i8_buf, &mut cal)
+                    .map_err(core_err)?;
+            while dec.next_frame(&mut out).map_err(core_err)?.is_some() {
+                frames += 1;
+            }
+        }
+        bar.finish_and_clear();
+        Ok((cal, used, frames))
+    }
+}
+
+/// Joints observed in training (`buffers.joint_observed` > 0.5; all when the tensor is absent).
+pub fn observed_joints(view: &ModelView<'_>) -> [bool; JOINTS] {
+    let mut obs = [true; JOINTS];
+    if let Some(v) = view.tensor("buffers.joint_observed").and_then(|t| t.f32s()) {
+        for (j, o) in obs.iter_mut().enumerate() {
+            *o = v.get(j).unwrap_or(1.0) > 0.5;
+        }
+    }
+    obs
+}
+
+/// A ground-truth frame as the model is fed it: joints never observed in training at rest (as in
+/// training inputs and in `infer::decode`).
+pub fn forced_input(gt: &Frame, rest: &Frame, observed: &[bool; JOINTS]) -> Frame {
+    let mut f = *gt;
+    for ((x, r), &o) in f.iter_mut().zip(rest).zip(observed) {
+        if !o {
+            *x = *r;
+        }
+    }
+    f
+}
+
+/// An stgt-core error as an anyhow error.
+pub fn core_err(e: stgt_core::Error) -> anyhow::Error {
+    anyhow::anyhow!("device decoder: {e}")
+}
+
+/// What `convert-weights` prints.
+#[derive(Debug, serde::Serialize)]
+pub struct Report {
+    /// Scalar parameters of the checkpoint (buffers excluded).
+    pub parameters: usize,
+    /// Bytes of the written model file.
+    pub file_bytes: usize,
+    /// Calibration method.
+    pub method: Method,
+    /// Train sequences decoded for calibration.
+    pub calibration_sequences: usize,
+    /// Frames decoded for calibration (teacher-forced + free-running).
+    pub calibration_frames: usize,
+    /// Weight quantisation error per int8 tensor.
+    pub weights: Vec<WeightError>,
+    /// Scale and clipping per activation input.
+    pub activations: Vec<calibrate::InputScale>,
+}
+
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
-    let _ = &args;
-    anyhow::bail!("convert-weights: not wired yet")
+    anyhow::ensure!(args.samples > 0, "--samples must be positive");
+    let ckpt = Checkpoint::load(&args.checkpoint)?;
+    let limits = Limits {
+        max_glosses: args.max_glosses,
+        max_frames: args.max_frames,
+        window: args.window.unwrap_or(args.max_frames),
+        counter_stop: args.counter_stop,
+    };
+    let (mut file, weights) = build(&ckpt, limits)?;
+    let uncalibrated = file
+        .to_bytes()
+        .map_err(|e| anyhow::anyhow!("encoding the model file: {e}"))?;
+    let view = ModelView::parse(&uncalibrated)
+        .map_err(|e| anyhow::anyhow!("re-reading the model file: {e}"))?;
+    let data = Dataset::load(&args.calibration)?;
+    let take = args.samples.min(data.train.len());
+    anyhow::ensure!(
+        take > 0,
+        "{}: the train split is empty, nothing to calibrate on",
+        args.calibration.display()
+    );
+    let (cal, used, frames) = calibrate::Calibration::decode(&view, &data.train[..take])?;
+    anyhow::ensure!(
+        used > 0,
+        "{}: none of the first {take} train sequences uses only glosses the model knows",
+        args.calibration.display()
+    );
+    let activations = calibrate::scales(&cal, args.method);
+    apply_scales(&mut file, &activations)?;
+    let bytes = file
+        .to_bytes()
+        .map_err(|e| anyhow::anyhow!("encoding the model file: {e}"))?;
+    // The file must start decoding with its scales (check_scales runs in `start`).
+    {
+        let v = ModelView::parse(&bytes).map_err(|e| anyhow::anyhow!("re-reading: {e}"))?;
+        let plan = MemoryPlan::for_model(&v, 1).map_err(core_err)?;
+        let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
+        Decoder::start(&v, &[1], &mut f, &mut i).map_err(core_err)?;
+    }
+    checkpoint::write_atomic(&args.out, &bytes)?;
+    let report = Report {
+        parameters: ckpt.parameters(),
+        file_bytes: bytes.len(),
+        method: args.method,
+        calibration_sequences: used,
+        calibration_frames: frames,
+        weights,
+        activations,
+    };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} parameters, {} bytes; activation scales by {:?} over {} train sequences ({} frames, teacher-forced + free-running)",
+        args.out.display(),
+        report.parameters,
+        report.file_bytes,
+        report.method,
+        used,
+        frames
+    );
+    println!("weight relative RMS error (per output channel int8):");
+    for w in &report.weights {
+        println!("  {:<48} {:>5}x{:<5} {:.5}", w.name, w.shape[0], w.shape[1], w.rel_rms);
+    }
+    println!("activation inputs: max |x|, clip, clipped fraction:");
+    for a in &report.activations {
+        println!(
+            "  {:<48} {:>9.4} {:>9.4} {:.2e}",
+            a.name, a.max, a.clip, a.clipped
+        );
+    }
+    Ok(())
 }
