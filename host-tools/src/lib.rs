@@ -3,6 +3,7 @@
 
 pub mod avatar;
 pub mod bench;
+pub mod check;
 pub mod convert;
 pub mod data;
 pub mod dataset;

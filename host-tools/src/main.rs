@@ -32,6 +32,8 @@ enum Command {
     ImportAvatar(host_tools::avatar::Args),
     /// Render a `.pose` as skeleton and skinned avatar to GIF/PNG.
     Render(host_tools::render::Args),
+    /// Check the int8 model file against its float checkpoint (teacher-forced and free-running).
+    Check(host_tools::check::Args),
     /// Benchmarks (decode, skin).
     #[command(subcommand)]
     Bench(host_tools::bench::Command),
@@ -49,6 +51,7 @@ fn main() {
         Command::ConvertWeights(a) => host_tools::convert::run(a),
         Command::ImportAvatar(a) => host_tools::avatar::run(a),
         Command::Render(a) => host_tools::render::run(a),
+        Command::Check(a) => host_tools::check::run(a),
         Command::Bench(c) => host_tools::bench::run(c),
     };
     if let Err(e) = result {
