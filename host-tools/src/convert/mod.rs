@@ -24,7 +24,7 @@ use stgt_weights::model::{
 
 use crate::dataset::{Dataset, Sample};
 use crate::model::checkpoint::{self, Meta};
-use crate::model::{Config, Variant};
+use crate::model::{Config, ModelConfig, Variant};
 use calibrate::Method;
 use quantize::WeightError;
 
@@ -124,8 +124,7 @@ pub struct Limits {
     pub counter_stop: f32,
 }
 
-fn file_config(c: &Config, meta: &Meta, limits: Limits) -> Result<FileConfig> {
-    let m = &c.model;
+fn file_config(m: &ModelConfig, meta: &Meta, limits: Limits) -> Result<FileConfig> {
     let name = serde_json::to_value(m.variant)?;
     let variant = name
         .as_str()
@@ -172,8 +171,18 @@ fn file_config(c: &Config, meta: &Meta, limits: Limits) -> Result<FileConfig> {
 /// The model file of a validated checkpoint with every activation input scale still 0, and the
 /// weight quantisation error of every int8 tensor (name order).
 pub fn build(ckpt: &Checkpoint, limits: Limits) -> Result<(ModelFile, Vec<WeightError>)> {
-    let config = file_config(&ckpt.config, &ckpt.meta, limits)?;
-    let edges = match ckpt.config.model.graph {
+    build_from(&ckpt.config.model, &ckpt.meta, &ckpt.tensors, limits)
+}
+
+/// [`build`] from the parts of a checkpoint (`tensors` already validated against `model`).
+pub fn build_from(
+    model: &ModelConfig,
+    meta: &Meta,
+    tensors_in: &HashMap<String, Tensor>,
+    limits: Limits,
+) -> Result<(ModelFile, Vec<WeightError>)> {
+    let config = file_config(model, meta, limits)?;
+    let edges = match model.graph {
         crate::model::GraphKind::C => stgt_core::graph::EdgeSet::Connectivity,
         crate::model::GraphKind::CM => stgt_core::graph::EdgeSet::ConnectivityMotion,
     }
@@ -182,16 +191,18 @@ pub fn build(ckpt: &Checkpoint, limits: Limits) -> Result<(ModelFile, Vec<Weight
     let laplacian_pe: Vec<f32> = if config.pe_k == 0 {
         Vec::new()
     } else {
-        ckpt.tensors["buffers.laplacian_pe"]
+        tensors_in
+            .get("buffers.laplacian_pe")
+            .context("missing tensor buffers.laplacian_pe")?
             .flatten_all()?
             .to_vec1()?
     };
-    let mut names: Vec<&String> = ckpt.tensors.keys().collect();
+    let mut names: Vec<&String> = tensors_in.keys().collect();
     names.sort();
     let mut tensors = Vec::with_capacity(names.len());
     let mut errors = Vec::new();
     for name in names {
-        let t = &ckpt.tensors[name];
+        let t = &tensors_in[name];
         let values: Vec<f32> = t.flatten_all()?.to_vec1()?;
         if let [rows, cols] = *t.dims()
             && quantize::is_linear_weight(name, t.dims())
@@ -213,7 +224,7 @@ pub fn build(ckpt: &Checkpoint, limits: Limits) -> Result<(ModelFile, Vec<Weight
     Ok((
         ModelFile {
             config,
-            vocab: ckpt.meta.vocab.clone(),
+            vocab: meta.vocab.clone(),
             edges,
             laplacian_pe,
             tensors,

@@ -1,0 +1,174 @@
+//! Goldens of the device decoder (issue 4 item 4, DESIGN §5): fixed-seed model files of the
+//! default shape, one per decoder variant, decoded free-running from fixed glosses; an FNV-1a 64
+//! hash over the f32 bits of every output frame and counter must equal the committed value in
+//! `tests/goldens/decode.txt`, in debug and in release (`cargo test -p stgt-tests --test goldens`
+//! and `cargo test --release -p stgt-tests --test goldens` both pass) and across runs.
+//!
+//! The model file's own bytes are hashed too (the converter is deterministic). To re-bless after an
+//! intended numeric change: `STGT_BLESS=1 cargo test --release -p stgt-tests --test goldens`, then
+//! check the debug build still passes and say why in the commit.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use candle_core::{Device, Tensor};
+use host_tools::convert::{self, Limits, calibrate::InputScale, validate};
+use host_tools::model::checkpoint::Meta;
+use host_tools::model::{BiasInit, Buffers, GraphKind, ModelConfig, Rng, Variant};
+use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_core::graph::JOINTS;
+use stgt_weights::model::{DType, ModelView};
+
+/// The input glosses (ids into the synthetic vocabulary).
+const GLOSSES: [u16; 8] = [3, 1, 4, 1, 5, 9, 2, 6];
+/// Frames cap (the header's `max_frames`): small so that the debug build stays fast.
+const MAX_FRAMES: u16 = 12;
+
+fn fnv1a(hash: &mut u64, bytes: &[u8]) {
+    for &b in bytes {
+        *hash ^= u64::from(b);
+        *hash = hash.wrapping_mul(0x0000_0100_0000_01B3);
+    }
+}
+
+const FNV_OFFSET: u64 = 0xCBF2_9CE4_8422_2325;
+
+/// The default config's shape (configs/default.json at the time of writing), fixed here so that
+/// tuning the default model does not move the goldens.
+fn config(variant: Variant) -> ModelConfig {
+    ModelConfig {
+        variant,
+        graph: GraphKind::CM,
+        d_model: 64,
+        heads: 4,
+        encoder_layers: 2,
+        decoder_layers: 2,
+        ffn: 256,
+        laplacian_pe: 8,
+        max_offset: 256,
+        bias_init: BiasInit::Lsym,
+    }
+}
+
+/// A model file with SplitMix64 weights: linear weights uniform in ±1/√in, LayerNorm γ near 1,
+/// biases and graph biases small; real graph buffers; scales fixed (4/127 for activations, 1/127
+/// for attention probabilities) so that calibration code cannot move the goldens.
+fn model_file(variant: Variant) -> Vec<u8> {
+    let cfg = config(variant);
+    let mut vocab = vec!["<pad>".to_string()];
+    vocab.extend(('A'..='Z').map(String::from));
+    let expected = validate::expected(&cfg, &vocab).unwrap();
+    let graph = Buffers::from_graph(&cfg, &Device::Cpu).unwrap();
+    let mut rng = Rng::new(0x5EED_0004);
+    let mut tensors = HashMap::new();
+    for (name, shape) in &expected {
+        let n: usize = shape.iter().product();
+        let mut u = |scale: f32| -> Vec<f32> {
+            (0..n).map(|_| (rng.uniform() * 2.0 - 1.0) * scale).collect()
+        };
+        let t = match name.as_str() {
+            "buffers.lsym" => graph.lsym.clone(),
+            "buffers.laplacian_pe" => graph.laplacian_pe.clone(),
+            "buffers.rest_frame" => Tensor::from_vec(u(0.5), shape.as_slice(), &Device::Cpu).unwrap(),
+            // A low counter bias keeps random counters below the stop, so every variant decodes the
+            // full frame cap and the hashes cover all of it (decode.txt: frames 12).
+            "decoder.counter_out.bias" => Tensor::from_vec(vec![-2.0f32], 1, &Device::Cpu).unwrap(),
+            "buffers.joint_observed" => {
+                // Joint 9 never observed: exercises the rest-frame substitution.
+                let v: Vec<f32> = (0..JOINTS).map(|j| if j == 9 { 0.0 } else { 1.0 }).collect();
+                Tensor::from_vec(v, JOINTS, &Device::Cpu).unwrap()
+            }
+            _ => {
+                let values = if shape.len() == 2 && name.ends_with(".weight") {
+                    u(1.0 / (shape[1] as f32).sqrt())
+                } else if name.contains("norm") && name.ends_with(".weight") {
+                    u(0.1).into_iter().map(|v| 1.0 + v).collect()
+                } else if name.ends_with(".bias") && shape.len() == 1 {
+                    u(0.1)
+                } else {
+                    u(0.5)
+                };
+                Tensor::from_vec(values, shape.as_slice(), &Device::Cpu).unwrap()
+            }
+        };
+        tensors.insert(name.clone(), t);
+    }
+    let meta = Meta { vocab, fps: 25.0 };
+    let limits = Limits {
+        max_glosses: 16,
+        max_frames: MAX_FRAMES,
+        window: MAX_FRAMES,
+        counter_stop: 0.97,
+    };
+    let (mut file, _) = convert::build_from(&cfg, &meta, &tensors, limits).unwrap();
+    let scales: Vec<InputScale> = file
+        .tensors
+        .iter()
+        .filter(|t| {
+            (t.dtype == DType::I8 && t.name != "encoder.embed.weight") || t.name.ends_with("_scale")
+        })
+        .map(|t| {
+            let clip = if t.name.ends_with(".p_scale") { 1.0 } else { 4.0 };
+            InputScale {
+                name: t.name.clone(),
+                observed: 0,
+                max: clip,
+                clip,
+                scale: (clip / 127.0) as f32,
+                clipped: 0.0,
+            }
+        })
+        .collect();
+    convert::apply_scales(&mut file, &scales).unwrap();
+    file.to_bytes().unwrap()
+}
+
+/// (frames decoded, hash over every frame's f32 bits and counter).
+fn decode_hash(bytes: &[u8]) -> (usize, u64) {
+    let view = ModelView::parse(bytes).unwrap();
+    let plan = MemoryPlan::for_model(&view, GLOSSES.len()).unwrap();
+    let mut f = vec![0f32; plan.f32_words];
+    let mut i = vec![0i8; plan.i8_bytes];
+    let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
+    let mut out = [[0f32; 3]; JOINTS];
+    let (mut h, mut frames) = (FNV_OFFSET, 0);
+    while let Some(counter) = dec.next_frame(&mut out).unwrap() {
+        for v in out.iter().flatten() {
+            fnv1a(&mut h, &v.to_bits().to_le_bytes());
+        }
+        fnv1a(&mut h, &counter.to_bits().to_le_bytes());
+        frames += 1;
+    }
+    (frames, h)
+}
+
+#[test]
+fn decoded_frames_match_the_committed_hashes() {
+    let mut actual = String::new();
+    for v in Variant::ALL {
+        let bytes = model_file(v);
+        let mut fh = FNV_OFFSET;
+        fnv1a(&mut fh, &bytes);
+        let (frames, h) = decode_hash(&bytes);
+        // Across runs within one process: a second decode from fresh buffers is identical.
+        assert_eq!(decode_hash(&bytes), (frames, h), "{v:?}: second run differs");
+        let name = serde_json_name(v);
+        writeln!(actual, "{name} file {fh:016x} frames {frames} output {h:016x}").unwrap();
+    }
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("goldens/decode.txt");
+    if std::env::var("STGT_BLESS").as_deref() == Ok("1") {
+        std::fs::write(&path, &actual).unwrap();
+    }
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    assert_eq!(actual, committed, "goldens differ from {}", path.display());
+}
+
+fn serde_json_name(v: Variant) -> &'static str {
+    match v {
+        Variant::Pt => "pt",
+        Variant::SGsaGcn => "s-gsa+gcn",
+        Variant::GcnTGsa => "gcn+t-gsa",
+        Variant::StGsa => "st-gsa",
+        Variant::StGsaGcn => "st-gsa+gcn",
+    }
+}
