@@ -8,9 +8,12 @@
 //! frames after the warm-up count; the median is reported. Encoding the glosses is not timed.
 //!
 //! One thread: candle's CPU matmul (the `gemm` crate) parallelises over `RAYON_NUM_THREADS`
-//! threads (`candle_core::utils::get_num_threads`), read at every call; `run` re-executes the binary
-//! with `RAYON_NUM_THREADS=1` unless it is already set so, and the report carries the process CPU
-//! time over wall time of the candle loop as evidence (≈ 1.0 for one busy thread).
+//! threads (`candle_core::utils::get_num_threads`), read at every call, and with 1 it calls `gemm`
+//! with `Parallelism::None`; `run` re-executes the binary with `RAYON_NUM_THREADS=1` unless it is
+//! already set so. Evidence in the report: the process's thread count after each loop
+//! (`/proc/self/task`; 1 = no worker pool was ever started) and CPU time over wall time.
+//! On a shared, loaded machine wall-clock medians include time the process was not scheduled, so
+//! the report also gives process CPU time per frame (and the ratio of those).
 //!
 //! MACs per frame count the int8 products the device does: every weight matmul (joint/frame input,
 //! attention q/k/v/o, GCN and gate weights, cross-attention q/o, FFN, heads) and the attention
@@ -26,6 +29,12 @@ use candle_core::{Device, Tensor};
 use serde::Serialize;
 use stgt_core::graph::JOINTS;
 
+use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_weights::model::ModelView;
+
+use crate::convert::calibrate::{self, Calibration, Method};
+use crate::convert::{self, Limits, core_err};
+use crate::dataset::Sample;
 use crate::model::{Buffers, Config, ModelConfig, Stgt, Variant};
 
 /// Arguments of `bench decode`.
@@ -74,10 +83,12 @@ pub struct DecodeReport {
     pub macs_per_frame: f64,
     /// `macs_per_frame / device time`.
     pub device_gmacs: f64,
-    /// Process CPU time / wall time over the candle loop (1.0: one thread busy).
-    pub candle_cpu_per_wall: f64,
-    /// Process CPU time / wall time over the device loop.
-    pub device_cpu_per_wall: f64,
+    /// CPU use of the candle loop.
+    pub candle_cpu: CpuUse,
+    /// CPU use of the device loop.
+    pub device_cpu: CpuUse,
+    /// candle / device in CPU time per frame (robust to a loaded machine).
+    pub cpu_speedup: f64,
     /// The int8 kernel the device decoder dispatched to.
     pub kernel: String,
 }
@@ -119,8 +130,8 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     let total = a.warmup + a.frames;
     anyhow::ensure!(a.frames > 0, "--frames must be positive");
 
-    let (candle_t, candle_ratio) = candle_times(&model, &tokens, total)?;
-    let (device_t, device_ratio, kernel) = device_times(&model, &tokens, total)?;
+    let (candle_t, candle_cpu) = candle_times(&model, &tokens, a.warmup, total)?;
+    let (device_t, device_cpu, kernel) = device_times(&model, &tokens, a.warmup, total)?;
     let med = |v: &[f64]| {
         let mut v = v[a.warmup..].to_vec();
         median(&mut v)
@@ -139,8 +150,9 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         speedup: can_us / dev_us,
         macs_per_frame: macs,
         device_gmacs: macs / dev_us / 1e3,
-        candle_cpu_per_wall: candle_ratio,
-        device_cpu_per_wall: device_ratio,
+        cpu_speedup: candle_cpu.cpu_us_per_frame / device_cpu.cpu_us_per_frame,
+        candle_cpu,
+        device_cpu,
         kernel,
     };
     if a.json {
@@ -151,18 +163,25 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             "{}: {} glosses, median of {} frames after {} warm-up, one thread each",
             r.model, r.glosses, r.frames, r.warmup
         );
+        for (what, us, c) in [
+            (
+                format!("device int8 ({})", r.kernel),
+                r.device_us_median,
+                r.device_cpu,
+            ),
+            ("candle f32".to_string(), r.candle_us_median, r.candle_cpu),
+        ] {
+            println!(
+                "{what:<24} median {us:>10.1} us/frame wall, {:>10.1} us/frame CPU, cpu/wall {:.2}, {} thread(s)",
+                c.cpu_us_per_frame, c.cpu_per_wall, c.threads
+            );
+        }
         println!(
-            "device int8 ({}): {:.1} us/frame, {:.2} GMAC/s (cpu/wall {:.2})",
-            r.kernel, r.device_us_median, r.device_gmacs, r.device_cpu_per_wall
-        );
-        println!(
-            "candle f32:  {:.1} us/frame (cpu/wall {:.2})",
-            r.candle_us_median, r.candle_cpu_per_wall
-        );
-        println!(
-            "speed-up {:.2}x, {:.3} M int8 MACs/frame",
+            "speed-up {:.2}x wall median, {:.2}x CPU time; {:.3} M int8 MACs/frame, device {:.2} GMAC/s (wall median)",
             r.speedup,
-            r.macs_per_frame / 1e6
+            r.cpu_speedup,
+            r.macs_per_frame / 1e6,
+            r.device_gmacs
         );
     }
     Ok(())
@@ -186,13 +205,58 @@ fn cpu_seconds() -> Result<f64> {
     Ok((ticks(11)? + ticks(12)?) / 100.0)
 }
 
-fn candle_times(model: &Stgt, tokens: &[u32], total: usize) -> Result<(Vec<f64>, f64)> {
+/// Process CPU use over the timed frames.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct CpuUse {
+    /// Process CPU time per timed frame (10 ms tick resolution over the whole loop).
+    pub cpu_us_per_frame: f64,
+    /// Process CPU time / wall time (1.0: one thread always running; below 1: the shared machine
+    /// did not give the process a full core).
+    pub cpu_per_wall: f64,
+    /// Threads of the process after the loop (`/proc/self/task`): 1 means no worker pool exists.
+    pub threads: usize,
+}
+
+#[derive(Debug, Default)]
+struct CpuMeter {
+    start: Option<(Instant, f64)>,
+}
+
+impl CpuMeter {
+    fn start_at(&mut self, k: usize, warmup: usize) -> Result<()> {
+        if k == warmup {
+            self.start = Some((Instant::now(), cpu_seconds()?));
+        }
+        Ok(())
+    }
+
+    fn finish(&self, frames: usize) -> Result<CpuUse> {
+        let (w0, c0) = self.start.context("no timed frames")?;
+        let cpu = cpu_seconds()? - c0;
+        let threads = std::fs::read_dir("/proc/self/task")
+            .context("reading /proc/self/task")?
+            .count();
+        Ok(CpuUse {
+            cpu_us_per_frame: cpu * 1e6 / frames.max(1) as f64,
+            cpu_per_wall: cpu / w0.elapsed().as_secs_f64(),
+            threads,
+        })
+    }
+}
+
+fn candle_times(
+    model: &Stgt,
+    tokens: &[u32],
+    warmup: usize,
+    total: usize,
+) -> Result<(Vec<f64>, CpuUse)> {
     let enc = model.encode_one(tokens)?;
     let mut state = model.start(&enc)?;
     let mut prev = model.buffers.rest_frame.unsqueeze(0)?;
     let mut times = Vec::with_capacity(total);
-    let (w0, c0) = (Instant::now(), cpu_seconds()?);
-    for _ in 0..total {
+    let mut cpu = CpuMeter::default();
+    for k in 0..total {
+        cpu.start_at(k, warmup)?;
         let t0 = Instant::now();
         let (joints, counter) = model.step(&enc, &mut state, &prev)?;
         // Materialise the outputs as the device does (candle ops are eager; this is a copy-out).
@@ -200,13 +264,67 @@ fn candle_times(model: &Stgt, tokens: &[u32], total: usize) -> Result<(Vec<f64>,
         times.push(t0.elapsed().as_secs_f64() * 1e6);
         prev = joints;
     }
-    let ratio = (cpu_seconds()? - c0) / w0.elapsed().as_secs_f64();
-    Ok((times, ratio))
+    Ok((times, cpu.finish(total - warmup)?))
 }
 
-fn device_times(model: &Stgt, tokens: &[u32], total: usize) -> Result<(Vec<f64>, f64, String)> {
-    let _ = (model, tokens, total, Tensor::zeros(1, candle_core::DType::F32, &Device::Cpu));
-    anyhow::bail!("the device decoder (stgt_core::decode) is not merged yet")
+/// Frames the f32 calibration decodes before timing (scales only need to be sane for timing; the
+/// calibration mode is plain f32 and slow on `paper`).
+const CALIBRATION_FRAMES: u16 = 8;
+
+fn device_times(
+    model: &Stgt,
+    tokens: &[u32],
+    warmup: usize,
+    total: usize,
+) -> Result<(Vec<f64>, CpuUse, String)> {
+    let tensors: std::collections::HashMap<String, Tensor> =
+        crate::model::checkpoint::named_tensors(model).into_iter().collect();
+    let meta = crate::model::checkpoint::Meta {
+        vocab: model.vocab.clone(),
+        fps: 25.0,
+    };
+    let glosses = u16::try_from(tokens.len())?;
+    let limits = |frames: u16| Limits {
+        max_glosses: glosses,
+        max_frames: frames,
+        window: frames,
+        counter_stop: 1.0,
+    };
+    // Calibrate on a short free-running decode of the benchmark glosses, then rebuild the file
+    // with room for every benchmark frame in the ring buffer (full causal attention, as candle).
+    let (small, _) = convert::build_from(&model.config, &meta, &tensors, limits(CALIBRATION_FRAMES))?;
+    let small = small.to_bytes().map_err(|e| anyhow::anyhow!("encoding: {e}"))?;
+    let view = ModelView::parse(&small).map_err(|e| anyhow::anyhow!("parsing: {e}"))?;
+    let sample = Sample {
+        id: "bench".into(),
+        glosses: tokens.iter().map(|&t| model.vocab[t as usize].clone()).collect(),
+        frames: Vec::new(),
+        confidence: Vec::new(),
+    };
+    let (cal, _, _) = Calibration::decode(&view, std::slice::from_ref(&sample))?;
+    let frames = u16::try_from(total).context("--warmup + --frames must be below 65536")?;
+    let (mut file, _) = convert::build_from(&model.config, &meta, &tensors, limits(frames))?;
+    convert::apply_scales(&mut file, &calibrate::scales(&cal, Method::Absmax))?;
+    let bytes = file.to_bytes().map_err(|e| anyhow::anyhow!("encoding: {e}"))?;
+    let view = ModelView::parse(&bytes).map_err(|e| anyhow::anyhow!("parsing: {e}"))?;
+    let ids: Vec<u16> = tokens.iter().map(|&t| t as u16).collect();
+    let plan = MemoryPlan::for_model(&view, ids.len()).map_err(core_err)?;
+    let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
+    let mut dec = Decoder::start(&view, &ids, &mut f, &mut i).map_err(core_err)?;
+    let mut prev = *dec.rest_frame();
+    let mut out = [[0f32; 3]; JOINTS];
+    let mut times = Vec::with_capacity(total);
+    let mut cpu = CpuMeter::default();
+    for k in 0..total {
+        cpu.start_at(k, warmup)?;
+        let t0 = Instant::now();
+        // Own previous output fed back, counter ignored: the same frames candle decodes.
+        let c = dec.next_frame_forced(&prev, &mut out).map_err(core_err)?;
+        times.push(t0.elapsed().as_secs_f64() * 1e6);
+        std::hint::black_box(c);
+        prev = out;
+    }
+    Ok((times, cpu.finish(total - warmup)?, format!("{:?}", stgt_core::quant::Kernel::best())))
 }
 
 /// Median (sorts in place).
