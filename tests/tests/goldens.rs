@@ -64,18 +64,24 @@ fn model_file(variant: Variant) -> Vec<u8> {
     for (name, shape) in &expected {
         let n: usize = shape.iter().product();
         let mut u = |scale: f32| -> Vec<f32> {
-            (0..n).map(|_| (rng.uniform() * 2.0 - 1.0) * scale).collect()
+            (0..n)
+                .map(|_| (rng.uniform() * 2.0 - 1.0) * scale)
+                .collect()
         };
         let t = match name.as_str() {
             "buffers.lsym" => graph.lsym.clone(),
             "buffers.laplacian_pe" => graph.laplacian_pe.clone(),
-            "buffers.rest_frame" => Tensor::from_vec(u(0.5), shape.as_slice(), &Device::Cpu).unwrap(),
+            "buffers.rest_frame" => {
+                Tensor::from_vec(u(0.5), shape.as_slice(), &Device::Cpu).unwrap()
+            }
             // A low counter bias keeps random counters below the stop, so every variant decodes the
             // full frame cap and the hashes cover all of it (decode.txt: frames 12).
             "decoder.counter_out.bias" => Tensor::from_vec(vec![-2.0f32], 1, &Device::Cpu).unwrap(),
             "buffers.joint_observed" => {
                 // Joint 9 never observed: exercises the rest-frame substitution.
-                let v: Vec<f32> = (0..JOINTS).map(|j| if j == 9 { 0.0 } else { 1.0 }).collect();
+                let v: Vec<f32> = (0..JOINTS)
+                    .map(|j| if j == 9 { 0.0 } else { 1.0 })
+                    .collect();
                 Tensor::from_vec(v, JOINTS, &Device::Cpu).unwrap()
             }
             _ => {
@@ -108,7 +114,11 @@ fn model_file(variant: Variant) -> Vec<u8> {
             (t.dtype == DType::I8 && t.name != "encoder.embed.weight") || t.name.ends_with("_scale")
         })
         .map(|t| {
-            let clip = if t.name.ends_with(".p_scale") { 1.0 } else { 4.0 };
+            let clip = if t.name.ends_with(".p_scale") {
+                1.0
+            } else {
+                4.0
+            };
             InputScale {
                 name: t.name.clone(),
                 observed: 0,
@@ -151,9 +161,17 @@ fn decoded_frames_match_the_committed_hashes() {
         fnv1a(&mut fh, &bytes);
         let (frames, h) = decode_hash(&bytes);
         // Across runs within one process: a second decode from fresh buffers is identical.
-        assert_eq!(decode_hash(&bytes), (frames, h), "{v:?}: second run differs");
+        assert_eq!(
+            decode_hash(&bytes),
+            (frames, h),
+            "{v:?}: second run differs"
+        );
         let name = serde_json_name(v);
-        writeln!(actual, "{name} file {fh:016x} frames {frames} output {h:016x}").unwrap();
+        writeln!(
+            actual,
+            "{name} file {fh:016x} frames {frames} output {h:016x}"
+        )
+        .unwrap();
     }
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("goldens/decode.txt");
     if std::env::var("STGT_BLESS").as_deref() == Ok("1") {

@@ -278,7 +278,9 @@ fn device_times(
     total: usize,
 ) -> Result<(Vec<f64>, CpuUse, String)> {
     let tensors: std::collections::HashMap<String, Tensor> =
-        crate::model::checkpoint::named_tensors(model).into_iter().collect();
+        crate::model::checkpoint::named_tensors(model)
+            .into_iter()
+            .collect();
     let meta = crate::model::checkpoint::Meta {
         vocab: model.vocab.clone(),
         fps: 25.0,
@@ -292,12 +294,18 @@ fn device_times(
     };
     // Calibrate on a short free-running decode of the benchmark glosses, then rebuild the file
     // with room for every benchmark frame in the ring buffer (full causal attention, as candle).
-    let (small, _) = convert::build_from(&model.config, &meta, &tensors, limits(CALIBRATION_FRAMES))?;
-    let small = small.to_bytes().map_err(|e| anyhow::anyhow!("encoding: {e}"))?;
+    let (small, _) =
+        convert::build_from(&model.config, &meta, &tensors, limits(CALIBRATION_FRAMES))?;
+    let small = small
+        .to_bytes()
+        .map_err(|e| anyhow::anyhow!("encoding: {e}"))?;
     let view = ModelView::parse(&small).map_err(|e| anyhow::anyhow!("parsing: {e}"))?;
     let sample = Sample {
         id: "bench".into(),
-        glosses: tokens.iter().map(|&t| model.vocab[t as usize].clone()).collect(),
+        glosses: tokens
+            .iter()
+            .map(|&t| model.vocab[t as usize].clone())
+            .collect(),
         frames: Vec::new(),
         confidence: Vec::new(),
     };
@@ -305,7 +313,9 @@ fn device_times(
     let frames = u16::try_from(total).context("--warmup + --frames must be below 65536")?;
     let (mut file, _) = convert::build_from(&model.config, &meta, &tensors, limits(frames))?;
     convert::apply_scales(&mut file, &calibrate::scales(&cal, Method::Absmax))?;
-    let bytes = file.to_bytes().map_err(|e| anyhow::anyhow!("encoding: {e}"))?;
+    let bytes = file
+        .to_bytes()
+        .map_err(|e| anyhow::anyhow!("encoding: {e}"))?;
     let view = ModelView::parse(&bytes).map_err(|e| anyhow::anyhow!("parsing: {e}"))?;
     let ids: Vec<u16> = tokens.iter().map(|&t| t as u16).collect();
     let plan = MemoryPlan::for_model(&view, ids.len()).map_err(core_err)?;
@@ -324,7 +334,11 @@ fn device_times(
         std::hint::black_box(c);
         prev = out;
     }
-    Ok((times, cpu.finish(total - warmup)?, format!("{:?}", stgt_core::quant::Kernel::best())))
+    Ok((
+        times,
+        cpu.finish(total - warmup)?,
+        format!("{:?}", stgt_core::quant::Kernel::best()),
+    ))
 }
 
 /// Median (sorts in place).

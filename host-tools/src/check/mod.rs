@@ -150,11 +150,7 @@ fn joint_error(a: &Frame, b: &Frame, observed: &[bool; JOINTS]) -> (f64, usize) 
     let mut n = 0;
     for ((p, q), &o) in a.iter().zip(b).zip(observed) {
         if o {
-            let d: f64 = p
-                .iter()
-                .zip(q)
-                .map(|(x, y)| f64::from(x - y).powi(2))
-                .sum();
+            let d: f64 = p.iter().zip(q).map(|(x, y)| f64::from(x - y).powi(2)).sum();
             sum += d.sqrt();
             n += 1;
         }
@@ -250,12 +246,8 @@ fn check_one(
     compare_taps(&mut tq, &mut tf, &mut sums.layers);
 
     // Free-running.
-    let (float_frames, float_stopped) = crate::infer::decode(
-        model,
-        &s.glosses,
-        max_frames,
-        cfg.counter_stop,
-    )?;
+    let (float_frames, float_stopped) =
+        crate::infer::decode(model, &s.glosses, max_frames, cfg.counter_stop)?;
     let mut dq = Decoder::start(view, ids, &mut bufs.f, &mut bufs.i).map_err(core_err)?;
     let mut dev_frames = Vec::new();
     let mut out = [[0f32; 3]; JOINTS];
@@ -286,13 +278,18 @@ fn check_one(
 
 /// Runs the command.
 pub fn run(a: Args) -> Result<()> {
-    let bytes = std::fs::read(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
+    let bytes =
+        std::fs::read(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
     let view = ModelView::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", a.model.display()))?;
     let (model, _, _) = checkpoint::load(&a.checkpoint, "model.safetensors", &Device::Cpu)?;
     let data = Dataset::load(&a.data)?;
     let split = data.split(&a.split).with_context(|| {
-        format!("{}: no split {:?} (train, dev, test)", a.data.display(), a.split)
+        format!(
+            "{}: no split {:?} (train, dev, test)",
+            a.data.display(),
+            a.split
+        )
     })?;
     let split = &split[..a.samples.unwrap_or(split.len()).min(split.len())];
     let max_glosses = usize::from(view.config().max_glosses);
@@ -320,7 +317,11 @@ pub fn run(a: Args) -> Result<()> {
         }
     }
     bar.finish_and_clear();
-    anyhow::ensure!(used > 0, "no sequence of split {} uses only known glosses", a.split);
+    anyhow::ensure!(
+        used > 0,
+        "no sequence of split {} uses only known glosses",
+        a.split
+    );
     let mean = |(s, n): (f64, usize)| if n == 0 { f64::NAN } else { s / n as f64 };
     let free = mean(sums.free);
     let within = sums.within as f64 / used as f64;
@@ -379,7 +380,9 @@ pub fn run(a: Args) -> Result<()> {
             r.float_unstopped,
             r.device_unstopped
         );
-        println!("per block, teacher-forced, int8 vs f32 activations (same int8 weights), relative RMS:");
+        println!(
+            "per block, teacher-forced, int8 vs f32 activations (same int8 weights), relative RMS:"
+        );
         for l in &r.layers {
             println!("  {:<32} {:.5}", l.block, l.rel_rms);
         }

@@ -18,8 +18,8 @@ use candle_core::{Device, Tensor};
 use stgt_core::decode::{Decoder, Frame, MemoryPlan};
 use stgt_core::graph::JOINTS;
 use stgt_weights::model::{
-    DecoderVariant, GraphKind as FileGraph, ModelConfig as FileConfig, ModelFile, NormPlacement,
-    ModelView, TensorData,
+    DecoderVariant, GraphKind as FileGraph, ModelConfig as FileConfig, ModelFile, ModelView,
+    NormPlacement, TensorData,
 };
 
 use crate::dataset::{Dataset, Sample};
@@ -244,7 +244,8 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
     let by_name: HashMap<&str, f32> = scales.iter().map(|s| (s.name.as_str(), s.scale)).collect();
     let mut used = 0;
     for t in &mut file.tensors {
-        let is_weight = t.dtype == stgt_weights::model::DType::I8 && t.name != "encoder.embed.weight";
+        let is_weight =
+            t.dtype == stgt_weights::model::DType::I8 && t.name != "encoder.embed.weight";
         let is_scale = ATTENTION_SCALES.iter().any(|s| t.name.ends_with(s));
         if !(is_weight || is_scale) {
             continue;
@@ -270,8 +271,15 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
     if used != by_name.len() {
         let known: std::collections::HashSet<&str> =
             file.tensors.iter().map(|t| t.name.as_str()).collect();
-        let stray: Vec<&str> = by_name.keys().copied().filter(|n| !known.contains(n)).collect();
-        anyhow::bail!("calibration observed inputs of unknown tensors: {}", stray.join(", "));
+        let stray: Vec<&str> = by_name
+            .keys()
+            .copied()
+            .filter(|n| !known.contains(n))
+            .collect();
+        anyhow::bail!(
+            "calibration observed inputs of unknown tensors: {}",
+            stray.join(", ")
+        );
     }
     Ok(())
 }
@@ -446,7 +454,10 @@ pub fn run(args: Args) -> Result<()> {
     );
     println!("weight relative RMS error (per output channel int8):");
     for w in &report.weights {
-        println!("  {:<48} {:>5}x{:<5} {:.5}", w.name, w.shape[0], w.shape[1], w.rel_rms);
+        println!(
+            "  {:<48} {:>5}x{:<5} {:.5}",
+            w.name, w.shape[0], w.shape[1], w.rel_rms
+        );
     }
     println!("activation inputs: max |x|, clip, clipped fraction:");
     for a in &report.activations {

@@ -32,7 +32,11 @@ pub fn linear(name: &str, dims: [usize; 2], w: &[f32]) -> Result<(TensorData, We
         .map_err(|e| anyhow::anyhow!("{e}"))
         .with_context(|| format!("quantising {name} [{rows}, {cols}]"))?;
     let (mut num, mut den) = (0f64, 0f64);
-    for (o, (wr, qr)) in w.chunks_exact(cols.max(1)).zip(q.chunks_exact(cols.max(1))).enumerate() {
+    for (o, (wr, qr)) in w
+        .chunks_exact(cols.max(1))
+        .zip(q.chunks_exact(cols.max(1)))
+        .enumerate()
+    {
         for (&a, &b) in wr.iter().zip(qr) {
             let d = f64::from(a) - f64::from(b) * f64::from(scales[o]);
             num += d * d;
@@ -74,10 +78,17 @@ mod tests {
         let w = [1.27, 0.005, -0.5, 0.0, 2.54, 0.0];
         let (t, e) = linear("x.weight", [2, 3], &w).unwrap();
         assert_eq!(t.scales, [0.01, 0.02]);
-        assert_eq!(t.data.iter().map(|&b| b as i8).collect::<Vec<_>>(), [127, 1, -50, 0, 127, 0]);
+        assert_eq!(
+            t.data.iter().map(|&b| b as i8).collect::<Vec<_>>(),
+            [127, 1, -50, 0, 127, 0]
+        );
         let num = 0.005f64.powi(2);
         let den = 1.27f64.powi(2) + 0.005f64.powi(2) + 0.25 + 2.54f64.powi(2);
-        assert!((e.rel_rms - (num / den).sqrt()).abs() < 1e-6, "{}", e.rel_rms);
+        assert!(
+            (e.rel_rms - (num / den).sqrt()).abs() < 1e-6,
+            "{}",
+            e.rel_rms
+        );
     }
 
     #[test]
@@ -85,7 +96,10 @@ mod tests {
         assert!(is_linear_weight("decoder.joint_in.weight", &[64, 3]));
         assert!(is_linear_weight("encoder.embed.weight", &[10, 64]));
         assert!(!is_linear_weight("decoder.layers.0.norm_s.weight", &[64]));
-        assert!(!is_linear_weight("decoder.layers.0.spatial.bias", &[4, 50, 50]));
+        assert!(!is_linear_weight(
+            "decoder.layers.0.spatial.bias",
+            &[4, 50, 50]
+        ));
         assert!(!is_linear_weight("buffers.lsym", &[50, 50]));
         assert!(!is_linear_weight("decoder.joint_in.bias", &[64]));
     }

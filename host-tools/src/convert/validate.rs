@@ -39,7 +39,10 @@ pub fn check(
             Some(_) => {}
         }
     }
-    let mut extra: Vec<&String> = actual.keys().filter(|n| !expected.contains_key(*n)).collect();
+    let mut extra: Vec<&String> = actual
+        .keys()
+        .filter(|n| !expected.contains_key(*n))
+        .collect();
     extra.sort();
     if let Some(name) = extra.first() {
         anyhow::bail!(
