@@ -41,7 +41,10 @@ impl fmt::Display for Error {
                 write!(f, "capacity exceeded: needed {needed}, have {max}")
             }
             Error::LengthMismatch { expected, actual } => {
-                write!(f, "length mismatch: expected {expected} elements, got {actual}")
+                write!(
+                    f,
+                    "length mismatch: expected {expected} elements, got {actual}"
+                )
             }
             Error::InvalidScale => write!(f, "quantisation scale is not a positive finite number"),
             Error::NonFinite { index } => write!(f, "non-finite value at index {index}"),

@@ -100,12 +100,12 @@ pub fn matmul_with<W: Int8>(
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
+    check_args(w, x, tokens, bias, out)?;
     match kernel {
         Kernel::Scalar => matmul_scalar(w, x, tokens, x_scale, bias, out),
         #[cfg(all(target_arch = "x86_64", not(miri)))]
         Kernel::Avx2 => {
             let k = super::x86::avx2().ok_or(Error::KernelUnavailable)?;
-            check_args(w, x, tokens, bias, out)?;
             // 4 × 2 tiles: 8 accumulators + 4 weight + 2 activation vectors fit AVX2's 16 registers.
             drive::<_, _, 4, 2>(k, w, x, tokens, x_scale, bias, out);
             Ok(())
@@ -113,7 +113,6 @@ pub fn matmul_with<W: Int8>(
         #[cfg(all(target_arch = "x86_64", not(miri)))]
         Kernel::Avx512Vnni => {
             let k = super::x86::avx512_vnni().ok_or(Error::KernelUnavailable)?;
-            check_args(w, x, tokens, bias, out)?;
             // 4 × 4 tiles: 16 accumulators + 4 activation sums + 4 activation vectors of 32 registers.
             drive::<_, _, 4, 4>(k, w, x, tokens, x_scale, bias, out);
             Ok(())
@@ -146,26 +145,59 @@ fn drive<K: Tiler, W: Int8, const R: usize, const T: usize>(
     out: &mut [f32],
 ) {
     let rows = w.rows();
-    let block = |out: &mut [f32], o0: usize, t0: usize, nr: usize, nt: usize| match (nr == R, nt == T) {
-        (true, true) => store(out, w, x_scale, bias, o0, t0, k.tile::<W, R, T>(rows_at(w, o0), tokens_at(x, w.cols(), t0))),
-        (true, false) => {
-            for t in t0..t0 + nt {
-                store(out, w, x_scale, bias, o0, t, k.tile::<W, R, 1>(rows_at(w, o0), tokens_at(x, w.cols(), t)));
-            }
-        }
-        (false, true) => {
-            for o in o0..o0 + nr {
-                store(out, w, x_scale, bias, o, t0, k.tile::<W, 1, T>(rows_at(w, o), tokens_at(x, w.cols(), t0)));
-            }
-        }
-        (false, false) => {
-            for t in t0..t0 + nt {
-                for o in o0..o0 + nr {
-                    store(out, w, x_scale, bias, o, t, k.tile::<W, 1, 1>(rows_at(w, o), tokens_at(x, w.cols(), t)));
+    let block =
+        |out: &mut [f32], o0: usize, t0: usize, nr: usize, nt: usize| match (nr == R, nt == T) {
+            (true, true) => store(
+                out,
+                w,
+                x_scale,
+                bias,
+                o0,
+                t0,
+                k.tile::<W, R, T>(rows_at(w, o0), tokens_at(x, w.cols(), t0)),
+            ),
+            (true, false) => {
+                for t in t0..t0 + nt {
+                    store(
+                        out,
+                        w,
+                        x_scale,
+                        bias,
+                        o0,
+                        t,
+                        k.tile::<W, R, 1>(rows_at(w, o0), tokens_at(x, w.cols(), t)),
+                    );
                 }
             }
-        }
-    };
+            (false, true) => {
+                for o in o0..o0 + nr {
+                    store(
+                        out,
+                        w,
+                        x_scale,
+                        bias,
+                        o,
+                        t0,
+                        k.tile::<W, 1, T>(rows_at(w, o), tokens_at(x, w.cols(), t0)),
+                    );
+                }
+            }
+            (false, false) => {
+                for t in t0..t0 + nt {
+                    for o in o0..o0 + nr {
+                        store(
+                            out,
+                            w,
+                            x_scale,
+                            bias,
+                            o,
+                            t,
+                            k.tile::<W, 1, 1>(rows_at(w, o), tokens_at(x, w.cols(), t)),
+                        );
+                    }
+                }
+            }
+        };
     let mut t0 = 0;
     while t0 < tokens {
         let nt = T.min(tokens - t0);

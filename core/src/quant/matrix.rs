@@ -182,7 +182,10 @@ mod tests {
     fn file_bytes_and_le_scales() {
         // 0xFF is −1 and 0x80 is −128 in two's complement.
         let d = [0xFFu8, 0x80, 0x01, 0x7F];
-        let le: Vec<u8> = [0.5f32, 0.25].iter().flat_map(|s| s.to_le_bytes()).collect();
+        let le: Vec<u8> = [0.5f32, 0.25]
+            .iter()
+            .flat_map(|s| s.to_le_bytes())
+            .collect();
         let m = QMatrix::new(&d, Scales::PerChannelLe(F32Le::new(&le).unwrap()), 2, 2).unwrap();
         assert_eq!(m.row(0)[1].to_i8(), -128);
         assert_eq!(m.row(0)[0].to_i8(), -1);

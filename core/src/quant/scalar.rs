@@ -75,7 +75,12 @@ pub fn matmul_scalar<W: Int8>(
         let xt = token(x, w.cols(), t);
         for (o, yo) in y.iter_mut().enumerate() {
             let acc = dot(w.row(o), xt);
-            *yo = epilogue(acc, w.scale(o), x_scale, bias.and_then(|b| b.get(o).copied()));
+            *yo = epilogue(
+                acc,
+                w.scale(o),
+                x_scale,
+                bias.and_then(|b| b.get(o).copied()),
+            );
         }
     }
     Ok(())

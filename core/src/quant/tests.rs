@@ -90,11 +90,20 @@ fn simd_matches_scalar_bit_for_bit() {
             for &k in &kernels {
                 let mut got = vec![0f32; tokens * rows];
                 matmul_with(k, &m, &x, tokens, 0.037, Some(&b), &mut got).unwrap();
-                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
+                let same = got
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
                 assert!(same, "{k:?} rows {rows} cols {cols} tokens {tokens}");
                 matmul_with(k, &mb, &x, tokens, 0.037, Some(&b), &mut got).unwrap();
-                let same = got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
-                assert!(same, "{k:?} (u8 weights) rows {rows} cols {cols} tokens {tokens}");
+                let same = got
+                    .iter()
+                    .zip(&want)
+                    .all(|(a, b)| a.to_bits() == b.to_bits());
+                assert!(
+                    same,
+                    "{k:?} (u8 weights) rows {rows} cols {cols} tokens {tokens}"
+                );
                 let mut v = vec![0f32; rows];
                 matvec_with(k, &m, &x[..cols], 0.037, Some(&b), &mut v).unwrap();
                 let same = v.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits());
@@ -174,7 +183,15 @@ const MATVEC_BOUND_SLACK: f32 = 1e-4;
 #[test]
 fn w8a8_matches_f32_twin() {
     let mut rng = Rng(0x5167_0002);
-    for &(rows, cols) in &[(1, 1), (7, 3), (16, 17), (64, 64), (33, 65), (64, 511), (8, 2048)] {
+    for &(rows, cols) in &[
+        (1, 1),
+        (7, 3),
+        (16, 17),
+        (64, 64),
+        (33, 65),
+        (64, 511),
+        (8, 2048),
+    ] {
         let wf: Vec<f32> = (0..rows * cols).map(|_| rng.normal() * 0.1).collect();
         let xf: Vec<f32> = (0..cols).map(|_| rng.normal()).collect();
         let bias: Vec<f32> = (0..rows).map(|_| rng.normal()).collect();
@@ -206,7 +223,10 @@ fn w8a8_matches_f32_twin() {
                 .sum();
             let err = (f64::from(y[o]) - want).abs();
             let slack = f64::from(MATVEC_BOUND_SLACK) * (1.0 + want.abs());
-            assert!(err <= bound + slack, "{rows}×{cols} row {o}: {err} > {bound}");
+            assert!(
+                err <= bound + slack,
+                "{rows}×{cols} row {o}: {err} > {bound}"
+            );
             err2 += err * err;
             ref2 += (want - f64::from(bias[o])).powi(2);
         }
@@ -231,7 +251,11 @@ fn glue_matches_f64_twins() {
         let mut y = vec![0f32; n];
         layer_norm(&x, &g, &b, LAYER_NORM_EPS, &mut y).unwrap();
         let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n as f64;
-        let var = x.iter().map(|&v| (f64::from(v) - mean).powi(2)).sum::<f64>() / n as f64;
+        let var = x
+            .iter()
+            .map(|&v| (f64::from(v) - mean).powi(2))
+            .sum::<f64>()
+            / n as f64;
         let inv = 1.0 / (var + f64::from(LAYER_NORM_EPS)).sqrt();
         for i in 0..n {
             let want = (f64::from(x[i]) - mean) * inv * f64::from(g[i]) + f64::from(b[i]);
@@ -246,7 +270,10 @@ fn glue_matches_f64_twins() {
         let z: f64 = x.iter().map(|&v| (f64::from(v) - max).exp()).sum();
         for i in 0..n {
             let want = (f64::from(x[i]) - max).exp() / z;
-            assert!((f64::from(p[i]) - want).abs() <= f64::from(GLUE_ABS_TOL), "softmax n={n}");
+            assert!(
+                (f64::from(p[i]) - want).abs() <= f64::from(GLUE_ABS_TOL),
+                "softmax n={n}"
+            );
         }
 
         for &v in &x {

@@ -60,7 +60,9 @@ mod tests {
 
     #[test]
     fn per_row_scales() {
-        let w = [0.5, -1.27, 0.0, /* row 1 */ 0.0, 0.0, 0.0, /* row 2 */ 2.54, 1.0, -0.015];
+        let w = [
+            0.5, -1.27, 0.0, /* row 1 */ 0.0, 0.0, 0.0, /* row 2 */ 2.54, 1.0, -0.015,
+        ];
         let mut q = [0i8; 9];
         let mut s = [0f32; 3];
         quantize_per_channel(&w, 3, 3, &mut q, &mut s).unwrap();

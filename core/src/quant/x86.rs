@@ -20,14 +20,14 @@
 
 #![allow(unsafe_code)]
 
-use core::array;
 use core::arch::x86_64::{
-    __cpuid, __cpuid_count, __m256i, __m512i, _mm_add_epi32, _mm_cvtsi128_si32, _mm_loadu_si128,
-    _mm_shuffle_epi32, _mm256_add_epi32, _mm256_castsi256_si128, _mm256_cvtepi8_epi16,
-    _mm256_extracti128_si256, _mm256_madd_epi16, _mm256_setzero_si256, _mm512_dpbusd_epi32,
-    _mm512_loadu_si512, _mm512_maskz_loadu_epi8, _mm512_reduce_add_epi32, _mm512_set1_epi8,
-    _mm512_setzero_si512, _mm512_xor_si512, _xgetbv,
+    __cpuid, __cpuid_count, __m256i, __m512i, _mm_add_epi32, _mm_extract_epi32, _mm_loadu_si128,
+    _mm256_add_epi32, _mm256_castsi256_si128, _mm256_cvtepi8_epi16, _mm256_extracti128_si256,
+    _mm256_hadd_epi32, _mm256_madd_epi16, _mm256_setzero_si256, _mm512_castsi512_si256,
+    _mm512_dpbusd_epi32, _mm512_extracti64x4_epi64, _mm512_loadu_si512, _mm512_maskz_loadu_epi8,
+    _mm512_set1_epi8, _mm512_setzero_si512, _mm512_xor_si512, _xgetbv,
 };
+use core::array;
 use core::sync::atomic::{AtomicU8, Ordering};
 
 use super::kernel::Tiler;
@@ -144,13 +144,33 @@ fn load16<W: Int8>(s: &[W], off: usize) -> __m256i {
     _mm256_cvtepi8_epi16(v)
 }
 
+/// Lane sums of four vectors at once, `[Σa, Σb, Σc, Σd]`: three `vphaddd` and one 128-bit add
+/// instead of four separate shuffle trees (the reductions dominate short rows).
 #[target_feature(enable = "avx2")]
 #[inline]
-fn hsum256(v: __m256i) -> i32 {
-    let s = _mm_add_epi32(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
-    let s = _mm_add_epi32(s, _mm_shuffle_epi32::<0b01_00_11_10>(s));
-    let s = _mm_add_epi32(s, _mm_shuffle_epi32::<0b10_11_00_01>(s));
-    _mm_cvtsi128_si32(s)
+fn hsum4_256(a: __m256i, b: __m256i, c: __m256i, d: __m256i) -> [i32; 4] {
+    let h = _mm256_hadd_epi32(_mm256_hadd_epi32(a, b), _mm256_hadd_epi32(c, d));
+    let s = _mm_add_epi32(_mm256_castsi256_si128(h), _mm256_extracti128_si256::<1>(h));
+    [
+        _mm_extract_epi32::<0>(s),
+        _mm_extract_epi32::<1>(s),
+        _mm_extract_epi32::<2>(s),
+        _mm_extract_epi32::<3>(s),
+    ]
+}
+
+/// `out[i] = Σ lanes of v[i]`, four at a time.
+#[target_feature(enable = "avx2")]
+#[inline]
+fn hsum_all_256(v: &[__m256i], out: &mut [i32]) {
+    let z = _mm256_setzero_si256();
+    for (o, c) in out.chunks_mut(4).zip(v.chunks(4)) {
+        let g = |i: usize| c.get(i).copied().unwrap_or(z);
+        let sums = hsum4_256(g(0), g(1), g(2), g(3));
+        for (y, s) in o.iter_mut().zip(sums) {
+            *y = s;
+        }
+    }
 }
 
 /// AVX2 tile over the first `n` elements; every slice must hold at least `n`.
@@ -175,10 +195,11 @@ fn tile_avx2<W: Int8, const R: usize, const T: usize>(
     }
     // Horizontal sums plus the scalar tail `[body, n)` (under 16 elements).
     let mut out = [[0i32; T]; R];
-    for ((out_r, acc_r), wr) in out.iter_mut().zip(&acc).zip(&w) {
+    hsum_all_256(acc.as_flattened(), out.as_flattened_mut());
+    for (out_r, wr) in out.iter_mut().zip(&w) {
         let wt = wr.get(body..n).unwrap_or(&[]);
-        for ((o, &a), xt) in out_r.iter_mut().zip(acc_r).zip(&x) {
-            *o = hsum256(a).wrapping_add(dot(wt, xt.get(body..n).unwrap_or(&[])));
+        for (o, xt) in out_r.iter_mut().zip(&x) {
+            *o = o.wrapping_add(dot(wt, xt.get(body..n).unwrap_or(&[])));
         }
     }
     out
@@ -228,15 +249,30 @@ fn tile_vnni<W: Int8, const R: usize, const T: usize>(
         }
         off += count;
     }
-    let sums: [i32; T] = array::from_fn(|t| {
-        xsum.get(t)
-            .map_or(0, |&s| _mm512_reduce_add_epi32(s).wrapping_mul(128))
-    });
+    let mut sums = [0i32; T];
+    hsum_all_512(&xsum, &mut sums);
     let mut out = [[0i32; T]; R];
-    for (out_r, acc_r) in out.iter_mut().zip(&acc) {
-        for ((o, &a), &s) in out_r.iter_mut().zip(acc_r).zip(&sums) {
-            *o = _mm512_reduce_add_epi32(a).wrapping_sub(s);
+    hsum_all_512(acc.as_flattened(), out.as_flattened_mut());
+    for out_r in &mut out {
+        for (o, &s) in out_r.iter_mut().zip(&sums) {
+            *o = o.wrapping_sub(s.wrapping_mul(128));
         }
     }
     out
+}
+
+/// `out[i] = Σ lanes of v[i]`: fold each 512-bit vector to 256 bits, then four at a time as AVX2.
+#[target_feature(enable = "avx512f,avx512bw")]
+#[inline]
+fn hsum_all_512(v: &[__m512i], out: &mut [i32]) {
+    let z = _mm256_setzero_si256();
+    let fold =
+        |x: __m512i| _mm256_add_epi32(_mm512_castsi512_si256(x), _mm512_extracti64x4_epi64::<1>(x));
+    for (o, c) in out.chunks_mut(4).zip(v.chunks(4)) {
+        let g = |i: usize| c.get(i).map_or(z, |&x| fold(x));
+        let sums = hsum4_256(g(0), g(1), g(2), g(3));
+        for (y, s) in o.iter_mut().zip(sums) {
+            *y = s;
+        }
+    }
 }
