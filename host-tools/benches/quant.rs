@@ -170,5 +170,20 @@ fn bench_matmul(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_matvec, bench_matmul);
+/// Activation quantisation of one decoder frame (50 tokens × d=64), which runs before every matmul.
+fn bench_quantize(c: &mut Criterion) {
+    let mut g = c.benchmark_group("quantize");
+    let x = values(50 * 64, 4);
+    let mut q = vec![0i8; x.len()];
+    g.throughput(Throughput::Elements(x.len() as u64));
+    g.bench_function("50x64", |b| {
+        b.iter(|| {
+            quantize(black_box(&x), 1.0 / 127.0, &mut q).expect("lengths match");
+            black_box(&q);
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_matvec, bench_matmul, bench_quantize);
 criterion_main!(benches);

@@ -13,12 +13,31 @@
 use super::{Q_MAX, check_len};
 use crate::Error;
 
+/// `1.5 · 2^23`: adding it to `|v| < 2^22` leaves an f32 whose unit in the last place is 1, so the
+/// sum is `v` rounded to the nearest integer (ties to even, the IEEE default Rust guarantees) and
+/// its bit pattern is `bits(MAGIC) + n`.
+const MAGIC: f32 = 12_582_912.0;
+
 /// Quantises one value with a scale already known to be positive and finite.
+///
+/// Equal to `clamp(libm::roundf(x / scale), −127, 127)` with NaN → 0 for every input (the tests
+/// check it against that form), but free of calls and saturating float→int casts, so the loop in
+/// [`quantize`] vectorises: after the clamp `|v| ≤ 127`; `n` is `v` rounded half-to-even through
+/// [`MAGIC`]; `d = v − n` is exact, and an exact half (`d = ±0.5`) is moved away from zero.
 #[inline]
 pub fn quantize_one(x: f32, scale: f32) -> i8 {
-    let q = libm::roundf(x / scale);
-    // `clamp` passes NaN through and `as i8` maps NaN to 0; after the clamp the cast is exact.
-    q.clamp(-f32::from(Q_MAX), f32::from(Q_MAX)) as i8
+    let max = f32::from(Q_MAX);
+    let v = (x / scale).clamp(-max, max);
+    // NaN survives `clamp`; make it 0 with a select.
+    let v = if v.is_nan() { 0.0 } else { v };
+    let s = v + MAGIC;
+    let n = s.to_bits().wrapping_sub(MAGIC.to_bits()).cast_signed();
+    let d = v - (s - MAGIC);
+    let r = n + i32::from(d == 0.5 && v > 0.0) - i32::from(d == -0.5 && v < 0.0);
+    // r ∈ [−127, 127] because v is, and ±127 are integers (no tie to move).
+    #[allow(clippy::cast_possible_truncation)]
+    let q = r as i8;
+    q
 }
 
 /// `Ok` when `scale` is positive and finite (subnormals included), else [`Error::InvalidScale`].
@@ -86,6 +105,42 @@ mod tests {
                 0, 0, 1, -1, 1, 3, -3, 127, 127, 127, -127, -127, 127, -127, 0
             ]
         );
+    }
+
+    /// The reference form of the rule: libm's `roundf`, then saturate, NaN → 0.
+    fn reference(x: f32, scale: f32) -> i8 {
+        let q = libm::roundf(x / scale);
+        if q.is_nan() {
+            0
+        } else {
+            q.clamp(-127.0, 127.0) as i8
+        }
+    }
+
+    #[test]
+    fn matches_roundf_on_halves_their_neighbours_and_random_bits() {
+        for k in -600i32..=600 {
+            let h = k as f32 * 0.25;
+            for v in [
+                h,
+                f32::from_bits(h.to_bits() + 1),
+                f32::from_bits(h.to_bits().wrapping_sub(1)),
+            ] {
+                assert_eq!(quantize_one(v, 1.0), reference(v, 1.0), "{v}");
+            }
+        }
+        let mut s = 0x5167_0005u64;
+        for _ in 0..1_000_000 {
+            s = s
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let x = f32::from_bits((s >> 32) as u32);
+            let scale = f32::from_bits(0x3c00_0000 + ((s >> 8) as u32 & 0x00ff_ffff)); // ~[0.008, 0.016)
+            assert_eq!(quantize_one(x, scale), reference(x, scale), "{x} / {scale}");
+            // Also values inside the grid, where rounding matters.
+            let y = (s as u32 as f32 / u32::MAX as f32 - 0.5) * 300.0;
+            assert_eq!(quantize_one(y, 1.0), reference(y, 1.0), "{y}");
+        }
     }
 
     #[test]
