@@ -304,3 +304,51 @@ fn quantize_dequantize_round_trip_error() {
         }
     }
 }
+
+/// FNV-1a over the bit patterns of `values`.
+fn fnv1a(values: &[f32]) -> u64 {
+    values
+        .iter()
+        .flat_map(|v| v.to_bits().to_le_bytes())
+        .fold(0xcbf2_9ce4_8422_2325, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
+}
+
+/// Hash of the fixed-seed pipeline below. It must not change between debug and release, runs,
+/// kernels or targets (DESIGN §5); it changes only when a numeric rule here changes on purpose.
+const PIPELINE_GOLDEN: u64 = 0x8998_e40e_8d62_d656;
+
+#[test]
+fn pipeline_golden_is_stable() {
+    // One decoder-like step: LayerNorm → quantise → 64×64 W8A8 over 50 tokens → ReLU → gate → softmax.
+    let (d, tokens) = (64, 50);
+    let mut rng = Rng(0x5167_0006);
+    let x: Vec<f32> = (0..tokens * d).map(|_| rng.normal() * 2.0 + 0.3).collect();
+    let wf: Vec<f32> = (0..d * d).map(|_| rng.normal() * 0.125).collect();
+    let bias: Vec<f32> = (0..d).map(|_| rng.normal() * 0.1).collect();
+    let (gamma, beta) = (vec![1.0f32; d], vec![0.0f32; d]);
+    let mut wq = vec![0i8; d * d];
+    let mut ws = vec![0f32; d];
+    quantize_per_channel(&wf, d, d, &mut wq, &mut ws).unwrap();
+    let m = QMatrix::new(&wq, Scales::PerChannel(&ws), d, d).unwrap();
+    let mut h = vec![0f32; tokens * d];
+    for (xt, ht) in x.chunks(d).zip(h.chunks_mut(d)) {
+        layer_norm(xt, &gamma, &beta, LAYER_NORM_EPS, ht).unwrap();
+    }
+    let mut q = vec![0i8; tokens * d];
+    quantize(&h, 4.0 / 127.0, &mut q).unwrap();
+    for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+        let mut y = vec![0f32; tokens * d];
+        matmul_with(k, &m, &q, tokens, 4.0 / 127.0, Some(&bias), &mut y).unwrap();
+        relu_in_place(&mut y);
+        let mut g = y.clone();
+        sigmoid_in_place(&mut g);
+        let mut z: Vec<f32> = y.iter().zip(&g).map(|(a, b)| gelu(a * b)).collect();
+        for row in z.chunks_mut(d) {
+            softmax_in_place(row);
+        }
+        let hash = fnv1a(&y) ^ fnv1a(&z).rotate_left(1);
+        assert_eq!(hash, PIPELINE_GOLDEN, "{k:?}: {hash:#018x}");
+    }
+}
