@@ -133,7 +133,43 @@ pub(super) trait Tiler: Copy {
     ) -> [[i32; T]; R];
 }
 
-/// Runs a checked product (`check_args` passed) in `R × T` tiles with edge tiles of one row/token.
+/// A checked product (`check_args` passed): the operands every tile reads.
+struct Product<'p, 'w, W: Int8> {
+    w: &'p QMatrix<'w, W>,
+    x: &'p [i8],
+    x_scale: f32,
+    bias: Option<&'p [f32]>,
+}
+
+impl<W: Int8> Product<'_, '_, W> {
+    /// Computes the `R × T` tile at rows `o0..`, tokens `t0..` and writes it through the epilogue
+    /// into `out` (`[tokens × rows]`).
+    #[inline]
+    fn tile<K: Tiler, const R: usize, const T: usize>(
+        &self,
+        k: K,
+        out: &mut [f32],
+        o0: usize,
+        t0: usize,
+    ) {
+        let (rows, cols) = (self.w.rows(), self.w.cols());
+        let wr: [&[W]; R] = core::array::from_fn(|r| self.w.row(o0 + r));
+        let xt: [&[i8]; T] = core::array::from_fn(|t| token(self.x, cols, t0 + t));
+        let acc = k.tile(wr, xt);
+        for (r, acc_r) in acc.iter().enumerate() {
+            let o = o0 + r;
+            let w_scale = self.w.scale(o);
+            let b = self.bias.and_then(|b| b.get(o).copied());
+            for (t, &a) in acc_r.iter().enumerate() {
+                if let Some(y) = out.get_mut((t0 + t) * rows + o) {
+                    *y = epilogue(a, w_scale, self.x_scale, b);
+                }
+            }
+        }
+    }
+}
+
+/// Runs a checked product in `R × T` tiles; the edges use `R × 1`, `1 × T` and `1 × 1` tiles.
 #[allow(dead_code)] // unused on targets without SIMD kernels
 fn drive<K: Tiler, W: Int8, const R: usize, const T: usize>(
     k: K,
@@ -144,98 +180,28 @@ fn drive<K: Tiler, W: Int8, const R: usize, const T: usize>(
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) {
+    let p = Product {
+        w,
+        x,
+        x_scale,
+        bias,
+    };
     let rows = w.rows();
-    let block =
-        |out: &mut [f32], o0: usize, t0: usize, nr: usize, nt: usize| match (nr == R, nt == T) {
-            (true, true) => store(
-                out,
-                w,
-                x_scale,
-                bias,
-                o0,
-                t0,
-                k.tile::<W, R, T>(rows_at(w, o0), tokens_at(x, w.cols(), t0)),
-            ),
-            (true, false) => {
-                for t in t0..t0 + nt {
-                    store(
-                        out,
-                        w,
-                        x_scale,
-                        bias,
-                        o0,
-                        t,
-                        k.tile::<W, R, 1>(rows_at(w, o0), tokens_at(x, w.cols(), t)),
-                    );
-                }
-            }
-            (false, true) => {
-                for o in o0..o0 + nr {
-                    store(
-                        out,
-                        w,
-                        x_scale,
-                        bias,
-                        o,
-                        t0,
-                        k.tile::<W, 1, T>(rows_at(w, o), tokens_at(x, w.cols(), t0)),
-                    );
-                }
-            }
-            (false, false) => {
-                for t in t0..t0 + nt {
-                    for o in o0..o0 + nr {
-                        store(
-                            out,
-                            w,
-                            x_scale,
-                            bias,
-                            o,
-                            t,
-                            k.tile::<W, 1, 1>(rows_at(w, o), tokens_at(x, w.cols(), t)),
-                        );
-                    }
-                }
-            }
-        };
-    let mut t0 = 0;
-    while t0 < tokens {
-        let nt = T.min(tokens - t0);
-        let mut o0 = 0;
-        while o0 < rows {
-            let nr = R.min(rows - o0);
-            block(out, o0, t0, nr, nt);
-            o0 += nr;
+    let (full_rows, full_tokens) = (rows - rows % R, tokens - tokens % T);
+    for t0 in (0..full_tokens).step_by(T) {
+        for o0 in (0..full_rows).step_by(R) {
+            p.tile::<K, R, T>(k, out, o0, t0);
         }
-        t0 += nt;
+        for o in full_rows..rows {
+            p.tile::<K, 1, T>(k, out, o, t0);
+        }
     }
-}
-
-fn rows_at<'a, W: Int8, const R: usize>(w: &QMatrix<'a, W>, o0: usize) -> [&'a [W]; R] {
-    core::array::from_fn(|r| w.row(o0 + r))
-}
-
-fn tokens_at<const T: usize>(x: &[i8], cols: usize, t0: usize) -> [&[i8]; T] {
-    core::array::from_fn(|t| token(x, cols, t0 + t))
-}
-
-/// Writes a tile's outputs through the shared epilogue (`out` is `[tokens × rows]`).
-fn store<W: Int8, const R: usize, const T: usize>(
-    out: &mut [f32],
-    w: &QMatrix<'_, W>,
-    x_scale: f32,
-    bias: Option<&[f32]>,
-    o0: usize,
-    t0: usize,
-    acc: [[i32; T]; R],
-) {
-    for (r, acc_r) in acc.iter().enumerate() {
-        let o = o0 + r;
-        let (w_scale, b) = (w.scale(o), bias.and_then(|b| b.get(o).copied()));
-        for (t, &a) in acc_r.iter().enumerate() {
-            if let Some(y) = out.get_mut((t0 + t) * w.rows() + o) {
-                *y = epilogue(a, w_scale, x_scale, b);
-            }
+    for t in full_tokens..tokens {
+        for o0 in (0..full_rows).step_by(R) {
+            p.tile::<K, R, 1>(k, out, o0, t);
+        }
+        for o in full_rows..rows {
+            p.tile::<K, 1, 1>(k, out, o, t);
         }
     }
 }
