@@ -9,13 +9,15 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::Serialize;
-use stgt_core::raster::Camera;
+use stgt_core::raster::{Camera, Color, Target};
 use stgt_core::skin::Mat3x4;
 
-use crate::render::scene::{self, Panel, SkinnedMesh, Work};
-use crate::render::synthetic;
+use crate::render::avatar::AvatarClip;
+use crate::render::scene::{self, SkinnedMesh, Work};
+use crate::render::{Clip, synthetic};
+use stgt_weights::avatar::AvatarView;
 
 /// Benchmarks.
 #[derive(Debug, clap::Subcommand)]
@@ -34,6 +36,13 @@ pub struct SkinArgs {
     /// for tuning the loops only, its figures are not the avatar's.
     #[arg(long)]
     pub synthetic: bool,
+    /// Clip whose frames drive the avatar (IK + forward kinematics, before timing); the camera is
+    /// the one `host-tools render` uses for it (upper-body framing).
+    #[arg(
+        long,
+        default_value = "tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"
+    )]
+    pub pose: PathBuf,
     /// Timed frames per level of detail.
     #[arg(long, default_value_t = 400)]
     pub frames: usize,
@@ -46,9 +55,22 @@ pub struct SkinArgs {
     /// Framebuffer height in pixels.
     #[arg(long, default_value_t = 240)]
     pub height: usize,
+    /// Framebuffer pixel format.
+    #[arg(long, value_enum, default_value_t = Format::Rgb565)]
+    pub format: Format,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// Framebuffer formats of `stgt_core::raster`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// 16-bit RGB565, the usual signage panel format.
+    Rgb565,
+    /// 24-bit RGB888.
+    Rgb888,
 }
 
 /// Timings of one level of detail, microseconds.
@@ -83,6 +105,8 @@ pub struct SkinReport {
     pub width: usize,
     /// Framebuffer size.
     pub height: usize,
+    /// Framebuffer format.
+    pub format: Format,
     /// Timed frames per level.
     pub frames: usize,
     /// One entry per level of detail.
@@ -103,12 +127,34 @@ pub fn run(command: Command) -> Result<()> {
                             .to_vec()
                     })
                     .collect();
-                bench_skin("procedural test arm (not the avatar)", &mesh, &poses, &a)?
+                bench_skin(
+                    "procedural test arm (not the avatar)",
+                    &mesh,
+                    &poses,
+                    None,
+                    &a,
+                )?
             } else {
-                anyhow::bail!(
-                    "{}: avatar benchmarking needs the avatar reader, not merged yet; use --synthetic",
-                    a.avatar.display()
+                let bytes = std::fs::read(&a.avatar)
+                    .with_context(|| format!("reading avatar {}", a.avatar.display()))?;
+                let view = AvatarView::parse(&bytes).map_err(|e| {
+                    anyhow::anyhow!("{}: not a valid avatar file: {e}", a.avatar.display())
+                })?;
+                let clip = Clip::read(&a.pose)?;
+                let prepared = AvatarClip::prepare(&view, &clip.frames, a.width, a.height)?;
+                let label = format!(
+                    "{} ({}) driven by {}",
+                    a.avatar.display(),
+                    view.name(),
+                    a.pose.display()
                 );
+                bench_skin(
+                    &label,
+                    &prepared.mesh,
+                    &prepared.matrices,
+                    Some(prepared.camera),
+                    &a,
+                )?
             };
             print_report(&report, a.json)
         }
@@ -121,8 +167,8 @@ fn print_report(r: &SkinReport, json: bool) -> Result<()> {
         return Ok(());
     }
     println!(
-        "{}: {} vertices, {}x{}, median over {} frames after warm-up, one core",
-        r.mesh, r.vertices, r.width, r.height, r.frames
+        "{}: {} vertices, {}x{} {:?}, median over {} frames after warm-up, one core",
+        r.mesh, r.vertices, r.width, r.height, r.format, r.frames
     );
     println!("lod  triangles  skin_us  raster_us  total_us  p95_us  drawn  pixels");
     for l in &r.lods {
@@ -146,6 +192,7 @@ pub fn bench_skin(
     label: &str,
     mesh: &SkinnedMesh,
     poses: &[Vec<Mat3x4>],
+    camera: Option<Camera>,
     a: &SkinArgs,
 ) -> Result<SkinReport> {
     anyhow::ensure!(!poses.is_empty(), "no poses to benchmark");
@@ -157,8 +204,11 @@ pub fn bench_skin(
         scene::skin(&view, m, &mut work)?;
         bounds = bounds.union(&stgt_core::raster::Bounds::of(&work.posed));
     }
-    let camera = Camera::frame(&bounds, &bounds, a.width, a.height, 0.05);
-    let mut panel = Panel::new(a.width, a.height);
+    let camera = camera.unwrap_or(Camera::frame(&bounds, &bounds, a.width, a.height, 0.05));
+    let pixels_n = a.width * a.height;
+    let mut rgb565 = vec![0u16; pixels_n];
+    let mut rgb888 = vec![0u8; 3 * pixels_n];
+    let mut zbuf = vec![0u16; pixels_n];
     let smooth = view.has_normals();
     let mut lods = Vec::new();
     let bar = indicatif::ProgressBar::new((mesh.lods.len() * (a.frames + a.warmup)) as u64);
@@ -168,13 +218,18 @@ pub fn bench_skin(
         let (mut pixels, mut drawn) = (0usize, 0usize);
         for i in 0..a.warmup + a.frames {
             let m = &poses[i % poses.len()];
-            let mut target = panel.target()?;
+            let color = match a.format {
+                Format::Rgb565 => Color::Rgb565(&mut rgb565),
+                Format::Rgb888 => Color::Rgb888(&mut rgb888),
+            };
+            let mut target =
+                Target::new(a.width, a.height, color, &mut zbuf).context("framebuffer")?;
             let t0 = Instant::now();
             scene::skin(&view, m, &mut work)?;
             let t1 = Instant::now();
             let stats = scene::draw_avatar(&mut target, &camera, tris, smooth, &mut work)?;
             let t2 = Instant::now();
-            std::hint::black_box(&panel.rgb);
+            std::hint::black_box((&rgb565, &rgb888));
             bar.inc(1);
             if i < a.warmup {
                 continue;
@@ -204,6 +259,7 @@ pub fn bench_skin(
         vertices: mesh.rest.len(),
         width: a.width,
         height: a.height,
+        format: a.format,
         frames: a.frames,
         lods,
     })

@@ -4,6 +4,7 @@
 //! Every pixel comes from `stgt_core::skin` and `stgt_core::raster`, the code a device runs; this
 //! module only reads files, fits the cameras and encodes images.
 
+pub mod avatar;
 pub mod scene;
 pub mod synthetic;
 
@@ -15,10 +16,12 @@ use anyhow::{Context, Result};
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbImage, RgbaImage};
 
-use scene::{EdgeGroup, Panel, Skeleton, draw_skeleton};
+use avatar::AvatarClip;
+use scene::{EdgeGroup, Panel, Skeleton, Work, draw_avatar, draw_skeleton};
 use stgt_core::graph::JOINTS;
 use stgt_core::graph::edges::{LEFT_HAND_EDGES, RIGHT_HAND_EDGES, UPPER_LIMB_EDGES, WRIST_TIES};
 use stgt_core::raster::{Bounds, Camera};
+use stgt_weights::avatar::AvatarView;
 
 use crate::pose::{Pose, layout};
 
@@ -47,6 +50,9 @@ pub struct Args {
     /// Level of detail of the avatar mesh (0 = full mesh).
     #[arg(long, default_value_t = 0)]
     pub lod: usize,
+    /// Draw the avatar's posed joint anchors as a skeleton on top of the avatar panel.
+    #[arg(long)]
+    pub overlay: bool,
 }
 
 /// Renders the clip.
@@ -72,16 +78,53 @@ pub fn run(args: Args) -> Result<()> {
     };
     let groups = skeleton_groups();
     let skeleton = Skeleton { groups: &groups };
+    let bytes = match &args.avatar {
+        Some(p) => {
+            Some(std::fs::read(p).with_context(|| format!("reading avatar {}", p.display()))?)
+        }
+        None => None,
+    };
+    let view = match (&bytes, &args.avatar) {
+        (Some(b), Some(p)) => Some(
+            AvatarView::parse(b)
+                .map_err(|e| anyhow::anyhow!("{}: not a valid avatar file: {e}", p.display()))?,
+        ),
+        _ => None,
+    };
+    let avatar = match &view {
+        Some(v) => {
+            let a = AvatarClip::prepare(v, &clip.frames, args.width, args.height)?;
+            a.mesh.triangles(args.lod)?;
+            Some(a)
+        }
+        None => None,
+    };
+    let skin_view = avatar.as_ref().map(|a| a.mesh.view()).transpose()?;
+    let mut work = avatar.as_ref().map(|a| Work::new(a.mesh.rest.len()));
     let mut left = Panel::new(args.width, args.height);
+    let mut right = Panel::new(args.width, args.height);
     let mut images = Vec::with_capacity(clip.frames.len());
     let bar = indicatif::ProgressBar::new(clip.frames.len() as u64).with_message("render");
-    for joints in &clip.frames {
+    for (f, joints) in clip.frames.iter().enumerate() {
         {
             let mut t = left.target()?;
             t.clear(scene::BACKGROUND);
             draw_skeleton(&mut t, &skeleton_cam, joints, &skeleton)?;
         }
-        images.push(compose(&[&left]));
+        if let (Some(a), Some(sv), Some(work)) = (&avatar, &skin_view, work.as_mut()) {
+            scene::skin(sv, &a.matrices[f], work)?;
+            {
+                let mut t = right.target()?;
+                let tris = a.mesh.triangles(args.lod)?;
+                draw_avatar(&mut t, &a.camera, tris, sv.has_normals(), work)?;
+                if args.overlay {
+                    draw_skeleton(&mut t, &a.camera, &a.anchors[f], &skeleton)?;
+                }
+            }
+            images.push(compose(&[&left, &right]));
+        } else {
+            images.push(compose(&[&left]));
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -251,7 +294,47 @@ pub fn write_pngs(dir: &Path, frames: &[RgbImage]) -> Result<()> {
 mod tests {
     use super::scene::*;
     use super::*;
-    use stgt_core::raster::Camera;
+    use stgt_core::raster::{Camera, draw_lines};
+
+    /// The Czech fingerspelled B: both hands tracked in all 24 frames (fixtures README).
+    pub(crate) fn cse_clip() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose")
+    }
+
+    #[test]
+    fn real_clip_skeleton_panel_shows_both_hands() {
+        let clip = Clip::read(&cse_clip()).unwrap();
+        assert_eq!((clip.frames.len(), clip.fps), (24, 25.0));
+        let b = bounds_over(clip.frames.iter().map(|f| &f[..]));
+        let cam = Camera::frame(&framing_bounds(clip.frames.iter()), &b, 320, 240, 0.08);
+        let groups = skeleton_groups();
+        let mut panel = Panel::new(320, 240);
+        for joints in &clip.frames {
+            {
+                let mut t = panel.target().unwrap();
+                t.clear(BACKGROUND);
+                // Every bone of both hands is drawn in every frame (all 21 points tracked, in frame).
+                for (edges, color) in &groups {
+                    let n = draw_lines(&mut t, &cam, joints, edges, *color, 0).unwrap();
+                    assert_eq!(n, edges.len());
+                }
+            }
+            // The signer's left hand (orange) appears on the image's right half (a thumb may cross
+            // the midline when the hands meet at the chin).
+            let (mut left_half, mut right_half) = (0, 0);
+            for (i, p) in panel.rgb.chunks_exact(3).enumerate() {
+                if p == LEFT_COLOR {
+                    if i % 320 >= 160 {
+                        right_half += 1;
+                    } else {
+                        left_half += 1;
+                    }
+                }
+            }
+            assert!(right_half > 4 * left_half, "{left_half} {right_half}");
+        }
+    }
 
     #[test]
     fn synthetic_arm_renders_lit_and_bent() {
