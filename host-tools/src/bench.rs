@@ -92,6 +92,10 @@ pub struct LodTiming {
     pub pixels_mean: f64,
     /// Mean triangles scanned (not culled or skipped) per frame.
     pub drawn_mean: f64,
+    /// Mean triangles dropped as back faces per frame.
+    pub culled_mean: f64,
+    /// Mean triangles dropped as degenerate (zero area after snapping to 1/16 px) per frame.
+    pub skipped_mean: f64,
 }
 
 /// The whole report.
@@ -170,10 +174,12 @@ fn print_report(r: &SkinReport, json: bool) -> Result<()> {
         "{}: {} vertices, {}x{} {:?}, median over {} frames after warm-up, one core",
         r.mesh, r.vertices, r.width, r.height, r.format, r.frames
     );
-    println!("lod  triangles  skin_us  raster_us  total_us  p95_us  drawn  pixels");
+    println!(
+        "lod  triangles  skin_us  raster_us  total_us  p95_us  drawn  culled  skipped  pixels"
+    );
     for l in &r.lods {
         println!(
-            "{:>3}  {:>9}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>5.0}  {:>6.0}",
+            "{:>3}  {:>9}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
             l.lod,
             l.triangles,
             l.skin_us_median,
@@ -181,6 +187,8 @@ fn print_report(r: &SkinReport, json: bool) -> Result<()> {
             l.total_us_median,
             l.total_us_p95,
             l.drawn_mean,
+            l.culled_mean,
+            l.skipped_mean,
             l.pixels_mean
         );
     }
@@ -215,7 +223,7 @@ pub fn bench_skin(
     for lod in 0..mesh.lods.len() {
         let tris = mesh.triangles(lod)?;
         let (mut skin_t, mut raster_t, mut total_t) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut pixels, mut drawn) = (0usize, 0usize);
+        let (mut pixels, mut drawn, mut culled, mut skipped) = (0usize, 0usize, 0usize, 0usize);
         for i in 0..a.warmup + a.frames {
             let m = &poses[i % poses.len()];
             let color = match a.format {
@@ -240,6 +248,8 @@ pub fn bench_skin(
             total_t.push(us(t2 - t0));
             pixels += stats.pixels;
             drawn += stats.drawn;
+            culled += stats.culled;
+            skipped += stats.skipped;
         }
         let n = a.frames.max(1) as f64;
         lods.push(LodTiming {
@@ -251,6 +261,8 @@ pub fn bench_skin(
             total_us_p95: quantile(&mut total_t, 0.95),
             pixels_mean: pixels as f64 / n,
             drawn_mean: drawn as f64 / n,
+            culled_mean: culled as f64 / n,
+            skipped_mean: skipped as f64 / n,
         });
     }
     bar.finish_and_clear();
