@@ -88,6 +88,8 @@ pub struct LodTiming {
     pub total_us_median: f64,
     /// 95th percentile of the per-frame sum.
     pub total_us_p95: f64,
+    /// Fastest frame (closest to an unloaded core on a shared machine).
+    pub total_us_min: f64,
     /// Mean pixels written per frame.
     pub pixels_mean: f64,
     /// Mean triangles scanned (not culled or skipped) per frame.
@@ -175,17 +177,18 @@ fn print_report(r: &SkinReport, json: bool) -> Result<()> {
         r.mesh, r.vertices, r.width, r.height, r.format, r.frames
     );
     println!(
-        "lod  triangles  skin_us  raster_us  total_us  p95_us  drawn  culled  skipped  pixels"
+        "lod  triangles  skin_us  raster_us  total_us  p95_us  min_us  drawn  culled  skipped  pixels"
     );
     for l in &r.lods {
         println!(
-            "{:>3}  {:>9}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
+            "{:>3}  {:>9}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
             l.lod,
             l.triangles,
             l.skin_us_median,
             l.raster_us_median,
             l.total_us_median,
             l.total_us_p95,
+            l.total_us_min,
             l.drawn_mean,
             l.culled_mean,
             l.skipped_mean,
@@ -220,12 +223,23 @@ pub fn bench_skin(
     let smooth = view.has_normals();
     let mut lods = Vec::new();
     let bar = indicatif::ProgressBar::new((mesh.lods.len() * (a.frames + a.warmup)) as u64);
-    for lod in 0..mesh.lods.len() {
-        let tris = mesh.triangles(lod)?;
-        let (mut skin_t, mut raster_t, mut total_t) = (Vec::new(), Vec::new(), Vec::new());
-        let (mut pixels, mut drawn, mut culled, mut skipped) = (0usize, 0usize, 0usize, 0usize);
-        for i in 0..a.warmup + a.frames {
-            let m = &poses[i % poses.len()];
+    #[derive(Default)]
+    struct Samples {
+        skin: Vec<f64>,
+        raster: Vec<f64>,
+        total: Vec<f64>,
+        pixels: usize,
+        drawn: usize,
+        culled: usize,
+        skipped: usize,
+    }
+    let mut samples: Vec<Samples> = (0..mesh.lods.len()).map(|_| Samples::default()).collect();
+    // Levels are interleaved frame by frame, so load from other processes on a shared machine
+    // falls on every level alike instead of on whichever ran during a busy second.
+    for i in 0..a.warmup + a.frames {
+        let m = &poses[i % poses.len()];
+        for (lod, acc) in samples.iter_mut().enumerate() {
+            let tris = mesh.triangles(lod)?;
             let color = match a.format {
                 Format::Rgb565 => Color::Rgb565(&mut rgb565),
                 Format::Rgb888 => Color::Rgb888(&mut rgb888),
@@ -243,26 +257,29 @@ pub fn bench_skin(
                 continue;
             }
             let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
-            skin_t.push(us(t1 - t0));
-            raster_t.push(us(t2 - t1));
-            total_t.push(us(t2 - t0));
-            pixels += stats.pixels;
-            drawn += stats.drawn;
-            culled += stats.culled;
-            skipped += stats.skipped;
+            acc.skin.push(us(t1 - t0));
+            acc.raster.push(us(t2 - t1));
+            acc.total.push(us(t2 - t0));
+            acc.pixels += stats.pixels;
+            acc.drawn += stats.drawn;
+            acc.culled += stats.culled;
+            acc.skipped += stats.skipped;
         }
-        let n = a.frames.max(1) as f64;
+    }
+    let n = a.frames.max(1) as f64;
+    for (lod, mut acc) in samples.into_iter().enumerate() {
         lods.push(LodTiming {
             lod,
-            triangles: tris.len(),
-            skin_us_median: quantile(&mut skin_t, 0.5),
-            raster_us_median: quantile(&mut raster_t, 0.5),
-            total_us_median: quantile(&mut total_t, 0.5),
-            total_us_p95: quantile(&mut total_t, 0.95),
-            pixels_mean: pixels as f64 / n,
-            drawn_mean: drawn as f64 / n,
-            culled_mean: culled as f64 / n,
-            skipped_mean: skipped as f64 / n,
+            triangles: mesh.triangles(lod)?.len(),
+            skin_us_median: quantile(&mut acc.skin, 0.5),
+            raster_us_median: quantile(&mut acc.raster, 0.5),
+            total_us_median: quantile(&mut acc.total, 0.5),
+            total_us_p95: quantile(&mut acc.total, 0.95),
+            total_us_min: quantile(&mut acc.total, 0.0),
+            pixels_mean: acc.pixels as f64 / n,
+            drawn_mean: acc.drawn as f64 / n,
+            culled_mean: acc.culled as f64 / n,
+            skipped_mean: acc.skipped as f64 / n,
         });
     }
     bar.finish_and_clear();
