@@ -337,6 +337,48 @@ mod tests {
     }
 
     #[test]
+    fn real_avatar_shows_the_raised_flat_hand_of_a_b() {
+        // German fingerspelled B: the right hand raised beside the face, fingers extended.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let clip = Clip::read(
+            &root.join("tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose"),
+        )
+        .unwrap();
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let (w, h) = (320usize, 240usize);
+        let a = AvatarClip::prepare(&view, &clip.frames, w, h).unwrap();
+        let sv = a.mesh.view().unwrap();
+        let mut work = Work::new(a.mesh.rest.len());
+        let f = 12;
+        skin(&sv, &a.matrices[f], &mut work).unwrap();
+        let mut panel = Panel::new(w, h);
+        let stats = {
+            let mut t = panel.target().unwrap();
+            draw_avatar(&mut t, &a.camera, &a.mesh.lods[0], true, &mut work).unwrap()
+        };
+        assert!(stats.pixels > 10_000, "{stats:?}");
+        let at = |p: [f32; 3]| {
+            let ([x, y], _) = a.camera.project(p);
+            let (x, y) = (x as usize, y as usize);
+            let px = &panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3];
+            (y, px != BACKGROUND)
+        };
+        let anchors = &a.anchors[f];
+        let (shoulder_y, _) = at(anchors[stgt_core::graph::R_SHOULDER]);
+        // Index, middle, ring and pinky PIP joints of the signer's right hand: each lies on drawn
+        // avatar skin, above the shoulder line (the fingers point up).
+        for pip in [6, 10, 14, 18] {
+            let (y, covered) = at(anchors[stgt_core::graph::R_HAND + pip]);
+            assert!(covered, "finger joint {pip} not on the avatar");
+            assert!(
+                y < shoulder_y,
+                "finger joint {pip} at row {y}, shoulder {shoulder_y}"
+            );
+        }
+    }
+
+    #[test]
     fn synthetic_arm_renders_lit_and_bent() {
         let mesh = synthetic::arm(24, 32);
         let view = mesh.view().unwrap();
