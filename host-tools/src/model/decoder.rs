@@ -1,7 +1,7 @@
 //! Joint-token decoder (paper §III-C): every joint of every frame is a token.
 //!
-//! Input per frame is the previous frame's `G × 3` joints: token = shared `Linear(3 → d)` of the joint
-//! + projection of its Laplacian eigenvector PE + the frame's sinusoidal PE (eq. 4). A block is
+//! Input per frame is the previous frame's `G × 3` joints: token = shared `Linear(3 → d)` of the joint,
+//! plus a projection of its Laplacian eigenvector PE, plus the frame's sinusoidal PE (eq. 4). A block is
 //! spatial sub-layer → temporal sub-layer → encoder–decoder attention → FFN, each post-LN with a
 //! residual. Heads: `Linear(d → 3)` per joint token; the counter from the mean of a frame's tokens.
 //!
