@@ -32,7 +32,8 @@ pub struct Args {
     /// converted to the 50 joints on the fly.
     #[arg(long)]
     pub pose: PathBuf,
-    /// Avatar file from `host-tools import-avatar`; the avatar panel is drawn beside the skeleton.
+    /// Avatar file from `host-tools import-avatar` (e.g. `assets/avatar.stga`); its panel is drawn
+    /// beside the skeleton. Without it only the skeleton panel is drawn.
     #[arg(long)]
     pub avatar: Option<PathBuf>,
     /// Animated GIF to write.
