@@ -30,6 +30,11 @@ pub const INFLUENCES: usize = 4;
 /// Every vertex's weights sum to exactly this, so `Σ wᵢ/255 = 1` with no renormalisation on device.
 pub const WEIGHT_SUM: u32 = 255;
 
+// Triangle indices are u16, bone and joint indices u8.
+const _: () = assert!(MAX_VERTICES == u16::MAX as usize + 1);
+const _: () = assert!(MAX_BONES <= u8::MAX as usize);
+const _: () = assert!(JOINTS <= u8::MAX as usize);
+
 /// Bytes per quantised position (three little-endian `i16`).
 pub const POSITION_BYTES: usize = 6;
 /// Bytes per quantised normal (three `i8`, unit length times 127).
@@ -561,6 +566,13 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    #[cfg(target_pointer_width = "64")]
+    fn view_size_is_bounded() {
+        // SPEC.md states this (x86-64); a firmware budgets it on its stack or in a static.
+        assert_eq!(size_of::<AvatarView<'_>>(), 5096);
     }
 
     #[test]
