@@ -21,7 +21,8 @@
 //! Missing evidence. A joint that is not finite is missing. A bone whose target is missing or
 //! degenerate (coincident joints, straight elbow, collinear palm) keeps what [`IkState`] carried from
 //! the previous frame: the whole local rotation, or only the unobservable twist. Output is always
-//! finite unit quaternions. No heap, no panic; the only buffers are the caller's.
+//! finite unit quaternions. No heap, no panic; the only buffers are the caller's ([`solve`] keeps
+//! about 3 KiB of partial forward kinematics on its stack; [`IkState`] is 1,280 bytes).
 
 use crate::Error;
 use crate::graph::JOINTS;

@@ -343,3 +343,8 @@ fn edge_on_palm_keeps_the_previous_roll_about_the_hand_axis() {
         assert!(angle(qmul(qconj(before[b]), local[b])) < 2e-3, "bone {b}");
     }
 }
+
+#[test]
+fn state_size_is_as_documented() {
+    assert_eq!(size_of::<IkState>(), 1280);
+}

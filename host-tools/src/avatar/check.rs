@@ -393,7 +393,7 @@ mod tests {
         let frames = synthetic_frames(&v, 20, 7).unwrap();
         let a = ik_alignment(&v, &frames).unwrap();
         let (mean, p95, max) = a.stats();
-        assert_eq!(a.single_child.len(), 20 * 27);
+        assert_eq!(a.single_child.len(), 20 * 26);
         assert!(max < 0.01 && mean < 0.01 && p95 < 0.01, "{a}");
         // The synthetic palms are the avatar's own, so the Kabsch fit is exact too.
         assert!(summary(&a.palm).2 < 0.05, "{a}");
@@ -410,6 +410,6 @@ mod tests {
         assert_eq!(frames.len(), 24);
         let a = ik_alignment(&v, &frames).unwrap();
         assert!(a.passes(), "{a}");
-        assert_eq!(a.single_child.len(), 24 * 27);
+        assert_eq!(a.single_child.len(), 24 * 26);
     }
 }

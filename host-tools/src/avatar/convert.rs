@@ -376,13 +376,9 @@ pub fn convert(
         }
     }
     const _: () = assert!(HAND_POINTS == 21);
-    drives.insert(
-        bone("neck_01")?,
-        Drive::Swing {
-            from: graph::NECK as u8,
-            to: graph::NOSE as u8,
-        },
-    );
+    // The head is not driven: one nose point cannot tell head pitch from missing depth, and on the
+    // fixture clips (almost no z) aiming neck → nose tilted the head back by about 30° in every frame.
+    // The nose stays anchored for forward kinematics and overlays.
 
     let mut bones: heapless::Vec<Bone<'_>, { fmt::MAX_BONES }> = heapless::Vec::new();
     for (i, name) in order.iter().enumerate() {
