@@ -8,6 +8,11 @@
 //! - [`graph`]: the 50-joint skeleton, its edge sets, partition and Laplacians (paper §III-A).
 //! - [`math`]: vectors and quaternions shared by IK, skinning and raster.
 //! - [`ik`]: 50 joints → avatar bone rotations, and forward kinematics (paper §III-D).
+//! - [`skin`]: linear blend skinning with ≤4 influences into caller buffers (paper §III-D).
+//! - [`raster`]: fixed-point edge-function triangles, z-buffer, Lambert shading and a skeleton
+//!   overlay into a caller RGB565/RGB888 framebuffer.
+//! - [`quant`]: the int8 W8A8 kernels (scalar reference + run-time-dispatched x86-64 SIMD) and the
+//!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![cfg_attr(
@@ -24,5 +29,8 @@ pub mod error;
 pub mod graph;
 pub mod ik;
 pub mod math;
+pub mod quant;
+pub mod raster;
+pub mod skin;
 
 pub use error::Error;

@@ -5,11 +5,12 @@
 //! length against its shape and dtype, scale counts, finiteness of every float). After that no
 //! accessor can fail or panic. The view borrows the file (zero-copy: names, glosses and tensor data
 //! are sub-slices of the input, which may be unaligned flash) and never allocates; f32 and i32
-//! values are read with explicit `from_le_bytes`.
+//! values are read with explicit `from_le_bytes`. The encoding must also be canonical (re-encoding
+//! the parsed payload reproduces it), so every accepted file is exactly what the writer emits.
 //!
 //! The view holds its tables in `heapless::Vec`s bounded by the `MAX_*` constants, so its size is
 //! fixed at compile time (tens of KiB: a firmware puts it in a `static`). The writer
-//! ([`ModelFile`], `std` feature) validates its own output by parsing it before returning it.
+//! (`ModelFile`, `std` feature) validates its own output by parsing it before returning it.
 //!
 //! Tensor naming is the decoder's contract (stgt-core), not this crate's; this crate guarantees the
 //! table is sorted by name bytes with no duplicates, so lookups are a binary search.
@@ -444,6 +445,13 @@ impl<'a> TensorView<'a> {
         (self.dtype == DType::I32).then_some(I32Le(self.data))
     }
 }
+
+// RAM budget of one view, which a firmware keeps in a `static` (measured: 43,572 bytes on
+// thumbv7em-none-eabihf, 74,312 on x86-64); growing a capacity must be a conscious choice.
+#[cfg(target_pointer_width = "32")]
+const _: () = assert!(size_of::<ModelView<'static>>() <= 44 * 1024);
+#[cfg(target_pointer_width = "64")]
+const _: () = assert!(size_of::<ModelView<'static>>() <= 76 * 1024);
 
 /// A validated, zero-copy view of a model file.
 #[derive(Debug, Clone, PartialEq)]
@@ -1279,13 +1287,5 @@ mod tests {
         let i = I32Le::new(&[0xFF, 0xFF, 0xFF, 0xFF, 1, 0, 0, 0]).unwrap();
         assert_eq!(i.iter().collect::<Vec<_>>(), [-1, 1]);
         assert_eq!(i.get(usize::MAX), None);
-    }
-
-    #[test]
-    fn view_size_is_fixed_and_bounded() {
-        // A firmware keeps one view in a `static`; this is its footprint on the host (64-bit).
-        let size = size_of::<ModelView<'static>>();
-        println!("size_of::<ModelView>() = {size} bytes");
-        assert!(size < 128 * 1024, "{size}");
     }
 }

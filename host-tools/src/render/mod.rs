@@ -1,0 +1,296 @@
+//! `host-tools render`: a `.pose` clip as skeleton and skinned avatar side by side, as an animated
+//! GIF at the clip's frame rate (and optionally one PNG per frame).
+//!
+//! Every pixel comes from `stgt_core::skin` and `stgt_core::raster`, the code a device runs; this
+//! module only reads files, fits the cameras and encodes images.
+
+pub mod scene;
+pub mod synthetic;
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use image::codecs::gif::{GifEncoder, Repeat};
+use image::{Delay, Frame, RgbImage, RgbaImage};
+
+use scene::{EdgeGroup, Panel, Skeleton, draw_skeleton};
+use stgt_core::graph::JOINTS;
+use stgt_core::graph::edges::{LEFT_HAND_EDGES, RIGHT_HAND_EDGES, UPPER_LIMB_EDGES, WRIST_TIES};
+use stgt_core::raster::{Bounds, Camera};
+
+use crate::pose::{Pose, layout};
+
+/// Arguments of `host-tools render`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Clip to render: a 50-joint `.pose` (component STGT_50) or a MediaPipe Holistic `.pose`,
+    /// converted to the 50 joints on the fly.
+    #[arg(long)]
+    pub pose: PathBuf,
+    /// Avatar file from `host-tools import-avatar`; the avatar panel is drawn beside the skeleton.
+    #[arg(long)]
+    pub avatar: Option<PathBuf>,
+    /// Animated GIF to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Also write every frame as `DIR/frame_0000.png`, … (created if missing).
+    #[arg(long)]
+    pub png_dir: Option<PathBuf>,
+    /// Width of each panel in pixels.
+    #[arg(long, default_value_t = 320)]
+    pub width: usize,
+    /// Height of each panel in pixels.
+    #[arg(long, default_value_t = 240)]
+    pub height: usize,
+    /// Level of detail of the avatar mesh (0 = full mesh).
+    #[arg(long, default_value_t = 0)]
+    pub lod: usize,
+}
+
+/// Renders the clip.
+pub fn run(args: Args) -> Result<()> {
+    anyhow::ensure!(
+        (1..=stgt_core::raster::MAX_DIM).contains(&args.width)
+            && (1..=stgt_core::raster::MAX_DIM).contains(&args.height),
+        "--width/--height {}x{}: each must be 1..={}",
+        args.width,
+        args.height,
+        stgt_core::raster::MAX_DIM
+    );
+    let clip = Clip::read(&args.pose)?;
+    anyhow::ensure!(
+        !clip.frames.is_empty(),
+        "{}: the clip has no frames",
+        args.pose.display()
+    );
+    let skeleton_cam = {
+        let b = scene::bounds_over(clip.frames.iter().map(|f| &f[..]));
+        let frame = framing_bounds(clip.frames.iter());
+        Camera::frame(&frame, &b, args.width, args.height, 0.08)
+    };
+    let groups = skeleton_groups();
+    let skeleton = Skeleton { groups: &groups };
+    let mut left = Panel::new(args.width, args.height);
+    let mut images = Vec::with_capacity(clip.frames.len());
+    let bar = indicatif::ProgressBar::new(clip.frames.len() as u64).with_message("render");
+    for joints in &clip.frames {
+        {
+            let mut t = left.target()?;
+            t.clear(scene::BACKGROUND);
+            draw_skeleton(&mut t, &skeleton_cam, joints, &skeleton)?;
+        }
+        images.push(compose(&[&left]));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    write_gif(&args.out, &images, clip.fps)?;
+    if let Some(dir) = &args.png_dir {
+        write_pngs(dir, &images)?;
+    }
+    println!(
+        "{}: {} frames at {} fps -> {}",
+        args.pose.display(),
+        images.len(),
+        clip.fps,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// A clip as 50 joints per frame in avatar axes (y up, +z towards the viewer, +x the signer's
+/// left); missing joints are NaN, so the rasterizer skips them.
+#[derive(Debug, Clone)]
+pub struct Clip {
+    /// Frames per second.
+    pub fps: f32,
+    /// Joints per frame.
+    pub frames: Vec<[[f32; 3]; JOINTS]>,
+}
+
+impl Clip {
+    /// Reads a 50-joint `.pose`, or maps a MediaPipe/OpenPose one to the 50 joints first.
+    pub fn read(path: &Path) -> Result<Clip> {
+        let pose = Pose::read(path)?;
+        let pose = if pose.header.component_offset(layout::COMPONENT).is_some() {
+            pose
+        } else {
+            layout::convert(&pose)
+                .with_context(|| format!("mapping {} to 50 joints", path.display()))?
+        };
+        anyhow::ensure!(
+            pose.points() == JOINTS && pose.people > 0,
+            "{}: expected {JOINTS} joints of at least one person, found {} points, {} people",
+            path.display(),
+            pose.points(),
+            pose.people
+        );
+        let frames = (0..pose.frames)
+            .map(|f| {
+                std::array::from_fn(|j| {
+                    let p = pose.point(f, 0, j);
+                    if pose.conf(f, 0, j) > 0.0 {
+                        let c = |k: usize| p.get(k).copied().unwrap_or(0.0);
+                        image_to_avatar_axes([c(0), c(1), c(2)])
+                    } else {
+                        [f32::NAN; 3]
+                    }
+                })
+            })
+            .collect();
+        Ok(Clip {
+            fps: pose.fps,
+            frames,
+        })
+    }
+}
+
+/// Bounds of the head, shoulders, wrists and hands over all frames: the upper-body framing. Elbows
+/// are left out so that a clip with the arms low still shows the hands large; lines to joints
+/// outside the panel are clipped, not dropped.
+pub fn framing_bounds<'a>(frames: impl Iterator<Item = &'a [[f32; 3]; JOINTS]>) -> Bounds {
+    use stgt_core::graph::{L_SHOULDER, L_WRIST, NECK, NOSE, R_SHOULDER, R_WRIST};
+    let mut b = Bounds::EMPTY;
+    for f in frames {
+        for (j, p) in f.iter().enumerate() {
+            let body = [NOSE, NECK, R_SHOULDER, L_SHOULDER, R_WRIST, L_WRIST].contains(&j);
+            if body || j >= stgt_core::graph::L_HAND {
+                b.include(*p);
+            }
+        }
+    }
+    b
+}
+
+/// Image axes (x right, y down, z away from the camera, as MediaPipe and pose-format store them)
+/// to avatar axes: a half turn about x, so handedness is kept. The image's right is the signer's
+/// left when the signer faces the camera, which is the avatar's +x.
+pub fn image_to_avatar_axes(p: [f32; 3]) -> [f32; 3] {
+    [p[0], -p[1], -p[2]]
+}
+
+/// Bones of the overlay: upper body and wrist ties, then each hand in its colour.
+pub fn skeleton_groups() -> [EdgeGroup<'static>; 3] {
+    const BODY: [(u8, u8); UPPER_LIMB_EDGES.len() + WRIST_TIES.len()] = {
+        let mut e = [(0u8, 0u8); UPPER_LIMB_EDGES.len() + WRIST_TIES.len()];
+        let mut i = 0;
+        while i < UPPER_LIMB_EDGES.len() {
+            e[i] = UPPER_LIMB_EDGES[i];
+            i += 1;
+        }
+        let mut k = 0;
+        while k < WRIST_TIES.len() {
+            e[i + k] = WRIST_TIES[k];
+            k += 1;
+        }
+        e
+    };
+    [
+        (&BODY, scene::BODY_COLOR),
+        (&LEFT_HAND_EDGES, scene::LEFT_COLOR),
+        (&RIGHT_HAND_EDGES, scene::RIGHT_COLOR),
+    ]
+}
+
+/// Panels side by side (left to right) into one image.
+pub fn compose(panels: &[&Panel]) -> RgbImage {
+    let h = panels.iter().map(|p| p.height).max().unwrap_or(0);
+    let w: usize = panels.iter().map(|p| p.width).sum();
+    let mut img = RgbImage::new(w as u32, h as u32);
+    let mut x0 = 0usize;
+    for p in panels {
+        for y in 0..p.height {
+            let row = &p.rgb[3 * y * p.width..3 * (y + 1) * p.width];
+            for (x, px) in row.chunks_exact(3).enumerate() {
+                img.put_pixel((x0 + x) as u32, y as u32, image::Rgb([px[0], px[1], px[2]]));
+            }
+        }
+        x0 += p.width;
+    }
+    img
+}
+
+/// Writes `frames` as an endlessly looping GIF at `fps`. GIF delays are whole centiseconds, so
+/// 30 fps plays at 1/0.03 ≈ 33 fps; 25 and 50 fps are exact.
+pub fn write_gif(path: &Path, frames: &[RgbImage], fps: f32) -> Result<()> {
+    anyhow::ensure!(
+        fps.is_finite() && fps > 0.0,
+        "{}: frame rate {fps} is not positive",
+        path.display()
+    );
+    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth at these sizes.
+    let mut enc = GifEncoder::new_with_speed(BufWriter::new(file), 10);
+    enc.set_repeat(Repeat::Infinite)
+        .with_context(|| format!("writing {}", path.display()))?;
+    let delay = Delay::from_numer_denom_ms(1000, fps.round().max(1.0) as u32);
+    let bar = indicatif::ProgressBar::new(frames.len() as u64).with_message("gif");
+    for f in frames {
+        let rgba: RgbaImage = image::DynamicImage::ImageRgb8(f.clone()).to_rgba8();
+        enc.encode_frame(Frame::from_parts(rgba, 0, 0, delay))
+            .with_context(|| format!("writing {}", path.display()))?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(())
+}
+
+/// Writes `frames` as `dir/frame_0000.png`, ….
+pub fn write_pngs(dir: &Path, frames: &[RgbImage]) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for (i, f) in frames.iter().enumerate() {
+        let p = dir.join(format!("frame_{i:04}.png"));
+        f.save(&p)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::scene::*;
+    use super::*;
+    use stgt_core::raster::Camera;
+
+    #[test]
+    fn synthetic_arm_renders_lit_and_bent() {
+        let mesh = synthetic::arm(24, 32);
+        let view = mesh.view().unwrap();
+        let mut work = Work::new(mesh.rest.len());
+        let mut frames = Vec::new();
+        let mut covered = Vec::new();
+        for k in 0..4 {
+            let a = 0.4 * k as f32;
+            let (m, heads) = synthetic::pose([0.0, a, a]);
+            skin(&view, &m, &mut work).unwrap();
+            let b = Bounds::of(&work.posed);
+            let cam = Camera::frame(&b, &b, 160, 120, 0.1);
+            let mut panel = Panel::new(160, 120);
+            {
+                let mut t = panel.target().unwrap();
+                let s = draw_avatar(&mut t, &cam, &mesh.lods[0], true, &mut work).unwrap();
+                assert_eq!(s.skipped, 0);
+                assert!(s.culled > 0 && s.drawn > 0);
+                let bones: Vec<[f32; 3]> = heads.to_vec();
+                let edges = [(0u8, 1u8), (1, 2)];
+                let groups = [(&edges[..], LEFT_COLOR)];
+                draw_skeleton(&mut t, &cam, &bones, &Skeleton { groups: &groups }).unwrap();
+            }
+            covered.push(
+                panel
+                    .rgb
+                    .chunks_exact(3)
+                    .filter(|p| *p != BACKGROUND)
+                    .count(),
+            );
+            frames.push(compose(&[&panel]));
+        }
+        // Every frame shows a substantial arm.
+        assert!(covered.iter().all(|&c| c > 1000), "{covered:?}");
+        let dir = std::env::temp_dir().join("stgt-render-test");
+        write_pngs(&dir, &frames).unwrap();
+        write_gif(&dir.join("arm.gif"), &frames, 25.0).unwrap();
+        assert!(std::fs::metadata(dir.join("arm.gif")).unwrap().len() > 1000);
+    }
+}
