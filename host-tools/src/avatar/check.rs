@@ -34,6 +34,11 @@ pub struct Top4Cost {
     pub mean_affected_m: f32,
     /// Mean over all vertices, metres.
     pub mean_all_m: f32,
+    /// Largest displacement from dropping influences alone (top 4 renormalised in f32, no 8-bit
+    /// rounding), metres.
+    pub truncation_max_m: f32,
+    /// Largest displacement from the 8-bit rounding alone (top-4 f32 vs the file's u8), metres.
+    pub rounding_max_m: f32,
 }
 
 fn pose_bones(view: &AvatarView<'_>, local: &[Quat]) -> Result<(Vec<Quat>, Vec<Vec3>)> {
@@ -67,6 +72,7 @@ pub fn top4_cost(imported: &Imported, view: &AvatarView<'_>) -> Result<Top4Cost>
     let local = vec![math::from_rodrigues(TEST_POSE_RODRIGUES); n];
     let (g, h) = pose_bones(view, &local)?;
     let (mut max, mut sum_aff, mut n_aff, mut sum_all) = (0.0f32, 0.0f64, 0usize, 0.0f64);
+    let (mut trunc, mut round) = (0.0f32, 0.0f32);
     for ((p, inf), (bi, wi)) in imported
         .positions
         .iter()
@@ -90,6 +96,16 @@ pub fn top4_cost(imported: &Imported, view: &AvatarView<'_>) -> Result<Top4Cost>
             &h,
             view,
         );
+        let top: f32 = inf.iter().take(4).map(|x| x.1).sum();
+        let four_f = skin_point(
+            *p,
+            inf.iter().take(4).map(|&(b, w)| (usize::from(b), w / top)),
+            &g,
+            &h,
+            view,
+        );
+        trunc = trunc.max(math::norm(math::sub(full, four_f)));
+        round = round.max(math::norm(math::sub(four_f, four)));
         let d = math::norm(math::sub(full, four));
         max = max.max(d);
         sum_all += f64::from(d);
@@ -106,6 +122,8 @@ pub fn top4_cost(imported: &Imported, view: &AvatarView<'_>) -> Result<Top4Cost>
             0.0
         },
         mean_all_m: (sum_all / imported.positions.len().max(1) as f64) as f32,
+        truncation_max_m: trunc,
+        rounding_max_m: round,
     })
 }
 

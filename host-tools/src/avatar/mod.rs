@@ -114,6 +114,13 @@ pub fn run(args: Args) -> Result<()> {
         cost.mean_all_m * 1e3,
     );
     println!(
+        "  of which dropping influences alone: max {:.2} mm; 8-bit rounding alone: max {:.2} mm \
+         (test pose: every bone turned by Rodrigues {:?})",
+        cost.truncation_max_m * 1e3,
+        cost.rounding_max_m * 1e3,
+        check::TEST_POSE_RODRIGUES,
+    );
+    println!(
         "wrote    {} ({} bytes)",
         args.out.display(),
         imported.bytes.len()
