@@ -348,3 +348,50 @@ fn edge_on_palm_keeps_the_previous_roll_about_the_hand_axis() {
 fn state_size_is_as_documented() {
     assert_eq!(size_of::<IkState>(), 1280);
 }
+
+#[test]
+fn random_garbage_frames_always_give_unit_quaternions() {
+    let bytes = sample_avatar();
+    let view = AvatarView::parse(&bytes).unwrap();
+    let mut state = IkState::new();
+    let mut local = [QUAT_IDENTITY; 8];
+    let mut s = 0x1234_5678_u32;
+    let mut next = || {
+        // xorshift32: deterministic, covers specials by picking from a table now and then.
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        s
+    };
+    const SPECIAL: [f32; 6] = [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::MAX,
+        0.0,
+        1e-30,
+    ];
+    for _ in 0..2000 {
+        let mut joints = [[0.0f32; 3]; JOINTS];
+        for v in joints.iter_mut().flatten() {
+            let r = next();
+            *v = if r % 7 == 0 {
+                SPECIAL[(r as usize / 7) % SPECIAL.len()]
+            } else {
+                (r % 2001) as f32 / 1000.0 - 1.0
+            };
+        }
+        solve(&view, &joints, &mut state, &mut local).unwrap();
+        for q in &local {
+            let n: f32 = q.iter().map(|x| x * x).sum();
+            assert!(
+                q.iter().all(|x| x.is_finite()) && (n - 1.0).abs() < 1e-4,
+                "{q:?}"
+            );
+        }
+        let mut g = [QUAT_IDENTITY; 8];
+        let mut h = [[0.0; 3]; 8];
+        forward(&view, &local, &mut g, &mut h).unwrap();
+        assert!(h.iter().flatten().all(|x| x.is_finite()));
+    }
+}

@@ -405,6 +405,21 @@ mod tests {
     }
 
     #[test]
+    fn committed_avatar_rejects_sampled_truncations_and_bit_flips() {
+        let bytes = avatar();
+        for k in 0..200usize {
+            let len = k * 2_561 % bytes.len();
+            assert!(AvatarView::parse(&bytes[..len]).is_err(), "len {len}");
+        }
+        for k in 0..500usize {
+            let bit = k * 2_048_507 % (bytes.len() * 8);
+            let mut b = bytes.clone();
+            b[bit / 8] ^= 1 << (bit % 8);
+            assert!(AvatarView::parse(&b).is_err(), "bit {bit}");
+        }
+    }
+
+    #[test]
     fn synthetic_poses_of_the_avatar_align_exactly() {
         let bytes = avatar();
         let v = AvatarView::parse(&bytes).unwrap();
