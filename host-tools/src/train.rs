@@ -7,8 +7,8 @@
 //!   their inputs are replaced by the rest frame) + `counter_weight` · MSE on the counter t/(T−1).
 //! - Batches and noise are pure functions of (seed, step), so `--resume` continues exactly where an
 //!   uninterrupted run would be.
-//! - Output directory: `config.json`, `meta.json`, `model.safetensors` (best dev loss), `last.safetensors`
-//!   + `optimizer.safetensors` + `state.json` (for resume), `loss.png` (train blue, dev red, log y).
+//! - Output directory: `config.json`, `meta.json`, `model.safetensors` (best dev loss), and for resume
+//!   `last.safetensors`, `optimizer.safetensors`, `state.json`; `loss.png` (train blue, dev red, log y).
 //!   Every file is written atomically.
 
 use std::path::{Path, PathBuf};
@@ -362,6 +362,11 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         adam.load_state(&opt, state.step)?;
         (model, state, adam)
     } else {
+        anyhow::ensure!(
+            !state_path.exists(),
+            "{} already holds a training run; pass --resume to continue it or choose another --out",
+            out.display()
+        );
         let vocab = vocabulary(&data.train);
         let mut buffers = Buffers::from_graph(&config.model, &device)?;
         let (rest, observed) = rest_statistics(&data.train);

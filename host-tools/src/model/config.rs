@@ -156,7 +156,7 @@ impl ModelConfig {
             "d_model and heads must be positive"
         );
         anyhow::ensure!(
-            self.d_model % self.heads == 0,
+            self.d_model.is_multiple_of(self.heads),
             "d_model {} is not divisible by heads {}",
             self.d_model,
             self.heads
