@@ -32,6 +32,27 @@ pub enum Error {
     KernelUnavailable,
     /// The model or avatar file was rejected by `stgt-weights`.
     Format(stgt_weights::Error),
+    /// A skinning influence names a bone that has no skinning matrix.
+    BoneOutOfRange {
+        /// The bone index found in the influences.
+        bone: usize,
+        /// Skinning matrices supplied.
+        bones: usize,
+    },
+    /// A triangle names a vertex that does not exist.
+    VertexOutOfRange {
+        /// The vertex index found in the triangle list.
+        vertex: usize,
+        /// Vertices supplied.
+        vertices: usize,
+    },
+    /// A framebuffer dimension is zero or above the rasterizer's supported maximum.
+    FramebufferSize {
+        /// Requested width in pixels.
+        width: usize,
+        /// Requested height in pixels.
+        height: usize,
+    },
 }
 
 impl fmt::Display for Error {
@@ -50,6 +71,21 @@ impl fmt::Display for Error {
             Error::NonFinite { index } => write!(f, "non-finite value at index {index}"),
             Error::KernelUnavailable => write!(f, "SIMD kernel not supported by this CPU"),
             Error::Format(e) => write!(f, "file format: {e}"),
+            Error::BoneOutOfRange { bone, bones } => {
+                write!(
+                    f,
+                    "bone index {bone} out of range for {bones} skinning matrices"
+                )
+            }
+            Error::VertexOutOfRange { vertex, vertices } => {
+                write!(
+                    f,
+                    "vertex index {vertex} out of range for {vertices} vertices"
+                )
+            }
+            Error::FramebufferSize { width, height } => {
+                write!(f, "unsupported framebuffer size {width}x{height}")
+            }
         }
     }
 }

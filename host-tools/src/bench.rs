@@ -1,10 +1,305 @@
-//! Placeholder until this command lands.
+//! `host-tools bench`: timings of the device loops on one host core.
+//!
+//! `bench skin`: skinning (LBS into caller buffers) and rasterisation (clear + z-buffered Lambert
+//! triangles into an RGB888 framebuffer) per frame, for the full mesh and every level of detail.
+//! Poses are prepared before timing; each frame is timed with `Instant` around the two calls only,
+//! after a warm-up, and the median and 95th percentile over the timed frames are reported. The
+//! process is single-threaded, so this is one core.
 
-/// Subcommands (none yet).
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use stgt_core::raster::{Camera, Color, Target};
+use stgt_core::skin::Mat3x4;
+
+use crate::render::avatar::AvatarClip;
+use crate::render::scene::{self, SkinnedMesh, Work};
+use crate::render::{Clip, synthetic};
+use stgt_weights::avatar::AvatarView;
+
+/// Benchmarks.
 #[derive(Debug, clap::Subcommand)]
-pub enum Command {}
+pub enum Command {
+    /// Skinning + raster time per frame for the full mesh and each level of detail.
+    Skin(SkinArgs),
+}
 
-/// Not available yet.
-pub fn run(command: Command) -> anyhow::Result<()> {
-    match command {}
+/// Arguments of `bench skin`.
+#[derive(Debug, clap::Args)]
+pub struct SkinArgs {
+    /// Avatar file (`host-tools import-avatar`) to benchmark.
+    #[arg(long, default_value = "assets/avatar.stga")]
+    pub avatar: PathBuf,
+    /// Benchmark the procedural test arm (13,312 vertices, 26,368 triangles) instead of the avatar:
+    /// for tuning the loops only, its figures are not the avatar's.
+    #[arg(long)]
+    pub synthetic: bool,
+    /// Clip whose frames drive the avatar (IK + forward kinematics, before timing); the camera is
+    /// the one `host-tools render` uses for it (upper-body framing).
+    #[arg(
+        long,
+        default_value = "tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"
+    )]
+    pub pose: PathBuf,
+    /// Timed frames per level of detail.
+    #[arg(long, default_value_t = 400)]
+    pub frames: usize,
+    /// Untimed warm-up frames per level of detail.
+    #[arg(long, default_value_t = 40)]
+    pub warmup: usize,
+    /// Framebuffer width in pixels.
+    #[arg(long, default_value_t = 320)]
+    pub width: usize,
+    /// Framebuffer height in pixels.
+    #[arg(long, default_value_t = 240)]
+    pub height: usize,
+    /// Framebuffer pixel format.
+    #[arg(long, value_enum, default_value_t = Format::Rgb565)]
+    pub format: Format,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Framebuffer formats of `stgt_core::raster`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// 16-bit RGB565, the usual signage panel format.
+    Rgb565,
+    /// 24-bit RGB888.
+    Rgb888,
+}
+
+/// Timings of one level of detail, microseconds.
+#[derive(Debug, Clone, Serialize)]
+pub struct LodTiming {
+    /// Level (0 = full mesh).
+    pub lod: usize,
+    /// Triangles in the level.
+    pub triangles: usize,
+    /// Median skinning time.
+    pub skin_us_median: f64,
+    /// Median raster time (clear + draw).
+    pub raster_us_median: f64,
+    /// Median of the per-frame sum.
+    pub total_us_median: f64,
+    /// 95th percentile of the per-frame sum.
+    pub total_us_p95: f64,
+    /// Fastest frame (closest to an unloaded core on a shared machine).
+    pub total_us_min: f64,
+    /// Mean pixels written per frame.
+    pub pixels_mean: f64,
+    /// Mean triangles scanned (not culled or skipped) per frame.
+    pub drawn_mean: f64,
+    /// Mean triangles dropped as back faces per frame.
+    pub culled_mean: f64,
+    /// Mean triangles dropped as degenerate (zero area after snapping to 1/16 px) per frame.
+    pub skipped_mean: f64,
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SkinReport {
+    /// What was measured.
+    pub mesh: String,
+    /// Vertices skinned per frame.
+    pub vertices: usize,
+    /// Framebuffer size.
+    pub width: usize,
+    /// Framebuffer size.
+    pub height: usize,
+    /// Framebuffer format.
+    pub format: Format,
+    /// Timed frames per level.
+    pub frames: usize,
+    /// One entry per level of detail.
+    pub lods: Vec<LodTiming>,
+}
+
+/// Runs a benchmark.
+pub fn run(command: Command) -> Result<()> {
+    match command {
+        Command::Skin(a) => {
+            let report = if a.synthetic {
+                let mesh = synthetic::arm(104, 128);
+                let poses: Vec<Vec<Mat3x4>> = (0..120)
+                    .map(|i| {
+                        let t = i as f32 / 120.0 * std::f32::consts::TAU;
+                        synthetic::pose([0.3 * t.sin(), 0.9 * (1.0 - t.cos()), 0.6 * t.sin()])
+                            .0
+                            .to_vec()
+                    })
+                    .collect();
+                bench_skin(
+                    "procedural test arm (not the avatar)",
+                    &mesh,
+                    &poses,
+                    None,
+                    &a,
+                )?
+            } else {
+                let bytes = std::fs::read(&a.avatar)
+                    .with_context(|| format!("reading avatar {}", a.avatar.display()))?;
+                let view = AvatarView::parse(&bytes).map_err(|e| {
+                    anyhow::anyhow!("{}: not a valid avatar file: {e}", a.avatar.display())
+                })?;
+                let clip = Clip::read(&a.pose)?;
+                let prepared = AvatarClip::prepare(&view, &clip.frames, a.width, a.height)?;
+                let label = format!(
+                    "{} ({}) driven by {}",
+                    a.avatar.display(),
+                    view.name(),
+                    a.pose.display()
+                );
+                bench_skin(
+                    &label,
+                    &prepared.mesh,
+                    &prepared.matrices,
+                    Some(prepared.camera),
+                    &a,
+                )?
+            };
+            print_report(&report, a.json)
+        }
+    }
+}
+
+fn print_report(r: &SkinReport, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(r)?);
+        return Ok(());
+    }
+    println!(
+        "{}: {} vertices, {}x{} {:?}, median over {} frames after warm-up, one core",
+        r.mesh, r.vertices, r.width, r.height, r.format, r.frames
+    );
+    println!(
+        "lod  triangles  skin_us  raster_us  total_us  p95_us  min_us  drawn  culled  skipped  pixels"
+    );
+    for l in &r.lods {
+        println!(
+            "{:>3}  {:>9}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
+            l.lod,
+            l.triangles,
+            l.skin_us_median,
+            l.raster_us_median,
+            l.total_us_median,
+            l.total_us_p95,
+            l.total_us_min,
+            l.drawn_mean,
+            l.culled_mean,
+            l.skipped_mean,
+            l.pixels_mean
+        );
+    }
+    Ok(())
+}
+
+/// Times skinning + raster of `mesh` over `poses` (cycled) for each level of detail.
+pub fn bench_skin(
+    label: &str,
+    mesh: &SkinnedMesh,
+    poses: &[Vec<Mat3x4>],
+    camera: Option<Camera>,
+    a: &SkinArgs,
+) -> Result<SkinReport> {
+    anyhow::ensure!(!poses.is_empty(), "no poses to benchmark");
+    let view = mesh.view()?;
+    let mut work = Work::new(mesh.rest.len());
+    // One camera for the whole run, fitted to the mesh over every pose (not timed).
+    let mut bounds = stgt_core::raster::Bounds::EMPTY;
+    for m in poses {
+        scene::skin(&view, m, &mut work)?;
+        bounds = bounds.union(&stgt_core::raster::Bounds::of(&work.posed));
+    }
+    let camera = camera.unwrap_or(Camera::frame(&bounds, &bounds, a.width, a.height, 0.05));
+    let pixels_n = a.width * a.height;
+    let mut rgb565 = vec![0u16; pixels_n];
+    let mut rgb888 = vec![0u8; 3 * pixels_n];
+    let mut zbuf = vec![0u16; pixels_n];
+    let smooth = view.has_normals();
+    let mut lods = Vec::new();
+    let bar = indicatif::ProgressBar::new((mesh.lods.len() * (a.frames + a.warmup)) as u64);
+    #[derive(Default)]
+    struct Samples {
+        skin: Vec<f64>,
+        raster: Vec<f64>,
+        total: Vec<f64>,
+        pixels: usize,
+        drawn: usize,
+        culled: usize,
+        skipped: usize,
+    }
+    let mut samples: Vec<Samples> = (0..mesh.lods.len()).map(|_| Samples::default()).collect();
+    // Levels are interleaved frame by frame, so load from other processes on a shared machine
+    // falls on every level alike instead of on whichever ran during a busy second.
+    for i in 0..a.warmup + a.frames {
+        let m = &poses[i % poses.len()];
+        for (lod, acc) in samples.iter_mut().enumerate() {
+            let tris = mesh.triangles(lod)?;
+            let color = match a.format {
+                Format::Rgb565 => Color::Rgb565(&mut rgb565),
+                Format::Rgb888 => Color::Rgb888(&mut rgb888),
+            };
+            let mut target =
+                Target::new(a.width, a.height, color, &mut zbuf).context("framebuffer")?;
+            let t0 = Instant::now();
+            scene::skin(&view, m, &mut work)?;
+            let t1 = Instant::now();
+            let stats = scene::draw_avatar(&mut target, &camera, tris, smooth, &mut work)?;
+            let t2 = Instant::now();
+            std::hint::black_box((&rgb565, &rgb888));
+            bar.inc(1);
+            if i < a.warmup {
+                continue;
+            }
+            let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
+            acc.skin.push(us(t1 - t0));
+            acc.raster.push(us(t2 - t1));
+            acc.total.push(us(t2 - t0));
+            acc.pixels += stats.pixels;
+            acc.drawn += stats.drawn;
+            acc.culled += stats.culled;
+            acc.skipped += stats.skipped;
+        }
+    }
+    let n = a.frames.max(1) as f64;
+    for (lod, mut acc) in samples.into_iter().enumerate() {
+        lods.push(LodTiming {
+            lod,
+            triangles: mesh.triangles(lod)?.len(),
+            skin_us_median: quantile(&mut acc.skin, 0.5),
+            raster_us_median: quantile(&mut acc.raster, 0.5),
+            total_us_median: quantile(&mut acc.total, 0.5),
+            total_us_p95: quantile(&mut acc.total, 0.95),
+            total_us_min: quantile(&mut acc.total, 0.0),
+            pixels_mean: acc.pixels as f64 / n,
+            drawn_mean: acc.drawn as f64 / n,
+            culled_mean: acc.culled as f64 / n,
+            skipped_mean: acc.skipped as f64 / n,
+        });
+    }
+    bar.finish_and_clear();
+    Ok(SkinReport {
+        mesh: label.to_string(),
+        vertices: mesh.rest.len(),
+        width: a.width,
+        height: a.height,
+        format: a.format,
+        frames: a.frames,
+        lods,
+    })
+}
+
+/// Nearest-rank quantile (sorts in place); NaN for no samples.
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1;
+    v[k]
 }

@@ -5,11 +5,12 @@
 //! length against its shape and dtype, scale counts, finiteness of every float). After that no
 //! accessor can fail or panic. The view borrows the file (zero-copy: names, glosses and tensor data
 //! are sub-slices of the input, which may be unaligned flash) and never allocates; f32 and i32
-//! values are read with explicit `from_le_bytes`.
+//! values are read with explicit `from_le_bytes`. The encoding must also be canonical (re-encoding
+//! the parsed payload reproduces it), so every accepted file is exactly what the writer emits.
 //!
 //! The view holds its tables in `heapless::Vec`s bounded by the `MAX_*` constants, so its size is
 //! fixed at compile time (tens of KiB: a firmware puts it in a `static`). The writer
-//! ([`ModelFile`], `std` feature) validates its own output by parsing it before returning it.
+//! (`ModelFile`, `std` feature) validates its own output by parsing it before returning it.
 //!
 //! Tensor naming is the decoder's contract (stgt-core), not this crate's; this crate guarantees the
 //! table is sorted by name bytes with no duplicates, so lookups are a binary search.
@@ -445,6 +446,13 @@ impl<'a> TensorView<'a> {
     }
 }
 
+// RAM budget of one view, which a firmware keeps in a `static` (measured: 43,572 bytes on
+// thumbv7em-none-eabihf, 74,312 on x86-64); growing a capacity must be a conscious choice.
+#[cfg(target_pointer_width = "32")]
+const _: () = assert!(size_of::<ModelView<'static>>() <= 44 * 1024);
+#[cfg(target_pointer_width = "64")]
+const _: () = assert!(size_of::<ModelView<'static>>() <= 76 * 1024);
+
 /// A validated, zero-copy view of a model file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelView<'a> {
@@ -546,7 +554,7 @@ impl postcard::ser_flavors::Flavor for Compare<'_> {
 
 /// Postcard decoding accepts over-long varints; re-encoding (without allocating) and comparing
 /// rejects them, so any file that parses is exactly what the writer produces for its contents.
-fn is_canonical(p: &Payload<'_>, payload: &[u8]) -> bool {
+pub(crate) fn is_canonical<T: Serialize>(p: &T, payload: &[u8]) -> bool {
     let out = Compare {
         expected: payload,
         at: 0,
@@ -1279,13 +1287,5 @@ mod tests {
         let i = I32Le::new(&[0xFF, 0xFF, 0xFF, 0xFF, 1, 0, 0, 0]).unwrap();
         assert_eq!(i.iter().collect::<Vec<_>>(), [-1, 1]);
         assert_eq!(i.get(usize::MAX), None);
-    }
-
-    #[test]
-    fn view_size_is_fixed_and_bounded() {
-        // A firmware keeps one view in a `static`; this is its footprint on the host (64-bit).
-        let size = size_of::<ModelView<'static>>();
-        println!("size_of::<ModelView>() = {size} bytes");
-        assert!(size < 128 * 1024, "{size}");
     }
 }
