@@ -18,6 +18,8 @@
 //!   Horn's quaternion method by power iteration, no SVD), stored as `G_parentᵀ · G_hand`
 //!   (FrankMocap's copy-and-paste). Fingers are `Swing`: no twist.
 //!
+//! Planar input (no usable depth) should go through [`lift_planar`] first.
+//!
 //! Missing evidence. A joint that is not finite is missing. A bone whose target is missing or
 //! degenerate (coincident joints, straight elbow, collinear palm) keeps what [`IkState`] carried from
 //! the previous frame: the whole local rotation, or only the unobservable twist. Output is always
@@ -34,8 +36,10 @@ use crate::math::{
 use stgt_weights::avatar::{AvatarView, Drive, MAX_BONES};
 
 mod palm;
+mod planar;
 
 pub use palm::horn_rotation;
+pub use planar::{PLANAR_HAND_FORWARD, lift_planar};
 
 const _: () = assert!(stgt_weights::avatar::JOINTS == JOINTS);
 

@@ -128,6 +128,7 @@ fn sample_avatar() -> Vec<u8> {
         }
     };
     set(NECK, 0, [0.0, 1.5, 0.0]);
+    set(crate::graph::R_SHOULDER, 0, [-0.17, 1.5, 0.0]);
     set(L_SHOULDER, 2, S);
     set(L_ELBOW, 3, E);
     set(L_WRIST, 4, W);
@@ -394,4 +395,45 @@ fn random_garbage_frames_always_give_unit_quaternions() {
         forward(&view, &local, &mut g, &mut h).unwrap();
         assert!(h.iter().flatten().all(|x| x.is_finite()));
     }
+}
+
+#[test]
+fn planar_input_gets_depth_from_the_avatar_proportions() {
+    use crate::graph::R_SHOULDER;
+    let bytes = sample_avatar();
+    let view = AvatarView::parse(&bytes).unwrap();
+    // A flat recording in pixels (y up): shoulders 200 px apart, the left elbow straight below the
+    // shoulder at 2/3 of the avatar's upper-arm length, the forearm raised back up to the shoulder.
+    let mut j = [[f32::NAN; 3]; JOINTS];
+    j[NECK] = [0.0, 0.0, 5.0];
+    j[L_SHOULDER] = [100.0, 0.0, 5.0];
+    j[R_SHOULDER] = [-100.0, 0.0, 5.0];
+    let px = 200.0 / 0.34; // pixels per avatar metre
+    let up_len = norm(sub(E, S));
+    j[L_ELBOW] = [100.0, -px * up_len * 2.0 / 3.0, 5.0];
+    j[L_WRIST] = [100.0, -10.0, 5.0];
+    j[L_HAND] = j[L_WRIST];
+    j[L_HAND + 9] = [100.0, 20.0, 5.0];
+    let mut out = [[0.0; 3]; JOINTS];
+    lift_planar(&view, &j, &mut out);
+    // Scaled to the avatar and placed on its neck anchor.
+    assert!((norm(sub(out[L_SHOULDER], out[R_SHOULDER])) - 0.34).abs() < 1e-5);
+    assert!((out[NECK][1] - 1.5).abs() < 1e-6);
+    // The upper arm keeps its avatar length: the missing third is depth towards the viewer.
+    assert!((norm(sub(out[L_ELBOW], out[L_SHOULDER])) - up_len).abs() < 1e-4);
+    assert!(out[L_ELBOW][2] > 0.1);
+    // The hand is in front of the chest, flat, and its screen shape is unchanged.
+    assert!(out[L_WRIST][2] >= PLANAR_HAND_FORWARD - 1e-6);
+    assert_eq!(out[L_HAND + 9][2], out[L_WRIST][2]);
+    let d = sub(out[L_HAND + 9], out[L_HAND]);
+    assert!(
+        d[0].abs() < 1e-6 && (d[1] - 30.0 / px).abs() < 1e-5,
+        "{d:?}"
+    );
+    // Missing stays missing; without shoulders the input is copied.
+    assert!(out[L_HAND + 5].iter().all(|x| x.is_nan()));
+    let mut k = j;
+    k[R_SHOULDER] = [f32::NAN; 3];
+    lift_planar(&view, &k, &mut out);
+    assert_eq!(out[L_ELBOW], k[L_ELBOW]);
 }

@@ -46,12 +46,17 @@ pub struct Args {
     /// uses 200 random poses of the avatar's own skeleton instead of a clip.
     #[arg(long, value_name = "FILE.pose|synthetic")]
     pub check_ik: Option<String>,
+    /// With `--check-ik`: rebuild depth before IK (`stgt_core::ik::lift_planar`), for clips whose z
+    /// is flat (the fixture clips); angles are then measured against the lifted targets, whose
+    /// image-plane directions are the clip's.
+    #[arg(long, requires = "check_ik")]
+    pub planar: bool,
 }
 
 /// Run the command.
 pub fn run(args: Args) -> Result<()> {
     if let Some(clip) = &args.check_ik {
-        return run_check(&args.out, clip);
+        return run_check(&args.out, clip, args.planar);
     }
     let lods = if args.no_lod {
         Vec::new()
@@ -128,7 +133,7 @@ pub fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-fn run_check(avatar: &Path, clip: &str) -> Result<()> {
+fn run_check(avatar: &Path, clip: &str, planar: bool) -> Result<()> {
     let bytes =
         std::fs::read(avatar).with_context(|| format!("reading avatar {}", avatar.display()))?;
     let view = stgt_weights::avatar::AvatarView::parse(&bytes)
@@ -137,6 +142,18 @@ fn run_check(avatar: &Path, clip: &str) -> Result<()> {
         synthetic_frames(&view, 200, 0x5EED)?
     } else {
         check::read_clip(Path::new(clip))?
+    };
+    let frames: Vec<check::Frame> = if planar {
+        frames
+            .iter()
+            .map(|f| {
+                let mut out = [[0.0; 3]; stgt_core::graph::JOINTS];
+                stgt_core::ik::lift_planar(&view, f, &mut out);
+                out
+            })
+            .collect()
+    } else {
+        frames
     };
     let a = ik_alignment(&view, &frames)?;
     println!("{a}");
