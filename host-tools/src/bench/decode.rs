@@ -81,8 +81,10 @@ pub struct DecodeReport {
     pub speedup: f64,
     /// Int8 multiply-accumulates per frame (mean over the timed frames).
     pub macs_per_frame: f64,
-    /// `macs_per_frame / device time`.
+    /// `macs_per_frame /` device wall median.
     pub device_gmacs: f64,
+    /// `macs_per_frame /` device CPU time per frame.
+    pub device_gmacs_cpu: f64,
     /// CPU use of the candle loop.
     pub candle_cpu: CpuUse,
     /// CPU use of the device loop.
@@ -150,6 +152,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         speedup: can_us / dev_us,
         macs_per_frame: macs,
         device_gmacs: macs / dev_us / 1e3,
+        device_gmacs_cpu: macs / device_cpu.cpu_us_per_frame / 1e3,
         cpu_speedup: candle_cpu.cpu_us_per_frame / device_cpu.cpu_us_per_frame,
         candle_cpu,
         device_cpu,
@@ -177,11 +180,12 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             );
         }
         println!(
-            "speed-up {:.2}x wall median, {:.2}x CPU time; {:.3} M int8 MACs/frame, device {:.2} GMAC/s (wall median)",
+            "speed-up {:.2}x wall median, {:.2}x CPU time; {:.3} M int8 MACs/frame, device {:.2} GMAC/s by wall median, {:.2} by CPU time",
             r.speedup,
             r.cpu_speedup,
             r.macs_per_frame / 1e6,
-            r.device_gmacs
+            r.device_gmacs,
+            r.device_gmacs_cpu
         );
     }
     Ok(())

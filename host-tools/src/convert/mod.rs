@@ -468,3 +468,109 @@ pub fn run(args: Args) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{BiasInit, GraphKind};
+    use candle_core::DType as CDType;
+
+    fn parts() -> (ModelConfig, Meta, HashMap<String, Tensor>) {
+        let cfg = ModelConfig {
+            variant: Variant::StGsa,
+            graph: GraphKind::C,
+            d_model: 8,
+            heads: 2,
+            encoder_layers: 1,
+            decoder_layers: 1,
+            ffn: 16,
+            laplacian_pe: 4,
+            max_offset: 8,
+            bias_init: BiasInit::Lsym,
+        };
+        let vocab: Vec<String> = ["<pad>", "A", "B"].map(String::from).to_vec();
+        let tensors = validate::expected(&cfg, &vocab)
+            .unwrap()
+            .into_iter()
+            .map(|(n, s)| {
+                let t = Tensor::ones(s.as_slice(), CDType::F32, &Device::Cpu).unwrap();
+                (n, t)
+            })
+            .collect();
+        (cfg, Meta { vocab, fps: 25.0 }, tensors)
+    }
+
+    const LIMITS: Limits = Limits {
+        max_glosses: 4,
+        max_frames: 8,
+        window: 8,
+        counter_stop: 0.97,
+    };
+
+    fn scale(name: &str, s: f32) -> calibrate::InputScale {
+        calibrate::InputScale {
+            name: name.into(),
+            observed: 1,
+            max: 1.0,
+            clip: 1.0,
+            scale: s,
+            clipped: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_file_has_int8_weights_and_zeroed_attention_scales() {
+        let (cfg, meta, tensors) = parts();
+        let (file, errors) = build_from(&cfg, &meta, &tensors, LIMITS).unwrap();
+        let get = |n: &str| file.tensors.iter().find(|t| t.name == n).unwrap();
+        let q = get("decoder.layers.0.temporal.attn.q.weight");
+        assert_eq!(q.dtype, stgt_weights::model::DType::I8);
+        // All ones: scale 1/127, every value 127, no error.
+        assert_eq!(q.scales, vec![1.0 / 127.0; 8]);
+        assert!(q.data.iter().all(|&b| b as i8 == 127));
+        assert!(errors.iter().all(|e| e.rel_rms < 1e-6));
+        let p = get("decoder.layers.0.temporal.attn.p_scale");
+        assert_eq!((p.shape.as_slice(), p.data.as_slice()), (&[1u32][..], &[0u8; 4][..]));
+        assert_eq!(
+            get("decoder.layers.0.norm_s.weight").dtype,
+            stgt_weights::model::DType::F32
+        );
+        assert_eq!(file.config.vocab_size, 3);
+        assert_eq!(file.laplacian_pe.len(), 50 * 4);
+    }
+
+    #[test]
+    fn scales_must_cover_every_product_and_name_nothing_else() {
+        let (cfg, meta, tensors) = parts();
+        let (mut file, _) = build_from(&cfg, &meta, &tensors, LIMITS).unwrap();
+        let wanted: Vec<String> = file
+            .tensors
+            .iter()
+            .filter(|t| {
+                (t.dtype == stgt_weights::model::DType::I8 && t.name != "encoder.embed.weight")
+                    || t.name.ends_with("_scale")
+            })
+            .map(|t| t.name.clone())
+            .collect();
+        let all: Vec<_> = wanted.iter().map(|n| scale(n, 0.5)).collect();
+        let missing = &all[1..];
+        let e = apply_scales(&mut file.clone(), missing).unwrap_err().to_string();
+        assert!(e.contains(&wanted[0]), "{e}");
+        let mut stray = all.clone();
+        stray.push(scale("decoder.nonsense.weight", 0.5));
+        let e = apply_scales(&mut file.clone(), &stray).unwrap_err().to_string();
+        assert!(e.contains("decoder.nonsense.weight"), "{e}");
+        apply_scales(&mut file, &all).unwrap();
+        let p = file
+            .tensors
+            .iter()
+            .find(|t| t.name == "decoder.layers.0.cross_attn.p_scale")
+            .unwrap();
+        assert_eq!(p.data, 0.5f32.to_le_bytes());
+        let view_bytes = file.to_bytes().unwrap();
+        let view = ModelView::parse(&view_bytes).unwrap();
+        let plan = MemoryPlan::for_model(&view, 2).unwrap();
+        let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
+        Decoder::start(&view, &[1, 2], &mut f, &mut i).unwrap();
+    }
+}
