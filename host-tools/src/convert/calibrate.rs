@@ -13,8 +13,14 @@
 //!   distribution's shape.
 //! - `mse`: `c` minimises the expected squared error of quantise-dequantise over the observed
 //!   distribution, clipping error `(|x| − c)²` above `c` plus uniform rounding noise `Δ²/12`,
-//!   `Δ = c/127`, below it. It trades the two error sources explicitly per tensor, which is why it is
-//!   the default.
+//!   `Δ = c/127`, below it.
+//!
+//! The default is `percentile`, by measurement: on 8 dev sequences of the fingerspelling data set
+//! with a 150-step default checkpoint (`host-tools check --split dev --samples 8`), percentile gave
+//! teacher-forced / free-running mean joint errors of 0.0105 / 0.045 shoulder widths and 100 % of
+//! stops within ±1 frame, MSE 0.0141 / 0.078 and 87.5 %. MSE weighs every value alike and clips
+//! ~3·10⁻⁴ of them (up to 2.5·10⁻³ for one input); in attention and residual streams the rare
+//! large values carry signal, and clipping them costs more downstream than a coarser step.
 
 use std::collections::BTreeMap;
 

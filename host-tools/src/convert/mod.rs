@@ -41,7 +41,7 @@ pub struct Args {
     #[arg(long)]
     pub out: PathBuf,
     /// How each activation clip is chosen from the calibration histogram.
-    #[arg(long, value_enum, default_value_t = Method::Mse)]
+    #[arg(long, value_enum, default_value_t = Method::Percentile)]
     pub method: Method,
     /// Train-split sequences decoded for calibration (the first N in manifest order).
     #[arg(long, default_value_t = 16)]
