@@ -35,7 +35,10 @@ struct Rng(u64);
 
 impl Rng {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64)
     }
     fn uniform(&mut self, bound: f64) -> f32 {
@@ -116,7 +119,8 @@ fn floats(s: &Spec, seed: u64) -> Vec<Float> {
     };
     let mut t = Vec::new();
     // (name, out, in, bias)
-    let linear = |t: &mut Vec<(String, usize, usize, bool)>, p: String, o, i, b| t.push((p, o, i, b));
+    let linear =
+        |t: &mut Vec<(String, usize, usize, bool)>, p: String, o, i, b| t.push((p, o, i, b));
     let attn = |t: &mut Vec<(String, usize, usize, bool)>, p: &str| {
         for x in ["q", "k", "v", "o"] {
             t.push((format!("{p}.{x}"), d, d, true));
@@ -198,12 +202,27 @@ fn floats(s: &Spec, seed: u64) -> Vec<Float> {
         }
     }
     for n in norms {
-        push(format!("{n}.weight"), vec![d], (0..d).map(|_| 1.0 + r.uniform(0.2)).collect(), Kind::Plain);
-        push(format!("{n}.bias"), vec![d], (0..d).map(|_| r.uniform(0.2)).collect(), Kind::Plain);
+        push(
+            format!("{n}.weight"),
+            vec![d],
+            (0..d).map(|_| 1.0 + r.uniform(0.2)).collect(),
+            Kind::Plain,
+        );
+        push(
+            format!("{n}.bias"),
+            vec![d],
+            (0..d).map(|_| r.uniform(0.2)).collect(),
+            Kind::Plain,
+        );
     }
     for (name, shape, bound) in extra {
         let n = shape.iter().product();
-        push(name, shape, (0..n).map(|_| r.uniform(bound)).collect(), Kind::Plain);
+        push(
+            name,
+            shape,
+            (0..n).map(|_| r.uniform(bound)).collect(),
+            Kind::Plain,
+        );
     }
     push(
         "encoder.embed.weight".into(),
@@ -211,11 +230,27 @@ fn floats(s: &Spec, seed: u64) -> Vec<Float> {
         (0..s.vocab * d).map(|_| r.uniform(0.25)).collect(),
         Kind::Plain,
     );
-    let lsym: Vec<f32> = spatial_lsym(EdgeSet::ConnectivityMotion).iter().flatten().copied().collect();
+    let lsym: Vec<f32> = spatial_lsym(EdgeSet::ConnectivityMotion)
+        .iter()
+        .flatten()
+        .copied()
+        .collect();
     push("buffers.lsym".into(), vec![G, G], lsym, Kind::Plain);
-    push("buffers.rest_frame".into(), vec![G, 3], (0..3 * G).map(|_| r.uniform(1.0)).collect(), Kind::Plain);
-    let observed = (0..G).map(|j| if j % 17 == 5 { 0.0 } else { 1.0 }).collect();
-    push("buffers.joint_observed".into(), vec![G], observed, Kind::Plain);
+    push(
+        "buffers.rest_frame".into(),
+        vec![G, 3],
+        (0..3 * G).map(|_| r.uniform(1.0)).collect(),
+        Kind::Plain,
+    );
+    let observed = (0..G)
+        .map(|j| if j % 17 == 5 { 0.0 } else { 1.0 })
+        .collect();
+    push(
+        "buffers.joint_observed".into(),
+        vec![G],
+        observed,
+        Kind::Plain,
+    );
     out
 }
 
@@ -292,7 +327,13 @@ type Frame = [[f32; 3]; G];
 
 /// Teacher-forcing inputs: the rest frame, then frames near it.
 fn inputs(view: &ModelView<'_>, n: usize, seed: u64) -> Vec<Frame> {
-    let rest: Vec<f32> = view.tensor("buffers.rest_frame").unwrap().f32s().unwrap().iter().collect();
+    let rest: Vec<f32> = view
+        .tensor("buffers.rest_frame")
+        .unwrap()
+        .f32s()
+        .unwrap()
+        .iter()
+        .collect();
     let mut r = Rng(seed);
     (0..n)
         .map(|t| {
@@ -319,13 +360,18 @@ fn calibrated(s: &Spec, seed: u64) -> Vec<u8> {
     {
         let mut f = vec![0f32; plan.f32_words];
         let mut i = vec![0i8; plan.i8_bytes];
-        let mut dec = Decoder::start_calibrating(&view, &GLOSSES, &mut f, &mut i, &mut obs).unwrap();
+        let mut dec =
+            Decoder::start_calibrating(&view, &GLOSSES, &mut f, &mut i, &mut obs).unwrap();
         let mut out = [[0f32; 3]; G];
         for p in inputs(&view, s.max_frames, 7) {
             dec.next_frame_forced(&p, &mut out).unwrap();
         }
     }
-    let scales = obs.0.into_iter().map(|(k, v)| (k, if v > 0.0 { v / 127.0 } else { 1e-3 })).collect();
+    let scales = obs
+        .0
+        .into_iter()
+        .map(|(k, v)| (k, if v > 0.0 { v / 127.0 } else { 1e-3 }))
+        .collect();
     file(s, &fl, &scales)
 }
 
@@ -375,7 +421,9 @@ impl Reference<'_> {
                 t.data()
                     .iter()
                     .enumerate()
-                    .map(|(k, &b)| f64::from(b as i8) * f64::from(t.scales().get(k / cols).unwrap()))
+                    .map(|(k, &b)| {
+                        f64::from(b as i8) * f64::from(t.scales().get(k / cols).unwrap())
+                    })
                     .collect()
             }
         }
@@ -385,7 +433,10 @@ impl Reference<'_> {
         let t = self.view.tensor(&format!("{p}.weight")).unwrap();
         let (o, i) = (t.shape()[0] as usize, t.shape()[1] as usize);
         let w = self.values(&format!("{p}.weight"));
-        let b = self.view.tensor(&format!("{p}.bias")).map(|_| self.values(&format!("{p}.bias")));
+        let b = self
+            .view
+            .tensor(&format!("{p}.bias"))
+            .map(|_| self.values(&format!("{p}.bias")));
         x.iter()
             .map(|xr| {
                 (0..o)
@@ -417,7 +468,13 @@ impl Reference<'_> {
     }
 
     /// `softmax((q kᵀ + B)/√d_k) v` with `bias(h, i, j)` = `Some(B)` or `None` for masked.
-    fn attn(&self, p: &str, xq: &Mat, xkv: &Mat, bias: &dyn Fn(usize, usize, usize) -> Option<f64>) -> Mat {
+    fn attn(
+        &self,
+        p: &str,
+        xq: &Mat,
+        xkv: &Mat,
+        bias: &dyn Fn(usize, usize, usize) -> Option<f64>,
+    ) -> Mat {
         let q = self.lin(&format!("{p}.q"), xq);
         let k = self.lin(&format!("{p}.k"), xkv);
         let v = self.lin(&format!("{p}.v"), xkv);
@@ -435,8 +492,14 @@ impl Reference<'_> {
                         })
                     })
                     .collect();
-                let m = logits.iter().flatten().fold(f64::NEG_INFINITY, |a, &b| a.max(b));
-                let e: Vec<f64> = logits.iter().map(|l| l.map_or(0.0, |l| (l - m).exp())).collect();
+                let m = logits
+                    .iter()
+                    .flatten()
+                    .fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+                let e: Vec<f64> = logits
+                    .iter()
+                    .map(|l| l.map_or(0.0, |l| (l - m).exp()))
+                    .collect();
                 let z: f64 = e.iter().sum();
                 for c in r.clone() {
                     out[i][c] = (0..xkv.len()).map(|j| e[j] / z * v[j][c]).sum();
@@ -488,7 +551,9 @@ impl Reference<'_> {
     }
 
     fn sigmoid(m: Mat) -> Mat {
-        m.into_iter().map(|r| r.into_iter().map(|v| 1.0 / (1.0 + (-v).exp())).collect()).collect()
+        m.into_iter()
+            .map(|r| r.into_iter().map(|v| 1.0 / (1.0 + (-v).exp())).collect())
+            .collect()
     }
 
     /// `(1 − g) gcn + g gsa`, `g = σ(w1 y + w2 gcn + w3 gsa + b)`.
@@ -516,6 +581,7 @@ impl Reference<'_> {
     }
 
     /// Teacher-forced decoding of `ins` (input t is the frame before output t).
+    #[allow(clippy::needless_range_loop)] // x[t][g] reads clearer than zipped iterators here
     fn decode(&self, glosses: &[u16], ins: &[Frame]) -> (Vec<Vec<f64>>, Vec<f64>) {
         let mem = self.encode(glosses);
         let cfg = self.view.config();
@@ -525,7 +591,10 @@ impl Reference<'_> {
         let mut joints = Vec::new();
         let mut counters = Vec::new();
         if cfg.variant == DecoderVariant::Pt {
-            let flat: Mat = ins.iter().map(|f| f.iter().flatten().map(|&v| f64::from(v)).collect()).collect();
+            let flat: Mat = ins
+                .iter()
+                .map(|f| f.iter().flatten().map(|&v| f64::from(v)).collect())
+                .collect();
             let mut x = self.lin("decoder.frame_in", &flat);
             for (t, r) in x.iter_mut().enumerate() {
                 for (v, p) in r.iter_mut().zip(self.pe(t)) {
@@ -534,7 +603,9 @@ impl Reference<'_> {
             }
             for l in 0..cfg.decoder_layers {
                 let p = format!("decoder.layers.{l}");
-                let a = self.attn(&format!("{p}.self_attn"), &x, &x, &|_, i, j| causal(i, j).then_some(0.0));
+                let a = self.attn(&format!("{p}.self_attn"), &x, &x, &|_, i, j| {
+                    causal(i, j).then_some(0.0)
+                });
                 x = self.add_ln(&format!("{p}.norm1"), &x, &a);
                 let c = self.attn(&format!("{p}.cross_attn"), &x, &mem, &|_, _, _| Some(0.0));
                 x = self.add_ln(&format!("{p}.norm2"), &x, &c);
@@ -542,13 +613,23 @@ impl Reference<'_> {
                 x = self.add_ln(&format!("{p}.norm3"), &x, &f);
             }
             joints = self.lin("decoder.joint_out", &x);
-            counters = self.lin("decoder.counter_out", &x).into_iter().map(|r| r[0]).collect();
+            counters = self
+                .lin("decoder.counter_out", &x)
+                .into_iter()
+                .map(|r| r[0])
+                .collect();
             return (joints, counters);
         }
         let ((sa, sg), (ta, tg)) = branches(cfg.variant);
         let lpe = self.view.laplacian_pe();
         let k = cfg.pe_k as usize;
-        let pe_rows: Mat = (0..G).map(|g| (0..k).map(|c| f64::from(lpe.get(g * k + c).unwrap())).collect()).collect();
+        let pe_rows: Mat = (0..G)
+            .map(|g| {
+                (0..k)
+                    .map(|c| f64::from(lpe.get(g * k + c).unwrap()))
+                    .collect()
+            })
+            .collect();
         let spatial_pe = self.lin("decoder.pe_proj", &pe_rows);
         let lsym = self.values("buffers.lsym");
         // x[t][g]
@@ -556,7 +637,10 @@ impl Reference<'_> {
             .iter()
             .enumerate()
             .map(|(t, f)| {
-                let inp: Mat = f.iter().map(|j| j.iter().map(|&v| f64::from(v)).collect()).collect();
+                let inp: Mat = f
+                    .iter()
+                    .map(|j| j.iter().map(|&v| f64::from(v)).collect())
+                    .collect();
                 let mut e = self.lin("decoder.joint_in", &inp);
                 let pe = self.pe(t);
                 for (g, r) in e.iter_mut().enumerate() {
@@ -573,11 +657,17 @@ impl Reference<'_> {
             for xt in x.iter_mut() {
                 let gsa = sa.then(|| {
                     let b = self.values(&format!("{p}.spatial.bias"));
-                    self.attn(&format!("{p}.spatial.attn"), xt, xt, &|h, i, j| Some(b[(h * G + i) * G + j]))
+                    self.attn(&format!("{p}.spatial.attn"), xt, xt, &|h, i, j| {
+                        Some(b[(h * G + i) * G + j])
+                    })
                 });
                 let gcn = sg.then(|| {
                     let z: Mat = (0..G)
-                        .map(|i| (0..self.d).map(|c| (0..G).map(|j| lsym[i * G + j] * xt[j][c]).sum()).collect())
+                        .map(|i| {
+                            (0..self.d)
+                                .map(|c| (0..G).map(|j| lsym[i * G + j] * xt[j][c]).sum())
+                                .collect()
+                        })
                         .collect();
                     Self::sigmoid(self.lin(&format!("{p}.spatial.gcn"), &z))
                 });
@@ -618,8 +708,15 @@ impl Reference<'_> {
             }
         }
         for xt in &x {
-            joints.push(self.lin("decoder.joint_out", xt).into_iter().flatten().collect());
-            let mean: Vec<f64> = (0..self.d).map(|c| xt.iter().map(|r| r[c]).sum::<f64>() / G as f64).collect();
+            joints.push(
+                self.lin("decoder.joint_out", xt)
+                    .into_iter()
+                    .flatten()
+                    .collect(),
+            );
+            let mean: Vec<f64> = (0..self.d)
+                .map(|c| xt.iter().map(|r| r[c]).sum::<f64>() / G as f64)
+                .collect();
             counters.push(self.lin("decoder.counter_out", &vec![mean])[0][0]);
         }
         (joints, counters)
@@ -656,9 +753,10 @@ fn errors(dev: &[Frame], re: &[Vec<f64>]) -> (f64, f64, f64) {
 #[test]
 fn every_variant_matches_the_reference() {
     for (k, v) in DecoderVariant::ALL.into_iter().enumerate() {
-        // Odd variants use a window shorter than the sequence (ring buffer), even ones full attention.
+        // The full STGT attends over all frames (W = max_frames); every other variant uses a
+        // window shorter than the sequence, so the ring buffer wraps.
         let mut s = spec(v);
-        if k % 2 == 1 {
+        if v != DecoderVariant::StGsaGcn {
             s.window = 3;
         }
         let bytes = calibrated(&s, 11 + k as u64);
@@ -668,16 +766,37 @@ fn every_variant_matches_the_reference() {
 
         let (cj, cc) = device(&view, true, &ins);
         let (cmax, _, mag) = errors(&cj, &rj);
-        let cce = cc.iter().zip(&rc).map(|(a, b)| (f64::from(*a) - b).abs()).fold(0.0, f64::max);
-        assert!(cmax < CALIB_TOL && cce < CALIB_TOL, "{v:?} calibration path: joints {cmax}, counter {cce}");
+        let cce = cc
+            .iter()
+            .zip(&rc)
+            .map(|(a, b)| (f64::from(*a) - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            cmax < CALIB_TOL && cce < CALIB_TOL,
+            "{v:?} calibration path: joints {cmax}, counter {cce}"
+        );
         assert!(mag > 0.1, "{v:?}: outputs are not trivially small ({mag})");
 
         let (qj, qc) = device(&view, false, &ins);
         let (qmax, qmean, mag) = errors(&qj, &rj);
-        let qce = qc.iter().zip(&rc).map(|(a, b)| (f64::from(*a) - b).abs()).fold(0.0, f64::max);
-        eprintln!("{:>10} W={}: f32 max {cmax:.2e}; int8 max {qmax:.4} mean {qmean:.4} (|y| {mag:.3}), counter {qce:.4}", v.name(), s.window);
-        assert!(qmean / mag < QUANT_REL_TOL, "{v:?} quantized: mean error {qmean} vs magnitude {mag}");
-        assert!(qce < QUANT_COUNTER_TOL, "{v:?} quantized counter error {qce}");
+        let qce = qc
+            .iter()
+            .zip(&rc)
+            .map(|(a, b)| (f64::from(*a) - b).abs())
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{:>10} W={}: f32 max {cmax:.2e}; int8 max {qmax:.4} mean {qmean:.4} (|y| {mag:.3}), counter {qce:.4}",
+            v.name(),
+            s.window
+        );
+        assert!(
+            qmean / mag < QUANT_REL_TOL,
+            "{v:?} quantized: mean error {qmean} vs magnitude {mag}"
+        );
+        assert!(
+            qce < QUANT_COUNTER_TOL,
+            "{v:?} quantized counter error {qce}"
+        );
     }
 }
 
@@ -689,7 +808,10 @@ fn a_short_window_differs_from_full_attention() {
     let mut short = ModelFile::from_view(&ModelView::parse(&bytes).unwrap());
     short.config.window = 3;
     let short = short.to_bytes().unwrap();
-    let (a, b) = (ModelView::parse(&bytes).unwrap(), ModelView::parse(&short).unwrap());
+    let (a, b) = (
+        ModelView::parse(&bytes).unwrap(),
+        ModelView::parse(&short).unwrap(),
+    );
     let ins = inputs(&a, s.max_frames, 5);
     let (fa, _) = device(&a, false, &ins);
     let (fb, _) = device(&b, false, &ins);
@@ -727,9 +849,15 @@ fn free_running_is_deterministic_stops_and_keeps_unobserved_joints_at_rest() {
     };
     let (a, rest) = run();
     let (b, _) = run();
-    assert_eq!(a.len(), s.max_frames, "an untrained counter never reaches 0.97");
+    assert_eq!(
+        a.len(),
+        s.max_frames,
+        "an untrained counter never reaches 0.97"
+    );
     let bits = |v: &[(Frame, f32)]| -> Vec<u32> {
-        v.iter().flat_map(|(f, c)| f.iter().flatten().chain([c]).map(|x| x.to_bits())).collect()
+        v.iter()
+            .flat_map(|(f, c)| f.iter().flatten().chain([c]).map(|x| x.to_bits()))
+            .collect()
     };
     assert_eq!(bits(&a), bits(&b));
     for (f, _) in &a {
@@ -749,12 +877,12 @@ fn free_running_is_deterministic_stops_and_keeps_unobserved_joints_at_rest() {
     let mut f = vec![0f32; plan.f32_words];
     let mut i = vec![0i8; plan.i8_bytes];
     let mut taps = Blocks::default();
-    let mut dec = Decoder::start_with(&view, &GLOSSES, &mut f, &mut i, None, Some(&mut taps)).unwrap();
+    let mut dec =
+        Decoder::start_with(&view, &GLOSSES, &mut f, &mut i, None, Some(&mut taps)).unwrap();
     let mut out = [[0f32; 3]; G];
     assert!(dec.next_frame(&mut out).unwrap().unwrap() > 0.97);
     assert_eq!(dec.next_frame(&mut out).unwrap(), None);
     assert_eq!(dec.frames_decoded(), 1);
-    drop(dec);
     let names: Vec<&str> = taps.0.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(
         names,
@@ -784,7 +912,8 @@ fn capacities_and_bad_input_are_typed_errors() {
     let plan = MemoryPlan::for_model(&view, GLOSSES.len()).unwrap();
     let mut f = vec![0f32; plan.f32_words];
     let mut i = vec![0i8; plan.i8_bytes];
-    let short = |e: Result<Decoder<'_, '_>, Error>| matches!(e, Err(Error::CapacityExceeded { .. }));
+    let short =
+        |e: Result<Decoder<'_, '_>, Error>| matches!(e, Err(Error::CapacityExceeded { .. }));
     assert!(short(Decoder::start(&view, &GLOSSES, &mut f[1..], &mut i)));
     assert!(short(Decoder::start(&view, &GLOSSES, &mut f, &mut i[1..])));
     assert!(short(Decoder::start(&view, &GLOSSES, &mut [], &mut [])));
@@ -792,7 +921,10 @@ fn capacities_and_bad_input_are_typed_errors() {
         Decoder::start(&view, &[1, 6], &mut f, &mut i),
         Err(Error::UnknownGloss { id: 6, vocab: 6 })
     ));
-    assert!(matches!(Decoder::start(&view, &[], &mut f, &mut i), Err(Error::NoGlosses)));
+    assert!(matches!(
+        Decoder::start(&view, &[], &mut f, &mut i),
+        Err(Error::NoGlosses)
+    ));
     assert!(matches!(
         MemoryPlan::for_model(&view, s.max_glosses + 1),
         Err(Error::CapacityExceeded { needed: 7, max: 6 })
@@ -815,19 +947,25 @@ fn capacities_and_bad_input_are_typed_errors() {
         dec.next_frame_forced(&bad, &mut out),
         Err(Error::CapacityExceeded { needed: 9, max: 8 })
     ));
-    drop(dec);
 
     // A file still waiting for calibration (scales 0) is refused by the quantized path.
     let raw = file(&s, &floats(&s, 31), &HashMap::new());
     let raw = ModelView::parse(&raw).unwrap();
-    assert!(matches!(Decoder::start(&raw, &GLOSSES, &mut f, &mut i), Err(Error::InvalidScale)));
+    assert!(matches!(
+        Decoder::start(&raw, &GLOSSES, &mut f, &mut i),
+        Err(Error::InvalidScale)
+    ));
 
     // Missing and mis-shaped tensors name the tensor.
     let mut m = ModelFile::from_view(&view);
-    m.tensors.retain(|t| t.name != "decoder.layers.1.spatial.gcn.bias");
+    m.tensors
+        .retain(|t| t.name != "decoder.layers.1.spatial.gcn.bias");
     let b = m.to_bytes().unwrap();
     let e = MemoryPlan::for_model(&ModelView::parse(&b).unwrap(), 2).unwrap_err();
-    assert_eq!(e.to_string(), "model file has no tensor decoder.layers.1.spatial.gcn.bias");
+    assert_eq!(
+        e.to_string(),
+        "model file has no tensor decoder.layers.1.spatial.gcn.bias"
+    );
     let mut m = ModelFile::from_view(&view);
     for t in &mut m.tensors {
         if t.name == "buffers.rest_frame" {
@@ -836,5 +974,100 @@ fn capacities_and_bad_input_are_typed_errors() {
     }
     let b = m.to_bytes().unwrap();
     let e = MemoryPlan::for_model(&ModelView::parse(&b).unwrap(), 2).unwrap_err();
-    assert!(matches!(e, Error::TensorShape { dim: 0, expected: 50, actual: 3, .. }), "{e}");
+    assert!(
+        matches!(
+            e,
+            Error::TensorShape {
+                dim: 0,
+                expected: 50,
+                actual: 3,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+/// FNV-1a over the bits of every value.
+fn fnv(values: impl Iterator<Item = f32>) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for v in values {
+        for b in v.to_bits().to_le_bytes() {
+            h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
+}
+
+#[test]
+fn golden_hashes_of_free_running_output() {
+    // Fixed seeds, every variant: the hash of all frames and counters. Any change to the numerics
+    // (kernel, rounding, operation order) changes these; debug and release must agree.
+    let mut hashes = Vec::new();
+    for (k, v) in DecoderVariant::ALL.into_iter().enumerate() {
+        let mut s = spec(v);
+        s.window = 5;
+        let bytes = calibrated(&s, 40 + k as u64);
+        let view = ModelView::parse(&bytes).unwrap();
+        let plan = MemoryPlan::for_model(&view, GLOSSES.len()).unwrap();
+        let mut f = vec![0f32; plan.f32_words];
+        let mut i = vec![0i8; plan.i8_bytes];
+        let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
+        let mut values = Vec::new();
+        let mut out = [[0f32; 3]; G];
+        while let Some(c) = dec.next_frame(&mut out).unwrap() {
+            values.extend(out.iter().flatten().copied());
+            values.push(c);
+        }
+        hashes.push((v.name(), fnv(values.into_iter())));
+    }
+    eprintln!("{hashes:x?}");
+    assert_eq!(hashes, GOLDEN);
+}
+
+const GOLDEN: [(&str, u64); 5] = [
+    ("pt", 0xbcb2_a0f9_4de0_797d),
+    ("s-gsa+gcn", 0x0876_91db_379e_a05a),
+    ("gcn+t-gsa", 0x6b5b_34fd_bcba_5828),
+    ("st-gsa", 0xa39a_c11c_10e1_deec),
+    ("st-gsa+gcn", 0xbd81_d522_6aa8_7384),
+];
+
+#[test]
+fn memory_plan_of_the_default_config() {
+    // d 64, 4 heads, 2 + 2 layers, FFN 256, 8 PE vectors, 32 glosses, 400 frames (W = 400).
+    let s = Spec {
+        variant: DecoderVariant::StGsaGcn,
+        d: 64,
+        heads: 4,
+        ffn: 256,
+        enc: 2,
+        dec: 2,
+        pe_k: 8,
+        vocab: 40,
+        max_glosses: 32,
+        max_frames: 400,
+        window: 400,
+        offsets: 256,
+    };
+    let bytes = file(&s, &floats(&s, 1), &HashMap::new());
+    let view = ModelView::parse(&bytes).unwrap();
+    let plan = MemoryPlan::for_model(&view, 32).unwrap();
+    // f32: spatial PE 50·64 + temporal-GCN inputs 2·50·64 + 7 work areas 50·64 + FFN 50·256
+    //      + logits max(32, 50, 400) + staging max(150, 50·8) + a row 64 + LayerNorm γβ 128.
+    let f32_words = 3200 + 6400 + 7 * 3200 + 12800 + 400 + 400 + 64 + 128;
+    // i8: keys and values of cross-attention 2·32·64, temporal rings 2·50·400·64 and a per-frame
+    //     bank 50·64, then quantised inputs max(50·64, 50·256, 400), one query 64, one row 400.
+    let i8_bytes = 2 * (2 * 32 * 64 + 2 * 50 * 400 * 64 + 50 * 64) + 12800 + 64 + 400;
+    assert_eq!(
+        plan,
+        MemoryPlan {
+            f32_words,
+            i8_bytes
+        }
+    );
+    eprintln!(
+        "default config: {plan:?}, calibration {:?}",
+        MemoryPlan::for_calibration(&view, 32).unwrap()
+    );
 }

@@ -96,6 +96,7 @@ struct Sizes {
     hid: usize,
     inp: usize,
     row: usize,
+    ln: usize,
 }
 
 impl Sizes {
@@ -133,6 +134,7 @@ impl Sizes {
             hid: cap(r, d.ffn)?,
             inp,
             row: d.d,
+            ln: cap(d.d, 2)?,
         })
     }
 
@@ -158,6 +160,7 @@ impl Sizes {
             self.logits,
             self.inp,
             self.row,
+            self.ln,
         ];
         let f = scratch.iter().fold(0usize, |a, &b| a.saturating_add(b));
         let i = self
@@ -217,6 +220,7 @@ struct Parts<'x> {
     cache: Bank<'x>,
     tmp: Bank<'x>,
     s8: Scratch8<'x>,
+    ln: &'x mut [f32],
     step: StepBufs<'x>,
 }
 
@@ -258,6 +262,7 @@ fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result
         inp: take(&mut f, sz.inp)?,
         row: take(&mut f, sz.row)?,
     };
+    let ln = take(&mut f, sz.ln)?;
     Ok(Parts {
         pe_g,
         prev_y,
@@ -265,6 +270,7 @@ fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result
         cache,
         tmp,
         s8,
+        ln,
         step,
     })
 }
@@ -405,6 +411,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
             mut cross,
             mut tmp,
             s8,
+            ln,
             step,
             ..
         } = p;
@@ -412,6 +419,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
             model: self.model,
             hooks: &mut self.hooks,
             s8,
+            ln,
         };
         let mut b = EncBufs {
             x: step.x,
@@ -423,7 +431,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
             hid: step.hid,
             logits: step.logits,
         };
-        encoder_embed(&ctx, d, glosses, b.x)?;
+        encoder_embed(&mut ctx, d, glosses, b.x)?;
         for layer in 0..dims.enc_layers {
             encoder_block(&mut ctx, &dims, layer, s, &mut b, &mut tmp)?;
         }
@@ -455,12 +463,14 @@ impl<'m, 'b> Decoder<'m, 'b> {
             cache,
             tmp,
             s8,
+            ln,
             mut step,
         } = p;
         let mut ctx = Ctx {
             model: self.model,
             hooks: &mut self.hooks,
             s8,
+            ln,
         };
         let mut flat = [0f32; 3 * JOINTS];
         for (o, v) in flat.iter_mut().zip(prev.iter().flatten()) {

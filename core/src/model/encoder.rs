@@ -55,7 +55,7 @@ pub(crate) fn cross_kv(
 
 /// Token embeddings `embed[id] · √d + PE(pos)` into `x` (`S × d`).
 pub(crate) fn embed(
-    ctx: &Ctx<'_, '_>,
+    ctx: &mut Ctx<'_, '_>,
     d: usize,
     glosses: &[u16],
     x: &mut [f32],
@@ -86,8 +86,7 @@ pub(crate) fn embed(
                 }
             }
         }
-        let mut pe = [0f32; super::ops::MAX_D];
-        let pe = sub_mut(&mut pe, 0, d)?;
+        let pe = sub_mut(ctx.ln, 0, d)?;
         sinusoid(i, pe);
         for (o, &p) in row.iter_mut().zip(pe.iter()) {
             *o += p;

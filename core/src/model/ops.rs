@@ -77,6 +77,8 @@ pub(crate) struct Ctx<'a, 'h> {
     pub model: &'a ModelView<'a>,
     pub hooks: &'a mut Hooks<'h>,
     pub s8: Scratch8<'a>,
+    /// `2·d` f32: LayerNorm's γ and β copied out of the (possibly unaligned) file, or a PE row.
+    pub ln: &'a mut [f32],
 }
 
 impl<'a> Ctx<'a, '_> {
@@ -190,10 +192,7 @@ impl<'a> Ctx<'a, '_> {
     ) -> Result<(), Error> {
         let g = self.f32s(&prefix.with(".weight"))?;
         let b = self.f32s(&prefix.with(".bias"))?;
-        let mut gamma = [0f32; MAX_D];
-        let mut beta = [0f32; MAX_D];
-        let gamma = sub_mut(&mut gamma, 0, d)?;
-        let beta = sub_mut(&mut beta, 0, d)?;
+        let (gamma, beta) = sub_mut(self.ln, 0, 2 * d)?.split_at_mut(d);
         for ((o, p), (gv, bv)) in gamma
             .iter_mut()
             .zip(beta.iter_mut())
@@ -234,9 +233,6 @@ pub(crate) struct StepBufs<'a> {
     /// `d`: a PE row or a token mean.
     pub row: &'a mut [f32],
 }
-
-/// Largest model width (the model file's `MAX_D_MODEL`): LayerNorm affine copies live on the stack.
-pub(crate) const MAX_D: usize = stgt_weights::model::MAX_D_MODEL as usize;
 
 /// Keys and values of one attention, per head (module doc for the layout).
 #[derive(Debug)]
