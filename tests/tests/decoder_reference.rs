@@ -750,8 +750,26 @@ fn errors(dev: &[Frame], re: &[Vec<f64>]) -> (f64, f64, f64) {
 
 // ---------------------------------------------------------------- tests
 
+/// Runs `f` on a thread with `bytes` of stack. Building and parsing model files keeps several
+/// copies of the ~90 KB postcard payload on the stack in unoptimised builds, more than a test
+/// thread's default 2 MiB; the decoder itself is run on a small stack in the golden test.
+fn with_stack<T: Send + 'static>(bytes: usize, f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(bytes)
+        .spawn(f)
+        .unwrap()
+        .join()
+        .unwrap()
+}
+
+const BIG: usize = 64 << 20;
+
 #[test]
 fn every_variant_matches_the_reference() {
+    with_stack(BIG, every_variant_matches_the_reference_body);
+}
+
+fn every_variant_matches_the_reference_body() {
     for (k, v) in DecoderVariant::ALL.into_iter().enumerate() {
         // The full STGT attends over all frames (W = max_frames); every other variant uses a
         // window shorter than the sequence, so the ring buffer wraps.
@@ -802,6 +820,10 @@ fn every_variant_matches_the_reference() {
 
 #[test]
 fn a_short_window_differs_from_full_attention() {
+    with_stack(BIG, a_short_window_differs_from_full_attention_body);
+}
+
+fn a_short_window_differs_from_full_attention_body() {
     // Same weights, W = 3 vs W = 8: frames beyond the third must change (the ring forgets).
     let s = spec(DecoderVariant::StGsa);
     let bytes = calibrated(&s, 3);
@@ -830,6 +852,13 @@ impl Tap for Blocks {
 
 #[test]
 fn free_running_is_deterministic_stops_and_keeps_unobserved_joints_at_rest() {
+    with_stack(
+        BIG,
+        free_running_is_deterministic_stops_and_keeps_unobserved_joints_at_rest_body,
+    );
+}
+
+fn free_running_is_deterministic_stops_and_keeps_unobserved_joints_at_rest_body() {
     let s = spec(DecoderVariant::StGsaGcn);
     let bytes = calibrated(&s, 21);
     let view = ModelView::parse(&bytes).unwrap();
@@ -906,6 +935,10 @@ fn free_running_is_deterministic_stops_and_keeps_unobserved_joints_at_rest() {
 
 #[test]
 fn capacities_and_bad_input_are_typed_errors() {
+    with_stack(BIG, capacities_and_bad_input_are_typed_errors_body);
+}
+
+fn capacities_and_bad_input_are_typed_errors_body() {
     let s = spec(DecoderVariant::GcnTGsa);
     let bytes = calibrated(&s, 31);
     let view = ModelView::parse(&bytes).unwrap();
@@ -1003,27 +1036,44 @@ fn fnv(values: impl Iterator<Item = f32>) -> u64 {
 fn golden_hashes_of_free_running_output() {
     // Fixed seeds, every variant: the hash of all frames and counters. Any change to the numerics
     // (kernel, rounding, operation order) changes these; debug and release must agree.
+    let files = with_stack(BIG, || {
+        DecoderVariant::ALL
+            .into_iter()
+            .enumerate()
+            .map(|(k, v)| {
+                let mut s = spec(v);
+                s.window = 5;
+                calibrated(&s, 40 + k as u64)
+            })
+            .collect::<Vec<_>>()
+    });
     let mut hashes = Vec::new();
-    for (k, v) in DecoderVariant::ALL.into_iter().enumerate() {
-        let mut s = spec(v);
-        s.window = 5;
-        let bytes = calibrated(&s, 40 + k as u64);
-        let view = ModelView::parse(&bytes).unwrap();
-        let plan = MemoryPlan::for_model(&view, GLOSSES.len()).unwrap();
-        let mut f = vec![0f32; plan.f32_words];
-        let mut i = vec![0i8; plan.i8_bytes];
-        let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
-        let mut values = Vec::new();
-        let mut out = [[0f32; 3]; G];
-        while let Some(c) = dec.next_frame(&mut out).unwrap() {
-            values.extend(out.iter().flatten().copied());
-            values.push(c);
-        }
-        hashes.push((v.name(), fnv(values.into_iter())));
+    for (v, bytes) in DecoderVariant::ALL.into_iter().zip(files) {
+        // Parsing and decoding on a bounded stack (the view itself is ~74 KB of it).
+        let h = with_stack(DECODE_STACK, move || {
+            let view = ModelView::parse(&bytes).unwrap();
+            let plan = MemoryPlan::for_model(&view, GLOSSES.len()).unwrap();
+            let mut f = vec![0f32; plan.f32_words];
+            let mut i = vec![0i8; plan.i8_bytes];
+            let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
+            let mut values = Vec::new();
+            let mut out = [[0f32; 3]; G];
+            while let Some(c) = dec.next_frame(&mut out).unwrap() {
+                values.extend(out.iter().flatten().copied());
+                values.push(c);
+            }
+            fnv(values.into_iter())
+        });
+        hashes.push((v.name(), h));
     }
     eprintln!("{hashes:x?}");
     assert_eq!(hashes, GOLDEN);
 }
+
+/// Stack for parsing a model and decoding, in debug and release. Measured here: release passes with
+/// 512 KiB and overflows 256 KiB; debug: `ModelView::parse` alone overflows
+/// 1 MiB unoptimised and everything passes with 2 MiB; 4 MiB leaves room.
+const DECODE_STACK: usize = 4 << 20;
 
 const GOLDEN: [(&str, u64); 5] = [
     ("pt", 0xbcb2_a0f9_4de0_797d),
@@ -1035,6 +1085,10 @@ const GOLDEN: [(&str, u64); 5] = [
 
 #[test]
 fn memory_plan_of_the_default_config() {
+    with_stack(BIG, memory_plan_of_the_default_config_body);
+}
+
+fn memory_plan_of_the_default_config_body() {
     // d 64, 4 heads, 2 + 2 layers, FFN 256, 8 PE vectors, 32 glosses, 400 frames (W = 400).
     let s = Spec {
         variant: DecoderVariant::StGsaGcn,
