@@ -16,7 +16,7 @@ use stgt_core::skin::Mat3x4;
 
 use crate::render::avatar::AvatarClip;
 use crate::render::scene::{self, SkinnedMesh, Work};
-use crate::render::{Clip, synthetic};
+use crate::render::{Clip, Lift, lift_clip, synthetic};
 use stgt_weights::avatar::AvatarView;
 
 /// Benchmarks.
@@ -61,6 +61,10 @@ pub struct SkinArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Depth rebuild before IK, as `host-tools render --lift-planar` (`auto`: when the clip is
+    /// planar).
+    #[arg(long, value_enum, default_value_t = Lift::Auto)]
+    pub lift_planar: Lift,
 }
 
 /// Framebuffer formats of `stgt_core::raster`.
@@ -147,12 +151,14 @@ pub fn run(command: Command) -> Result<()> {
                     anyhow::anyhow!("{}: not a valid avatar file: {e}", a.avatar.display())
                 })?;
                 let clip = Clip::read(&a.pose)?;
-                let prepared = AvatarClip::prepare(&view, &clip.frames, a.width, a.height)?;
+                let (targets, lifted) = lift_clip(&view, &clip.frames, a.lift_planar);
+                let prepared = AvatarClip::prepare(&view, &targets, a.width, a.height)?;
                 let label = format!(
-                    "{} ({}) driven by {}",
+                    "{} ({}) driven by {}{}",
                     a.avatar.display(),
                     view.name(),
-                    a.pose.display()
+                    a.pose.display(),
+                    if lifted { " (planar, depth lifted)" } else { "" }
                 );
                 bench_skin(
                     &label,

@@ -54,6 +54,85 @@ pub struct Args {
     /// Draw the avatar's posed joint anchors as a skeleton on top of the avatar panel.
     #[arg(long)]
     pub overlay: bool,
+    /// Rebuild depth from the avatar's proportions (`stgt_core::ik::lift_planar`) before IK:
+    /// `auto` does so when the clip is planar (depth spread under `PLANAR_SPREAD` = 5 % of the
+    /// shoulder width, as in 2D-tracked or flat-z recordings), `on`/`off` force it.
+    #[arg(long, value_enum, default_value_t = Lift::Auto)]
+    pub lift_planar: Lift,
+}
+
+/// Whether to rebuild a clip's depth before IK (see [`lift_clip`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Lift {
+    /// Lift when [`depth_spread`] is below [`PLANAR_SPREAD`].
+    #[default]
+    Auto,
+    /// Always lift.
+    On,
+    /// Never lift: use the clip's z as recorded.
+    Off,
+}
+
+/// A clip whose [`depth_spread`] is below this is treated as planar. The fixture clips (MediaPipe
+/// Holistic, whose pose z is nearly constant once mapped to the 50 joints) measure 0.7–1.4 %, so
+/// their arms fold into the image plane; the same clips lifted measure 60 %, and a signer with
+/// real depth reaches 30 % or more of the
+/// shoulder width towards the camera (hands in front of the chest), so 5 % separates the two with
+/// a wide gap either side.
+pub const PLANAR_SPREAD: f32 = 0.05;
+
+/// Median over frames of the z range of the arm and hand joints divided by the image-plane
+/// shoulder width; `None` when no frame has both shoulders and two other joints.
+pub fn depth_spread(frames: &[[[f32; 3]; JOINTS]]) -> Option<f32> {
+    use stgt_core::graph::{L_SHOULDER, R_SHOULDER};
+    let mut spreads: Vec<f32> = frames
+        .iter()
+        .filter_map(|f| {
+            let (l, r) = (f[L_SHOULDER], f[R_SHOULDER]);
+            let width = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
+            let z: Vec<f32> = f[R_SHOULDER..]
+                .iter()
+                .map(|p| p[2])
+                .filter(|z| z.is_finite())
+                .collect();
+            let lo = z.iter().copied().fold(f32::INFINITY, f32::min);
+            let hi = z.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let s = (hi - lo) / width;
+            (z.len() >= 4 && s.is_finite()).then_some(s)
+        })
+        .collect();
+    if spreads.is_empty() {
+        return None;
+    }
+    spreads.sort_by(f32::total_cmp);
+    spreads.get(spreads.len() / 2).copied()
+}
+
+/// The frames IK should see: `frames` with depth rebuilt by `stgt_core::ik::lift_planar` when
+/// `mode` says so (for [`Lift::Auto`]: when [`depth_spread`] is below [`PLANAR_SPREAD`] or cannot
+/// be measured), else unchanged. Also says whether it lifted.
+pub fn lift_clip(
+    view: &AvatarView<'_>,
+    frames: &[[[f32; 3]; JOINTS]],
+    mode: Lift,
+) -> (Vec<[[f32; 3]; JOINTS]>, bool) {
+    let lift = match mode {
+        Lift::On => true,
+        Lift::Off => false,
+        Lift::Auto => depth_spread(frames).is_none_or(|s| s < PLANAR_SPREAD),
+    };
+    if !lift {
+        return (frames.to_vec(), false);
+    }
+    let out = frames
+        .iter()
+        .map(|f| {
+            let mut o = [[0.0; 3]; JOINTS];
+            stgt_core::ik::lift_planar(view, f, &mut o);
+            o
+        })
+        .collect();
+    (out, true)
 }
 
 /// Renders the clip.
@@ -94,7 +173,16 @@ pub fn run(args: Args) -> Result<()> {
     };
     let avatar = match &view {
         Some(v) => {
-            let a = AvatarClip::prepare(v, &clip.frames, args.width, args.height)?;
+            let (targets, lifted) = lift_clip(v, &clip.frames, args.lift_planar);
+            if lifted {
+                println!(
+                    "{}: depth rebuilt from the avatar's proportions (depth spread {})",
+                    args.pose.display(),
+                    depth_spread(&clip.frames)
+                        .map_or("unmeasurable".to_string(), |s| format!("{:.1} %", 100.0 * s))
+                );
+            }
+            let a = AvatarClip::prepare(v, &targets, args.width, args.height)?;
             a.mesh.triangles(args.lod)?;
             Some(a)
         }
@@ -176,7 +264,7 @@ impl Clip {
                     let p = pose.point(f, 0, j);
                     if pose.conf(f, 0, j) > 0.0 {
                         let c = |k: usize| p.get(k).copied().unwrap_or(0.0);
-                        image_to_avatar_axes([c(0), c(1), c(2)])
+                        stgt_core::ik::from_image_axes([c(0), c(1), c(2)])
                     } else {
                         [f32::NAN; 3]
                     }
@@ -205,13 +293,6 @@ pub fn framing_bounds<'a>(frames: impl Iterator<Item = &'a [[f32; 3]; JOINTS]>) 
         }
     }
     b
-}
-
-/// Image axes (x right, y down, z away from the camera, as MediaPipe and pose-format store them)
-/// to avatar axes: a half turn about x, so handedness is kept. The image's right is the signer's
-/// left when the signer faces the camera, which is the avatar's +x.
-pub fn image_to_avatar_axes(p: [f32; 3]) -> [f32; 3] {
-    [p[0], -p[1], -p[2]]
 }
 
 /// Bones of the overlay: upper body and wrist ties, then each hand in its colour.
@@ -348,7 +429,9 @@ mod tests {
         let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
         let view = AvatarView::parse(&bytes).unwrap();
         let (w, h) = (320usize, 240usize);
-        let a = AvatarClip::prepare(&view, &clip.frames, w, h).unwrap();
+        let (targets, lifted) = lift_clip(&view, &clip.frames, Lift::Auto);
+        assert!(lifted);
+        let a = AvatarClip::prepare(&view, &targets, w, h).unwrap();
         let sv = a.mesh.view().unwrap();
         let mut work = Work::new(a.mesh.rest.len());
         let f = 12;
@@ -376,6 +459,39 @@ mod tests {
                 y < shoulder_y,
                 "finger joint {pip} at row {y}, shoulder {shoulder_y}"
             );
+        }
+    }
+
+    /// Every fixture clip is planar (their z carries no depth), and a lifted clip is not: `auto`
+    /// lifts the recordings once and would leave data with real depth alone.
+    #[test]
+    fn fixture_clips_are_planar_and_lifted_ones_are_not() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let mut clips: Vec<PathBuf> = Vec::new();
+        for lang in std::fs::read_dir(root.join("tests/fixtures/lexicon")).unwrap() {
+            let lang = lang.unwrap().path();
+            if lang.is_dir() {
+                for f in std::fs::read_dir(&lang).unwrap() {
+                    let f = f.unwrap().path();
+                    if f.extension().is_some_and(|e| e == "pose") {
+                        clips.push(f);
+                    }
+                }
+            }
+        }
+        assert_eq!(clips.len(), 5);
+        for p in &clips {
+            let clip = Clip::read(p).unwrap();
+            let flat = depth_spread(&clip.frames).unwrap();
+            let (lifted, did) = lift_clip(&view, &clip.frames, Lift::Auto);
+            let deep = depth_spread(&lifted).unwrap();
+            eprintln!("{}: spread {flat:.4} -> {deep:.4}", p.display());
+            assert!(did && flat < PLANAR_SPREAD, "{}: {flat}", p.display());
+            assert!(deep > 2.0 * PLANAR_SPREAD, "{}: {deep}", p.display());
+            assert!(!lift_clip(&view, &lifted, Lift::Auto).1);
+            assert!(!lift_clip(&view, &clip.frames, Lift::Off).1);
         }
     }
 
