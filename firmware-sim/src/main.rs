@@ -13,6 +13,9 @@ use std::sync::OnceLock;
 
 use stgt_weights::ModelView;
 
+mod avatar;
+#[cfg(test)]
+mod avatar_faults;
 #[cfg(test)]
 mod fault;
 
@@ -60,5 +63,51 @@ fn main() -> ExitCode {
         "ram:   ModelView {} bytes (static)",
         size_of::<ModelView<'static>>()
     );
-    ExitCode::SUCCESS
+    match draw_avatar() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("firmware-sim: avatar frame failed: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The avatar's working memory, in static RAM as on a device (the mutex only proves exclusive
+/// access to the compiler; it is taken once).
+static AVATAR_STORAGE: std::sync::Mutex<avatar::Storage> =
+    std::sync::Mutex::new(avatar::Storage::new());
+
+/// Parses the embedded avatar, draws the embedded pose into the static framebuffer and prints
+/// what a firmware must budget for it.
+fn draw_avatar() -> Result<(), String> {
+    let view = stgt_weights::avatar::AvatarView::parse(avatar::AVATAR)
+        .map_err(|e| format!("embedded avatar rejected: {e}"))?;
+    let mut storage = AVATAR_STORAGE
+        .lock()
+        .map_err(|_| "avatar storage poisoned".to_string())?;
+    let mut state = stgt_core::ik::IkState::new();
+    let f = avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers())
+        .map_err(|e| e.to_string())?;
+    println!(
+        "avatar: {} bytes, {} bones, {} vertices, {} triangles -> {}x{} RGB565: {} pixels covered, \
+         {} triangles drawn, {} culled, {} skipped, framebuffer FNV-1a {:08x}",
+        avatar::AVATAR.len(),
+        f.bones,
+        f.vertices,
+        f.triangles,
+        avatar::WIDTH,
+        avatar::HEIGHT,
+        f.covered,
+        f.stats.drawn,
+        f.stats.culled,
+        f.stats.skipped,
+        f.checksum
+    );
+    println!("flash: avatar file {} bytes", avatar::AVATAR.len());
+    println!(
+        "ram:   avatar buffers {} bytes (static), IkState {} bytes",
+        size_of::<avatar::Storage>(),
+        size_of::<stgt_core::ik::IkState>()
+    );
+    Ok(())
 }

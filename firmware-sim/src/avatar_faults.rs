@@ -1,0 +1,117 @@
+//! Fault injection for the avatar frame (STYLE.md): every working buffer of [`avatar::draw`] one
+//! entry short must give the typed capacity error naming exactly what the bundled avatar needs
+//! (13,380 vertices, 26,756 triangles, 320 × 240 pixels), never a panic or a partial frame.
+
+use stgt_core::Error;
+use stgt_core::ik::IkState;
+use stgt_core::raster::ScreenVertex;
+use stgt_weights::avatar::AvatarView;
+
+use crate::avatar::{self, AVATAR, Buffers, FRAME, HEIGHT, WIDTH};
+
+const VERTICES: usize = 13_380;
+const TRIANGLES: usize = 26_756;
+
+/// Heap-backed buffers with the given lengths (tests only; the binary uses the static storage).
+struct Owned {
+    rest: Vec<[i16; 3]>,
+    rest_normals: Vec<[f32; 3]>,
+    triangles: Vec<[u16; 3]>,
+    posed: Vec<[f32; 3]>,
+    posed_normals: Vec<[f32; 3]>,
+    scratch: Vec<ScreenVertex>,
+    color: Vec<u16>,
+    depth: Vec<u16>,
+}
+
+impl Owned {
+    fn new(short: Option<usize>) -> Owned {
+        let len = |k: usize, n: usize| if short == Some(k) { n - 1 } else { n };
+        Owned {
+            rest: vec![[0; 3]; len(0, VERTICES)],
+            rest_normals: vec![[0.0; 3]; len(1, VERTICES)],
+            triangles: vec![[0; 3]; len(2, TRIANGLES)],
+            posed: vec![[0.0; 3]; len(3, VERTICES)],
+            posed_normals: vec![[0.0; 3]; len(4, VERTICES)],
+            scratch: vec![ScreenVertex::default(); len(5, VERTICES)],
+            color: vec![0; len(6, WIDTH * HEIGHT)],
+            depth: vec![0; len(7, WIDTH * HEIGHT)],
+        }
+    }
+
+    fn buffers(&mut self) -> Buffers<'_> {
+        Buffers {
+            rest: &mut self.rest,
+            rest_normals: &mut self.rest_normals,
+            triangles: &mut self.triangles,
+            posed: &mut self.posed,
+            posed_normals: &mut self.posed_normals,
+            scratch: &mut self.scratch,
+            color: &mut self.color,
+            depth: &mut self.depth,
+        }
+    }
+}
+
+#[test]
+fn the_embedded_frame_draws_the_same_raised_hand_twice() {
+    let view = AvatarView::parse(AVATAR).unwrap();
+    assert_eq!(
+        (view.vertex_count(), view.triangle_count(0)),
+        (VERTICES, TRIANGLES)
+    );
+    let mut b = Owned::new(None);
+    let first = avatar::draw(&view, &FRAME, &mut IkState::new(), &mut b.buffers()).unwrap();
+    // The upper body fills a large part of the panel (render's gsg B frame 12 covers ~19,000).
+    assert!(first.covered > 15_000, "{first:?}");
+    assert_eq!(first.stats.drawn + first.stats.culled + first.stats.skipped, TRIANGLES);
+    // For looking at: the frame as a binary PPM in the temp dir.
+    let mut ppm = format!("P6 {WIDTH} {HEIGHT} 255\n").into_bytes();
+    for &p in &b.color {
+        let c = |v: u16, bits: u32| ((u32::from(v) * 255 + ((1 << bits) - 1) / 2) / ((1 << bits) - 1)) as u8;
+        ppm.extend([c(p >> 11, 5), c((p >> 5) & 63, 6), c(p & 31, 5)]);
+    }
+    std::fs::write(std::env::temp_dir().join("stgt-firmware-frame.ppm"), ppm).unwrap();
+    // Raised right hand beside the face: skin in the top-left ninth of the panel, above the
+    // shoulders (the signer's right is the image's left).
+    let bg = stgt_core::raster::pack_rgb565(avatar::BACKGROUND);
+    let upper_left = (0..HEIGHT / 3)
+        .flat_map(|y| (0..WIDTH / 3).map(move |x| y * WIDTH + x))
+        .filter(|&i| b.color[i] != bg)
+        .count();
+    assert!(upper_left > 300, "{upper_left}");
+    // Bit-identical on a second run from fresh buffers and state.
+    let mut again = Owned::new(None);
+    let second = avatar::draw(&view, &FRAME, &mut IkState::new(), &mut again.buffers()).unwrap();
+    assert_eq!(first, second);
+    assert_eq!(b.color, again.color);
+}
+
+#[test]
+fn every_undersized_buffer_is_a_typed_error() {
+    let view = AvatarView::parse(AVATAR).unwrap();
+    let needs = [
+        VERTICES,
+        VERTICES,
+        TRIANGLES,
+        VERTICES,
+        VERTICES,
+        VERTICES,
+        WIDTH * HEIGHT,
+        WIDTH * HEIGHT,
+    ];
+    for (k, needed) in needs.into_iter().enumerate() {
+        let mut b = Owned::new(Some(k));
+        let r = avatar::draw(&view, &FRAME, &mut IkState::new(), &mut b.buffers());
+        assert_eq!(
+            r,
+            Err(Error::CapacityExceeded {
+                needed,
+                max: needed - 1
+            }),
+            "buffer {k}"
+        );
+        // Rejected before anything was written.
+        assert!(b.color.iter().all(|&p| p == 0), "buffer {k}");
+    }
+}
