@@ -33,4 +33,9 @@ libc="$(nm "$bin" | grep -E ' (__libc_|_IO_|_dl_|__errno_location|malloc|free|GL
 echo "no libc: EXEC type, no PT_INTERP, no dynamic section, no undefined symbols, no glibc symbols"
 
 # Exit status 0 is the proof; the binary prints its own summary or the typed error it hit.
-"$bin" || fail "binary exited with status $?"
+out="$("$bin")" || fail "binary exited with status $?"
+echo "$out"
+# The avatar frame must show the avatar: the upper body at 320x240 covers ~18,500 pixels; an empty,
+# clipped or mis-framed frame would cover far fewer.
+covered="$(echo "$out" | sed -n 's/.* \([0-9][0-9]*\) pixels covered.*/\1/p')"
+[ "${covered:-0}" -gt 10000 ] || fail "avatar frame covers ${covered:-no} pixels (want > 10000)"

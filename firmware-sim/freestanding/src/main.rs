@@ -9,6 +9,12 @@
 //! rejection, so the error path (and its `Display`, through `core::fmt` only) is linked and run too.
 //! It also measures the peak stack of the parse by stack painting (`rt::peak_stack`), a RAM budget
 //! a device must meet on top of the view itself.
+//!
+//! Then it draws one avatar frame exactly as `firmware-sim` does (the shared `../src/avatar.rs`):
+//! the embedded `assets/avatar.stga` parsed by `AvatarView::parse`, the embedded gsg B pose lifted,
+//! solved by IK, skinned and rasterised into a static 320×240 RGB565 framebuffer, and prints the
+//! pixels covered and the framebuffer's checksum (`check.sh` requires the coverage), with the
+//! peak stack of the whole frame.
 #![no_std]
 #![no_main]
 
@@ -16,6 +22,10 @@
 extern crate stgt_freestanding_mem;
 
 mod rt;
+
+/// Shared with the std simulator, so both run the same frame.
+#[path = "../../src/avatar.rs"]
+mod avatar;
 
 use core::fmt::{self, Write};
 use rt::Fd;
@@ -42,6 +52,12 @@ enum Failure {
     Parse(stgt_weights::Error),
     /// A damaged copy was accepted: the parser is not checking what it must.
     AcceptedTruncated,
+    /// The embedded avatar was rejected.
+    Avatar(stgt_weights::Error),
+    /// Posing or drawing the avatar failed.
+    Frame(stgt_core::Error),
+    /// The avatar storage was already taken.
+    StorageTaken,
     /// stdout went away.
     Write,
 }
@@ -51,6 +67,9 @@ impl fmt::Display for Failure {
         match self {
             Failure::Parse(e) => write!(f, "embedded model rejected: {e}"),
             Failure::AcceptedTruncated => f.write_str("a truncated copy of the model was accepted"),
+            Failure::Avatar(e) => write!(f, "embedded avatar rejected: {e}"),
+            Failure::Frame(e) => write!(f, "avatar frame failed: {e}"),
+            Failure::StorageTaken => f.write_str("avatar storage taken twice"),
             Failure::Write => f.write_str("cannot write to stdout"),
         }
     }
@@ -104,10 +123,41 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
 
     let truncated = MODEL.get(..MODEL.len().saturating_sub(1)).unwrap_or(&[]);
     match ModelView::parse(truncated) {
-        Ok(_) => Err(Failure::AcceptedTruncated),
-        Err(e) => Ok(writeln!(
-            out,
-            "stgt-freestanding: truncated copy rejected: {e}"
-        )?),
+        Ok(_) => return Err(Failure::AcceptedTruncated),
+        Err(e) => writeln!(out, "stgt-freestanding: truncated copy rejected: {e}")?,
     }
+    draw_avatar(out)
+}
+
+/// The avatar's working memory (`avatar::Storage`, all zero: `.bss`).
+static AVATAR_STORAGE: rt::Reserved<avatar::Storage> = rt::Reserved::new(avatar::Storage::new());
+
+fn draw_avatar(out: &mut impl Write) -> Result<(), Failure> {
+    let view = stgt_weights::avatar::AvatarView::parse(avatar::AVATAR).map_err(Failure::Avatar)?;
+    let storage = AVATAR_STORAGE.take().ok_or(Failure::StorageTaken)?;
+    let mut state = stgt_core::ik::IkState::new();
+    let (drawn, stack) = rt::peak_stack(|| {
+        avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers())
+    });
+    let f = drawn.map_err(Failure::Frame)?;
+    writeln!(
+        out,
+        "stgt-freestanding: avatar frame ok ({} bytes, {} bones, {} vertices, {} triangles): {}x{} RGB565, \
+         {} pixels covered, {} triangles drawn, {} culled, {} skipped, framebuffer FNV-1a {:08x}; \
+         static buffers {} bytes, frame peak stack {}",
+        avatar::AVATAR.len(),
+        f.bones,
+        f.vertices,
+        f.triangles,
+        avatar::WIDTH,
+        avatar::HEIGHT,
+        f.covered,
+        f.stats.drawn,
+        f.stats.culled,
+        f.stats.skipped,
+        f.checksum,
+        size_of::<avatar::Storage>(),
+        Bytes(stack),
+    )?;
+    Ok(())
 }
