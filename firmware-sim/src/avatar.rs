@@ -209,7 +209,6 @@ pub fn draw(
         &SHADING,
         &mut *b.scratch,
     )?;
-    drop(target);
 
     let bg = raster::pack_rgb565(BACKGROUND);
     let color = b.color.get(..pixels).unwrap_or_default();

@@ -64,11 +64,16 @@ fn the_embedded_frame_draws_the_same_raised_hand_twice() {
     let first = avatar::draw(&view, &FRAME, &mut IkState::new(), &mut b.buffers()).unwrap();
     // The upper body fills a large part of the panel (render's gsg B frame 12 covers ~19,000).
     assert!(first.covered > 15_000, "{first:?}");
-    assert_eq!(first.stats.drawn + first.stats.culled + first.stats.skipped, TRIANGLES);
+    assert_eq!(
+        first.stats.drawn + first.stats.culled + first.stats.skipped,
+        TRIANGLES
+    );
     // For looking at: the frame as a binary PPM in the temp dir.
     let mut ppm = format!("P6 {WIDTH} {HEIGHT} 255\n").into_bytes();
     for &p in &b.color {
-        let c = |v: u16, bits: u32| ((u32::from(v) * 255 + ((1 << bits) - 1) / 2) / ((1 << bits) - 1)) as u8;
+        let c = |v: u16, bits: u32| {
+            ((u32::from(v) * 255 + ((1 << bits) - 1) / 2) / ((1 << bits) - 1)) as u8
+        };
         ppm.extend([c(p >> 11, 5), c((p >> 5) & 63, 6), c(p & 31, 5)]);
     }
     std::fs::write(std::env::temp_dir().join("stgt-firmware-frame.ppm"), ppm).unwrap();

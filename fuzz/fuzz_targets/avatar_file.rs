@@ -60,7 +60,8 @@ fn check(data: &[u8]) {
     for (b, bone) in bones.iter().enumerate() {
         assert!(bone.parent.is_none_or(|p| usize::from(p) < b));
     }
-    let (skin_bones, skin_weights): (Vec<[u8; INFLUENCES]>, Vec<[u8; INFLUENCES]>) = a.skin().unzip();
+    let (skin_bones, skin_weights): (Vec<[u8; INFLUENCES]>, Vec<[u8; INFLUENCES]>) =
+        a.skin().unzip();
     assert_eq!(skin_bones.len(), n);
     for (b, w) in skin_bones.iter().zip(&skin_weights) {
         assert!(b.iter().all(|&i| usize::from(i) < bones.len()));
@@ -80,7 +81,8 @@ fn check(data: &[u8]) {
         };
     }
     let nb = bones.len();
-    let (mut local, mut global, mut head) = (vec![[0.0; 4]; nb], vec![[0.0; 4]; nb], vec![[0.0; 3]; nb]);
+    let (mut local, mut global, mut head) =
+        (vec![[0.0; 4]; nb], vec![[0.0; 4]; nb], vec![[0.0; 3]; nb]);
     let mut state = IkState::new();
     ik::solve(&a, &joints, &mut state, &mut local).unwrap();
     assert!(local.iter().flatten().all(|c| c.is_finite()));
@@ -124,7 +126,16 @@ fn check(data: &[u8]) {
     let tris: Vec<[u16; 3]> = a.triangles(0).collect();
     let mut scratch = vec![ScreenVertex::default(); n];
     let normals_out = normals.as_ref().map(|_| &posed_n[..]);
-    let stats = draw_mesh(&mut target, &camera, &posed, normals_out, &tris, &shading, &mut scratch).unwrap();
+    let stats = draw_mesh(
+        &mut target,
+        &camera,
+        &posed,
+        normals_out,
+        &tris,
+        &shading,
+        &mut scratch,
+    )
+    .unwrap();
     assert_eq!(stats.drawn + stats.culled + stats.skipped, tris.len());
     assert!(stats.pixels <= w * h * tris.len());
 }

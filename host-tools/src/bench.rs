@@ -158,7 +158,11 @@ pub fn run(command: Command) -> Result<()> {
                     a.avatar.display(),
                     view.name(),
                     a.pose.display(),
-                    if lifted { " (planar, depth lifted)" } else { "" }
+                    if lifted {
+                        " (planar, depth lifted)"
+                    } else {
+                        ""
+                    }
                 );
                 bench_skin(
                     &label,

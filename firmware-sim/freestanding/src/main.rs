@@ -136,9 +136,8 @@ fn draw_avatar(out: &mut impl Write) -> Result<(), Failure> {
     let view = stgt_weights::avatar::AvatarView::parse(avatar::AVATAR).map_err(Failure::Avatar)?;
     let storage = AVATAR_STORAGE.take().ok_or(Failure::StorageTaken)?;
     let mut state = stgt_core::ik::IkState::new();
-    let (drawn, stack) = rt::peak_stack(|| {
-        avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers())
-    });
+    let (drawn, stack) =
+        rt::peak_stack(|| avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers()));
     let f = drawn.map_err(Failure::Frame)?;
     writeln!(
         out,

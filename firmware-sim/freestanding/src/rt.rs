@@ -200,6 +200,9 @@ impl<T> Reserved<T> {
     }
 
     /// The memory, the first time; `None` ever after.
+    // A `&mut` from `&self` is what the lint guards against; the atomic swap is what makes it
+    // unique here (as in cortex-m's `singleton!`).
+    #[allow(clippy::mut_from_ref)]
     pub fn take(&'static self) -> Option<&'static mut T> {
         if self.taken.swap(true, Ordering::AcqRel) {
             return None;

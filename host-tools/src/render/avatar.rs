@@ -189,7 +189,12 @@ mod tests {
             parent,
             head,
             tail,
-            orientation: [0.0, 0.0, -std::f32::consts::FRAC_1_SQRT_2, std::f32::consts::FRAC_1_SQRT_2],
+            orientation: [
+                0.0,
+                0.0,
+                -std::f32::consts::FRAC_1_SQRT_2,
+                std::f32::consts::FRAC_1_SQRT_2,
+            ],
             drive,
         };
         let mut bones = heapless::Vec::new();
@@ -221,7 +226,13 @@ mod tests {
             .flat_map(|&b| [b, if b > 0 { b - 1 } else { 0 }, 0, 0])
             .collect();
         let skin_weights: Vec<u8> = (0..8)
-            .flat_map(|v| if v % 2 == 0 { [255, 0, 0, 0] } else { [200, 55, 0, 0] })
+            .flat_map(|v| {
+                if v % 2 == 0 {
+                    [255, 0, 0, 0]
+                } else {
+                    [200, 55, 0, 0]
+                }
+            })
             .collect();
         let mut joints = heapless::Vec::new();
         for j in 0..JOINTS {
@@ -269,7 +280,10 @@ mod tests {
         let tip = work.posed[6];
         // Rest (0.9, 0.0): 0.5 along the forearm from its head (0.4, 0.05) and 0.05 below it; a
         // quarter turn about z puts it 0.05 right of and 0.5 above the head.
-        assert!((tip[0] - 0.45).abs() < 1e-3 && (tip[1] - 0.55).abs() < 1e-3, "{tip:?}");
+        assert!(
+            (tip[0] - 0.45).abs() < 1e-3 && (tip[1] - 0.55).abs() < 1e-3,
+            "{tip:?}"
+        );
 
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/avatar_file");
         let truncated = &bytes[..bytes.len() - 1];
@@ -280,6 +294,18 @@ mod tests {
                 std::fs::write(&p, seed).unwrap();
             }
             assert_eq!(std::fs::read(&p).unwrap(), seed, "{} is stale", p.display());
+        }
+        // Every file there (seeds and saved fuzz crashes) parses or is rejected, and what parses
+        // poses without a panic.
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let bytes = std::fs::read(entry.unwrap().path()).unwrap();
+            if let Ok(view) = AvatarView::parse(&bytes) {
+                let mut m = Vec::new();
+                Poser::new(&view).pose(&frame, &mut m).unwrap();
+                let mesh = mesh_from_avatar(&view).unwrap();
+                let mut work = super::super::scene::Work::new(mesh.rest.len());
+                super::super::scene::skin(&mesh.view().unwrap(), &m, &mut work).unwrap();
+            }
         }
     }
 }

@@ -76,9 +76,8 @@ pub enum Lift {
 /// A clip whose [`depth_spread`] is below this is treated as planar. The fixture clips (MediaPipe
 /// Holistic, whose pose z is nearly constant once mapped to the 50 joints) measure 0.7–1.4 %, so
 /// their arms fold into the image plane; the same clips lifted measure 60 %, and a signer with
-/// real depth reaches 30 % or more of the
-/// shoulder width towards the camera (hands in front of the chest), so 5 % separates the two with
-/// a wide gap either side.
+/// real depth reaches 30 % or more of the shoulder width towards the camera (hands in front of
+/// the chest), so 5 % separates the two with a wide gap either side.
 pub const PLANAR_SPREAD: f32 = 0.05;
 
 /// Median over frames of the z range of the arm and hand joints divided by the image-plane
@@ -178,8 +177,10 @@ pub fn run(args: Args) -> Result<()> {
                 println!(
                     "{}: depth rebuilt from the avatar's proportions (depth spread {})",
                     args.pose.display(),
-                    depth_spread(&clip.frames)
-                        .map_or("unmeasurable".to_string(), |s| format!("{:.1} %", 100.0 * s))
+                    depth_spread(&clip.frames).map_or("unmeasurable".to_string(), |s| format!(
+                        "{:.1} %",
+                        100.0 * s
+                    ))
                 );
             }
             let a = AvatarClip::prepare(v, &targets, args.width, args.height)?;
