@@ -64,12 +64,12 @@ pub struct Args {
 /// Whether to rebuild a clip's depth before IK (see [`lift_clip`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum Lift {
-    /// Lift when [`depth_spread`] is below [`PLANAR_SPREAD`].
+    /// Lift when the clip's depth spread is under 5 % of the shoulder width.
     #[default]
     Auto,
     /// Always lift.
     On,
-    /// Never lift: use the clip's z as recorded.
+    /// Never lift: the clip's z as recorded.
     Off,
 }
 
