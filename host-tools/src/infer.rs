@@ -77,33 +77,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Glosses of a fingerspelled word: one per letter, upper case where that stays one character
-/// (the data builder's letter tokens); whitespace is skipped.
+/// Glosses of a fingerspelled word: one per letter, as `host-tools data build` names them
+/// ([`crate::data::lexicon::gloss`]); whitespace is skipped.
 pub fn spell(word: &str) -> Vec<String> {
     word.chars()
         .filter(|c| !c.is_whitespace())
-        .map(|c| {
-            let up: String = c.to_uppercase().collect();
-            if up.chars().count() == 1 {
-                up
-            } else {
-                c.to_string()
-            }
-        })
+        .map(|c| crate::data::lexicon::gloss(&c.to_string()))
         .collect()
 }
 
-/// The one place a decoded sequence becomes a file.
 fn write_pose(sample: &Sample, fps: f32, path: &Path) -> anyhow::Result<()> {
-    let pose = crate::pose::Pose {
-        header: crate::pose::layout::header_50(0, 0, 0),
-        fps,
-        frames: sample.frames.len(),
-        people: 1,
-        data: sample.frames.iter().flatten().flatten().copied().collect(),
-        confidence: sample.confidence.iter().flatten().copied().collect(),
-    };
-    pose.write(path)
+    sample
+        .to_pose(fps)
+        .write(path)
         .with_context(|| format!("writing {}", path.display()))
 }
 

@@ -28,7 +28,8 @@ use crate::model::{Buffers, Config, PAD, Rng, Stgt};
 /// Train a model on a data set directory.
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Data set directory (manifest.json and train/dev/test .pose files, as `host-tools data build` writes).
+    /// Data set directory: manifest.json and train/dev/test .pose files as `host-tools data build` writes,
+    /// or Progressive Transformers' {train,dev,test}.{skels,gloss,files}.
     #[arg(long)]
     pub data: PathBuf,
     /// Model and training config JSON (e.g. configs/default.json).
@@ -112,10 +113,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The one place the data set is read from disk.
+/// A data set directory: ours (`manifest.json`) or Progressive Transformers' `.skels/.gloss/.files`.
 fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
-    let _ = dir;
-    anyhow::bail!("loading data sets lands with the pose/data branch")
+    if dir.join("manifest.json").exists() || !dir.join("train.skels").exists() {
+        Dataset::load(dir)
+    } else {
+        Dataset::load_pt(dir)
+    }
 }
 
 /// Sorted gloss vocabulary of the training split, [`PAD`] first.
