@@ -342,8 +342,15 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
     let device = Device::Cpu;
     let state_path = out.join("state.json");
     let (model, mut state, mut adam) = if opts.resume {
-        let (model, saved, _) = checkpoint::load(out, "last.safetensors", &device)
+        let (model, saved, saved_meta) = checkpoint::load(out, "last.safetensors", &device)
             .with_context(|| format!("--resume: no resumable run in {}", out.display()))?;
+        anyhow::ensure!(
+            saved_meta.fps == data.fps,
+            "--resume: {} was trained at {} fps, the data set is at {} fps",
+            out.display(),
+            saved_meta.fps,
+            data.fps
+        );
         anyhow::ensure!(
             saved.model == config.model,
             "--resume: {} was trained with a different model config",
