@@ -257,6 +257,16 @@ pub struct Args {
     /// Split to score; the baselines are always fitted on the training split.
     #[arg(long, value_enum, default_value = "test")]
     pub split: Split,
+    /// Also score this float checkpoint (a `host-tools train` output directory), decoded honestly:
+    /// from its rest frame, stopping on its own counter (never the sample's length or first frame).
+    #[arg(long, value_name = "DIR")]
+    pub checkpoint: Option<PathBuf>,
+    /// Frame limit for checkpoint decoding when the counter never ends a sequence.
+    #[arg(long, default_value_t = 400)]
+    pub max_frames: usize,
+    /// Counter value (progress 0→1) that ends a decoded sequence.
+    #[arg(long, default_value_t = 0.97)]
+    pub stop_at: f32,
     /// Print the results as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -304,9 +314,18 @@ pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let data = load_dataset(&args.data)?;
-    let rows = baseline_rows(&data, args.split)
+    let data = Dataset::load(&args.data)?;
+    let mut rows = baseline_rows(&data, args.split)
         .with_context(|| format!("evaluating {}", args.data.display()))?;
+    if let Some(dir) = &args.checkpoint {
+        rows.push(checkpoint_row(
+            &data,
+            args.split,
+            dir,
+            args.max_frames,
+            args.stop_at,
+        )?);
+    }
     let split = match args.split {
         Split::Dev => "dev",
         Split::Test => "test",
@@ -335,11 +354,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 /// The data-set loader is `host_tools::dataset::Dataset::load(dir)`, written by the data helper; until
 /// it is on `main` this is the one line to switch over (`Dataset::load(dir)`).
-fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
-    bail!(
-        "cannot load {}: the data-set loader (Dataset::load) is not in this build yet",
-        dir.display()
-    )
+/// Scores a float checkpoint with honest decoding ([`crate::infer::decode`]).
+fn checkpoint_row(
+    data: &Dataset,
+    split: Split,
+    dir: &Path,
+    max_frames: usize,
+    stop_at: f32,
+) -> anyhow::Result<Row> {
+    let (model, _, _) =
+        crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
+            .with_context(|| format!("loading checkpoint {}", dir.display()))?;
+    let samples = match split {
+        Split::Dev => &data.dev,
+        Split::Test => &data.test,
+    };
+    let score = evaluate_split(samples, &mut |g| {
+        Ok(crate::infer::decode(&model, g, max_frames, stop_at)?.0)
+    })
+    .with_context(|| format!("checkpoint {}", dir.display()))?;
+    Ok(Row {
+        method: "STGT (float checkpoint)",
+        dtw_mje: score,
+        n: samples.len(),
+    })
 }
 
 #[cfg(test)]
