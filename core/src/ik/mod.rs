@@ -18,10 +18,13 @@
 //!   Horn's quaternion method by power iteration, no SVD), stored as `G_parentᵀ · G_hand`
 //!   (FrankMocap's copy-and-paste). Fingers are `Swing`: no twist.
 //!
+//! Planar input (no usable depth) should go through [`lift_planar`] first.
+//!
 //! Missing evidence. A joint that is not finite is missing. A bone whose target is missing or
 //! degenerate (coincident joints, straight elbow, collinear palm) keeps what [`IkState`] carried from
 //! the previous frame: the whole local rotation, or only the unobservable twist. Output is always
-//! finite unit quaternions. No heap, no panic; the only buffers are the caller's.
+//! finite unit quaternions. No heap, no panic; the only buffers are the caller's ([`solve`] keeps
+//! about 3 KiB of partial forward kinematics on its stack; [`IkState`] is 1,280 bytes).
 
 use crate::Error;
 use crate::graph::JOINTS;
@@ -33,8 +36,10 @@ use crate::math::{
 use stgt_weights::avatar::{AvatarView, Drive, MAX_BONES};
 
 mod palm;
+mod planar;
 
 pub use palm::horn_rotation;
+pub use planar::{PLANAR_HAND_FORWARD, lift_planar};
 
 const _: () = assert!(stgt_weights::avatar::JOINTS == JOINTS);
 

@@ -4,6 +4,7 @@
 //! Every pixel comes from `stgt_core::skin` and `stgt_core::raster`, the code a device runs; this
 //! module only reads files, fits the cameras and encodes images.
 
+pub mod avatar;
 pub mod scene;
 pub mod synthetic;
 
@@ -15,10 +16,12 @@ use anyhow::{Context, Result};
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbImage, RgbaImage};
 
-use scene::{EdgeGroup, Panel, Skeleton, draw_skeleton};
+use avatar::AvatarClip;
+use scene::{EdgeGroup, Panel, Skeleton, Work, draw_avatar, draw_skeleton};
 use stgt_core::graph::JOINTS;
 use stgt_core::graph::edges::{LEFT_HAND_EDGES, RIGHT_HAND_EDGES, UPPER_LIMB_EDGES, WRIST_TIES};
 use stgt_core::raster::{Bounds, Camera};
+use stgt_weights::avatar::AvatarView;
 
 use crate::pose::{Pose, layout};
 
@@ -29,7 +32,8 @@ pub struct Args {
     /// converted to the 50 joints on the fly.
     #[arg(long)]
     pub pose: PathBuf,
-    /// Avatar file from `host-tools import-avatar`; the avatar panel is drawn beside the skeleton.
+    /// Avatar file from `host-tools import-avatar` (e.g. `assets/avatar.stga`); its panel is drawn
+    /// beside the skeleton. Without it only the skeleton panel is drawn.
     #[arg(long)]
     pub avatar: Option<PathBuf>,
     /// Animated GIF to write.
@@ -47,6 +51,87 @@ pub struct Args {
     /// Level of detail of the avatar mesh (0 = full mesh).
     #[arg(long, default_value_t = 0)]
     pub lod: usize,
+    /// Draw the avatar's posed joint anchors as a skeleton on top of the avatar panel.
+    #[arg(long)]
+    pub overlay: bool,
+    /// Rebuild depth from the avatar's proportions (`stgt_core::ik::lift_planar`) before IK:
+    /// `auto` does so when the clip is planar (depth spread under `PLANAR_SPREAD` = 5 % of the
+    /// shoulder width, as in 2D-tracked or flat-z recordings), `on`/`off` force it.
+    #[arg(long, value_enum, default_value_t = Lift::Auto)]
+    pub lift_planar: Lift,
+}
+
+/// Whether to rebuild a clip's depth before IK (see [`lift_clip`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Lift {
+    /// Lift when the clip's depth spread is under 5 % of the shoulder width.
+    #[default]
+    Auto,
+    /// Always lift.
+    On,
+    /// Never lift: the clip's z as recorded.
+    Off,
+}
+
+/// A clip whose [`depth_spread`] is below this is treated as planar. The fixture clips (MediaPipe
+/// Holistic, whose pose z is nearly constant once mapped to the 50 joints) measure 0.7–1.4 %, so
+/// their arms fold into the image plane; the same clips lifted measure 60 %, and a signer with
+/// real depth reaches 30 % or more of the shoulder width towards the camera (hands in front of
+/// the chest), so 5 % separates the two with a wide gap either side.
+pub const PLANAR_SPREAD: f32 = 0.05;
+
+/// Median over frames of the z range of the arm and hand joints divided by the image-plane
+/// shoulder width; `None` when no frame has both shoulders and two other joints.
+pub fn depth_spread(frames: &[[[f32; 3]; JOINTS]]) -> Option<f32> {
+    use stgt_core::graph::{L_SHOULDER, R_SHOULDER};
+    let mut spreads: Vec<f32> = frames
+        .iter()
+        .filter_map(|f| {
+            let (l, r) = (f[L_SHOULDER], f[R_SHOULDER]);
+            let width = ((l[0] - r[0]).powi(2) + (l[1] - r[1]).powi(2)).sqrt();
+            let z: Vec<f32> = f[R_SHOULDER..]
+                .iter()
+                .map(|p| p[2])
+                .filter(|z| z.is_finite())
+                .collect();
+            let lo = z.iter().copied().fold(f32::INFINITY, f32::min);
+            let hi = z.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+            let s = (hi - lo) / width;
+            (z.len() >= 4 && s.is_finite()).then_some(s)
+        })
+        .collect();
+    if spreads.is_empty() {
+        return None;
+    }
+    spreads.sort_by(f32::total_cmp);
+    spreads.get(spreads.len() / 2).copied()
+}
+
+/// The frames IK should see: `frames` with depth rebuilt by `stgt_core::ik::lift_planar` when
+/// `mode` says so (for [`Lift::Auto`]: when [`depth_spread`] is below [`PLANAR_SPREAD`] or cannot
+/// be measured), else unchanged. Also says whether it lifted.
+pub fn lift_clip(
+    view: &AvatarView<'_>,
+    frames: &[[[f32; 3]; JOINTS]],
+    mode: Lift,
+) -> (Vec<[[f32; 3]; JOINTS]>, bool) {
+    let lift = match mode {
+        Lift::On => true,
+        Lift::Off => false,
+        Lift::Auto => depth_spread(frames).is_none_or(|s| s < PLANAR_SPREAD),
+    };
+    if !lift {
+        return (frames.to_vec(), false);
+    }
+    let out = frames
+        .iter()
+        .map(|f| {
+            let mut o = [[0.0; 3]; JOINTS];
+            stgt_core::ik::lift_planar(view, f, &mut o);
+            o
+        })
+        .collect();
+    (out, true)
 }
 
 /// Renders the clip.
@@ -72,16 +157,64 @@ pub fn run(args: Args) -> Result<()> {
     };
     let groups = skeleton_groups();
     let skeleton = Skeleton { groups: &groups };
+    let bytes = match &args.avatar {
+        Some(p) => {
+            Some(std::fs::read(p).with_context(|| format!("reading avatar {}", p.display()))?)
+        }
+        None => None,
+    };
+    let view = match (&bytes, &args.avatar) {
+        (Some(b), Some(p)) => Some(
+            AvatarView::parse(b)
+                .map_err(|e| anyhow::anyhow!("{}: not a valid avatar file: {e}", p.display()))?,
+        ),
+        _ => None,
+    };
+    let avatar = match &view {
+        Some(v) => {
+            let (targets, lifted) = lift_clip(v, &clip.frames, args.lift_planar);
+            if lifted {
+                println!(
+                    "{}: depth rebuilt from the avatar's proportions (depth spread {})",
+                    args.pose.display(),
+                    depth_spread(&clip.frames).map_or("unmeasurable".to_string(), |s| format!(
+                        "{:.1} %",
+                        100.0 * s
+                    ))
+                );
+            }
+            let a = AvatarClip::prepare(v, &targets, args.width, args.height)?;
+            a.mesh.triangles(args.lod)?;
+            Some(a)
+        }
+        None => None,
+    };
+    let skin_view = avatar.as_ref().map(|a| a.mesh.view()).transpose()?;
+    let mut work = avatar.as_ref().map(|a| Work::new(a.mesh.rest.len()));
     let mut left = Panel::new(args.width, args.height);
+    let mut right = Panel::new(args.width, args.height);
     let mut images = Vec::with_capacity(clip.frames.len());
     let bar = indicatif::ProgressBar::new(clip.frames.len() as u64).with_message("render");
-    for joints in &clip.frames {
+    for (f, joints) in clip.frames.iter().enumerate() {
         {
             let mut t = left.target()?;
             t.clear(scene::BACKGROUND);
             draw_skeleton(&mut t, &skeleton_cam, joints, &skeleton)?;
         }
-        images.push(compose(&[&left]));
+        if let (Some(a), Some(sv), Some(work)) = (&avatar, &skin_view, work.as_mut()) {
+            scene::skin(sv, &a.matrices[f], work)?;
+            {
+                let mut t = right.target()?;
+                let tris = a.mesh.triangles(args.lod)?;
+                draw_avatar(&mut t, &a.camera, tris, sv.has_normals(), work)?;
+                if args.overlay {
+                    draw_skeleton(&mut t, &a.camera, &a.anchors[f], &skeleton)?;
+                }
+            }
+            images.push(compose(&[&left, &right]));
+        } else {
+            images.push(compose(&[&left]));
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -132,7 +265,7 @@ impl Clip {
                     let p = pose.point(f, 0, j);
                     if pose.conf(f, 0, j) > 0.0 {
                         let c = |k: usize| p.get(k).copied().unwrap_or(0.0);
-                        image_to_avatar_axes([c(0), c(1), c(2)])
+                        stgt_core::ik::from_image_axes([c(0), c(1), c(2)])
                     } else {
                         [f32::NAN; 3]
                     }
@@ -161,13 +294,6 @@ pub fn framing_bounds<'a>(frames: impl Iterator<Item = &'a [[f32; 3]; JOINTS]>) 
         }
     }
     b
-}
-
-/// Image axes (x right, y down, z away from the camera, as MediaPipe and pose-format store them)
-/// to avatar axes: a half turn about x, so handedness is kept. The image's right is the signer's
-/// left when the signer faces the camera, which is the avatar's +x.
-pub fn image_to_avatar_axes(p: [f32; 3]) -> [f32; 3] {
-    [p[0], -p[1], -p[2]]
 }
 
 /// Bones of the overlay: upper body and wrist ties, then each hand in its colour.
@@ -251,7 +377,156 @@ pub fn write_pngs(dir: &Path, frames: &[RgbImage]) -> Result<()> {
 mod tests {
     use super::scene::*;
     use super::*;
-    use stgt_core::raster::Camera;
+    use stgt_core::raster::{Camera, draw_lines};
+
+    /// The Czech fingerspelled B: both hands tracked in all 24 frames (fixtures README).
+    pub(crate) fn cse_clip() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose")
+    }
+
+    #[test]
+    fn real_clip_skeleton_panel_shows_both_hands() {
+        let clip = Clip::read(&cse_clip()).unwrap();
+        assert_eq!((clip.frames.len(), clip.fps), (24, 25.0));
+        let b = bounds_over(clip.frames.iter().map(|f| &f[..]));
+        let cam = Camera::frame(&framing_bounds(clip.frames.iter()), &b, 320, 240, 0.08);
+        let groups = skeleton_groups();
+        let mut panel = Panel::new(320, 240);
+        for joints in &clip.frames {
+            {
+                let mut t = panel.target().unwrap();
+                t.clear(BACKGROUND);
+                // Every bone of both hands is drawn in every frame (all 21 points tracked, in frame).
+                for (edges, color) in &groups {
+                    let n = draw_lines(&mut t, &cam, joints, edges, *color, 0).unwrap();
+                    assert_eq!(n, edges.len());
+                }
+            }
+            // The signer's left hand (orange) appears on the image's right half (a thumb may cross
+            // the midline when the hands meet at the chin).
+            let (mut left_half, mut right_half) = (0, 0);
+            for (i, p) in panel.rgb.chunks_exact(3).enumerate() {
+                if p == LEFT_COLOR {
+                    if i % 320 >= 160 {
+                        right_half += 1;
+                    } else {
+                        left_half += 1;
+                    }
+                }
+            }
+            assert!(right_half > 4 * left_half, "{left_half} {right_half}");
+        }
+    }
+
+    #[test]
+    fn real_avatar_shows_the_raised_flat_hand_of_a_b() {
+        // German fingerspelled B: the right hand raised beside the face, fingers extended.
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let clip = Clip::read(
+            &root.join("tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose"),
+        )
+        .unwrap();
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let (w, h) = (320usize, 240usize);
+        let (targets, lifted) = lift_clip(&view, &clip.frames, Lift::Auto);
+        assert!(lifted);
+        let a = AvatarClip::prepare(&view, &targets, w, h).unwrap();
+        let sv = a.mesh.view().unwrap();
+        let mut work = Work::new(a.mesh.rest.len());
+        let f = 12;
+        skin(&sv, &a.matrices[f], &mut work).unwrap();
+        let mut panel = Panel::new(w, h);
+        let stats = {
+            let mut t = panel.target().unwrap();
+            draw_avatar(&mut t, &a.camera, &a.mesh.lods[0], true, &mut work).unwrap()
+        };
+        assert!(stats.pixels > 10_000, "{stats:?}");
+        let at = |p: [f32; 3]| {
+            let ([x, y], _) = a.camera.project(p);
+            let (x, y) = (x as usize, y as usize);
+            let px = &panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3];
+            (y, px != BACKGROUND)
+        };
+        let anchors = &a.anchors[f];
+        let (shoulder_y, _) = at(anchors[stgt_core::graph::R_SHOULDER]);
+        // Index, middle, ring and pinky PIP joints of the signer's right hand: each lies on drawn
+        // avatar skin, above the shoulder line (the fingers point up).
+        for pip in [6, 10, 14, 18] {
+            let (y, covered) = at(anchors[stgt_core::graph::R_HAND + pip]);
+            assert!(covered, "finger joint {pip} not on the avatar");
+            assert!(
+                y < shoulder_y,
+                "finger joint {pip} at row {y}, shoulder {shoulder_y}"
+            );
+        }
+    }
+
+    /// Every fixture clip is planar (their z carries no depth), and a lifted clip is not: `auto`
+    /// lifts the recordings once and would leave data with real depth alone.
+    #[test]
+    fn fixture_clips_are_planar_and_lifted_ones_are_not() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let mut clips: Vec<PathBuf> = Vec::new();
+        for lang in std::fs::read_dir(root.join("tests/fixtures/lexicon")).unwrap() {
+            let lang = lang.unwrap().path();
+            if lang.is_dir() {
+                for f in std::fs::read_dir(&lang).unwrap() {
+                    let f = f.unwrap().path();
+                    if f.extension().is_some_and(|e| e == "pose") {
+                        clips.push(f);
+                    }
+                }
+            }
+        }
+        assert_eq!(clips.len(), 5);
+        for p in &clips {
+            let clip = Clip::read(p).unwrap();
+            let flat = depth_spread(&clip.frames).unwrap();
+            let (lifted, did) = lift_clip(&view, &clip.frames, Lift::Auto);
+            let deep = depth_spread(&lifted).unwrap();
+            eprintln!("{}: spread {flat:.4} -> {deep:.4}", p.display());
+            assert!(did && flat < PLANAR_SPREAD, "{}: {flat}", p.display());
+            assert!(deep > 2.0 * PLANAR_SPREAD, "{}: {deep}", p.display());
+            assert!(!lift_clip(&view, &lifted, Lift::Auto).1);
+            assert!(!lift_clip(&view, &clip.frames, Lift::Off).1);
+        }
+    }
+
+    /// The pose both firmware builds embed (`firmware-sim/frame_gsg_b.rs`) is frame 12 of the German
+    /// fingerspelled B in avatar axes as `Clip::read` gives it (planar: the firmware lifts it
+    /// itself). Rewritten with `STGT_WRITE_SEEDS=1`, else compared byte for byte.
+    #[test]
+    fn firmware_frame_table_is_gsg_b_frame_12() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let clip = Clip::read(
+            &root.join("tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose"),
+        )
+        .unwrap();
+        let mut text = String::from(
+            "// Frame 12 of tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose (German\n\
+             // fingerspelled B, right hand raised beside the face, fingers up), the 50 joints in avatar axes\n\
+             // (y up, +z towards the viewer, +x the signer's left), as an expression for `include!`.\n\
+             // Generated by the host-tools test `firmware_frame_table_is_gsg_b_frame_12`\n\
+             // (`STGT_WRITE_SEEDS=1 cargo test --release -p host-tools --lib firmware_frame`); do not edit.\n[\n",
+        );
+        for p in &clip.frames[12] {
+            if p.iter().all(|c| c.is_finite()) {
+                text += &format!("    [{:?}, {:?}, {:?}],\n", p[0], p[1], p[2]);
+            } else {
+                text += "    [f32::NAN; 3],\n";
+            }
+        }
+        text += "]\n";
+        let path = root.join("firmware-sim/frame_gsg_b.rs");
+        if std::env::var_os("STGT_WRITE_SEEDS").is_some() {
+            std::fs::write(&path, &text).unwrap();
+        }
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
+    }
 
     #[test]
     fn synthetic_arm_renders_lit_and_bent() {

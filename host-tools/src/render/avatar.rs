@@ -1,0 +1,311 @@
+//! The avatar panel's inputs: an avatar file turned into a [`SkinnedMesh`], and a [`Poser`] that
+//! runs `stgt_core::ik` (joints → local rotations, forward kinematics) and turns the posed bones
+//! into skinning matrices with `stgt_core::skin::rigid`.
+
+use anyhow::{Context, Result};
+use stgt_core::graph::JOINTS;
+use stgt_core::ik::{self, IkState};
+use stgt_core::math::{QUAT_IDENTITY, Quat, Vec3};
+use stgt_core::skin::{Mat3x4, rigid};
+use stgt_weights::avatar::AvatarView;
+
+use super::scene::SkinnedMesh;
+
+/// Host copy of the avatar's mesh: dequantised positions, rest normals (from the file, else
+/// area-weighted from the full mesh), influences and every level of detail.
+pub fn mesh_from_avatar(view: &AvatarView<'_>) -> Result<SkinnedMesh> {
+    let rest: Vec<[f32; 3]> = view.positions().collect();
+    let lods: Vec<Vec<[u16; 3]>> = (0..view.lod_count())
+        .map(|l| view.triangles(l).collect())
+        .collect();
+    anyhow::ensure!(!lods.is_empty(), "avatar has no triangle list");
+    let normals = match view.normals() {
+        Some(n) => n.collect(),
+        None => {
+            let mut n = vec![[0.0; 3]; rest.len()];
+            stgt_core::raster::vertex_normals(&rest, &lods[0], &mut n)
+                .context("deriving avatar normals")?;
+            n
+        }
+    };
+    let (bones, weights) = view.skin().unzip();
+    Ok(SkinnedMesh {
+        rest,
+        normals,
+        bones,
+        weights,
+        lods,
+    })
+}
+
+/// IK state and bone buffers for one clip.
+#[derive(Debug)]
+pub struct Poser<'v, 'a> {
+    view: &'v AvatarView<'a>,
+    state: IkState,
+    local: Vec<Quat>,
+    global: Vec<Quat>,
+    head: Vec<Vec3>,
+}
+
+impl<'v, 'a> Poser<'v, 'a> {
+    /// Starts at the rest pose.
+    pub fn new(view: &'v AvatarView<'a>) -> Self {
+        let n = view.bones().len();
+        Poser {
+            view,
+            state: IkState::new(),
+            local: vec![QUAT_IDENTITY; n],
+            global: vec![QUAT_IDENTITY; n],
+            head: vec![[0.0; 3]; n],
+        }
+    }
+
+    /// Solves one frame (avatar axes; NaN joints are missing) and writes one skinning matrix per
+    /// bone into `out`.
+    pub fn pose(&mut self, joints: &[[f32; 3]; JOINTS], out: &mut Vec<Mat3x4>) -> Result<()> {
+        ik::solve(self.view, joints, &mut self.state, &mut self.local).context("IK")?;
+        ik::forward(self.view, &self.local, &mut self.global, &mut self.head)
+            .context("forward kinematics")?;
+        out.clear();
+        out.extend(
+            self.view
+                .bones()
+                .iter()
+                .zip(self.global.iter().zip(&self.head))
+                .map(|(b, (g, h))| rigid(*g, b.head, *h)),
+        );
+        Ok(())
+    }
+
+    /// The 50 joints' anchors on the avatar as posed by the last [`Poser::pose`].
+    pub fn joints(&self) -> Result<[[f32; 3]; JOINTS]> {
+        let mut out = [[0.0; 3]; JOINTS];
+        ik::joint_positions(self.view, &self.global, &self.head, &mut out)
+            .context("posed joint anchors")?;
+        Ok(out)
+    }
+}
+
+/// Everything the avatar panel needs for a whole clip, prepared before drawing: the mesh, one set
+/// of skinning matrices and posed joint anchors per frame, and a camera that holds still over the
+/// clip (upper-body framing of the posed anchors plus the top of the head; depth over the posed mesh).
+#[derive(Debug)]
+pub struct AvatarClip {
+    /// The mesh.
+    pub mesh: SkinnedMesh,
+    /// Skinning matrices per frame.
+    pub matrices: Vec<Vec<Mat3x4>>,
+    /// Posed joint anchors per frame (for the overlay).
+    pub anchors: Vec<[[f32; 3]; JOINTS]>,
+    /// The panel camera.
+    pub camera: stgt_core::raster::Camera,
+}
+
+impl AvatarClip {
+    /// Solves IK for every frame of `frames` and fits the camera to a `width × height` panel.
+    pub fn prepare(
+        view: &AvatarView<'_>,
+        frames: &[[[f32; 3]; JOINTS]],
+        width: usize,
+        height: usize,
+    ) -> Result<AvatarClip> {
+        use stgt_core::raster::{Bounds, Camera};
+        let mesh = mesh_from_avatar(view)?;
+        let skin = mesh.view()?;
+        let mut work = super::scene::Work::new(mesh.rest.len());
+        let mut poser = Poser::new(view);
+        let (mut matrices, mut anchors) = (Vec::new(), Vec::new());
+        let mut depth = Bounds::EMPTY;
+        for (f, joints) in frames.iter().enumerate() {
+            let mut m = Vec::new();
+            poser
+                .pose(joints, &mut m)
+                .with_context(|| format!("frame {f}"))?;
+            super::scene::skin(&skin, &m, &mut work)?;
+            depth = depth.union(&Bounds::of(&work.posed));
+            anchors.push(poser.joints()?);
+            matrices.push(m);
+        }
+        let mut frame = super::framing_bounds(anchors.iter());
+        // The nose anchor is mid-face: reach up to the crown, the top of the rest mesh, so the
+        // head is not cut off.
+        let crown = Bounds::of(&mesh.rest).max[1];
+        if let Some(nose) = anchors.first().map(|a| a[stgt_core::graph::NOSE]) {
+            frame.include([nose[0], crown, nose[2]]);
+        }
+        let camera = Camera::frame(&frame, &depth, width, height, 0.06);
+        Ok(AvatarClip {
+            mesh,
+            matrices,
+            anchors,
+            camera,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+    use stgt_weights::avatar::{AvatarRepr, Bone, Drive, JointAnchor, write};
+    use stgt_weights::heapless;
+
+    /// A three-bone arm (root, upper arm driven as a hinge by joints 2 → 3 → 4, forearm swung by
+    /// 3 → 4) over a quad strip of eight vertices: every field of the format, every drive kind
+    /// but the palm, in 0.6 KB.
+    fn tiny_avatar() -> Vec<u8> {
+        let pts: [[i16; 3]; 8] = [
+            [0, 0, 0],
+            [0, 100, 0],
+            [300, 0, 0],
+            [300, 100, 0],
+            [600, 0, 0],
+            [600, 100, 0],
+            [900, 0, 10],
+            [900, 100, 10],
+        ];
+        let positions: Vec<u8> = pts
+            .iter()
+            .flat_map(|p| p.iter().flat_map(|c| c.to_le_bytes()))
+            .collect();
+        let normals: Vec<u8> = (0..8).flat_map(|_| [0u8, 0, 127]).collect();
+        let quads = |step: u16| -> Vec<u8> {
+            (0..3 / step)
+                .flat_map(|q| {
+                    let a = 2 * q * step;
+                    let b = a + 2 * step;
+                    [a, b, a + 1, a + 1, b, b + 1]
+                })
+                .flat_map(|i| i.to_le_bytes())
+                .collect()
+        };
+        let (full, low) = (quads(1), quads(3));
+        let mut lods = heapless::Vec::new();
+        lods.push(&full[..]).unwrap();
+        lods.push(&low[..]).unwrap();
+        let bone = |name, parent, head: [f32; 3], tail: [f32; 3], drive| Bone {
+            name,
+            parent,
+            head,
+            tail,
+            orientation: [
+                0.0,
+                0.0,
+                -std::f32::consts::FRAC_1_SQRT_2,
+                std::f32::consts::FRAC_1_SQRT_2,
+            ],
+            drive,
+        };
+        let mut bones = heapless::Vec::new();
+        for b in [
+            bone("root", None, [0.0; 3], [0.1, 0.0, 0.0], None),
+            bone(
+                "upperarm",
+                Some(0),
+                [0.1, 0.05, 0.0],
+                [0.4, 0.05, 0.0],
+                Some(Drive::Hinge {
+                    from: 2,
+                    to: 3,
+                    bend: 4,
+                }),
+            ),
+            bone(
+                "forearm",
+                Some(1),
+                [0.4, 0.05, 0.0],
+                [0.7, 0.05, 0.0],
+                Some(Drive::Swing { from: 3, to: 4 }),
+            ),
+        ] {
+            bones.push(b).unwrap();
+        }
+        let skin_bones: Vec<u8> = [0u8, 0, 1, 1, 1, 2, 2, 2]
+            .iter()
+            .flat_map(|&b| [b, if b > 0 { b - 1 } else { 0 }, 0, 0])
+            .collect();
+        let skin_weights: Vec<u8> = (0..8)
+            .flat_map(|v| {
+                if v % 2 == 0 {
+                    [255, 0, 0, 0]
+                } else {
+                    [200, 55, 0, 0]
+                }
+            })
+            .collect();
+        let mut joints = heapless::Vec::new();
+        for j in 0..JOINTS {
+            let (bone, rest) = match j {
+                2 => (Some(1), [0.1, 0.05, 0.0]),
+                3 => (Some(2), [0.4, 0.05, 0.0]),
+                4 => (Some(2), [0.7, 0.05, 0.0]),
+                _ => (None, [0.0; 3]),
+            };
+            joints.push(JointAnchor { bone, rest }).unwrap();
+        }
+        write(&AvatarRepr {
+            name: "fuzz seed: three-bone arm",
+            vertex_count: 8,
+            position_scale: [0.001; 3],
+            position_offset: [0.0; 3],
+            positions: &positions,
+            normals: Some(&normals),
+            lods,
+            bones,
+            skin_bones: &skin_bones,
+            skin_weights: &skin_weights,
+            joints,
+        })
+        .unwrap()
+    }
+
+    /// The seeds of the `avatar_file` fuzz target are this test's output (rewritten with
+    /// `STGT_WRITE_SEEDS=1`, else compared byte for byte), and the tiny avatar poses: bending the
+    /// target elbow by 90° turns the forearm's tip vertex a quarter turn about the elbow.
+    #[test]
+    fn writes_the_avatar_fuzz_seeds() {
+        let bytes = tiny_avatar();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let mut frame = [[f32::NAN; 3]; JOINTS];
+        frame[2] = [0.1, 0.05, 0.0];
+        frame[3] = [0.4, 0.05, 0.0];
+        frame[4] = [0.4, 0.35, 0.0];
+        let mut poser = Poser::new(&view);
+        let mut m = Vec::new();
+        poser.pose(&frame, &mut m).unwrap();
+        let mesh = mesh_from_avatar(&view).unwrap();
+        let mut work = super::super::scene::Work::new(mesh.rest.len());
+        super::super::scene::skin(&mesh.view().unwrap(), &m, &mut work).unwrap();
+        let tip = work.posed[6];
+        // Rest (0.9, 0.0): 0.5 along the forearm from its head (0.4, 0.05) and 0.05 below it; a
+        // quarter turn about z puts it 0.05 right of and 0.5 above the head.
+        assert!(
+            (tip[0] - 0.45).abs() < 1e-3 && (tip[1] - 0.55).abs() < 1e-3,
+            "{tip:?}"
+        );
+
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/avatar_file");
+        let truncated = &bytes[..bytes.len() - 1];
+        for (name, seed) in [("tiny.stga", &bytes[..]), ("truncated.stga", truncated)] {
+            let p = dir.join(name);
+            if std::env::var_os("STGT_WRITE_SEEDS").is_some() {
+                std::fs::create_dir_all(&dir).unwrap();
+                std::fs::write(&p, seed).unwrap();
+            }
+            assert_eq!(std::fs::read(&p).unwrap(), seed, "{} is stale", p.display());
+        }
+        // Every file there (seeds and saved fuzz crashes) parses or is rejected, and what parses
+        // poses without a panic.
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let bytes = std::fs::read(entry.unwrap().path()).unwrap();
+            if let Ok(view) = AvatarView::parse(&bytes) {
+                let mut m = Vec::new();
+                Poser::new(&view).pose(&frame, &mut m).unwrap();
+                let mesh = mesh_from_avatar(&view).unwrap();
+                let mut work = super::super::scene::Work::new(mesh.rest.len());
+                super::super::scene::skin(&mesh.view().unwrap(), &m, &mut work).unwrap();
+            }
+        }
+    }
+}
