@@ -152,8 +152,19 @@ fn decode_hash(bytes: &[u8]) -> (usize, u64) {
     (frames, h)
 }
 
+/// `ModelView` parsing and model building take more than a default test thread's stack in the
+/// unoptimised build (the decoder's own tests found > 1 MiB), so the work runs on a 64 MiB thread.
 #[test]
 fn decoded_frames_match_the_committed_hashes() {
+    std::thread::Builder::new()
+        .stack_size(64 << 20)
+        .spawn(goldens)
+        .unwrap()
+        .join()
+        .unwrap();
+}
+
+fn goldens() {
     let mut actual = String::new();
     for v in Variant::ALL {
         let bytes = model_file(v);
