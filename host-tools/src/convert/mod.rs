@@ -530,7 +530,10 @@ mod tests {
         assert!(q.data.iter().all(|&b| b as i8 == 127));
         assert!(errors.iter().all(|e| e.rel_rms < 1e-6));
         let p = get("decoder.layers.0.temporal.attn.p_scale");
-        assert_eq!((p.shape.as_slice(), p.data.as_slice()), (&[1u32][..], &[0u8; 4][..]));
+        assert_eq!(
+            (p.shape.as_slice(), p.data.as_slice()),
+            (&[1u32][..], &[0u8; 4][..])
+        );
         assert_eq!(
             get("decoder.layers.0.norm_s.weight").dtype,
             stgt_weights::model::DType::F32
@@ -554,11 +557,15 @@ mod tests {
             .collect();
         let all: Vec<_> = wanted.iter().map(|n| scale(n, 0.5)).collect();
         let missing = &all[1..];
-        let e = apply_scales(&mut file.clone(), missing).unwrap_err().to_string();
+        let e = apply_scales(&mut file.clone(), missing)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(&wanted[0]), "{e}");
         let mut stray = all.clone();
         stray.push(scale("decoder.nonsense.weight", 0.5));
-        let e = apply_scales(&mut file.clone(), &stray).unwrap_err().to_string();
+        let e = apply_scales(&mut file.clone(), &stray)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("decoder.nonsense.weight"), "{e}");
         apply_scales(&mut file, &all).unwrap();
         let p = file
