@@ -18,9 +18,12 @@
 //! The default is `percentile`, by measurement: on 8 dev sequences of the fingerspelling data set
 //! with a 150-step default checkpoint (`host-tools check --split dev --samples 8`), percentile gave
 //! teacher-forced / free-running mean joint errors of 0.0105 / 0.045 shoulder widths and 100 % of
-//! stops within ±1 frame, MSE 0.0141 / 0.078 and 87.5 %. MSE weighs every value alike and clips
+//! stops within ±1 frame, MSE 0.0141 / 0.078 and 87.5 %, absmax 0.0168 / 0.096 and 100 %
+//! (each calibrated on 8 train sequences). MSE weighs every value alike and clips
 //! ~3·10⁻⁴ of them (up to 2.5·10⁻³ for one input); in attention and residual streams the rare
-//! large values carry signal, and clipping them costs more downstream than a coarser step.
+//! large values carry signal, and clipping them costs more downstream than a coarser step; absmax
+//! goes the other way and lets single outliers coarsen every step. None meets issue 4's 0.01 bar
+//! on that checkpoint.
 
 use std::collections::BTreeMap;
 
