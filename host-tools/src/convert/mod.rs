@@ -78,17 +78,7 @@ impl Checkpoint {
     /// Reads and validates `dir`.
     pub fn load(dir: &Path) -> Result<Self> {
         let config = Config::load(&dir.join("config.json"))?;
-        let meta_path = dir.join("meta.json");
-        let meta: Meta = serde_json::from_str(
-            &std::fs::read_to_string(&meta_path)
-                .with_context(|| format!("reading {}", meta_path.display()))?,
-        )
-        .with_context(|| {
-            format!(
-                "{}: expected {{\"vocab\": [...], \"fps\": ...}}",
-                meta_path.display()
-            )
-        })?;
+        let meta = Meta::load(dir)?;
         let path = dir.join("model.safetensors");
         let tensors = checkpoint::load_tensors(&path, &Device::Cpu)?;
         let expected = validate::expected(&config.model, &meta.vocab)

@@ -20,6 +20,21 @@ pub struct Meta {
     pub fps: f32,
 }
 
+impl Meta {
+    /// Reads `dir/meta.json`.
+    pub fn load(dir: &Path) -> anyhow::Result<Meta> {
+        let path = dir.join("meta.json");
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| {
+            format!(
+                "{}: expected {{\"vocab\": [...], \"fps\": ...}}",
+                path.display()
+            )
+        })
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let tmp = path.with_extension("tmp");
@@ -122,17 +137,7 @@ pub fn save(
 /// Loads the model saved in `dir` under `weights`.
 pub fn load(dir: &Path, weights: &str, device: &Device) -> anyhow::Result<(Stgt, Config, Meta)> {
     let config = Config::load(&dir.join("config.json"))?;
-    let meta_path = dir.join("meta.json");
-    let meta: Meta = serde_json::from_str(
-        &std::fs::read_to_string(&meta_path)
-            .with_context(|| format!("reading {}", meta_path.display()))?,
-    )
-    .with_context(|| {
-        format!(
-            "{}: expected {{\"vocab\": [...], \"fps\": ...}}",
-            meta_path.display()
-        )
-    })?;
+    let meta = Meta::load(dir)?;
     let path = dir.join(weights);
     let tensors = load_tensors(&path, device)?;
     let buffers = buffers_from(&tensors, &path)?;
