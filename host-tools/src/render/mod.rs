@@ -345,7 +345,12 @@ pub fn write_gif(path: &Path, frames: &[RgbImage], fps: f32) -> Result<()> {
         "{}: frame rate {fps} is not positive",
         path.display()
     );
-    let file = File::create(path).with_context(|| format!("creating {}", path.display()))?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    // Encode into a temporary file and rename, so an interrupted run never leaves a half GIF.
+    let tmp = path.with_extension("gif.partial");
+    let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth at these sizes.
     let mut enc = GifEncoder::new_with_speed(BufWriter::new(file), 10);
     enc.set_repeat(Repeat::Infinite)
@@ -359,7 +364,9 @@ pub fn write_gif(path: &Path, frames: &[RgbImage], fps: f32) -> Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(())
+    drop(enc);
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
 }
 
 /// Writes `frames` as `dir/frame_0000.png`, ….
