@@ -1,32 +1,13 @@
 //! Mapping real recordings to the 50-joint layout, and the left/right convention checked on data.
 
 use host_tools::pose::{Pose, layout};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use stgt_core::graph::{
     JOINT_NAMES, JOINTS, L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE, R_HAND, R_SHOULDER,
     R_WRIST,
 };
 
-fn compat(name: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("POSE_COMPAT_DIR").map_or_else(
-        || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/pose-compat"),
-        PathBuf::from,
-    );
-    let p = dir.join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "SKIPPED: {} not found (pose-format conformance inputs absent)",
-            p.display()
-        );
-        eprintln!(
-            "SKIPPED: {} not found (pose-format conformance inputs absent)",
-            p.display()
-        );
-        None
-    }
-}
+use stgt_tests::pose_compat as compat;
 
 fn fixture(rel: &str) -> PathBuf {
     stgt_tests::fixtures_dir().join("lexicon").join(rel)

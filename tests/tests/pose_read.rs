@@ -4,30 +4,9 @@
 //! `.confidence`, `.header`) on each file; they are exact f32 values.
 
 use host_tools::pose::{Pose, Version};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-/// `../shared/pose-compat/` relative to the repository root (or `$POSE_COMPAT_DIR`): conformance
-/// inputs written by pose-format's own tools, which must not be copied into the repository.
-fn compat(name: &str) -> Option<PathBuf> {
-    let dir = std::env::var_os("POSE_COMPAT_DIR").map_or_else(
-        || Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/pose-compat"),
-        PathBuf::from,
-    );
-    let p = dir.join(name);
-    if p.exists() {
-        Some(p)
-    } else {
-        eprintln!(
-            "SKIPPED: {} not found (pose-format conformance inputs absent)",
-            p.display()
-        );
-        println!(
-            "SKIPPED: {} not found (pose-format conformance inputs absent)",
-            p.display()
-        );
-        None
-    }
-}
+use stgt_tests::pose_compat as compat;
 
 fn fixture(rel: &str) -> PathBuf {
     stgt_tests::fixtures_dir().join("lexicon").join(rel)
