@@ -275,79 +275,59 @@ impl ModelConfig {
     }
 }
 
-/// A little-endian f32 array over possibly unaligned bytes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct F32Le<'a>(&'a [u8]);
+/// Defines a little-endian array view over possibly unaligned bytes (one definition for each
+/// 4-byte element type, so the f32 and i32 views cannot drift apart).
+macro_rules! le_array {
+    ($(#[$doc:meta])* $name:ident, $elem:ty) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+        pub struct $name<'a>(&'a [u8]);
 
-impl<'a> F32Le<'a> {
-    /// Views `bytes` as f32s; `None` unless the length is a multiple of 4.
-    pub fn new(bytes: &'a [u8]) -> Option<Self> {
-        bytes.len().is_multiple_of(4).then_some(Self(bytes))
-    }
-    /// Number of values.
-    pub fn len(&self) -> usize {
-        self.0.len() / 4
-    }
-    /// True when there are no values.
-    pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
-    }
-    /// The `i`-th value.
-    pub fn get(&self, i: usize) -> Option<f32> {
-        let at = i.checked_mul(4)?;
-        let b = self.0.get(at..at.checked_add(4)?)?;
-        Some(f32::from_le_bytes(b.try_into().ok()?))
-    }
-    /// Every value in order.
-    pub fn iter(&self) -> impl ExactSizeIterator<Item = f32> + 'a {
-        self.0
-            .as_chunks::<4>()
-            .0
-            .iter()
-            .map(|c| f32::from_le_bytes(*c))
-    }
-    /// The raw bytes.
-    pub fn bytes(&self) -> &'a [u8] {
-        self.0
-    }
+        impl<'a> $name<'a> {
+            #[doc = concat!("Views `bytes` as `", stringify!($elem), "`s; `None` unless the length is a multiple of 4.")]
+            pub fn new(bytes: &'a [u8]) -> Option<Self> {
+                bytes.len().is_multiple_of(4).then_some(Self(bytes))
+            }
+            /// Number of values.
+            pub fn len(&self) -> usize {
+                self.0.len() / 4
+            }
+            /// True when there are no values.
+            pub fn is_empty(&self) -> bool {
+                self.0.is_empty()
+            }
+            /// The `i`-th value.
+            pub fn get(&self, i: usize) -> Option<$elem> {
+                let at = i.checked_mul(4)?;
+                let b = self.0.get(at..at.checked_add(4)?)?;
+                Some(<$elem>::from_le_bytes(b.try_into().ok()?))
+            }
+            /// Every value in order.
+            pub fn iter(&self) -> impl ExactSizeIterator<Item = $elem> + 'a {
+                self.0
+                    .as_chunks::<4>()
+                    .0
+                    .iter()
+                    .map(|c| <$elem>::from_le_bytes(*c))
+            }
+            /// The raw bytes.
+            pub fn bytes(&self) -> &'a [u8] {
+                self.0
+            }
+        }
+    };
 }
 
-/// A little-endian i32 array over possibly unaligned bytes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct I32Le<'a>(&'a [u8]);
-
-impl<'a> I32Le<'a> {
-    /// Views `bytes` as i32s; `None` unless the length is a multiple of 4.
-    pub fn new(bytes: &'a [u8]) -> Option<Self> {
-        bytes.len().is_multiple_of(4).then_some(Self(bytes))
-    }
-    /// Number of values.
-    pub fn len(&self) -> usize {
-        self.0.len() / 4
-    }
-    /// True when there are no values.
-    pub fn is_empty(&self) -> bool {
-        self.0.is_empty()
-    }
-    /// The `i`-th value.
-    pub fn get(&self, i: usize) -> Option<i32> {
-        let at = i.checked_mul(4)?;
-        let b = self.0.get(at..at.checked_add(4)?)?;
-        Some(i32::from_le_bytes(b.try_into().ok()?))
-    }
-    /// Every value in order.
-    pub fn iter(&self) -> impl ExactSizeIterator<Item = i32> + 'a {
-        self.0
-            .as_chunks::<4>()
-            .0
-            .iter()
-            .map(|c| i32::from_le_bytes(*c))
-    }
-    /// The raw bytes.
-    pub fn bytes(&self) -> &'a [u8] {
-        self.0
-    }
-}
+le_array!(
+    /// A little-endian f32 array over possibly unaligned bytes.
+    F32Le,
+    f32
+);
+le_array!(
+    /// A little-endian i32 array over possibly unaligned bytes.
+    I32Le,
+    i32
+);
 
 /// One tensor-table entry as stored (field order is the on-disk order, SPEC.md).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
