@@ -29,6 +29,9 @@ pub const JOINTS: usize = 50;
 pub const INFLUENCES: usize = 4;
 /// Every vertex's weights sum to exactly this, so `Σ wᵢ/255 = 1` with no renormalisation on device.
 pub const WEIGHT_SUM: u32 = 255;
+/// Largest coordinate magnitude, metres, anywhere in the file (vertices, bones, anchors). A finite
+/// but huge value (1e38) would overflow to infinity in skinning or framing; a person fits easily.
+pub const MAX_EXTENT_M: f32 = 1000.0;
 
 // Triangle indices are u16, bone and joint indices u8.
 const _: () = assert!(MAX_VERTICES == u16::MAX as usize + 1);
@@ -176,6 +179,11 @@ fn finite(v: &[f32]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// Finite and within [`MAX_EXTENT_M`] of the origin on every axis.
+fn in_extent(v: &[f32]) -> bool {
+    v.iter().all(|x| x.abs() <= MAX_EXTENT_M)
+}
+
 fn u16_at(chunk: &[u8], i: usize) -> u16 {
     match (chunk.get(2 * i), chunk.get(2 * i + 1)) {
         (Some(&a), Some(&b)) => u16::from_le_bytes([a, b]),
@@ -209,6 +217,14 @@ impl<'a> AvatarView<'a> {
                 what: "position scale/offset",
                 index: 0,
             });
+        }
+        // The box every dequantised i16 can reach must lie inside the extent.
+        let reach = |a: usize| {
+            let (o, s) = (r.position_offset[a], r.position_scale[a]);
+            [o - s * 32768.0, o + s * 32767.0]
+        };
+        if let Some(axis) = (0..3).find(|&a| !in_extent(&reach(a))) {
+            return Err(invalid("position scale/offset extent", axis));
         }
         if r.positions.len() != n * POSITION_BYTES {
             return Err(shape("positions", n * POSITION_BYTES, r.positions.len()));
@@ -246,6 +262,9 @@ impl<'a> AvatarView<'a> {
                     index: b,
                 });
             }
+            if !in_extent(&bone.head) || !in_extent(&bone.tail) {
+                return Err(invalid("bone head/tail extent", b));
+            }
             let q = bone.orientation;
             let n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
             if (n2 - 1.0).abs() > 1e-3 {
@@ -277,7 +296,7 @@ impl<'a> AvatarView<'a> {
             return Err(shape("joint anchors", JOINTS, r.joints.len()));
         }
         for (j, a) in r.joints.iter().enumerate() {
-            if a.bone.is_some_and(|b| usize::from(b) >= nb) || !finite(&a.rest) {
+            if a.bone.is_some_and(|b| usize::from(b) >= nb) || !in_extent(&a.rest) {
                 return Err(invalid("joint anchor", j));
             }
         }
@@ -543,6 +562,24 @@ mod tests {
             Error::InvalidAvatar {
                 field: "bone parent",
                 index: 0
+            }
+        );
+        let mut bad = view.repr().clone();
+        bad.position_scale[1] = 1e30;
+        assert_eq!(
+            write(&bad).unwrap_err(),
+            Error::InvalidAvatar {
+                field: "position scale/offset extent",
+                index: 1
+            }
+        );
+        let mut bad = view.repr().clone();
+        bad.bones[1].tail[2] = -2.0 * MAX_EXTENT_M;
+        assert_eq!(
+            write(&bad).unwrap_err(),
+            Error::InvalidAvatar {
+                field: "bone head/tail extent",
+                index: 1
             }
         );
         let mut bad = view.repr().clone();
