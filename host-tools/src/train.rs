@@ -277,6 +277,43 @@ pub fn make_batch(
     })
 }
 
+/// Scheduled sampling (Bengio et al. 2015, in the multi-pass form for transformers of Mihaylova &
+/// Martins 2019): teacher-forced passes predict every frame, and with probability `share` the input
+/// of frame t becomes the (detached) prediction of frame t−1 instead of the noisy ground truth, so
+/// the model learns to continue from its own frames as it must when decoding freely. Each of
+/// `passes` rounds feeds on the previous round's mixed inputs, so drift can build up over several
+/// steps as it does in free decoding. Joints never observed keep their rest input, as in
+/// [`crate::infer::decode`].
+pub fn self_feed(
+    model: &Stgt,
+    mut batch: Batch,
+    share: f32,
+    passes: usize,
+    rng: &mut Rng,
+) -> anyhow::Result<Batch> {
+    let (b, t, _, _) = batch.inputs.dims4()?;
+    if share <= 0.0 || t < 2 {
+        return Ok(batch);
+    }
+    let picked: Vec<f32> = (0..b * t)
+        .map(|i| f32::from(u8::from(i % t > 0 && rng.uniform() < share)))
+        .collect();
+    let picked = Tensor::from_vec(picked, (b, t, 1, 1), model.device())?
+        .broadcast_mul(&model.buffers.joint_observed.reshape((1, 1, JOINTS, 1))?)?;
+    let kept = picked.affine(-1.0, 1.0)?;
+    let truth = batch.inputs.clone();
+    let enc = model.encode(&batch.tokens, &batch.gloss_mask)?;
+    for _ in 0..passes.max(1) {
+        let (pred, _) = model.forward(&enc, &batch.inputs)?;
+        let shifted = Tensor::cat(
+            &[truth.narrow(1, 0, 1)?, pred.detach().narrow(1, 0, t - 1)?],
+            1,
+        )?;
+        batch.inputs = (shifted.broadcast_mul(&picked)? + truth.broadcast_mul(&kept)?)?;
+    }
+    Ok(batch)
+}
+
 /// Masked joint MSE + `counter_weight` · counter MSE, and the joint MSE alone.
 pub fn loss(
     model: &Stgt,
@@ -430,6 +467,8 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
             tc.max_frames,
             Some((tc.input_noise, &mut noise_rng)),
         )?;
+        let share = tc.self_feed * step as f32 / tc.steps.max(1) as f32;
+        let batch = self_feed(&model, batch, share, tc.self_feed_passes, &mut noise_rng)?;
         let (l, joint) = loss(&model, &batch, tc.counter_weight)?;
         let grads = l.backward()?;
         adam.step(
@@ -475,11 +514,18 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
                 &out.join("loss.png"),
                 &plot::loss_png(&state.train_curve, &state.dev_curve)?,
             )?;
-            bar.println(format!(
-                "step {}: train {:.5}  dev {d:.5}",
+            let line = format!(
+                "step {}: train {:.5}  dev {d:.5}  ({:.0} s)",
                 state.step,
-                state.train_curve.last().map_or(f32::NAN, |x| x.1)
-            ));
+                state.train_curve.last().map_or(f32::NAN, |x| x.1),
+                state.seconds
+            );
+            // A hidden bar (no terminal: logs, CI) drops its println, and logs need the line most.
+            if bar.is_hidden() {
+                println!("{line}");
+            } else {
+                bar.println(line);
+            }
         }
     }
     bar.finish();
@@ -724,6 +770,8 @@ pub(crate) mod tests {
             warmup: 2,
             weight_decay: 0.0,
             input_noise: 0.01,
+            self_feed: 0.5,
+            self_feed_passes: 2,
             counter_weight: 1.0,
             eval_every: 2,
             seed: 3,
@@ -777,6 +825,71 @@ pub(crate) mod tests {
         assert!((rest[20][1] - mean0).abs() < 1e-6);
         assert_eq!(rest[9], [0.0; 3]);
         assert!(!observed[9] && observed[16]);
+    }
+
+    /// With every frame self-fed, input t (t ≥ 1) is the model's prediction of frame t−1 from the
+    /// previous pass at observed joints, and the ground-truth input elsewhere; share 0 is a no-op.
+    #[test]
+    fn self_feeding_replaces_inputs_with_shifted_predictions() {
+        let c = tiny_config();
+        let d = data();
+        let mut buffers = Buffers::from_graph(&c.model, &Device::Cpu).unwrap();
+        let mut observed = vec![1f32; JOINTS];
+        observed[7] = 0.0;
+        buffers.joint_observed = Tensor::from_vec(observed, JOINTS, &Device::Cpu).unwrap();
+        let m = Stgt::new(&c.model, vocabulary(&d.train), buffers, 1, &Device::Cpu).unwrap();
+        let samples: Vec<&Sample> = d.train.iter().take(2).collect();
+        let batch = || make_batch(&m, &samples, 64, None).unwrap();
+        let truth: Vec<f32> = batch().inputs.flatten_all().unwrap().to_vec1().unwrap();
+        let mut rng = Rng::new(5);
+        let same = self_feed(&m, batch(), 0.0, 3, &mut rng).unwrap();
+        assert_eq!(
+            same.inputs.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+            truth
+        );
+        let b = batch();
+        let enc = m.encode(&b.tokens, &b.gloss_mask).unwrap();
+        let pred: Vec<f32> = m
+            .forward(&enc, &b.inputs)
+            .unwrap()
+            .0
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap();
+        let fed = self_feed(&m, batch(), 1.0, 1, &mut rng).unwrap();
+        let (_, t, _, _) = fed.inputs.dims4().unwrap();
+        let fed: Vec<f32> = fed.inputs.flatten_all().unwrap().to_vec1().unwrap();
+        let at = |i: usize, t_: usize, j: usize, k: usize| ((i * t + t_) * JOINTS + j) * 3 + k;
+        for i in 0..2 {
+            for t_ in 0..t {
+                for j in 0..JOINTS {
+                    for k in 0..3 {
+                        let want = if t_ == 0 || j == 7 {
+                            truth[at(i, t_, j, k)]
+                        } else {
+                            pred[at(i, t_ - 1, j, k)]
+                        };
+                        assert_eq!(
+                            fed[at(i, t_, j, k)],
+                            want,
+                            "sample {i} frame {t_} joint {j}"
+                        );
+                    }
+                }
+            }
+        }
+        // A second pass feeds on the first pass's mixed inputs, so it differs from one pass.
+        let twice = self_feed(&m, batch(), 1.0, 2, &mut rng).unwrap();
+        assert_ne!(
+            twice
+                .inputs
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap(),
+            fed
+        );
     }
 
     #[test]

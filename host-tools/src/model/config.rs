@@ -128,6 +128,15 @@ pub struct TrainConfig {
     pub weight_decay: f64,
     /// Standard deviation of the Gaussian noise on teacher-forced decoder inputs, in shoulder widths.
     pub input_noise: f32,
+    /// Scheduled sampling against exposure bias: the share of decoder input frames replaced by the
+    /// model's own (detached) prediction of that frame from a teacher-forced pass, ramped up linearly
+    /// from 0 over the run. 0 (the default) is plain teacher forcing.
+    #[serde(default)]
+    pub self_feed: f32,
+    /// Teacher-forced passes behind each self-fed input: pass k feeds on pass k−1's predictions, so
+    /// with k passes an input can carry up to k steps of the model's own drift (1 if absent).
+    #[serde(default = "one")]
+    pub self_feed_passes: usize,
     /// Weight of the counter MSE next to the joint MSE.
     pub counter_weight: f32,
     /// Dev evaluation and checkpoint every this many steps.
@@ -136,6 +145,10 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Longer training sequences are cut to this many frames.
     pub max_frames: usize,
+}
+
+fn one() -> usize {
+    1
 }
 
 /// A model and its training run.
@@ -190,6 +203,11 @@ impl Config {
         anyhow::ensure!(
             config.train.batch > 0,
             "{}: batch must be positive",
+            path.display()
+        );
+        anyhow::ensure!(
+            (0.0..=1.0).contains(&config.train.self_feed),
+            "{}: self_feed must be in 0..=1",
             path.display()
         );
         anyhow::ensure!(
