@@ -190,6 +190,10 @@ impl Histogram {
 pub struct Calibration {
     /// Histograms by weight tensor name.
     pub inputs: BTreeMap<String, Histogram>,
+    /// Input width of each linear weight whose per-channel input mean is collected (bias correction).
+    pub widths: BTreeMap<String, usize>,
+    /// Per-input-channel sums and row counts of those inputs.
+    pub sums: BTreeMap<String, (Vec<f64>, u64)>,
 }
 
 impl Calibration {
@@ -202,6 +206,27 @@ impl Calibration {
             h.add(values);
             self.inputs.insert(name.to_string(), h);
         }
+        if let Some(&w) = self.widths.get(name)
+            && w > 0
+            && values.len().is_multiple_of(w)
+        {
+            let (sum, rows) = self
+                .sums
+                .entry(name.to_string())
+                .or_insert_with(|| (vec![0.0; w], 0));
+            for row in values.chunks_exact(w) {
+                for (a, &x) in sum.iter_mut().zip(row) {
+                    *a += f64::from(x);
+                }
+            }
+            *rows += (values.len() / w) as u64;
+        }
+    }
+
+    /// Mean input of each channel of the matmul with weight `name`, if observed.
+    pub fn input_mean(&self, name: &str) -> Option<Vec<f64>> {
+        let (sum, rows) = self.sums.get(name)?;
+        (*rows > 0).then(|| sum.iter().map(|s| s / *rows as f64).collect())
     }
 }
 

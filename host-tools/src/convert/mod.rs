@@ -58,6 +58,9 @@ pub struct Args {
     /// Decoding ends at the first frame whose counter reaches this (as `infer --stop-at`).
     #[arg(long, default_value_t = 0.97)]
     pub counter_stop: f32,
+    /// Keep the float biases as they are (skip the correction of int8 rounding's mean error).
+    #[arg(long)]
+    pub no_bias_correction: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -223,6 +226,75 @@ pub fn build_from(
     ))
 }
 
+/// Bias correction (Nagel et al. 2019, "Data-free quantization through weight equalization and
+/// bias correction", §4.2): int8 weight rounding leaves each layer a systematic output error
+/// `(W − Ŵ)·E[x]`, which a decoder that feeds on its own frames accumulates as drift. Adding it to
+/// the layer's bias removes it on average. `E[x]` is the per-channel input mean from calibration;
+/// layers without a bias or never observed are left alone. Returns how many biases changed.
+///
+/// Measured (pt checkpoint, 16 dev sequences, `host-tools check`): weight-only error 0.0060 →
+/// 0.0019, free-running 0.0196 → 0.0166, stops within ±1 frame 93.8 % → 100 %. Correcting the
+/// activations' mean rounding error `Ŵ·E[x − x̂]` too (a second calibration pass) made free
+/// running worse (0.0178, 93.8 %): that error is near zero-mean and its estimate mostly noise.
+pub fn correct_biases(
+    file: &mut ModelFile,
+    tensors_in: &HashMap<String, Tensor>,
+    cal: &calibrate::Calibration,
+) -> Result<usize> {
+    let mut deltas: Vec<(String, Vec<f64>)> = Vec::new();
+    for t in &file.tensors {
+        let Some(prefix) = t.name.strip_suffix(".weight") else {
+            continue;
+        };
+        if t.dtype != stgt_weights::model::DType::I8 {
+            continue;
+        }
+        let (Some(mean), Some(w)) = (cal.input_mean(&t.name), tensors_in.get(&t.name)) else {
+            continue;
+        };
+        let w: Vec<f32> = w.flatten_all()?.to_vec1()?;
+        let cols = mean.len();
+
+        anyhow::ensure!(
+            cols > 0 && w.len() == t.data.len() && w.len().is_multiple_of(cols),
+            "{}: calibration width {cols} does not match the weight",
+            t.name
+        );
+        let delta = w
+            .chunks_exact(cols)
+            .zip(t.data.chunks_exact(cols))
+            .zip(&t.scales)
+            .map(|((wr, qr), &s)| {
+                wr.iter()
+                    .zip(qr)
+                    .zip(&mean)
+                    .map(|((&a, &q), m)| {
+                        (f64::from(a) - f64::from(q.cast_signed()) * f64::from(s)) * m
+                    })
+                    .sum()
+            })
+            .collect();
+        deltas.push((format!("{prefix}.bias"), delta));
+    }
+    let mut changed = 0;
+    for (bias, delta) in deltas {
+        let Some(t) = file.tensors.iter_mut().find(|t| t.name == bias) else {
+            continue;
+        };
+        anyhow::ensure!(
+            t.dtype == stgt_weights::model::DType::F32 && t.data.len() == 4 * delta.len(),
+            "{bias}: expected {} f32 values",
+            delta.len()
+        );
+        for (b, d) in t.data.chunks_exact_mut(4).zip(&delta) {
+            let v = f32::from_le_bytes([b[0], b[1], b[2], b[3]]) + *d as f32;
+            b.copy_from_slice(&v.to_le_bytes());
+        }
+        changed += 1;
+    }
+    Ok(changed)
+}
+
 /// Suffixes of the attention scale tensors (stgt-core `model`): query, key, value, probabilities.
 pub const ATTENTION_SCALES: [&str; 4] = [".q_scale", ".k_scale", ".v_scale", ".p_scale"];
 
@@ -287,6 +359,13 @@ impl calibrate::Calibration {
         let mut f32_buf = vec![0f32; plan.f32_words];
         let mut i8_buf = vec![0i8; plan.i8_bytes];
         let mut cal = calibrate::Calibration::default();
+        for t in view.tensors() {
+            if t.dtype() == stgt_weights::DType::I8 && t.name().ends_with(".weight") {
+                if let Some(&w) = t.shape().get(1) {
+                    cal.widths.insert(t.name().to_string(), usize::try_from(w)?);
+                }
+            }
+        }
         let observed = observed_joints(view);
         let (mut used, mut frames) = (0, 0);
         let bar = indicatif::ProgressBar::new(samples.len() as u64);
@@ -372,6 +451,8 @@ pub struct Report {
     pub calibration_sequences: usize,
     /// Frames decoded for calibration (teacher-forced + free-running).
     pub calibration_frames: usize,
+    /// Layer biases changed by [`correct_biases`] (0 with `--no-bias-correction`).
+    pub biases_corrected: usize,
     /// Weight quantisation error per int8 tensor.
     pub weights: Vec<WeightError>,
     /// Scale and clipping per activation input.
@@ -409,6 +490,11 @@ pub fn run(args: Args) -> Result<()> {
     );
     let activations = calibrate::scales(&cal, args.method);
     apply_scales(&mut file, &activations)?;
+    let corrected = if args.no_bias_correction {
+        0
+    } else {
+        correct_biases(&mut file, &ckpt.tensors, &cal)?
+    };
     let bytes = file
         .to_bytes()
         .map_err(|e| anyhow::anyhow!("encoding the model file: {e}"))?;
@@ -426,6 +512,7 @@ pub fn run(args: Args) -> Result<()> {
         method: args.method,
         calibration_sequences: used,
         calibration_frames: frames,
+        biases_corrected: corrected,
         weights,
         activations,
     };
@@ -441,6 +528,10 @@ pub fn run(args: Args) -> Result<()> {
         report.method,
         used,
         frames
+    );
+    println!(
+        "bias correction: {} layer biases absorb the mean int8 rounding error of their weights",
+        report.biases_corrected
     );
     println!("weight relative RMS error (per output channel int8):");
     for w in &report.weights {
@@ -505,6 +596,70 @@ mod tests {
             clip: 1.0,
             scale: s,
             clipped: 0.0,
+        }
+    }
+
+    /// The corrected bias is the float bias plus `(W − Ŵ)·E[x]`, recomputed here by hand from the
+    /// int8 values in the file; weights with no observed mean keep their bias.
+    #[test]
+    fn bias_correction_adds_the_mean_weight_rounding_error() {
+        let (cfg, meta, mut tensors) = parts();
+        let name = "decoder.joint_out.weight";
+        let dims = tensors[name].dims().to_vec();
+        let (rows, cols) = (dims[0], dims[1]);
+        let w: Vec<f32> = (0..rows * cols)
+            .map(|i| ((i * 7919) % 1000) as f32 / 700.0 - 0.6)
+            .collect();
+        tensors.insert(
+            name.into(),
+            Tensor::from_vec(w.clone(), (rows, cols), &Device::Cpu).unwrap(),
+        );
+        let (mut file, _) = build_from(&cfg, &meta, &tensors, LIMITS).unwrap();
+        let before = file.clone();
+        let mean: Vec<f64> = (0..cols).map(|i| 0.5 - i as f64 * 0.1).collect();
+        let mut cal = calibrate::Calibration::default();
+        cal.widths.insert(name.into(), cols);
+        let rows_seen: Vec<f32> = [mean.clone(), mean.clone()]
+            .concat()
+            .iter()
+            .map(|&m| m as f32)
+            .collect();
+        cal.observe(name, &rows_seen);
+        assert_eq!(correct_biases(&mut file, &tensors, &cal).unwrap(), 1);
+        let get = |f: &ModelFile, n: &str| f.tensors.iter().find(|t| t.name == n).unwrap().clone();
+        let q = get(&file, name);
+        let f32s = |t: &TensorData| -> Vec<f32> {
+            t.data
+                .chunks_exact(4)
+                .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+                .collect()
+        };
+        let (b0, b1) = (
+            f32s(&get(&before, "decoder.joint_out.bias")),
+            f32s(&get(&file, "decoder.joint_out.bias")),
+        );
+        let mut moved = 0.0f64;
+        for o in 0..rows {
+            let want: f64 = (0..cols)
+                .map(|i| {
+                    let wq =
+                        f64::from((q.data[o * cols + i]).cast_signed()) * f64::from(q.scales[o]);
+                    (f64::from(w[o * cols + i]) - wq) * mean[i] as f32 as f64
+                })
+                .sum();
+            assert!(
+                (f64::from(b1[o] - b0[o]) - want).abs() < 1e-6,
+                "channel {o}: {} vs {want}",
+                b1[o] - b0[o]
+            );
+            moved += want.abs();
+        }
+        assert!(moved > 1e-5, "the case must have rounding error to correct");
+        // Every other tensor is untouched.
+        for (a, b) in before.tensors.iter().zip(&file.tensors) {
+            if a.name != "decoder.joint_out.bias" {
+                assert_eq!(a, b);
+            }
         }
     }
 
