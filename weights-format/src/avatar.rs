@@ -179,6 +179,15 @@ fn finite(v: &[f32]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// The vertex positions of `r`, dequantised: `offset + scale · q` per axis.
+fn dequantised<'r>(r: &'r AvatarRepr<'_>) -> impl Iterator<Item = [f32; 3]> + 'r {
+    let (s, o) = (r.position_scale, r.position_offset);
+    r.positions.chunks_exact(POSITION_BYTES).map(move |c| {
+        let q = |i: usize| f32::from(u16_at(c, i).cast_signed());
+        [o[0] + s[0] * q(0), o[1] + s[1] * q(1), o[2] + s[2] * q(2)]
+    })
+}
+
 /// Finite and within [`MAX_EXTENT_M`] of the origin on every axis.
 fn in_extent(v: &[f32]) -> bool {
     v.iter().all(|x| x.abs() <= MAX_EXTENT_M)
@@ -218,16 +227,12 @@ impl<'a> AvatarView<'a> {
                 index: 0,
             });
         }
-        // The box every dequantised i16 can reach must lie inside the extent.
-        let reach = |a: usize| {
-            let (o, s) = (r.position_offset[a], r.position_scale[a]);
-            [o - s * 32768.0, o + s * 32767.0]
-        };
-        if let Some(axis) = (0..3).find(|&a| !in_extent(&reach(a))) {
-            return Err(invalid("position scale/offset extent", axis));
-        }
         if r.positions.len() != n * POSITION_BYTES {
             return Err(shape("positions", n * POSITION_BYTES, r.positions.len()));
+        }
+        // Every dequantised vertex inside the extent (a finite but huge scale would overflow later).
+        if let Some(v) = dequantised(r).position(|p| !in_extent(&p)) {
+            return Err(invalid("vertex position extent", v));
         }
         if let Some(nrm) = r.normals
             && nrm.len() != n * NORMAL_BYTES
@@ -320,14 +325,7 @@ impl<'a> AvatarView<'a> {
 
     /// Rest positions, metres, dequantised.
     pub fn positions(&self) -> impl Iterator<Item = [f32; 3]> + '_ {
-        let (s, o) = (self.repr.position_scale, self.repr.position_offset);
-        self.repr
-            .positions
-            .chunks_exact(POSITION_BYTES)
-            .map(move |c| {
-                let q = |i: usize| f32::from(u16_at(c, i).cast_signed());
-                [o[0] + s[0] * q(0), o[1] + s[1] * q(1), o[2] + s[2] * q(2)]
-            })
+        dequantised(&self.repr)
     }
 
     /// Rest position of vertex `v`, or `None` past the end.
@@ -565,12 +563,13 @@ mod tests {
             }
         );
         let mut bad = view.repr().clone();
+        // Vertex 2 is the first with a non-zero y (q = 200): 1e30 · 200 is far outside.
         bad.position_scale[1] = 1e30;
         assert_eq!(
             write(&bad).unwrap_err(),
             Error::InvalidAvatar {
-                field: "position scale/offset extent",
-                index: 1
+                field: "vertex position extent",
+                index: 2
             }
         );
         let mut bad = view.repr().clone();
