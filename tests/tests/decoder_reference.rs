@@ -1076,11 +1076,11 @@ fn golden_hashes_of_free_running_output() {
 const DECODE_STACK: usize = 4 << 20;
 
 const GOLDEN: [(&str, u64); 5] = [
-    ("pt", 0xbcb2_a0f9_4de0_797d),
-    ("s-gsa+gcn", 0x0876_91db_379e_a05a),
-    ("gcn+t-gsa", 0x6b5b_34fd_bcba_5828),
+    ("pt", 0xa317_9d53_bacb_64c5),
+    ("s-gsa+gcn", 0x0f42_ab82_d25a_5e6e),
+    ("gcn+t-gsa", 0xb1d1_3555_4c08_1ca2),
     ("st-gsa", 0xa39a_c11c_10e1_deec),
-    ("st-gsa+gcn", 0xbd81_d522_6aa8_7384),
+    ("st-gsa+gcn", 0x9934_065b_caf4_3706),
 ];
 
 #[test]

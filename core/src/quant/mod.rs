@@ -26,6 +26,7 @@
 
 mod activation;
 mod epilogue;
+mod exp;
 mod kernel;
 mod layer_norm;
 mod matrix;
@@ -42,6 +43,7 @@ mod x86;
 use crate::Error;
 
 pub use activation::{gelu, gelu_in_place, relu, relu_in_place};
+pub use exp::exp_nonpositive;
 pub use kernel::{Kernel, matmul, matmul_with, matvec, matvec_with};
 pub use layer_norm::{LAYER_NORM_EPS, layer_norm};
 pub use matrix::{Int8, QMatrix, Scales};

@@ -19,7 +19,7 @@ pub fn softmax_in_place(x: &mut [f32]) {
     }
     let mut sum = 0.0f32;
     for v in x.iter_mut() {
-        *v = libm::expf(*v - max);
+        *v = super::exp_nonpositive(*v - max);
         sum += *v;
     }
     for v in x.iter_mut() {

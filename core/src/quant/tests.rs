@@ -317,7 +317,7 @@ fn fnv1a(values: &[f32]) -> u64 {
 
 /// Hash of the fixed-seed pipeline below. It must not change between debug and release, runs,
 /// kernels or targets (DESIGN §5); it changes only when a numeric rule here changes on purpose.
-const PIPELINE_GOLDEN: u64 = 0x8998_e40e_8d62_d656;
+const PIPELINE_GOLDEN: u64 = 0x6ff9_8a5c_e669_b66c;
 
 #[test]
 fn pipeline_golden_is_stable() {
