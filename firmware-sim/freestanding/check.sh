@@ -35,6 +35,9 @@ echo "no libc: EXEC type, no PT_INTERP, no dynamic section, no undefined symbols
 # Exit status 0 is the proof; the binary prints its own summary or the typed error it hit.
 out="$("$bin")" || fail "binary exited with status $?"
 echo "$out"
+# The real decoder must have produced frames of the embedded word.
+decoded="$(echo "$out" | sed -n 's/.* \([0-9][0-9]*\) frames decoded.*/\1/p')"
+[ "${decoded:-0}" -ge 1 ] || fail "the int8 decoder produced ${decoded:-no} frames (want >= 1)"
 # The avatar frame must show the avatar: the upper body at 320x240 covers ~18,500 pixels; an empty,
 # clipped or mis-framed frame would cover far fewer.
 covered="$(echo "$out" | sed -n 's/.* \([0-9][0-9]*\) pixels covered.*/\1/p')"

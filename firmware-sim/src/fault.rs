@@ -1,16 +1,24 @@
 //! Fault injection (STYLE.md, after smoltcp's `FaultInjector`): the damage flash, storage and transfers
-//! really do to a model file — cut short, single bits flipped — applied to the embedded model. Each must
+//! really do to a model file — cut short, single bits flipped — and undersized working memory. Each must
 //! give the typed error of the field it hits, never a panic and never a silently accepted file.
 //!
-//! Expectations are derived by hand from the envelope layout (SPEC: magic 0..4, version 4..6, payload
-//! length 6..10, CRC32 10..14, payload 14..). Undersized working buffers join this module when
-//! stgt-core's decoder reports its buffer sizes (issue 4); the model view itself takes no caller buffer.
+//! Every cut and every bit flip is tried, so the file is stgt-weights' sample model (a few hundred
+//! bytes, one tensor of each dtype) rather than the embedded one (hundreds of kilobytes, whose
+//! payload is the same format and whose envelope and CRC are the same code). Expectations are derived
+//! by hand from the envelope layout (SPEC: magic 0..4, version 4..6, payload length 6..10, CRC32
+//! 10..14, payload 14..).
 
 use stgt_weights::envelope::{self, HEADER_LEN};
 use stgt_weights::model::{MAGIC, VERSION};
 use stgt_weights::{Error, ModelView};
 
 use crate::MODEL;
+
+/// The sample model's bytes, written once.
+fn sample() -> &'static [u8] {
+    static BYTES: std::sync::OnceLock<Vec<u8>> = std::sync::OnceLock::new();
+    BYTES.get_or_init(|| stgt_weights::ModelFile::sample().to_bytes().unwrap())
+}
 
 const VERSION_AT: usize = 4;
 const LENGTH_AT: usize = 6;
@@ -40,16 +48,18 @@ fn the_embedded_model_loads_into_its_static_once() {
     let first = crate::load(MODEL).unwrap();
     let again = crate::load(MODEL).unwrap();
     assert!(std::ptr::eq(first, again));
-    // The sample model of stgt-weights: 5 joints, 4 glosses, 4 tensors.
-    assert_eq!(first.config().joints, 5);
-    assert_eq!(first.vocab().len(), 4);
-    assert_eq!(first.tensors().len(), 4);
+    // The bundled default model: the 50-joint skeleton and the German fingerspelling letters.
+    assert_eq!(usize::from(first.config().joints), stgt_core::graph::JOINTS);
+    for letter in ["A", "B", "Z", "Ä", "Ö", "Ü"] {
+        assert!(first.gloss_id(letter).is_some(), "{letter}");
+    }
 }
 
 #[test]
 fn every_truncation_is_reported_at_the_field_it_cuts() {
-    let payload_len = MODEL.len() - HEADER_LEN;
-    for len in 0..MODEL.len() {
+    let model = sample();
+    let payload_len = model.len() - HEADER_LEN;
+    for len in 0..model.len() {
         let (offset, needed) = match len {
             0..4 => (0, 4),
             4..6 => (VERSION_AT, 2),
@@ -58,7 +68,7 @@ fn every_truncation_is_reported_at_the_field_it_cuts() {
             _ => (HEADER_LEN, payload_len),
         };
         assert_eq!(
-            ModelView::parse(&MODEL[..len]),
+            ModelView::parse(&model[..len]),
             Err(Error::Truncated { offset, needed }),
             "cut to {len} bytes"
         );
@@ -67,10 +77,11 @@ fn every_truncation_is_reported_at_the_field_it_cuts() {
 
 #[test]
 fn every_single_bit_flip_is_caught_by_the_field_it_hits() {
-    let len = le_u32(MODEL, LENGTH_AT);
-    let crc = le_u32(MODEL, CRC_AT);
-    for bit in 0..MODEL.len() * 8 {
-        let bad = flipped(MODEL, bit);
+    let model = sample();
+    let len = le_u32(model, LENGTH_AT);
+    let crc = le_u32(model, CRC_AT);
+    for bit in 0..model.len() * 8 {
+        let bad = flipped(model, bit);
         let byte = bit / 8;
         // The bit's weight within the little-endian field it falls in.
         let weight = |field_at: usize| 1u32 << ((byte - field_at) * 8 + bit % 8);
@@ -110,14 +121,15 @@ fn every_single_bit_flip_is_caught_by_the_field_it_hits() {
 /// accepted mutant must answer every accessor.
 #[test]
 fn resealed_payload_flips_are_validated_without_panics() {
-    let good = ModelView::parse(MODEL).unwrap();
-    let payload = &MODEL[HEADER_LEN..];
+    let model = sample();
+    let good = ModelView::parse(model).unwrap();
+    let payload = &model[HEADER_LEN..];
     // Payload-relative byte ranges of int8 data, where every byte value is legal, with their tensors.
     let free: Vec<(usize, usize, &str)> = good
         .tensors()
         .filter(|t| t.dtype() == stgt_weights::DType::I8)
         .map(|t| {
-            let at = offset_in(MODEL, t.data()) - HEADER_LEN;
+            let at = offset_in(model, t.data()) - HEADER_LEN;
             (at, at + t.data().len(), t.name())
         })
         .collect();
@@ -165,4 +177,54 @@ fn resealed_payload_flips_are_validated_without_panics() {
     // Both outcomes occur: the sample's int8 data (160 bytes) accepts, its config and tables reject.
     assert!(accepted >= free.iter().map(|(a, b, _)| (b - a) * 8).sum::<usize>());
     assert!(rejected > 0);
+}
+
+/// Working memory one element short of the model's own plan, in either buffer, is a typed error
+/// before anything is decoded; the exact plan decodes.
+#[test]
+fn undersized_decoder_buffers_are_refused() {
+    use stgt_core::decode::{Decoder, MemoryPlan};
+    let view = crate::load(MODEL).unwrap();
+    let glosses = [1u16, 2, 3];
+    let plan = MemoryPlan::for_model(view, glosses.len()).unwrap();
+    let mut f = vec![0f32; plan.f32_words];
+    let mut i = vec![0i8; plan.i8_bytes];
+    let short_f = plan.f32_words - 1;
+    let err = Decoder::start(view, &glosses, &mut f[..short_f], &mut i).unwrap_err();
+    assert!(
+        matches!(err, stgt_core::Error::CapacityExceeded { .. }),
+        "{err:?}"
+    );
+    let short_i = plan.i8_bytes - 1;
+    let err = Decoder::start(view, &glosses, &mut f, &mut i[..short_i]).unwrap_err();
+    assert!(
+        matches!(err, stgt_core::Error::CapacityExceeded { .. }),
+        "{err:?}"
+    );
+    let mut dec = Decoder::start(view, &glosses, &mut f, &mut i).unwrap();
+    let mut frame = [[0f32; 3]; stgt_core::graph::JOINTS];
+    assert!(dec.next_frame(&mut frame).unwrap().is_some());
+}
+
+/// The firmware's word decodes deterministically in its static-sized storage; a word longer than
+/// its gloss capacity and a letter the model does not know are typed errors.
+#[test]
+fn the_firmware_word_signs_deterministically_and_bad_words_are_refused() {
+    let view = crate::load(MODEL).unwrap();
+    let mut storage = Box::new(crate::sign::Storage::new());
+    let a = crate::sign::sign(view, crate::sign::WORD, &mut storage).unwrap();
+    let b = crate::sign::sign(view, crate::sign::WORD, &mut storage).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.glosses, crate::sign::WORD.chars().count());
+    assert!(a.frames >= 1 && a.frames <= crate::sign::MAX_FRAMES);
+    assert!(a.counter.is_finite() && a.wrist_travel.is_finite());
+    let long = "A".repeat(crate::sign::MAX_GLOSSES + 1);
+    assert!(matches!(
+        crate::sign::sign(view, &long, &mut storage),
+        Err(stgt_core::Error::CapacityExceeded { .. })
+    ));
+    assert!(matches!(
+        crate::sign::sign(view, "B@", &mut storage),
+        Err(stgt_core::Error::UnknownGloss { .. })
+    ));
 }

@@ -18,6 +18,7 @@ mod avatar;
 mod avatar_faults;
 #[cfg(test)]
 mod fault;
+mod sign;
 
 /// The model file, as flash would hold it.
 static MODEL: &[u8] = include!("../embedded_model.rs");
@@ -56,13 +57,16 @@ fn main() -> ExitCode {
         view.vocab().len(),
         view.tensors().len(),
     );
-    // The budget a firmware must reserve: flash for the file, static RAM for the view. Working buffers
-    // of the decoder join this list when stgt-core reports their sizes (issue 4).
+    // The budget a firmware must reserve: flash for the file, static RAM for the view and buffers.
     println!("flash: model file {} bytes", MODEL.len());
     println!(
         "ram:   ModelView {} bytes (static)",
         size_of::<ModelView<'static>>()
     );
+    if let Err(e) = sign_word(view) {
+        eprintln!("firmware-sim: decoding {} failed: {e}", sign::WORD);
+        return ExitCode::FAILURE;
+    }
     match draw_avatar() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -70,6 +74,19 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// The decoder's working memory, in static RAM as on a device (taken once, like the avatar's).
+static SIGN_STORAGE: std::sync::Mutex<sign::Storage> = std::sync::Mutex::new(sign::Storage::new());
+
+/// Decodes [`sign::WORD`] with the embedded model in static memory and prints what it produced.
+fn sign_word(view: &ModelView<'_>) -> Result<(), String> {
+    let mut storage = SIGN_STORAGE
+        .lock()
+        .map_err(|_| "decoder storage poisoned".to_string())?;
+    let s = sign::sign(view, sign::WORD, &mut storage).map_err(|e| e.to_string())?;
+    println!("decode: {} with the int8 decoder: {s}", sign::WORD);
+    Ok(())
 }
 
 /// The avatar's working memory, in static RAM as on a device (the mutex only proves exclusive

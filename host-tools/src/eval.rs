@@ -276,7 +276,7 @@ pub struct Args {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
     /// Method name.
-    pub method: &'static str,
+    pub method: String,
     /// Mean DTW-MJE, shoulder widths.
     pub dtw_mje: f32,
     /// Samples scored.
@@ -300,12 +300,12 @@ pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
         .context("nearest-word baseline")?;
     Ok(vec![
         Row {
-            method: "mean pose",
+            method: "mean pose".into(),
             dtw_mje: mean_score,
             n: samples.len(),
         },
         Row {
-            method: "nearest training word",
+            method: "nearest training word".into(),
             dtw_mje: near_score,
             n: samples.len(),
         },
@@ -344,9 +344,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!("split {split} of {}", args.data.display());
-        println!("{:<24} {:>10} {:>6}", "method", "DTW-MJE", "n");
+        println!("{:<32} {:>10} {:>6}", "method", "DTW-MJE", "n");
         for r in &rows {
-            println!("{:<24} {:>10.4} {:>6}", r.method, r.dtw_mje, r.n);
+            println!("{:<32} {:>10.4} {:>6}", r.method, r.dtw_mje, r.n);
         }
     }
     Ok(())
@@ -373,8 +373,9 @@ fn checkpoint_row(
         Ok(crate::infer::decode(&model, g, max_frames, stop_at)?.0)
     })
     .with_context(|| format!("checkpoint {}", dir.display()))?;
+    let variant = serde_json::to_value(model.config.variant)?;
     Ok(Row {
-        method: "STGT (float checkpoint)",
+        method: format!("float checkpoint ({})", variant.as_str().unwrap_or("?")),
         dtw_mje: score,
         n: samples.len(),
     })

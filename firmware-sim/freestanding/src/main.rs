@@ -10,6 +10,11 @@
 //! It also measures the peak stack of the parse by stack painting (`rt::peak_stack`), a RAM budget
 //! a device must meet on top of the view itself.
 //!
+//! Then it signs a word with the real int8 decoder exactly as `firmware-sim` does (the shared
+//! `../src/sign.rs`): the embedded default model, static working memory checked against the model's
+//! own plan, frames pulled until the counter ends the word; it prints the frame count, the last
+//! counter and a checksum of the frames (`check.sh` requires at least one frame).
+//!
 //! Then it draws one avatar frame exactly as `firmware-sim` does (the shared `../src/avatar.rs`):
 //! the embedded `assets/avatar.stga` parsed by `AvatarView::parse`, the embedded gsg B pose lifted,
 //! solved by IK, skinned and rasterised into a static 320×240 RGB565 framebuffer, and prints the
@@ -26,6 +31,9 @@ mod rt;
 /// Shared with the std simulator, so both run the same frame.
 #[path = "../../src/avatar.rs"]
 mod avatar;
+/// Shared with the std simulator, so both decode the same word.
+#[path = "../../src/sign.rs"]
+mod sign;
 
 use core::fmt::{self, Write};
 use rt::Fd;
@@ -52,6 +60,10 @@ enum Failure {
     Parse(stgt_weights::Error),
     /// A damaged copy was accepted: the parser is not checking what it must.
     AcceptedTruncated,
+    /// Decoding the word failed.
+    Sign(stgt_core::Error),
+    /// The decoder storage was already taken.
+    SignStorageTaken,
     /// The embedded avatar was rejected.
     Avatar(stgt_weights::Error),
     /// Posing or drawing the avatar failed.
@@ -67,6 +79,8 @@ impl fmt::Display for Failure {
         match self {
             Failure::Parse(e) => write!(f, "embedded model rejected: {e}"),
             Failure::AcceptedTruncated => f.write_str("a truncated copy of the model was accepted"),
+            Failure::Sign(e) => write!(f, "decoding {} failed: {e}", sign::WORD),
+            Failure::SignStorageTaken => f.write_str("decoder storage taken twice"),
             Failure::Avatar(e) => write!(f, "embedded avatar rejected: {e}"),
             Failure::Frame(e) => write!(f, "avatar frame failed: {e}"),
             Failure::StorageTaken => f.write_str("avatar storage taken twice"),
@@ -126,7 +140,24 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
         Ok(_) => return Err(Failure::AcceptedTruncated),
         Err(e) => writeln!(out, "stgt-freestanding: truncated copy rejected: {e}")?,
     }
+    sign_word(out, &view)?;
     draw_avatar(out)
+}
+
+/// The decoder's working memory (`sign::Storage`, all zero: `.bss`).
+static SIGN_STORAGE: rt::Reserved<sign::Storage> = rt::Reserved::new(sign::Storage::new());
+
+fn sign_word(out: &mut impl Write, view: &ModelView<'_>) -> Result<(), Failure> {
+    let storage = SIGN_STORAGE.take().ok_or(Failure::SignStorageTaken)?;
+    let (signed, stack) = rt::peak_stack(|| sign::sign(view, sign::WORD, storage));
+    let s = signed.map_err(Failure::Sign)?;
+    writeln!(
+        out,
+        "stgt-freestanding: decoded {} with the int8 decoder: {s}; decode peak stack {}",
+        sign::WORD,
+        Bytes(stack),
+    )?;
+    Ok(())
 }
 
 /// The avatar's working memory (`avatar::Storage`, all zero: `.bss`).

@@ -1,0 +1,155 @@
+//! Signing a word the way a device does, shared by both firmware builds (this crate and
+//! `freestanding/`, which takes this file by `#[path]`): `core` only, no heap.
+//!
+//! The word is spelled into letter glosses, looked up in the embedded model's vocabulary, and the
+//! int8 decoder of `stgt-core` runs in [`Storage`] (static RAM on a device) from the rest frame,
+//! one frame per call, until its counter ends the sequence or [`MAX_FRAMES`] is reached. The model's
+//! own [`MemoryPlan`] is checked against the static capacity first, so a model too large for this
+//! firmware is a typed error before anything runs.
+
+use stgt_core::Error;
+use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_core::graph::JOINTS;
+use stgt_core::math;
+use stgt_weights::ModelView;
+
+/// The word both firmware builds sign (a German place name, spelled letter by letter).
+pub const WORD: &str = "BERLIN";
+/// Most glosses (letters) of a word this firmware signs.
+pub const MAX_GLOSSES: usize = 24;
+/// Frames decoded at most, whatever the counter says.
+pub const MAX_FRAMES: usize = 64;
+/// Static f32 working memory, words: the bundled default model's plan for [`MAX_GLOSSES`] is 23,296.
+pub const F32_WORDS: usize = 1 << 15;
+/// Static int8 working memory, bytes: mostly the KV caches, 2 per decoder layer of joints × W × d
+/// bytes each; the bundled model's full 400-frame window needs 2,573,104.
+pub const I8_BYTES: usize = 3 << 20;
+
+/// The decoder's working memory, caller-owned (a firmware gives it a `static`).
+#[derive(Debug)]
+pub struct Storage {
+    f32s: [f32; F32_WORDS],
+    i8s: [i8; I8_BYTES],
+}
+
+impl Storage {
+    /// Zeroed storage (`.bss` in a `static`).
+    pub const fn new() -> Self {
+        Storage {
+            f32s: [0.0; F32_WORDS],
+            i8s: [0; I8_BYTES],
+        }
+    }
+}
+
+impl Default for Storage {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// What [`sign`] produced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Signed {
+    /// Letters of the word.
+    pub glosses: usize,
+    /// The model's buffer sizes for [`MAX_GLOSSES`].
+    pub plan: MemoryPlan,
+    /// Frames decoded.
+    pub frames: usize,
+    /// Whether the counter ended the sequence (else [`MAX_FRAMES`] did).
+    pub ended: bool,
+    /// The last frame's counter.
+    pub counter: f32,
+    /// Mean distance of the right wrist from its rest position over the frames, in the model's
+    /// units (shoulder widths): the motion the decoder produced.
+    pub wrist_travel: f32,
+    /// FNV-1a over every frame's f32 bits and counter (the goldens' hash).
+    pub checksum: u32,
+}
+
+impl core::fmt::Display for Signed {
+    /// One line for a firmware log: what was decoded and the memory it took.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} letters -> {} frames decoded, {}, last counter {:.3}, mean right-wrist travel {:.3} \
+             shoulder widths, frames FNV-1a {:08x}; plan {} f32 words + {} i8 bytes of {} bytes static",
+            self.glosses,
+            self.frames,
+            if self.ended {
+                "ended by the counter"
+            } else {
+                "stopped at the frame limit"
+            },
+            self.counter,
+            self.wrist_travel,
+            self.checksum,
+            self.plan.f32_words,
+            self.plan.i8_bytes,
+            size_of::<Storage>(),
+        )
+    }
+}
+
+/// Spells `word` into letter glosses of `model` and decodes it in `storage`.
+///
+/// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters or a model
+/// whose plan does not fit [`Storage`]; [`Error::UnknownGloss`] for a letter the model lacks (its id
+/// reported as the vocabulary size); the decoder's own errors.
+pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<Signed, Error> {
+    let mut ids = [0u16; MAX_GLOSSES];
+    let mut n = 0;
+    let vocab = u16::try_from(model.vocab().len()).unwrap_or(u16::MAX);
+    for c in word.chars() {
+        let slot = ids.get_mut(n).ok_or(Error::CapacityExceeded {
+            needed: word.chars().count(),
+            max: MAX_GLOSSES,
+        })?;
+        let mut utf8 = [0u8; 4];
+        *slot = model
+            .gloss_id(c.encode_utf8(&mut utf8))
+            .ok_or(Error::UnknownGloss { id: vocab, vocab })?;
+        n += 1;
+    }
+    let plan = MemoryPlan::for_model(model, MAX_GLOSSES)?;
+    for (needed, max) in [(plan.f32_words, F32_WORDS), (plan.i8_bytes, I8_BYTES)] {
+        if needed > max {
+            return Err(Error::CapacityExceeded { needed, max });
+        }
+    }
+    let glosses = ids.get(..n).unwrap_or(&[]);
+    let mut dec = Decoder::start(model, glosses, &mut storage.f32s, &mut storage.i8s)?;
+    let rest = *dec.rest_frame();
+    let mut frame = [[0f32; 3]; JOINTS];
+    let mut out = Signed {
+        glosses: n,
+        plan,
+        frames: 0,
+        ended: false,
+        counter: 0.0,
+        wrist_travel: 0.0,
+        checksum: 0x811c_9dc5,
+    };
+    while out.frames < MAX_FRAMES {
+        let Some(counter) = dec.next_frame(&mut frame)? else {
+            break;
+        };
+        for v in frame.iter().flatten().chain([&counter]) {
+            for b in v.to_bits().to_le_bytes() {
+                out.checksum = (out.checksum ^ u32::from(b)).wrapping_mul(0x0100_0193);
+            }
+        }
+        let w = stgt_core::graph::R_WRIST;
+        if let (Some(&p), Some(&r)) = (frame.get(w), rest.get(w)) {
+            out.wrist_travel += math::norm(math::sub(p, r));
+        }
+        out.counter = counter;
+        out.frames += 1;
+    }
+    out.ended = dec.finished();
+    if out.frames > 0 {
+        out.wrist_travel /= out.frames as f32;
+    }
+    Ok(out)
+}
