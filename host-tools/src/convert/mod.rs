@@ -360,10 +360,11 @@ impl calibrate::Calibration {
         let mut i8_buf = vec![0i8; plan.i8_bytes];
         let mut cal = calibrate::Calibration::default();
         for t in view.tensors() {
-            if t.dtype() == stgt_weights::DType::I8 && t.name().ends_with(".weight") {
-                if let Some(&w) = t.shape().get(1) {
-                    cal.widths.insert(t.name().to_string(), usize::try_from(w)?);
-                }
+            if t.dtype() == stgt_weights::DType::I8
+                && t.name().ends_with(".weight")
+                && let Some(&w) = t.shape().get(1)
+            {
+                cal.widths.insert(t.name().to_string(), usize::try_from(w)?);
             }
         }
         let observed = observed_joints(view);
