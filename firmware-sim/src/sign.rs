@@ -64,7 +64,7 @@ pub struct Signed {
     /// Mean distance of the right wrist from its rest position over the frames, in the model's
     /// units (shoulder widths): the motion the decoder produced.
     pub wrist_travel: f32,
-    /// FNV-1a over every frame's f32 bits and counter (the goldens' hash).
+    /// 32-bit FNV-1a over every frame's f32 bits and its counter, in decoding order.
     pub checksum: u32,
 }
 

@@ -3,6 +3,8 @@
 //! - AdamW, linear warm-up to `lr_max`, cosine decay to `lr_min` at the last step.
 //! - Decoder input t is frame t−1 (the checkpoint's rest frame before frame 0) plus Gaussian noise
 //!   (Progressive Transformers' remedy for regression to the mean); causal masks inside the model.
+//! - Scheduled sampling (`self_feed`, [`self_feed`]): a share of those inputs, ramped up over the
+//!   run, is the model's own prediction of frame t−1, so it learns to continue from its own frames.
 //! - Loss: MSE on joints weighted by `Sample.confidence` (zero-confidence joints never contribute;
 //!   their inputs are replaced by the rest frame) + `counter_weight` · MSE on the counter t/(T−1).
 //! - Batches and noise are pure functions of (seed, step), so `--resume` continues exactly where an
