@@ -86,6 +86,28 @@ pub struct Frame {
     pub checksum: u32,
 }
 
+impl core::fmt::Display for Frame {
+    /// One line for a firmware log: the avatar drawn and what the raster did.
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "{} bytes, {} bones, {} vertices, {} triangles -> {}x{} RGB565: {} pixels covered, \
+             {} triangles drawn, {} culled, {} skipped, framebuffer FNV-1a {:08x}",
+            AVATAR.len(),
+            self.bones,
+            self.vertices,
+            self.triangles,
+            WIDTH,
+            HEIGHT,
+            self.covered,
+            self.stats.drawn,
+            self.stats.culled,
+            self.stats.skipped,
+            self.checksum
+        )
+    }
+}
+
 fn need(needed: usize, max: usize) -> Result<(), Error> {
     if max < needed {
         return Err(Error::CapacityExceeded { needed, max });

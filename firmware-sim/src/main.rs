@@ -105,21 +105,7 @@ fn draw_avatar() -> Result<(), String> {
     let mut state = stgt_core::ik::IkState::new();
     let f = avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers())
         .map_err(|e| e.to_string())?;
-    println!(
-        "avatar: {} bytes, {} bones, {} vertices, {} triangles -> {}x{} RGB565: {} pixels covered, \
-         {} triangles drawn, {} culled, {} skipped, framebuffer FNV-1a {:08x}",
-        avatar::AVATAR.len(),
-        f.bones,
-        f.vertices,
-        f.triangles,
-        avatar::WIDTH,
-        avatar::HEIGHT,
-        f.covered,
-        f.stats.drawn,
-        f.stats.culled,
-        f.stats.skipped,
-        f.checksum
-    );
+    println!("avatar: {f}");
     println!("flash: avatar file {} bytes", avatar::AVATAR.len());
     println!(
         "ram:   avatar buffers {} bytes (static), IkState {} bytes",

@@ -172,20 +172,7 @@ fn draw_avatar(out: &mut impl Write) -> Result<(), Failure> {
     let f = drawn.map_err(Failure::Frame)?;
     writeln!(
         out,
-        "stgt-freestanding: avatar frame ok ({} bytes, {} bones, {} vertices, {} triangles): {}x{} RGB565, \
-         {} pixels covered, {} triangles drawn, {} culled, {} skipped, framebuffer FNV-1a {:08x}; \
-         static buffers {} bytes, frame peak stack {}",
-        avatar::AVATAR.len(),
-        f.bones,
-        f.vertices,
-        f.triangles,
-        avatar::WIDTH,
-        avatar::HEIGHT,
-        f.covered,
-        f.stats.drawn,
-        f.stats.culled,
-        f.stats.skipped,
-        f.checksum,
+        "stgt-freestanding: avatar frame ok: {f}; static buffers {} bytes, frame peak stack {}",
         size_of::<avatar::Storage>(),
         Bytes(stack),
     )?;
