@@ -1076,11 +1076,11 @@ fn golden_hashes_of_free_running_output() {
 const DECODE_STACK: usize = 4 << 20;
 
 const GOLDEN: [(&str, u64); 5] = [
-    ("pt", 0xa317_9d53_bacb_64c5),
-    ("s-gsa+gcn", 0x0f42_ab82_d25a_5e6e),
-    ("gcn+t-gsa", 0xb1d1_3555_4c08_1ca2),
-    ("st-gsa", 0xa39a_c11c_10e1_deec),
-    ("st-gsa+gcn", 0x9934_065b_caf4_3706),
+    ("pt", 0x0c6d_5278_2bfd_5283),
+    ("s-gsa+gcn", 0xd194_6300_e7a3_8467),
+    ("gcn+t-gsa", 0x0cd9_b578_c38b_c07c),
+    ("st-gsa", 0x2cd8_2007_a6b0_f7bd),
+    ("st-gsa+gcn", 0xa4f9_3b12_3eb3_45a6),
 ];
 
 #[test]

@@ -80,7 +80,7 @@ pub(crate) fn frame_step(
         )?;
         ctx.tap(&l, sub(b.x, 0, d)?);
     }
-    ctx.linear(&Name::new("decoder.joint_out"), b.x, 1, joints)?;
+    ctx.head(&Name::new("decoder.joint_out"), b.x, 1, joints)?;
     ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * JOINTS)?);
     sub_mut(b.row, 0, d)?.copy_from_slice(sub(b.x, 0, d)?);
     counter(ctx, b)

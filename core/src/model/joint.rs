@@ -255,7 +255,7 @@ pub(crate) fn joint_step(
     }
 
     // Heads: joints per token; the counter from the mean token.
-    ctx.linear(&Name::new("decoder.joint_out"), b.x, g, joints)?;
+    ctx.head(&Name::new("decoder.joint_out"), b.x, g, joints)?;
     ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * g)?);
     let mean = sub_mut(b.row, 0, d)?;
     mean.fill(0.0);
@@ -275,7 +275,7 @@ pub(crate) fn joint_step(
 /// The counter head on `b.row` (one token).
 pub(crate) fn counter(ctx: &mut Ctx<'_, '_>, b: &mut StepBufs<'_>) -> Result<f32, Error> {
     let mut out = [0f32; 1];
-    ctx.linear(&Name::new("decoder.counter_out"), b.row, 1, &mut out)?;
+    ctx.head(&Name::new("decoder.counter_out"), b.row, 1, &mut out)?;
     ctx.tap(&Name::new("decoder.counter_out"), &out);
     Ok(out[0])
 }

@@ -13,7 +13,7 @@ use super::{Name, Observer, Tap};
 use crate::Error;
 use crate::error::TensorName;
 use crate::quant::{
-    QMatrix, Scales, layer_norm, matmul, matvec, quantize, quantize_one, softmax_in_place,
+    Int8, QMatrix, Scales, layer_norm, matmul, matvec, quantize, quantize_one, softmax_in_place,
 };
 
 /// Optional callbacks: with an observer the network runs in f32 (calibration).
@@ -59,6 +59,44 @@ pub(crate) fn mul(a: usize, b: usize) -> Result<usize, Error> {
         needed: usize::MAX,
         max: usize::MAX,
     })
+}
+
+/// Widest output head [`refine_product`] serves (the frame-token joint head has `3·50` rows).
+pub(crate) const HEAD_ROWS_MAX: usize = 160;
+
+/// Adds `W · r` to `out`, where `r` is the rounding residual of quantising `x` to `xq` at scale `xs`,
+/// itself quantised at `xs / 254` (it lies within `±xs/2` unless `x` was clipped) and multiplied
+/// in int8. The heads map straight to joint coordinates, where one int8 step of their input is
+/// larger than the output precision the device promises; this second pass is still an int8
+/// product with a static scale, and costs `rows · cols` MACs per token.
+fn refine_product<W: Int8>(
+    m: &QMatrix<'_, W>,
+    x: &[f32],
+    xs: f32,
+    xq: &mut [i8],
+    out: &mut [f32],
+) -> Result<(), Error> {
+    let (rows, cols) = (m.rows(), m.cols());
+    if rows > HEAD_ROWS_MAX {
+        return Err(short(rows, HEAD_ROWS_MAX));
+    }
+    let rs = xs / 254.0;
+    let mut extra = [0f32; HEAD_ROWS_MAX];
+    let extra = sub_mut(&mut extra, 0, rows)?;
+    for ((xt, qt), yt) in x
+        .chunks_exact(cols.max(1))
+        .zip(xq.chunks_exact_mut(cols.max(1)))
+        .zip(out.chunks_exact_mut(rows.max(1)))
+    {
+        for (q, &v) in qt.iter_mut().zip(xt) {
+            *q = quantize_one(v - f32::from(*q) * xs, rs);
+        }
+        matvec(m, qt, rs, None, extra)?;
+        for (y, &e) in yt.iter_mut().zip(extra.iter()) {
+            *y += e;
+        }
+    }
+    Ok(())
 }
 
 /// The int8 scratch of the quantized path.
@@ -130,6 +168,29 @@ impl<'a> Ctx<'a, '_> {
         tokens: usize,
         out: &mut [f32],
     ) -> Result<(), Error> {
+        self.linear_with(prefix, x, tokens, out, false)
+    }
+
+    /// [`Ctx::linear`] for an output head: a second int8 pass over the input's rounding residual
+    /// (see [`refine_product`]).
+    pub fn head(
+        &mut self,
+        prefix: &Name,
+        x: &[f32],
+        tokens: usize,
+        out: &mut [f32],
+    ) -> Result<(), Error> {
+        self.linear_with(prefix, x, tokens, out, true)
+    }
+
+    fn linear_with(
+        &mut self,
+        prefix: &Name,
+        x: &[f32],
+        tokens: usize,
+        out: &mut [f32],
+        refine: bool,
+    ) -> Result<(), Error> {
         let wname = prefix.with(".weight");
         let model = self.model;
         let w = model
@@ -168,6 +229,9 @@ impl<'a> Ctx<'a, '_> {
             let xq = sub_mut(self.s8.x, 0, x.len())?;
             quantize(x, xs, xq)?;
             matmul(&m, xq, tokens, xs, None, out)?;
+            if refine {
+                refine_product(&m, x, xs, xq, out)?;
+            }
         }
         let bname = prefix.with(".bias");
         if let Some(b) = model.tensor(bname.as_str()).and_then(|t| t.f32s()) {
@@ -452,5 +516,68 @@ pub(crate) fn inv_sqrt(dk: usize) -> f32 {
     #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
     {
         (1.0 / libm::sqrt(dk as f64)) as f32
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quant::quantize_per_channel;
+
+    /// `|W x − out|` summed over rows, with `W` the dequantised int8 weights.
+    fn error(q: &[i8], s: &[f32], x: &[f32], out: &[f32]) -> f32 {
+        let cols = x.len();
+        out.iter()
+            .enumerate()
+            .map(|(r, &y)| {
+                let exact: f32 = q[r * cols..(r + 1) * cols]
+                    .iter()
+                    .zip(x)
+                    .map(|(&w, &v)| f32::from(w) * s[r] * v)
+                    .sum();
+                (exact - y).abs()
+            })
+            .sum()
+    }
+
+    #[test]
+    fn the_residual_pass_removes_most_of_the_input_rounding_error() {
+        let (rows, cols) = (3, 32);
+        #[allow(clippy::cast_precision_loss)]
+        let w: Vec<f32> = (0..rows * cols)
+            .map(|i| ((i * 37 % 101) as f32 - 50.0) / 50.0)
+            .collect();
+        let (mut q, mut s) = (vec![0i8; rows * cols], vec![0f32; rows]);
+        quantize_per_channel(&w, rows, cols, &mut q, &mut s).unwrap();
+        let m = QMatrix::new(&q, Scales::PerChannel(&s), rows, cols).unwrap();
+        #[allow(clippy::cast_precision_loss)]
+        let x: Vec<f32> = (0..cols).map(|i| ((i * 13 % 29) as f32 - 14.0) / 7.0).collect();
+        let xs = 2.0 / 127.0;
+        let mut xq = vec![0i8; cols];
+        quantize(&x, xs, &mut xq).unwrap();
+        let mut out = vec![0f32; rows];
+        matmul(&m, &xq, 1, xs, None, &mut out).unwrap();
+        let one_pass = error(&q, &s, &x, &out);
+        refine_product(&m, &x, xs, &mut xq, &mut out).unwrap();
+        let two_pass = error(&q, &s, &x, &out);
+        assert!(one_pass > 1e-3, "the test input must round: {one_pass}");
+        assert!(two_pass < one_pass / 50.0, "{two_pass} vs {one_pass}");
+    }
+
+    #[test]
+    fn a_head_wider_than_its_stack_buffer_is_a_capacity_error() {
+        let rows = HEAD_ROWS_MAX + 1;
+        let (q, s) = (vec![1i8; rows], vec![1.0f32; rows]);
+        let m = QMatrix::new(&q, Scales::PerChannel(&s), rows, 1).unwrap();
+        let mut xq = [0i8; 1];
+        let mut out = vec![0f32; rows];
+        let err = refine_product(&m, &[0.5], 1.0, &mut xq, &mut out).unwrap_err();
+        assert_eq!(
+            err,
+            Error::CapacityExceeded {
+                needed: rows,
+                max: HEAD_ROWS_MAX
+            }
+        );
     }
 }
