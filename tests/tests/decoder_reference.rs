@@ -1076,11 +1076,11 @@ fn golden_hashes_of_free_running_output() {
 const DECODE_STACK: usize = 4 << 20;
 
 const GOLDEN: [(&str, u64); 5] = [
-    ("pt", 0x0c6d_5278_2bfd_5283),
-    ("s-gsa+gcn", 0xd194_6300_e7a3_8467),
-    ("gcn+t-gsa", 0x0cd9_b578_c38b_c07c),
-    ("st-gsa", 0x2cd8_2007_a6b0_f7bd),
-    ("st-gsa+gcn", 0xa4f9_3b12_3eb3_45a6),
+    ("pt", 0x607e_83e4_fc89_8191),
+    ("s-gsa+gcn", 0x6fc5_d98b_4225_679a),
+    ("gcn+t-gsa", 0x693f_2e37_88ce_2151),
+    ("st-gsa", 0x2fd3_1c65_f83b_9d3a),
+    ("st-gsa+gcn", 0x3141_0e99_77a6_ae1b),
 ];
 
 #[test]

@@ -31,7 +31,7 @@ pub(crate) fn frame_step(
 ) -> Result<f32, Error> {
     let d = dims.d;
     let inv = inv_sqrt(dims.dk);
-    ctx.linear(&Name::new("decoder.frame_in"), prev, 1, b.x)?;
+    ctx.linear_refined(&Name::new("decoder.frame_in"), prev, 1, b.x)?;
     let row = sub_mut(b.row, 0, d)?;
     sinusoid(t, row);
     for (o, &p) in sub_mut(b.x, 0, d)?.iter_mut().zip(row.iter()) {
@@ -80,7 +80,7 @@ pub(crate) fn frame_step(
         )?;
         ctx.tap(&l, sub(b.x, 0, d)?);
     }
-    ctx.head(&Name::new("decoder.joint_out"), b.x, 1, joints)?;
+    ctx.linear_refined(&Name::new("decoder.joint_out"), b.x, 1, joints)?;
     ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * JOINTS)?);
     sub_mut(b.row, 0, d)?.copy_from_slice(sub(b.x, 0, d)?);
     counter(ctx, b)

@@ -99,7 +99,7 @@ pub(crate) fn joint_step(
     };
 
     // Tokens: joint_in(y_{t−1, g}) + pe_proj(PE_g) + PE(t).
-    ctx.linear(&Name::new("decoder.joint_in"), prev, g, b.x)?;
+    ctx.linear_refined(&Name::new("decoder.joint_in"), prev, g, b.x)?;
     let row = sub_mut(b.row, 0, d)?;
     sinusoid(t, row);
     let x = sub_mut(b.x, 0, nd)?;
@@ -255,7 +255,7 @@ pub(crate) fn joint_step(
     }
 
     // Heads: joints per token; the counter from the mean token.
-    ctx.head(&Name::new("decoder.joint_out"), b.x, g, joints)?;
+    ctx.linear_refined(&Name::new("decoder.joint_out"), b.x, g, joints)?;
     ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * g)?);
     let mean = sub_mut(b.row, 0, d)?;
     mean.fill(0.0);
@@ -275,7 +275,7 @@ pub(crate) fn joint_step(
 /// The counter head on `b.row` (one token).
 pub(crate) fn counter(ctx: &mut Ctx<'_, '_>, b: &mut StepBufs<'_>) -> Result<f32, Error> {
     let mut out = [0f32; 1];
-    ctx.head(&Name::new("decoder.counter_out"), b.row, 1, &mut out)?;
+    ctx.linear_refined(&Name::new("decoder.counter_out"), b.row, 1, &mut out)?;
     ctx.tap(&Name::new("decoder.counter_out"), &out);
     Ok(out[0])
 }

@@ -13,7 +13,8 @@ use super::{Name, Observer, Tap};
 use crate::Error;
 use crate::error::TensorName;
 use crate::quant::{
-    Int8, QMatrix, Scales, layer_norm, matmul, matvec, quantize, quantize_one, softmax_in_place,
+    Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate_scalar, matvec, quantize,
+    quantize_one, softmax_in_place,
 };
 
 /// Optional callbacks: with an observer the network runs in f32 (calibration).
@@ -61,42 +62,25 @@ pub(crate) fn mul(a: usize, b: usize) -> Result<usize, Error> {
     })
 }
 
-/// Widest output head [`refine_product`] serves (the frame-token joint head has `3·50` rows).
-pub(crate) const HEAD_ROWS_MAX: usize = 160;
-
-/// Adds `W · r` to `out`, where `r` is the rounding residual of quantising `x` to `xq` at scale `xs`,
-/// itself quantised at `xs / 254` (it lies within `±xs/2` unless `x` was clipped) and multiplied
-/// in int8. The heads map straight to joint coordinates, where one int8 step of their input is
-/// larger than the output precision the device promises; this second pass is still an int8
-/// product with a static scale, and costs `rows · cols` MACs per token.
+/// Adds `W · r` to `out` (`tokens` rows), where `r` is the rounding residual of quantising `x` to
+/// `xq` at scale `xs`, itself quantised at `xs / 254` (it lies within `±xs/2` unless `x` was
+/// clipped) into `xq` and multiplied in int8. Used where the decoder meets joint coordinates (its
+/// input embedding and its heads): one int8 step there (a few % of a shoulder width) is coarser
+/// than the 1 % the device promises. Still int8 × int8 with static scales, `rows · cols` more MACs
+/// per token on layers that have few.
 fn refine_product<W: Int8>(
     m: &QMatrix<'_, W>,
     x: &[f32],
     xs: f32,
+    tokens: usize,
     xq: &mut [i8],
     out: &mut [f32],
 ) -> Result<(), Error> {
-    let (rows, cols) = (m.rows(), m.cols());
-    if rows > HEAD_ROWS_MAX {
-        return Err(short(rows, HEAD_ROWS_MAX));
-    }
     let rs = xs / 254.0;
-    let mut extra = [0f32; HEAD_ROWS_MAX];
-    let extra = sub_mut(&mut extra, 0, rows)?;
-    for ((xt, qt), yt) in x
-        .chunks_exact(cols.max(1))
-        .zip(xq.chunks_exact_mut(cols.max(1)))
-        .zip(out.chunks_exact_mut(rows.max(1)))
-    {
-        for (q, &v) in qt.iter_mut().zip(xt) {
-            *q = quantize_one(v - f32::from(*q) * xs, rs);
-        }
-        matvec(m, qt, rs, None, extra)?;
-        for (y, &e) in yt.iter_mut().zip(extra.iter()) {
-            *y += e;
-        }
+    for (q, &v) in xq.iter_mut().zip(x) {
+        *q = quantize_one(v - f32::from(*q) * xs, rs);
     }
-    Ok(())
+    matmul_accumulate_scalar(m, xq, tokens, rs, out)
 }
 
 /// The int8 scratch of the quantized path.
@@ -171,9 +155,9 @@ impl<'a> Ctx<'a, '_> {
         self.linear_with(prefix, x, tokens, out, false)
     }
 
-    /// [`Ctx::linear`] for an output head: a second int8 pass over the input's rounding residual
-    /// (see [`refine_product`]).
-    pub fn head(
+    /// [`Ctx::linear`] for a layer at the joint-coordinate interface (input embedding, heads): a
+    /// second int8 pass over the input's rounding residual (see [`refine_product`]).
+    pub fn linear_refined(
         &mut self,
         prefix: &Name,
         x: &[f32],
@@ -230,7 +214,7 @@ impl<'a> Ctx<'a, '_> {
             quantize(x, xs, xq)?;
             matmul(&m, xq, tokens, xs, None, out)?;
             if refine {
-                refine_product(&m, x, xs, xq, out)?;
+                refine_product(&m, x, xs, tokens, xq, out)?;
             }
         }
         let bname = prefix.with(".bias");
@@ -551,33 +535,18 @@ mod tests {
         quantize_per_channel(&w, rows, cols, &mut q, &mut s).unwrap();
         let m = QMatrix::new(&q, Scales::PerChannel(&s), rows, cols).unwrap();
         #[allow(clippy::cast_precision_loss)]
-        let x: Vec<f32> = (0..cols).map(|i| ((i * 13 % 29) as f32 - 14.0) / 7.0).collect();
+        let x: Vec<f32> = (0..cols)
+            .map(|i| ((i * 13 % 29) as f32 - 14.0) / 7.0)
+            .collect();
         let xs = 2.0 / 127.0;
         let mut xq = vec![0i8; cols];
         quantize(&x, xs, &mut xq).unwrap();
         let mut out = vec![0f32; rows];
         matmul(&m, &xq, 1, xs, None, &mut out).unwrap();
         let one_pass = error(&q, &s, &x, &out);
-        refine_product(&m, &x, xs, &mut xq, &mut out).unwrap();
+        refine_product(&m, &x, xs, 1, &mut xq, &mut out).unwrap();
         let two_pass = error(&q, &s, &x, &out);
         assert!(one_pass > 1e-3, "the test input must round: {one_pass}");
         assert!(two_pass < one_pass / 50.0, "{two_pass} vs {one_pass}");
-    }
-
-    #[test]
-    fn a_head_wider_than_its_stack_buffer_is_a_capacity_error() {
-        let rows = HEAD_ROWS_MAX + 1;
-        let (q, s) = (vec![1i8; rows], vec![1.0f32; rows]);
-        let m = QMatrix::new(&q, Scales::PerChannel(&s), rows, 1).unwrap();
-        let mut xq = [0i8; 1];
-        let mut out = vec![0f32; rows];
-        let err = refine_product(&m, &[0.5], 1.0, &mut xq, &mut out).unwrap_err();
-        assert_eq!(
-            err,
-            Error::CapacityExceeded {
-                needed: rows,
-                max: HEAD_ROWS_MAX
-            }
-        );
     }
 }

@@ -48,7 +48,7 @@ pub use kernel::{Kernel, matmul, matmul_with, matvec, matvec_with};
 pub use layer_norm::{LAYER_NORM_EPS, layer_norm};
 pub use matrix::{Int8, QMatrix, Scales};
 pub use quantize::{dequantize, quantize, quantize_one};
-pub use scalar::{matmul_scalar, matvec_scalar};
+pub use scalar::{matmul_accumulate_scalar, matmul_scalar, matvec_scalar};
 pub use sigmoid::{sigmoid, sigmoid_in_place};
 pub use softmax::softmax_in_place;
 pub use weights::quantize_per_channel;

@@ -86,6 +86,31 @@ pub fn matmul_scalar<W: Int8>(
     Ok(())
 }
 
+/// `out[t] += W x[t]` for `tokens` activation rows (no bias): the scalar product a second pass adds
+/// onto a first one (the residual pass of the decoder's coordinate layers). Same exact integer
+/// dot products and epilogue rounding as [`matmul_scalar`], then one f32 addition.
+///
+/// Errors: [`Error::LengthMismatch`] on any length that does not match the shapes.
+pub fn matmul_accumulate_scalar<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    x_scale: f32,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    check_args(w, x, tokens, None, out)?;
+    if w.rows() == 0 {
+        return Ok(());
+    }
+    for (t, y) in out.chunks_exact_mut(w.rows()).enumerate() {
+        let xt = token(x, w.cols(), t);
+        for (o, yo) in y.iter_mut().enumerate() {
+            *yo += epilogue(dot(w.row(o), xt), w.scale(o), x_scale, None);
+        }
+    }
+    Ok(())
+}
+
 /// Activation row `t` of a `[tokens × cols]` batch (empty when `cols == 0` or past the end).
 #[inline]
 pub(super) fn token(x: &[i8], cols: usize, t: usize) -> &[i8] {

@@ -352,3 +352,33 @@ fn pipeline_golden_is_stable() {
         assert_eq!(hash, PIPELINE_GOLDEN, "{k:?}: {hash:#018x}");
     }
 }
+
+#[test]
+fn accumulating_product_adds_exactly_what_the_plain_product_writes() {
+    let (rows, cols, tokens) = (5, 7, 3);
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    let w: Vec<i8> = (0..rows * cols)
+        .map(|i| (i * 29 % 255) as u8 as i8)
+        .collect();
+    let s: Vec<f32> = (0..rows).map(|r| 0.01 * (r + 1) as f32).collect();
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)]
+    let x: Vec<i8> = (0..tokens * cols)
+        .map(|i| (i * 53 % 255) as u8 as i8)
+        .collect();
+    let m = QMatrix::new(&w, Scales::PerChannel(&s), rows, cols).unwrap();
+    let mut plain = vec![0f32; rows * tokens];
+    matmul_scalar(&m, &x, tokens, 0.5, None, &mut plain).unwrap();
+    let start: Vec<f32> = (0..rows * tokens).map(|i| i as f32 * 0.25).collect();
+    let mut acc = start.clone();
+    matmul_accumulate_scalar(&m, &x, tokens, 0.5, &mut acc).unwrap();
+    for ((a, p), s0) in acc.iter().zip(&plain).zip(&start) {
+        assert_eq!(a.to_bits(), (s0 + p).to_bits());
+    }
+    assert_eq!(
+        matmul_accumulate_scalar(&m, &x[1..], tokens, 0.5, &mut acc),
+        Err(Error::LengthMismatch {
+            expected: tokens * cols,
+            actual: tokens * cols - 1
+        })
+    );
+}
