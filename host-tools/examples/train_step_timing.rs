@@ -7,7 +7,9 @@ use std::time::Instant;
 use candle_core::Device;
 use host_tools::model::adam::AdamW;
 use host_tools::model::{Buffers, Config, Stgt};
-use host_tools::train::{batch_indices, learning_rate, loss, make_batch, synthetic, vocabulary};
+use host_tools::train::{
+    LossWeights, batch_indices, learning_rate, loss, make_batch, synthetic, vocabulary,
+};
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().collect();
@@ -43,7 +45,7 @@ fn main() -> anyhow::Result<()> {
         let samples: Vec<_> = idx.iter().map(|&i| &data.train[i]).collect();
         let t0 = Instant::now();
         let b = make_batch(&model, &samples, tc.max_frames, None)?;
-        let (l, _) = loss(&model, &b, tc.counter_weight)?;
+        let (l, _) = loss(&model, &b, LossWeights::of(tc))?;
         let t1 = Instant::now();
         let grads = l.backward()?;
         adam.step(&grads, learning_rate(step, 100, 1e-3, 1e-4, 10))?;

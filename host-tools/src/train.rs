@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use candle_core::{Device, Tensor};
+use candle_core::{DType, Device, Tensor};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use stgt_core::graph::JOINTS;
@@ -186,6 +186,8 @@ pub struct Batch {
     weights: Tensor,
     frame_mask: Tensor,
     counter: Tensor,
+    /// Per sequence: its full frame count and its gloss count (the guided-attention diagonal).
+    lengths: Vec<(usize, usize)>,
 }
 
 /// Builds a batch; `noise` (std, rng) perturbs the teacher-forced inputs.
@@ -218,6 +220,7 @@ pub fn make_batch(
     let mut weights = vec![0f32; b * t_max * JOINTS];
     let mut fmask = vec![0f32; b * t_max];
     let mut counter = vec![0f32; b * t_max];
+    let mut lengths = Vec::with_capacity(b);
     for (i, s) in samples.iter().enumerate() {
         anyhow::ensure!(
             s.frames.len() == s.confidence.len(),
@@ -233,6 +236,7 @@ pub fn make_batch(
         }
         let len = s.frames.len();
         let t_len = len.min(max_frames);
+        lengths.push((len, s.glosses.len()));
         for t in 0..t_max {
             let base = (i * t_max + t) * fv;
             // Input t: frame t−1 with unknown joints at rest; the rest frame before frame 0.
@@ -276,6 +280,7 @@ pub fn make_batch(
         weights: Tensor::from_vec(weights, (b, t_max, JOINTS, 1), dev)?,
         frame_mask: Tensor::from_vec(fmask, (b, t_max), dev)?,
         counter: Tensor::from_vec(counter, (b, t_max), dev)?,
+        lengths,
     })
 }
 
@@ -316,22 +321,86 @@ pub fn self_feed(
     Ok(batch)
 }
 
-/// Masked joint MSE + `counter_weight` · counter MSE, and the joint MSE alone.
-pub fn loss(
-    model: &Stgt,
-    batch: &Batch,
-    counter_weight: f32,
-) -> candle_core::Result<(Tensor, Tensor)> {
+/// The terms of the training loss and their weights.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LossWeights {
+    /// Of the counter MSE.
+    pub counter: f32,
+    /// Of the guided-attention penalty (0: not computed).
+    pub guided_attention: f32,
+    /// Width of the guided-attention diagonal.
+    pub guided_width: f32,
+}
+
+impl LossWeights {
+    /// The weights a training config asks for.
+    pub fn of(tc: &crate::model::TrainConfig) -> Self {
+        LossWeights {
+            counter: tc.counter_weight,
+            guided_attention: tc.guided_attention,
+            guided_width: tc.guided_width,
+        }
+    }
+
+    /// Joints and counter only: what dev evaluation compares across runs.
+    pub fn fit(tc: &crate::model::TrainConfig) -> Self {
+        LossWeights {
+            guided_attention: 0.0,
+            ..Self::of(tc)
+        }
+    }
+}
+
+/// Masked joint MSE + counter MSE + guided-attention penalty, weighted, and the joint MSE alone.
+pub fn loss(model: &Stgt, batch: &Batch, w: LossWeights) -> candle_core::Result<(Tensor, Tensor)> {
     let enc = model.encode(&batch.tokens, &batch.gloss_mask)?;
-    let (joints, counter) = model.forward(&enc, &batch.inputs)?;
+    let mut alignment = Vec::new();
+    let (joints, counter) = model.forward_aligned(&enc, &batch.inputs, &mut alignment)?;
     let sq = (joints - &batch.targets)?
         .sqr()?
         .broadcast_mul(&batch.weights)?;
     let denom = (batch.weights.sum_all()? * 3.0)?.maximum(1e-6)?;
     let joint = (sq.sum_all()? / denom)?;
+    let frames = batch.frame_mask.sum_all()?.maximum(1e-6)?;
     let csq = ((counter - &batch.counter)?.sqr()? * &batch.frame_mask)?.sum_all()?;
-    let cmse = (csq / batch.frame_mask.sum_all()?.maximum(1e-6)?)?;
-    Ok(((&joint + (cmse * f64::from(counter_weight))?)?, joint))
+    let cmse = (csq / &frames)?;
+    let mut total = (&joint + (cmse * f64::from(w.counter))?)?;
+    if w.guided_attention > 0.0 && !alignment.is_empty() {
+        let (_, _, t, s) = alignment[0].dims4()?;
+        let guide = guide(&batch.lengths, t, s, w.guided_width, model.device())?;
+        let mut penalty = Tensor::zeros((), DType::F32, model.device())?;
+        for a in &alignment {
+            let rows = a.dim(1)? as f64;
+            let p = (a.broadcast_mul(&guide)?.sum_all()? / &frames)?;
+            penalty = (penalty + (p / rows)?)?;
+        }
+        let scale = f64::from(w.guided_attention) / alignment.len() as f64;
+        total = (total + (penalty * scale)?)?;
+    }
+    Ok((total, joint))
+}
+
+/// The guided-attention penalty `(B, 1, T, S)`: `1 − exp(−((n+½)/N − (t+½)/T)² / 2g²)` for frame t
+/// and gloss n of a sequence of T frames and N glosses, 0 on padding. Attention weights sum to 1
+/// over the glosses, so the mean penalty lies in [0, 1).
+pub fn guide(
+    lengths: &[(usize, usize)],
+    t_max: usize,
+    s_max: usize,
+    width: f32,
+    dev: &Device,
+) -> candle_core::Result<Tensor> {
+    let mut g = vec![0f32; lengths.len() * t_max * s_max];
+    let two_g2 = 2.0 * f64::from(width) * f64::from(width);
+    for (i, &(frames, glosses)) in lengths.iter().enumerate() {
+        for t in 0..t_max.min(frames) {
+            for n in 0..s_max.min(glosses) {
+                let x = (n as f64 + 0.5) / glosses as f64 - (t as f64 + 0.5) / frames as f64;
+                g[(i * t_max + t) * s_max + n] = (1.0 - (-x * x / two_g2).exp()) as f32;
+            }
+        }
+    }
+    Tensor::from_vec(g, (lengths.len(), 1, t_max, s_max), dev)
 }
 
 /// Sample indices of `step`: a fresh permutation per epoch from (seed, epoch), cut into batches of
@@ -360,7 +429,7 @@ fn dev_loss(model: &Stgt, dev: &[&Sample], cfg: &crate::model::TrainConfig) -> a
     let mut count = 0usize;
     for chunk in dev.chunks(cfg.batch) {
         let batch = make_batch(model, chunk, cfg.max_frames, None)?;
-        let (l, _) = loss(model, &batch, cfg.counter_weight)?;
+        let (l, _) = loss(model, &batch, LossWeights::fit(cfg))?;
         total += f64::from(l.to_scalar::<f32>()?) * chunk.len() as f64;
         count += chunk.len();
     }
@@ -471,7 +540,7 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         )?;
         let share = tc.self_feed * step as f32 / tc.steps.max(1) as f32;
         let batch = self_feed(&model, batch, share, tc.self_feed_passes, &mut noise_rng)?;
-        let (l, joint) = loss(&model, &batch, tc.counter_weight)?;
+        let (l, joint) = loss(&model, &batch, LossWeights::of(tc))?;
         let grads = l.backward()?;
         adam.step(
             &grads,
@@ -774,6 +843,8 @@ pub(crate) mod tests {
             input_noise: 0.01,
             self_feed: 0.5,
             self_feed_passes: 2,
+            guided_attention: 0.5,
+            guided_width: 0.2,
             counter_weight: 1.0,
             eval_every: 2,
             seed: 3,
@@ -895,6 +966,44 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn the_attention_guide_follows_the_diagonal_and_ignores_padding() {
+        // Two sequences: 4 frames over 2 glosses, and 2 frames over 1 gloss, padded to 4 × 2.
+        let g = guide(&[(4, 2), (2, 1)], 4, 2, 0.2, &Device::Cpu).unwrap();
+        let g: Vec<Vec<Vec<f32>>> = g.squeeze(1).unwrap().to_vec3().unwrap();
+        // Frame 0 (centre 1/8) against gloss 0 (centre 1/4): 1 − exp(−(1/8)² / 0.08) = 0.17742.
+        assert!((g[0][0][0] - 0.177_42).abs() < 1e-4, "{}", g[0][0][0]);
+        // Against gloss 1 (centre 3/4): 1 − exp(−(5/8)² / 0.08) = 0.99243.
+        assert!((g[0][0][1] - 0.992_43).abs() < 1e-4, "{}", g[0][0][1]);
+        // The diagonal is cheap at both ends, the far corner dear.
+        assert!(g[0][3][1] < 0.2 && g[0][3][0] > 0.99);
+        // One gloss: frame centres 1/4 and 3/4 against gloss centre 1/2, equally far.
+        assert!((g[1][0][0] - g[1][1][0]).abs() < 1e-6 && g[1][0][0] > 0.0);
+        // Padding frames and glosses cost nothing.
+        assert!(g[1][2].iter().chain(&g[1][3]).all(|&v| v == 0.0));
+        assert!(g[1][0][1] == 0.0 && g[1][1][1] == 0.0);
+    }
+
+    #[test]
+    fn the_guided_attention_term_adds_to_the_loss_only_when_weighted() {
+        let c = tiny_config();
+        let d = data();
+        let m = Stgt::new(
+            &c.model,
+            vocabulary(&d.train),
+            Buffers::from_graph(&c.model, &Device::Cpu).unwrap(),
+            1,
+            &Device::Cpu,
+        )
+        .unwrap();
+        let batch = make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap();
+        let value = |w: LossWeights| loss(&m, &batch, w).unwrap().0.to_scalar::<f32>().unwrap();
+        let with = value(LossWeights::of(&c.train));
+        let without = value(LossWeights::fit(&c.train));
+        // An untrained model attends nearly uniformly, so the penalty is well above 0.
+        assert!(with > without + 0.01, "{with} vs {without}");
+    }
+
+    #[test]
     fn zero_confidence_joints_never_contribute() {
         let c = tiny_config();
         let mut d = data();
@@ -910,7 +1019,7 @@ pub(crate) mod tests {
         let l1 = loss(
             &m,
             &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(),
-            1.0,
+            LossWeights::of(&c.train),
         )
         .unwrap()
         .0;
@@ -922,7 +1031,7 @@ pub(crate) mod tests {
         let l2 = loss(
             &m,
             &make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap(),
-            1.0,
+            LossWeights::of(&c.train),
         )
         .unwrap()
         .0;
@@ -952,12 +1061,13 @@ pub(crate) mod tests {
             )
         };
         let all: Vec<&Sample> = d.train.iter().collect();
-        let before = loss(&fresh, &make_batch(&fresh, &all, 64, None).unwrap(), 1.0)
+        let w = LossWeights::of(&c.train);
+        let before = loss(&fresh, &make_batch(&fresh, &all, 64, None).unwrap(), w)
             .unwrap()
             .0
             .to_scalar::<f32>()
             .unwrap();
-        let after = loss(&m, &make_batch(&m, &all, 64, None).unwrap(), 1.0)
+        let after = loss(&m, &make_batch(&m, &all, 64, None).unwrap(), w)
             .unwrap()
             .0
             .to_scalar::<f32>()

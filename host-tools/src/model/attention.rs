@@ -71,6 +71,17 @@ impl Attention {
         v: &Tensor,
         add: Option<&Tensor>,
     ) -> Result<Tensor> {
+        Ok(self.attend_weights(q, k, v, add)?.0)
+    }
+
+    /// [`Attention::attend`], also returning the attention weights `(N, h, L_q, L_k)`.
+    pub fn attend_weights(
+        &self,
+        q: &Tensor,
+        k: &Tensor,
+        v: &Tensor,
+        add: Option<&Tensor>,
+    ) -> Result<(Tensor, Tensor)> {
         let logits = q.matmul(&k.t()?)?;
         let weights = match add {
             Some(a) => super::rows::softmax_add(&logits, a)?,
@@ -78,14 +89,26 @@ impl Attention {
         };
         let out = weights.matmul(v)?; // (N, h, L_q, d_k)
         let (n, h, l, dk) = out.dims4()?;
-        self.o
-            .forward(&out.transpose(1, 2)?.reshape((n, l, h * dk))?)
+        let out = self
+            .o
+            .forward(&out.transpose(1, 2)?.reshape((n, l, h * dk))?)?;
+        Ok((out, weights))
     }
 
     /// Self- or cross-attention in one call: queries from `x`, keys and values from `src`.
     pub fn forward(&self, x: &Tensor, src: &Tensor, add: Option<&Tensor>) -> Result<Tensor> {
+        Ok(self.forward_weights(x, src, add)?.0)
+    }
+
+    /// [`Attention::forward`], also returning the attention weights `(N, h, L_x, L_src)`.
+    pub fn forward_weights(
+        &self,
+        x: &Tensor,
+        src: &Tensor,
+        add: Option<&Tensor>,
+    ) -> Result<(Tensor, Tensor)> {
         let q = self.queries(x)?;
         let (k, v) = self.keys_values(src)?;
-        self.attend(&q, &k, &v, add)
+        self.attend_weights(&q, &k, &v, add)
     }
 }

@@ -137,6 +137,15 @@ pub struct TrainConfig {
     /// with k passes an input can carry up to k steps of the model's own drift (1 if absent).
     #[serde(default = "one")]
     pub self_feed_passes: usize,
+    /// Weight of the guided-attention loss (Tachibana et al., ICASSP 2018, "DC-TTS"): the
+    /// encoder–decoder attention of frame t on gloss n is penalised by
+    /// `1 − exp(−(n/N − t/T)² / 2g²)`, so alignments far from the diagonal of a spelled word cost
+    /// loss from the first step instead of being found late. 0 (the default) disables it.
+    #[serde(default)]
+    pub guided_attention: f32,
+    /// Width g of that diagonal as a share of the sequence (DC-TTS's 0.2 if absent).
+    #[serde(default = "guided_width")]
+    pub guided_width: f32,
     /// Weight of the counter MSE next to the joint MSE.
     pub counter_weight: f32,
     /// Dev evaluation and checkpoint every this many steps.
@@ -149,6 +158,10 @@ pub struct TrainConfig {
 
 fn one() -> usize {
     1
+}
+
+fn guided_width() -> f32 {
+    0.2
 }
 
 /// A model and its training run.
@@ -208,6 +221,16 @@ impl Config {
         anyhow::ensure!(
             (0.0..=1.0).contains(&config.train.self_feed),
             "{}: self_feed must be in 0..=1",
+            path.display()
+        );
+        anyhow::ensure!(
+            config.train.guided_attention >= 0.0 && config.train.guided_attention.is_finite(),
+            "{}: guided_attention must be a finite weight ≥ 0",
+            path.display()
+        );
+        anyhow::ensure!(
+            config.train.guided_width > 0.0 && config.train.guided_width.is_finite(),
+            "{}: guided_width must be positive",
             path.display()
         );
         anyhow::ensure!(

@@ -124,12 +124,14 @@ impl JointDecoder {
         Ok((joints, counter))
     }
 
-    /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` for inputs `(B, T, G, 3)`.
+    /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` for inputs `(B, T, G, 3)`;
+    /// each layer's encoder–decoder attention weights go to `alignment` as `(B, h·G, T, S)`.
     pub fn forward(
         &self,
         memory: &Tensor,
         key_add: &Tensor,
         inputs: &Tensor,
+        alignment: &mut Vec<Tensor>,
     ) -> Result<(Tensor, Tensor)> {
         let (b, t, g, _) = inputs.dims4()?;
         let d = self.d;
@@ -143,9 +145,10 @@ impl JointDecoder {
                 .reshape((b * g, t, d))?;
             let y = block.norm_t.forward(&(&y + block.temporal.forward(&y)?)?)?;
             let y = y.reshape((b, g * t, d))?;
-            let y = block
-                .norm_c
-                .forward(&(&y + block.cross.forward(&y, memory, Some(key_add))?)?)?;
+            let (c, w) = block.cross.forward_weights(&y, memory, Some(key_add))?;
+            let (_, h, _, s) = w.dims4()?;
+            alignment.push(w.reshape((b, h * g, t, s))?);
+            let y = block.norm_c.forward(&(&y + c)?)?;
             let y = block.norm_f.forward(&(&y + block.ffn.forward(&y)?)?)?;
             x = y
                 .reshape((b, g, t, d))?

@@ -236,9 +236,21 @@ impl Stgt {
     /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` from inputs `(B, T, G, 3)`,
     /// where input t is the frame before output t.
     pub fn forward(&self, enc: &Encoded, inputs: &Tensor) -> candle_core::Result<(Tensor, Tensor)> {
+        self.forward_aligned(enc, inputs, &mut Vec::new())
+    }
+
+    /// [`Stgt::forward`], also pushing every decoder layer's encoder–decoder attention weights to
+    /// `alignment`, each `(B, K, T, S)` with K the attending rows per frame (heads, × joints for
+    /// the joint-token decoder).
+    pub fn forward_aligned(
+        &self,
+        enc: &Encoded,
+        inputs: &Tensor,
+        alignment: &mut Vec<Tensor>,
+    ) -> candle_core::Result<(Tensor, Tensor)> {
         match &self.decoder {
-            Decoder::Joint(d) => d.forward(&enc.memory, &enc.key_add, inputs),
-            Decoder::Frame(d) => d.forward(&enc.memory, &enc.key_add, inputs),
+            Decoder::Joint(d) => d.forward(&enc.memory, &enc.key_add, inputs, alignment),
+            Decoder::Frame(d) => d.forward(&enc.memory, &enc.key_add, inputs, alignment),
         }
     }
 

@@ -83,12 +83,14 @@ impl FrameDecoder {
         Ok((joints, self.counter_out.forward(x)?.squeeze(D::Minus1)?))
     }
 
-    /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` for inputs `(B, T, G, 3)`.
+    /// Teacher-forced decoding: joints `(B, T, G, 3)` and counter `(B, T)` for inputs `(B, T, G, 3)`;
+    /// each layer's encoder–decoder attention weights go to `alignment` as `(B, h, T, S)`.
     pub fn forward(
         &self,
         memory: &Tensor,
         key_add: &Tensor,
         inputs: &Tensor,
+        alignment: &mut Vec<Tensor>,
     ) -> Result<(Tensor, Tensor)> {
         let (_, t, _, _) = inputs.dims4()?;
         let mask: Vec<f32> = (0..t * t)
@@ -100,9 +102,9 @@ impl FrameDecoder {
             x = block
                 .norm1
                 .forward(&(&x + block.self_attn.forward(&x, &x, Some(&mask))?)?)?;
-            x = block
-                .norm2
-                .forward(&(&x + block.cross.forward(&x, memory, Some(key_add))?)?)?;
+            let (c, w) = block.cross.forward_weights(&x, memory, Some(key_add))?;
+            alignment.push(w);
+            x = block.norm2.forward(&(&x + c)?)?;
             x = block.norm3.forward(&(&x + block.ffn.forward(&x)?)?)?;
         }
         self.heads(&x)
