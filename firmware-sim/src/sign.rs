@@ -19,11 +19,13 @@ pub const WORD: &str = "BERLIN";
 pub const MAX_GLOSSES: usize = 24;
 /// Frames decoded at most, whatever the counter says.
 pub const MAX_FRAMES: usize = 64;
-/// Static f32 working memory, words: the bundled default model's plan for [`MAX_GLOSSES`] is 23,296.
+/// Static f32 working memory, words: the bundled default model's plan for [`MAX_GLOSSES`] is 17,638.
 pub const F32_WORDS: usize = 1 << 15;
-/// Static int8 working memory, bytes: mostly the KV caches, 2 per decoder layer of joints × W × d
-/// bytes each; the bundled model's full 400-frame window needs 2,573,104.
-pub const I8_BYTES: usize = 3 << 20;
+/// Static int8 working memory, bytes: mostly the KV caches (the frame-token decoder keeps one
+/// key and one value of d bytes per frame of its 400-frame window and layer): the bundled model
+/// needs 118,224. A joint-token STGT model keeps 50 tokens per frame and needs about 50× more
+/// (2,573,104 for `models/stgt.stgt`); its plan says so before anything runs.
+pub const I8_BYTES: usize = 1 << 17;
 
 /// The decoder's working memory, caller-owned (a firmware gives it a `static`).
 #[derive(Debug)]

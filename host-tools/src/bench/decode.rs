@@ -40,7 +40,7 @@ use crate::model::{Buffers, Config, ModelConfig, Stgt, Variant};
 /// Arguments of `bench decode`.
 #[derive(Debug, clap::Args)]
 pub struct DecodeArgs {
-    /// Named config (`configs/<name>.json`): `default` or `paper`. Ignored with --checkpoint.
+    /// Named config (`configs/<name>.json`: `default`, `stgt`, `paper`, ...). Ignored with --checkpoint.
     #[arg(long, default_value = "default")]
     pub config: String,
     /// Benchmark a trained checkpoint's weights instead of seeded random ones.

@@ -1,7 +1,9 @@
 //! The one JSON configuration of a model and its training run (DESIGN §4).
 //!
-//! `configs/default.json` is the small device model, `configs/paper.json` the paper's hyper-parameters
-//! (§IV-A-3). Unknown fields are rejected so that a typo never silently falls back to a default.
+//! `configs/default.json` is the bundled device model (the frame-token decoder: the one that trains
+//! to a useful model within 45 minutes on a 2-core CPU, docs/RESULTS.md), `configs/stgt.json` the
+//! small joint-token STGT, `configs/paper.json` the paper's hyper-parameters (§IV-A-3), `pt.json`
+//! the 3,000-step recipe of the ablations and `tiny.json` the CI smoke run. Unknown fields are rejected so that a typo never silently falls back to a default.
 
 use std::path::Path;
 
