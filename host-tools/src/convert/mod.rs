@@ -43,8 +43,9 @@ pub struct Args {
     /// How each activation clip is chosen from the calibration histogram.
     #[arg(long, value_enum, default_value_t = Method::Percentile)]
     pub method: Method,
-    /// Train-split sequences decoded for calibration (the first N in manifest order).
-    #[arg(long, default_value_t = 16)]
+    /// Train-split sequences decoded for calibration (the first N in manifest order). 128 by
+    /// measurement on the dev split (docs in models/README.md): fewer left the clips noisy.
+    #[arg(long, default_value_t = 128)]
     pub samples: usize,
     /// Most glosses a device input may have (model header `max_glosses`).
     #[arg(long, default_value_t = 64)]
