@@ -68,21 +68,14 @@ pub fn matmul_scalar<W: Int8>(
     out: &mut [f32],
 ) -> Result<(), Error> {
     check_args(w, x, tokens, bias, out)?;
-    if w.rows() == 0 {
-        return Ok(());
-    }
-    for (t, y) in out.chunks_exact_mut(w.rows()).enumerate() {
-        let xt = token(x, w.cols(), t);
-        for (o, yo) in y.iter_mut().enumerate() {
-            let acc = dot(w.row(o), xt);
-            *yo = epilogue(
-                acc,
-                w.scale(o),
-                x_scale,
-                bias.and_then(|b| b.get(o).copied()),
-            );
-        }
-    }
+    each_dot(w, x, tokens, out, |o, acc, y| {
+        *y = epilogue(
+            acc,
+            w.scale(o),
+            x_scale,
+            bias.and_then(|b| b.get(o).copied()),
+        );
+    });
     Ok(())
 }
 
@@ -99,16 +92,29 @@ pub fn matmul_accumulate_scalar<W: Int8>(
     out: &mut [f32],
 ) -> Result<(), Error> {
     check_args(w, x, tokens, None, out)?;
+    each_dot(w, x, tokens, out, |o, acc, y| {
+        *y += epilogue(acc, w.scale(o), x_scale, None);
+    });
+    Ok(())
+}
+
+/// Calls `f(row, exact dot product, output)` for every output of a checked `[tokens × rows]` product.
+fn each_dot<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    out: &mut [f32],
+    mut f: impl FnMut(usize, i32, &mut f32),
+) {
     if w.rows() == 0 {
-        return Ok(());
+        return;
     }
-    for (t, y) in out.chunks_exact_mut(w.rows()).enumerate() {
+    for (t, y) in out.chunks_exact_mut(w.rows()).take(tokens).enumerate() {
         let xt = token(x, w.cols(), t);
         for (o, yo) in y.iter_mut().enumerate() {
-            *yo += epilogue(dot(w.row(o), xt), w.scale(o), x_scale, None);
+            f(o, dot(w.row(o), xt), yo);
         }
     }
-    Ok(())
 }
 
 /// Activation row `t` of a `[tokens × cols]` batch (empty when `cols == 0` or past the end).
