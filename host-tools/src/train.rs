@@ -342,11 +342,13 @@ impl LossWeights {
         }
     }
 
-    /// Joints and counter only: what dev evaluation compares across runs.
-    pub fn fit(tc: &crate::model::TrainConfig) -> Self {
+    /// These weights without the guided-attention term: joints and counter only, what dev
+    /// evaluation compares across runs whatever their guidance.
+    #[must_use]
+    pub fn without_guidance(self) -> Self {
         LossWeights {
             guided_attention: 0.0,
-            ..Self::of(tc)
+            ..self
         }
     }
 }
@@ -429,7 +431,7 @@ fn dev_loss(model: &Stgt, dev: &[&Sample], cfg: &crate::model::TrainConfig) -> a
     let mut count = 0usize;
     for chunk in dev.chunks(cfg.batch) {
         let batch = make_batch(model, chunk, cfg.max_frames, None)?;
-        let (l, _) = loss(model, &batch, LossWeights::fit(cfg))?;
+        let (l, _) = loss(model, &batch, LossWeights::of(cfg).without_guidance())?;
         total += f64::from(l.to_scalar::<f32>()?) * chunk.len() as f64;
         count += chunk.len();
     }
@@ -998,7 +1000,7 @@ pub(crate) mod tests {
         let batch = make_batch(&m, &d.train.iter().collect::<Vec<_>>(), 64, None).unwrap();
         let value = |w: LossWeights| loss(&m, &batch, w).unwrap().0.to_scalar::<f32>().unwrap();
         let with = value(LossWeights::of(&c.train));
-        let without = value(LossWeights::fit(&c.train));
+        let without = value(LossWeights::of(&c.train).without_guidance());
         // An untrained model attends nearly uniformly, so the penalty is well above 0.
         assert!(with > without + 0.01, "{with} vs {without}");
     }
