@@ -8,6 +8,7 @@ pub mod convert;
 pub mod data;
 pub mod dataset;
 pub mod eval;
+pub mod forward;
 pub mod graph_stats;
 pub mod infer;
 pub mod model;

@@ -26,6 +26,8 @@ enum Command {
     Infer(host_tools::infer::Args),
     /// Evaluate a checkpoint and the baselines (DTW-MJE) on a data split.
     Eval(host_tools::eval::Args),
+    /// Teacher-forced outputs of a float checkpoint on a batch file (compares trainers).
+    Forward(host_tools::forward::Args),
     /// Convert a float checkpoint into the int8 device model file (calibrates activation scales).
     ConvertWeights(host_tools::convert::Args),
     /// Convert the MakeHuman avatar into the device avatar file.
@@ -48,6 +50,7 @@ fn main() {
         Command::Train(a) => host_tools::train::run(a),
         Command::Infer(a) => host_tools::infer::run(a),
         Command::Eval(a) => host_tools::eval::run(a),
+        Command::Forward(a) => host_tools::forward::run(a),
         Command::ConvertWeights(a) => host_tools::convert::run(a),
         Command::ImportAvatar(a) => host_tools::avatar::run(a),
         Command::Render(a) => host_tools::render::run(a),

@@ -52,6 +52,11 @@ pub struct Args {
     /// Continue the run saved in --out (same config; --steps may extend it).
     #[arg(long)]
     pub resume: bool,
+    /// Write the step-0 checkpoint (vocabulary, rest frame, graph buffers, seeded initial weights,
+    /// zero optimiser moments) and stop: the start of a run another trainer (train/, PyTorch)
+    /// continues with its --resume.
+    #[arg(long, conflicts_with = "resume")]
+    pub init_only: bool,
 }
 
 /// Progress of a run, saved beside the checkpoint.
@@ -78,6 +83,8 @@ pub struct Options {
     pub stop_after: Option<usize>,
     /// Show a progress bar.
     pub progress: bool,
+    /// Write the initial checkpoint and return before the first step.
+    pub init_only: bool,
 }
 
 /// Runs the command.
@@ -102,8 +109,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             resume: args.resume,
             stop_after: None,
             progress: true,
+            init_only: args.init_only,
         },
     )?;
+    if args.init_only {
+        println!(
+            "step-0 checkpoint of {} in {}",
+            args.config.display(),
+            args.out.display()
+        );
+        return Ok(());
+    }
     let last_dev = state.dev_curve.last().map(|&(_, l)| l).unwrap_or(f32::NAN);
     println!(
         "trained {} steps in {:.0} s; dev loss {last_dev:.5} (best {:.5}); checkpoint in {}",
@@ -505,6 +521,10 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         vocab: model.vocab.clone(),
         fps: data.fps,
     };
+    if opts.init_only {
+        save_progress(out, config, &meta, &model, &adam, &state, true)?;
+        return Ok(state);
+    }
     let dev: Vec<&Sample> = data
         .dev
         .iter()
@@ -572,21 +592,12 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
                 dev_loss(&model, &dev, tc)?
             };
             state.dev_curve.push((state.step, d));
-            if state.best_dev.is_none_or(|b| d < b) {
+            let best = state.best_dev.is_none_or(|b| d < b);
+            if best {
                 state.best_dev = Some(d);
-                checkpoint::save(out, config, &meta, &model, "model.safetensors")?;
             }
             state.seconds = seconds_before + started.elapsed().as_secs_f64();
-            checkpoint::save(out, config, &meta, &model, "last.safetensors")?;
-            checkpoint::save_tensors(&out.join("optimizer.safetensors"), &adam.state())?;
-            checkpoint::write_atomic(
-                &state_path,
-                serde_json::to_string_pretty(&state)?.as_bytes(),
-            )?;
-            checkpoint::write_atomic(
-                &out.join("loss.png"),
-                &plot::loss_png(&state.train_curve, &state.dev_curve)?,
-            )?;
+            save_progress(out, config, &meta, &model, &adam, &state, best)?;
             let line = format!(
                 "step {}: train {:.5}  dev {d:.5}  ({:.0} s)",
                 state.step,
@@ -603,6 +614,32 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
     }
     bar.finish();
     Ok(state)
+}
+
+/// Writes the resumable run (`last.safetensors`, optimiser moments, `state.json`, `loss.png`) and,
+/// when `best`, the weights `infer` loads (`model.safetensors`).
+fn save_progress(
+    out: &Path,
+    config: &Config,
+    meta: &Meta,
+    model: &Stgt,
+    adam: &AdamW,
+    state: &State,
+    best: bool,
+) -> anyhow::Result<()> {
+    if best {
+        checkpoint::save(out, config, meta, model, "model.safetensors")?;
+    }
+    checkpoint::save(out, config, meta, model, "last.safetensors")?;
+    checkpoint::save_tensors(&out.join("optimizer.safetensors"), &adam.state())?;
+    checkpoint::write_atomic(
+        &out.join("state.json"),
+        serde_json::to_string_pretty(state)?.as_bytes(),
+    )?;
+    checkpoint::write_atomic(
+        &out.join("loss.png"),
+        &plot::loss_png(&state.train_curve, &state.dev_curve)?,
+    )
 }
 
 /// The loss-curve picture.
@@ -1119,6 +1156,31 @@ pub(crate) mod tests {
             let y = wb[name].flatten_all().unwrap().to_vec1::<f32>().unwrap();
             assert_eq!(x, y, "{name}");
         }
+        std::fs::remove_dir_all(&a).unwrap();
+        std::fs::remove_dir_all(&b).unwrap();
+    }
+
+    #[test]
+    fn an_init_only_checkpoint_resumes_into_the_uninterrupted_run() {
+        let c = tiny_config();
+        let d = data();
+        let (a, b) = (tmp("init-full"), tmp("init-only"));
+        let full = train(&d, &c, &a, Options::default()).unwrap();
+        let init = Options {
+            init_only: true,
+            ..Options::default()
+        };
+        assert_eq!(train(&d, &c, &b, init).unwrap().step, 0);
+        let saved: State =
+            serde_json::from_str(&std::fs::read_to_string(b.join("state.json")).unwrap()).unwrap();
+        assert_eq!(saved, State::default());
+        let resume = Options {
+            resume: true,
+            ..Options::default()
+        };
+        let resumed = train(&d, &c, &b, resume).unwrap();
+        assert_eq!(resumed.train_curve, full.train_curve);
+        assert_eq!(resumed.dev_curve, full.dev_curve);
         std::fs::remove_dir_all(&a).unwrap();
         std::fs::remove_dir_all(&b).unwrap();
     }

@@ -1,0 +1,81 @@
+//! `host-tools forward`: the float model's teacher-forced outputs on a batch given as safetensors.
+//!
+//! This is how another implementation of the same model (the PyTorch trainer in `train/`) is held
+//! to candle's numbers: both run one checkpoint on one batch and the outputs are compared. Input
+//! tensors: `tokens` `(B, S)` (u32 or i64 gloss ids), `gloss_mask` `(B, S)` (1 gloss, 0 padding),
+//! `inputs` `(B, T, 50, 3)` (decoder input t is the frame before output t). Output tensors:
+//! `joints` `(B, T, 50, 3)` and `counter` `(B, T)`.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use candle_core::{DType, Device, Tensor};
+use stgt_core::graph::JOINTS;
+
+use crate::model::checkpoint;
+
+/// Run a checkpoint teacher-forced on one batch.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Checkpoint directory (config.json, meta.json and the weights file).
+    #[arg(long)]
+    pub checkpoint: PathBuf,
+    /// Weights file inside the checkpoint directory.
+    #[arg(long, default_value = "model.safetensors")]
+    pub weights: String,
+    /// Safetensors file with `tokens`, `gloss_mask` and `inputs`.
+    #[arg(long)]
+    pub batch: PathBuf,
+    /// Output safetensors file with `joints` and `counter`, written atomically.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Runs the command.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let device = Device::Cpu;
+    let (model, _, _) = checkpoint::load(&args.checkpoint, &args.weights, &device)
+        .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
+    let batch = checkpoint::load_tensors(&args.batch, &device)?;
+    let get = |name: &str| -> anyhow::Result<&Tensor> {
+        batch
+            .get(name)
+            .with_context(|| format!("{}: missing tensor {name}", args.batch.display()))
+    };
+    let tokens = get("tokens")?;
+    let (b, s) = tokens
+        .dims2()
+        .with_context(|| format!("{}: tokens must be (B, S)", args.batch.display()))?;
+    let tokens = tokens.to_dtype(DType::U32)?;
+    let vocab = model.vocab.len() as u32;
+    anyhow::ensure!(
+        tokens
+            .flatten_all()?
+            .to_vec1::<u32>()?
+            .iter()
+            .all(|&t| t < vocab),
+        "{}: a token id is outside the vocabulary of {vocab}",
+        args.batch.display()
+    );
+    let mask = get("gloss_mask")?.to_dtype(DType::F32)?;
+    anyhow::ensure!(
+        mask.dims() == [b, s],
+        "{}: gloss_mask must be (B, S) like tokens",
+        args.batch.display()
+    );
+    let inputs = get("inputs")?.to_dtype(DType::F32)?;
+    anyhow::ensure!(
+        inputs.rank() == 4 && inputs.dims()[0] == b && inputs.dims()[2..] == [JOINTS, 3],
+        "{}: inputs must be (B, T, {JOINTS}, 3)",
+        args.batch.display()
+    );
+    let enc = model.encode(&tokens, &mask)?;
+    let (joints, counter) = model.forward(&enc, &inputs)?;
+    checkpoint::save_tensors(
+        &args.out,
+        &[
+            ("joints".to_string(), joints),
+            ("counter".to_string(), counter),
+        ],
+    )
+}
