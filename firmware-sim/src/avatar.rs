@@ -123,8 +123,20 @@ pub fn draw(
     state: &mut IkState,
     b: &mut Buffers<'_>,
 ) -> Result<Frame, Error> {
+    draw_lod(avatar, joints, 0, state, b)
+}
+
+/// [`draw`] with the triangles of level of detail `lod` (0: the full mesh; every level skins all
+/// vertices, the levels share them).
+pub fn draw_lod(
+    avatar: &AvatarView<'_>,
+    joints: &[Vec3; JOINTS],
+    lod: usize,
+    state: &mut IkState,
+    b: &mut Buffers<'_>,
+) -> Result<Frame, Error> {
     let n = avatar.vertex_count();
-    let nt = avatar.triangle_count(0);
+    let nt = avatar.triangle_count(lod);
     for have in [
         b.rest.len(),
         b.rest_normals.len(),
@@ -158,7 +170,7 @@ pub fn draw(
         }
         None => false,
     };
-    for (o, t) in b.triangles.iter_mut().zip(avatar.triangles(0)) {
+    for (o, t) in b.triangles.iter_mut().zip(avatar.triangles(lod)) {
         *o = t;
     }
 

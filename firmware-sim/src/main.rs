@@ -7,6 +7,12 @@
 //! Built alone (`cargo run --release -p firmware-sim`) it links stgt-weights without its `std` feature,
 //! as firmware does; a whole-workspace build unifies features with the host tools, which is why the
 //! freestanding proof (`freestanding/`) exists. Fault injection is in [`fault`] (tests only).
+//!
+//! The integrator's questions per device: `firmware-sim --profile NAME [--text WORD] [--model
+//! PATH] [--lod N] [--json]` reports flash, RAM, painted stack, heap calls after start-up (a
+//! counting global allocator: any is a failure), MACs, vertices and pixels per frame and the time
+//! they take on the profile ([`budget`], [`profile`]); `firmware-sim budget [--markdown]` is the
+//! table over both bundled models, every avatar level of detail and every profile.
 
 use std::process::ExitCode;
 use std::sync::OnceLock;
@@ -16,9 +22,22 @@ use stgt_weights::ModelView;
 mod avatar;
 #[cfg(test)]
 mod avatar_faults;
+mod budget;
+#[cfg(test)]
+mod budget_tests;
+mod cli;
+mod elf;
 #[cfg(test)]
 mod fault;
+mod heap;
+mod macs;
+mod paint;
+mod profile;
 mod sign;
+
+/// Every allocation of the binary goes through the counter; the device path must make none.
+#[global_allocator]
+static HEAP: heap::Counting = heap::Counting;
 
 /// The model file, as flash would hold it.
 static MODEL: &[u8] = include!("../embedded_model.rs");
@@ -35,7 +54,25 @@ fn load(bytes: &'static [u8]) -> Result<&'static ModelView<'static>, stgt_weight
     Ok(VIEW.get_or_init(|| view))
 }
 
+pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--lod N] [--json]] \
+                     | budget [--markdown] [--text WORD]";
+
 fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.is_empty() {
+        return bring_up();
+    }
+    match cli::run(&args) {
+        Ok(code) => code,
+        Err(line) => {
+            eprintln!("firmware-sim: {line}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Without arguments: bring the embedded model and avatar up and print what they cost.
+fn bring_up() -> ExitCode {
     let view = match load(MODEL) {
         Ok(view) => view,
         Err(e) => {

@@ -42,6 +42,11 @@ impl Storage {
             i8s: [0; I8_BYTES],
         }
     }
+
+    /// The f32 and the int8 buffer, for [`sign_in`].
+    pub fn parts(&mut self) -> (&mut [f32], &mut [i8]) {
+        (&mut self.f32s, &mut self.i8s)
+    }
 }
 
 impl Default for Storage {
@@ -94,13 +99,15 @@ impl core::fmt::Display for Signed {
     }
 }
 
-/// Spells `word` into letter glosses of `model` and decodes it in `storage`.
+/// Spells `word` into letter glosses of `model`, ids into `ids`; returns how many.
 ///
-/// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters or a model
-/// whose plan does not fit [`Storage`]; [`Error::UnknownGloss`] for a letter the model lacks (its id
-/// reported as the vocabulary size); the decoder's own errors.
-pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<Signed, Error> {
-    let mut ids = [0u16; MAX_GLOSSES];
+/// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters;
+/// [`Error::UnknownGloss`] for a letter the model lacks (its id reported as the vocabulary size).
+pub fn glosses(
+    model: &ModelView<'_>,
+    word: &str,
+    ids: &mut [u16; MAX_GLOSSES],
+) -> Result<usize, Error> {
     let mut n = 0;
     let vocab = u16::try_from(model.vocab().len()).unwrap_or(u16::MAX);
     for c in word.chars() {
@@ -114,14 +121,45 @@ pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<
             .ok_or(Error::UnknownGloss { id: vocab, vocab })?;
         n += 1;
     }
+    Ok(n)
+}
+
+/// Spells `word` into letter glosses of `model` and decodes it in `storage`.
+///
+/// Errors: those of [`glosses`] and [`sign_in`].
+pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<Signed, Error> {
+    sign_in(
+        model,
+        word,
+        &mut storage.f32s,
+        &mut storage.i8s,
+        &mut |_| {},
+    )
+}
+
+/// [`sign`] in any caller buffers, calling `mark(k)` after the decoder started (`k = 0`) and after
+/// frame `k` (from 1): where a firmware reads its clock to time the start and each frame.
+///
+/// Errors: those of [`glosses`]; [`Error::CapacityExceeded`] for a model whose plan does not fit
+/// the buffers; the decoder's own errors.
+pub fn sign_in(
+    model: &ModelView<'_>,
+    word: &str,
+    f32s: &mut [f32],
+    i8s: &mut [i8],
+    mark: &mut dyn FnMut(usize),
+) -> Result<Signed, Error> {
+    let mut ids = [0u16; MAX_GLOSSES];
+    let n = glosses(model, word, &mut ids)?;
     let plan = MemoryPlan::for_model(model, MAX_GLOSSES)?;
-    for (needed, max) in [(plan.f32_words, F32_WORDS), (plan.i8_bytes, I8_BYTES)] {
+    for (needed, max) in [(plan.f32_words, f32s.len()), (plan.i8_bytes, i8s.len())] {
         if needed > max {
             return Err(Error::CapacityExceeded { needed, max });
         }
     }
     let glosses = ids.get(..n).unwrap_or(&[]);
-    let mut dec = Decoder::start(model, glosses, &mut storage.f32s, &mut storage.i8s)?;
+    let mut dec = Decoder::start(model, glosses, f32s, i8s)?;
+    mark(0);
     let rest = *dec.rest_frame();
     let mut frame = [[0f32; 3]; JOINTS];
     let mut out = Signed {
@@ -148,6 +186,7 @@ pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<
         }
         out.counter = counter;
         out.frames += 1;
+        mark(out.frames);
     }
     out.ended = dec.finished();
     if out.frames > 0 {

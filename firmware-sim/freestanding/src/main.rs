@@ -7,7 +7,7 @@
 //!
 //! Besides the happy path it feeds the parser the file minus its last byte and requires the typed
 //! rejection, so the error path (and its `Display`, through `core::fmt` only) is linked and run too.
-//! It also measures the peak stack of the parse by stack painting (`rt::peak_stack`), a RAM budget
+//! It also measures the peak stack of the parse by stack painting (`paint::peak_stack`), a RAM budget
 //! a device must meet on top of the view itself.
 //!
 //! Then it signs a word with the real int8 decoder exactly as `firmware-sim` does (the shared
@@ -27,6 +27,15 @@
 extern crate stgt_freestanding_mem;
 
 mod rt;
+
+/// Stack painting, shared with the std simulator and the Cortex-M7 image.
+#[path = "../../src/paint.rs"]
+mod paint;
+
+/// Bytes painted below the stack pointer: far more than any measured call needs in release (debug
+/// builds copy more). Linux maps the main thread's stack on demand down to `RLIMIT_STACK` (8 MiB by
+/// default), so touching it is what grows it.
+const PAINT: usize = 4 << 20;
 
 /// Shared with the std simulator, so both run the same frame.
 #[path = "../../src/avatar.rs"]
@@ -111,7 +120,7 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
     // On the stack (8 MiB on Linux); a firmware would give it a `static`. Its size is fixed by the
     // `MAX_*` capacities of stgt-weights, and with the stack the parse needs it is the RAM a device
     // must have for loading a model, hence both are printed.
-    let (parsed, stack) = rt::peak_stack(|| ModelView::parse(MODEL));
+    let (parsed, stack) = paint::peak_stack(PAINT, || ModelView::parse(MODEL));
     let view = parsed.map_err(Failure::Parse)?;
     let c = view.config();
     let tensor_bytes: usize = view.tensors().map(|t| t.data().len()).sum();
@@ -149,7 +158,7 @@ static SIGN_STORAGE: rt::Reserved<sign::Storage> = rt::Reserved::new(sign::Stora
 
 fn sign_word(out: &mut impl Write, view: &ModelView<'_>) -> Result<(), Failure> {
     let storage = SIGN_STORAGE.take().ok_or(Failure::SignStorageTaken)?;
-    let (signed, stack) = rt::peak_stack(|| sign::sign(view, sign::WORD, storage));
+    let (signed, stack) = paint::peak_stack(PAINT, || sign::sign(view, sign::WORD, storage));
     let s = signed.map_err(Failure::Sign)?;
     writeln!(
         out,
@@ -167,8 +176,9 @@ fn draw_avatar(out: &mut impl Write) -> Result<(), Failure> {
     let view = stgt_weights::avatar::AvatarView::parse(avatar::AVATAR).map_err(Failure::Avatar)?;
     let storage = AVATAR_STORAGE.take().ok_or(Failure::StorageTaken)?;
     let mut state = stgt_core::ik::IkState::new();
-    let (drawn, stack) =
-        rt::peak_stack(|| avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers()));
+    let (drawn, stack) = paint::peak_stack(PAINT, || {
+        avatar::draw(&view, &avatar::FRAME, &mut state, &mut storage.buffers())
+    });
     let f = drawn.map_err(Failure::Frame)?;
     writeln!(
         out,

@@ -1,8 +1,8 @@
 //! The runtime a libc would otherwise supply: the process entry point, the two system calls the proof
-//! needs (`write`, `exit_group`), a `core::fmt::Write` over a file descriptor, and the panic handler;
-//! plus stack painting, the firmware engineer's way to measure the stack a call needs.
+//! needs (`write`, `exit_group`), a `core::fmt::Write` over a file descriptor, and the panic handler.
 //!
-//! x86-64 Linux only. Everything unsafe in the binary lives here, each block with its reason.
+//! x86-64 Linux only. Everything unsafe in the binary lives here and in the shared `paint.rs`, each
+//! block with its reason.
 #![allow(unsafe_code)]
 
 use core::arch::{asm, naked_asm};
@@ -110,51 +110,6 @@ impl fmt::Write for Fd {
         }
         Ok(())
     }
-}
-
-/// Bytes painted below the stack pointer: far more than the parse needs in release (debug builds copy
-/// more). Linux maps the main thread's stack on demand down to `RLIMIT_STACK` (8 MiB by default), so
-/// touching it is what grows it.
-const PAINT: usize = 4 << 20;
-/// Left unpainted just below the stack pointer: the System V red zone is 128 bytes.
-const SKIP: usize = 256;
-const PATTERN: u64 = 0xA5A5_A5A5_A5A5_A5A5;
-
-/// Runs `f` and returns its result with the peak stack, in bytes below this function's frame, that it
-/// used (its own frames and everything it calls; the slot its result is returned into is ours), or
-/// `None` if it overwrote the whole painted range (it used at least `PAINT` bytes).
-///
-/// Paints [`PAINT`] bytes below the stack pointer with a pattern, runs `f`, then finds the lowest word
-/// it overwrote. A word that `f` wrote with exactly the pattern would go unseen, so this is exact up to
-/// such a coincidence at the very bottom. Results under [`SKIP`] read as `SKIP`.
-#[inline(never)]
-pub fn peak_stack<R>(f: impl FnOnce() -> R) -> (R, Option<usize>) {
-    let sp: usize;
-    // SAFETY: copies a register; reads and writes no memory.
-    unsafe { asm!("mov {}, rsp", out(reg) sp, options(nomem, nostack, preserves_flags)) };
-    let top = (sp - SKIP) & !7;
-    let bottom = top - PAINT;
-    let mut p = bottom;
-    while p < top {
-        // SAFETY: [bottom, top) is unused stack below our frame and the red zone (see PAINT for why it
-        // is mapped); no Rust object lives there, and `call` below only starts using it after this loop.
-        unsafe { core::ptr::write_volatile(p as *mut u64, PATTERN) };
-        p += 8;
-    }
-    let result = call(f);
-    let mut p = bottom;
-    // SAFETY: the same painted range, read back after `f` returned; nothing lives there any more.
-    while p < top && unsafe { core::ptr::read_volatile(p as *const u64) } == PATTERN {
-        p += 8;
-    }
-    (result, (p > bottom).then_some(sp - p))
-}
-
-/// A frame boundary: without it `f` could be inlined into `peak_stack`, whose frame (allocated before
-/// the painting) would then hold `f`'s locals out of sight of the measurement.
-#[inline(never)]
-fn call<R>(f: impl FnOnce() -> R) -> R {
-    f()
 }
 
 #[panic_handler]

@@ -1,0 +1,686 @@
+//! What a model, an avatar level of detail and a 320×240 RGB565 framebuffer cost on a device:
+//! measured here where it can be (bytes, plans, painted stack, heap calls, MACs, vertices,
+//! pixels), estimated from the profile's cost model where it cannot (time).
+//!
+//! [`measure`] runs the device path (decode the word, draw a frame) once on a thread with a
+//! known stack, with the counting allocator armed around it: start-up (parsing, reserving
+//! buffers, spawning that thread) may allocate, the device path may not. [`Estimate::new`] turns
+//! the counts into time on a profile and checks that everything fits it.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use stgt_core::decode::MemoryPlan;
+use stgt_core::ik::IkState;
+use stgt_core::raster::{DrawStats, ScreenVertex};
+use stgt_weights::ModelView;
+use stgt_weights::avatar::{AvatarView, TRIANGLE_BYTES};
+
+use crate::avatar::{self, HEIGHT, WIDTH};
+use crate::macs::{self, Macs};
+use crate::profile::Profile;
+use crate::{heap, paint, sign};
+
+/// Frames per second the word plays at.
+pub const FPS: f64 = 25.0;
+/// Bytes painted below the stack pointer of the measuring thread.
+const PAINT: usize = 4 << 20;
+/// The measuring thread's stack: the painted range plus room for the thread's own frames.
+const THREAD_STACK: usize = 16 << 20;
+/// One decoded frame kept for playback (50 joints × 3 f32), when the word is decoded ahead.
+const FRAME_BYTES: usize = stgt_core::graph::JOINTS * 3 * 4;
+
+/// A bundled model.
+#[derive(Debug, Clone, Copy)]
+pub struct Model {
+    /// Its path in the repository.
+    pub path: &'static str,
+    /// The decoder kind.
+    pub kind: &'static str,
+    /// The file.
+    pub bytes: &'static [u8],
+}
+
+/// Both bundled models: the default the firmware embeds and the joint-token STGT.
+pub const MODELS: [Model; 2] = [
+    Model {
+        path: "models/default.stgt",
+        kind: "frame-token",
+        bytes: crate::MODEL,
+    },
+    Model {
+        path: "models/stgt.stgt",
+        kind: "joint-token",
+        bytes: include_bytes!("../../models/stgt.stgt"),
+    },
+];
+
+/// Where the code size came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Code {
+    /// Flash bytes of code and constants, without the embedded model and avatar.
+    pub bytes: usize,
+    /// The image it was read from.
+    pub image: String,
+}
+
+/// Everything [`measure`] found.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// The model.
+    pub model: Model,
+    /// Level of detail drawn, and how many the avatar has.
+    pub lod: usize,
+    /// Levels in the avatar file.
+    pub lods: usize,
+    /// The word.
+    pub word: String,
+    /// Code and constants, from a built firmware image, if one was found.
+    pub code: Option<Code>,
+    /// The avatar file with only this level's index list (the others' bytes left out).
+    pub avatar_flash: usize,
+    /// The model's plan for [`sign::MAX_GLOSSES`] glosses.
+    pub plan: MemoryPlan,
+    /// Whether the decoder ran in this build's static storage (else in buffers of the plan's size
+    /// reserved at start-up: the plan is larger than the static storage).
+    pub static_decoder: bool,
+    /// Avatar working buffers for its vertices and this level's triangles, bytes.
+    pub avatar_ram: usize,
+    /// Colour (RGB565) and depth (u16), bytes.
+    pub framebuffer: usize,
+    /// Painted peak stack of decoding the word and of drawing a frame.
+    pub stack: [Option<usize>; 2],
+    /// Heap calls during the device path.
+    pub heap_calls: usize,
+    /// Frames decoded, and whether the counter ended them.
+    pub frames: usize,
+    /// See [`Measured::frames`].
+    pub ended: bool,
+    /// int8 MACs of the word.
+    pub macs: Macs,
+    /// Vertices skinned per frame.
+    pub vertices: usize,
+    /// Triangles of this level.
+    pub triangles: usize,
+    /// Raster statistics of the drawn frame.
+    pub stats: DrawStats,
+}
+
+impl Measured {
+    /// Decoder working memory, bytes.
+    pub fn decoder_ram(&self) -> usize {
+        self.plan.f32_words * 4 + self.plan.i8_bytes
+    }
+
+    /// The larger painted stack (decode and draw run one after the other).
+    pub fn stack_peak(&self) -> Option<usize> {
+        self.stack.iter().flatten().copied().max()
+    }
+}
+
+/// Avatar working memory for `n` vertices and `t` triangles: what [`avatar::Buffers`] holds.
+fn avatar_ram(n: usize, t: usize) -> usize {
+    let per_vertex = size_of::<[i16; 3]>() + 3 * size_of::<[f32; 3]>() + size_of::<ScreenVertex>();
+    n * per_vertex + t * TRIANGLE_BYTES
+}
+
+/// A built firmware image's code size: the Cortex-M7 image (`m7/`) if built, else the
+/// freestanding x86-64 one.
+fn code_size() -> Option<Code> {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let images = [
+        here.join("m7/target/thumbv7em-none-eabihf/release/stgt-m7"),
+        here.join("freestanding/target/release/stgt-freestanding"),
+    ];
+    images.iter().find_map(|path| {
+        let bytes = std::fs::read(path).ok()?;
+        let loaded = usize::try_from(crate::elf::loaded_bytes(&bytes)?).ok()?;
+        // Both images embed the default model and the avatar; what remains is code and constants.
+        let files = crate::MODEL.len() + avatar::AVATAR.len();
+        Some(Code {
+            bytes: loaded.saturating_sub(files),
+            image: path
+                .strip_prefix(here.parent().unwrap_or(&here))
+                .unwrap_or(path)
+                .display()
+                .to_string(),
+        })
+    })
+}
+
+/// What the device path produced on the measuring thread.
+struct Run {
+    signed: Result<sign::Signed, stgt_core::Error>,
+    frame: Result<avatar::Frame, stgt_core::Error>,
+    stack: [Option<usize>; 2],
+}
+
+/// Measures decoding `word` with `model` and drawing the bundled avatar at `lod`.
+///
+/// Errors: one line naming what failed (a model or avatar rejected, a letter unknown, a level
+/// the avatar lacks).
+pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String> {
+    let view =
+        ModelView::parse(model.bytes).map_err(|e| format!("{} rejected: {e}", model.path))?;
+    let plan = MemoryPlan::for_model(&view, sign::MAX_GLOSSES).map_err(|e| e.to_string())?;
+    let av = AvatarView::parse(avatar::AVATAR).map_err(|e| format!("avatar rejected: {e}"))?;
+    if lod >= av.lod_count() {
+        return Err(format!(
+            "the avatar has {} levels of detail (0..{}), not {lod}",
+            av.lod_count(),
+            av.lod_count()
+        ));
+    }
+    // Start-up: take the static storage, or reserve buffers of the plan's size once.
+    let mut sign_storage = crate::SIGN_STORAGE
+        .lock()
+        .map_err(|_| "decoder storage poisoned".to_string())?;
+    let static_decoder = plan.f32_words <= sign::F32_WORDS && plan.i8_bytes <= sign::I8_BYTES;
+    let (mut f32_heap, mut i8_heap) = if static_decoder {
+        (Vec::new(), Vec::new())
+    } else {
+        (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes])
+    };
+    let (f32s, i8s) = if static_decoder {
+        sign_storage.parts()
+    } else {
+        (&mut f32_heap[..], &mut i8_heap[..])
+    };
+    let mut avatar_storage = crate::AVATAR_STORAGE
+        .lock()
+        .map_err(|_| "avatar storage poisoned".to_string())?;
+    let mut buffers = avatar_storage.buffers();
+    let mut state = IkState::new();
+
+    let (run, heap_calls) = std::thread::scope(|s| {
+        std::thread::Builder::new()
+            .stack_size(THREAD_STACK)
+            .spawn_scoped(s, || {
+                heap::count(|| {
+                    let (signed, decode_stack) = paint::peak_stack(PAINT, || {
+                        sign::sign_in(&view, word, f32s, i8s, &mut |_| {})
+                    });
+                    let (frame, draw_stack) = paint::peak_stack(PAINT, || {
+                        avatar::draw_lod(&av, &avatar::FRAME, lod, &mut state, &mut buffers)
+                    });
+                    Run {
+                        signed,
+                        frame,
+                        stack: [decode_stack, draw_stack],
+                    }
+                })
+            })
+            .map_err(|e| format!("cannot start the measuring thread: {e}"))?
+            .join()
+            .map_err(|_| "the measuring thread panicked".to_string())
+    })?;
+    let signed = run
+        .signed
+        .map_err(|e| format!("decoding {word} failed: {e}"))?;
+    let frame = run.frame.map_err(|e| format!("avatar frame failed: {e}"))?;
+    let macs = macs::count(&view, word, signed.frames)
+        .map_err(|e| format!("counting MACs failed: {e}"))?;
+
+    let others: usize = (0..av.lod_count())
+        .filter(|&l| l != lod)
+        .map(|l| av.triangle_count(l) * TRIANGLE_BYTES)
+        .sum();
+    Ok(Measured {
+        model,
+        lod,
+        lods: av.lod_count(),
+        word: word.to_string(),
+        code: code_size(),
+        avatar_flash: avatar::AVATAR.len() - others,
+        plan,
+        static_decoder,
+        avatar_ram: avatar_ram(frame.vertices, frame.triangles),
+        framebuffer: WIDTH * HEIGHT * 2 * size_of::<u16>(),
+        stack: run.stack,
+        heap_calls,
+        frames: signed.frames,
+        ended: signed.ended,
+        macs,
+        vertices: frame.vertices,
+        triangles: frame.triangles,
+        stats: frame.stats,
+    })
+}
+
+/// How the word plays on the profile.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Playback {
+    /// Each frame is decoded and drawn within its 40 ms; playback starts after the first.
+    RealTime {
+        /// Seconds from the request to the first frame on screen.
+        first_frame: f64,
+    },
+    /// Frames take longer than 40 ms to decode: decoding runs ahead, playback waits.
+    DecodeAhead {
+        /// Seconds from the request until playback can start and never stall.
+        latency: f64,
+    },
+    /// Drawing alone takes longer than a frame period.
+    TooSlow {
+        /// Frames per second the renderer reaches.
+        fps: f64,
+    },
+}
+
+/// Something the profile cannot hold.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Overflow {
+    /// `flash` or `RAM`.
+    pub what: &'static str,
+    /// Bytes needed and what they are.
+    pub needed: usize,
+    /// See [`Overflow::needed`].
+    pub parts: String,
+    /// Bytes the profile has.
+    pub available: usize,
+}
+
+/// The measured counts on one profile.
+#[derive(Debug, Clone)]
+pub struct Estimate<'a> {
+    /// The measurement.
+    pub m: &'a Measured,
+    /// The profile.
+    pub p: &'a Profile,
+    /// Seconds: encoder start, mean and worst decoded frame, one drawn frame, the whole word.
+    pub start: f64,
+    /// See [`Estimate::start`].
+    pub decode_mean: f64,
+    /// See [`Estimate::start`].
+    pub decode_max: f64,
+    /// See [`Estimate::start`].
+    pub draw: f64,
+    /// See [`Estimate::start`].
+    pub word: f64,
+    /// How the word plays.
+    pub playback: Playback,
+    /// Flash needed (code, model, avatar at this level).
+    pub flash: usize,
+    /// RAM needed (decoder, view, avatar buffers, framebuffer, IK state, stack, decoded frames).
+    pub ram: usize,
+    /// What does not fit.
+    pub overflows: Vec<Overflow>,
+}
+
+impl<'a> Estimate<'a> {
+    /// Applies `p`'s cost model to `m` and checks its memory.
+    #[allow(clippy::cast_precision_loss)] // counts far below 2^52
+    pub fn new(m: &'a Measured, p: &'a Profile) -> Self {
+        let c = &p.cost;
+        let hz = p.clock_hz as f64;
+        let mac_s = |macs: u64| macs as f64 / c.macs_per_cycle / hz;
+        let draw = (m.vertices as f64 * c.cycles_per_vertex
+            + m.triangles as f64 * c.cycles_per_triangle
+            + m.stats.pixels as f64 * c.cycles_per_pixel
+            + (WIDTH * HEIGHT) as f64 * c.cycles_per_clear)
+            / hz;
+        let decode: Vec<f64> = m.macs.frames.iter().map(|&n| mac_s(n)).collect();
+        let start = mac_s(m.macs.start);
+        let period = 1.0 / FPS;
+        // The decoding core's spare time per period once playback runs: all of it where another
+        // core draws, else what drawing leaves. Frame k (from 0) must be decoded by
+        // `latency + k·period`; decoding alone before playback, then in the spare time.
+        let spare = if p.cores >= 2 { period } else { period - draw };
+        let mut done = start;
+        let mut latency = 0.0f64;
+        for (k, d) in decode.iter().enumerate() {
+            done += d;
+            latency = latency.max(done - k as f64 * spare);
+        }
+        let first_frame = start + decode.first().copied().unwrap_or(0.0) + draw;
+        let decode_max = decode.iter().copied().fold(0.0, f64::max);
+        let playback = if draw > period {
+            Playback::TooSlow { fps: 1.0 / draw }
+        } else if decode_max <= spare {
+            Playback::RealTime { first_frame }
+        } else {
+            Playback::DecodeAhead {
+                latency: latency + draw,
+            }
+        };
+        let code = m.code.as_ref().map_or(0, |c| c.bytes);
+        let flash = code + m.model.bytes.len() + m.avatar_flash;
+        let ahead = match playback {
+            Playback::DecodeAhead { .. } => m.frames * FRAME_BYTES,
+            _ => 0,
+        };
+        let view = size_of::<ModelView<'static>>();
+        let ik = size_of::<IkState>();
+        let stack = m.stack_peak().unwrap_or(0);
+        let ram = m.decoder_ram() + view + m.avatar_ram + m.framebuffer + ik + stack + ahead;
+        let mut overflows = Vec::new();
+        if ram > p.ram {
+            overflows.push(Overflow {
+                what: "RAM",
+                needed: ram,
+                parts: format!(
+                    "decoder plan {} + model view {view} + avatar buffers {} + framebuffer {} + \
+                     IK state {ik} + stack {stack}{}",
+                    m.decoder_ram(),
+                    m.avatar_ram,
+                    m.framebuffer,
+                    if ahead > 0 {
+                        format!(" + decoded frames {ahead}")
+                    } else {
+                        String::new()
+                    }
+                ),
+                available: p.ram,
+            });
+        }
+        if let Some(have) = p.flash
+            && flash > have
+        {
+            overflows.push(Overflow {
+                what: "flash",
+                needed: flash,
+                parts: format!(
+                    "code {code} + model {} + avatar LOD {} {}",
+                    m.model.bytes.len(),
+                    m.lod,
+                    m.avatar_flash
+                ),
+                available: have,
+            });
+        }
+        Estimate {
+            m,
+            p,
+            start,
+            decode_mean: mac_s(m.macs.mean()),
+            decode_max,
+            draw,
+            word: start + decode.iter().sum::<f64>() + m.frames as f64 * draw,
+            playback,
+            flash,
+            ram,
+            overflows,
+        }
+    }
+
+    /// The one line that says what overflows, if anything does.
+    pub fn overflow_line(&self) -> Option<String> {
+        if self.overflows.is_empty() {
+            return None;
+        }
+        let what: Vec<String> = self
+            .overflows
+            .iter()
+            .map(|o| {
+                format!(
+                    "{} needs {} bytes ({}) but {} has {}",
+                    o.what, o.needed, o.parts, self.p.name, o.available
+                )
+            })
+            .collect();
+        Some(format!(
+            "{} with avatar LOD {} does not fit {}: {}",
+            self.m.model.path,
+            self.m.lod,
+            self.p.name,
+            what.join("; ")
+        ))
+    }
+}
+
+fn ms(s: f64) -> String {
+    format!("{:.1} ms", s * 1e3)
+}
+
+fn stack_text(s: Option<usize>) -> String {
+    s.map_or("more than the painted range".to_string(), |n| {
+        format!("{n} bytes")
+    })
+}
+
+impl std::fmt::Display for Playback {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Playback::RealTime { first_frame } => write!(
+                f,
+                "real time at {FPS} fps, first frame after {}",
+                ms(first_frame)
+            ),
+            Playback::DecodeAhead { latency } => write!(
+                f,
+                "not real time at {FPS} fps: decode ahead, playback starts after {}",
+                ms(latency)
+            ),
+            Playback::TooSlow { fps } => write!(
+                f,
+                "not real time: drawing alone reaches {fps:.1} fps of {FPS}"
+            ),
+        }
+    }
+}
+
+impl std::fmt::Display for Estimate<'_> {
+    /// The report of `firmware-sim --profile NAME`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (m, p) = (self.m, self.p);
+        writeln!(f, "profile {}: {}", p.name, p.part)?;
+        writeln!(f, "  cost model: {}", p.cost.source)?;
+        writeln!(
+            f,
+            "  model {} ({}), avatar LOD {} of {}, word {}",
+            m.model.path, m.model.kind, m.lod, m.lods, m.word
+        )?;
+        let code = m.code.as_ref().map_or_else(
+            || "code not measured (no firmware image built)".to_string(),
+            |c| format!("code {} (from {})", c.bytes, c.image),
+        );
+        writeln!(
+            f,
+            "  flash: {} bytes = {code} + model {} + avatar LOD {} {}{}",
+            self.flash,
+            m.model.bytes.len(),
+            m.lod,
+            m.avatar_flash,
+            p.flash
+                .map_or(" (storage: file system)".to_string(), |h| format!(
+                    " of {h}"
+                ))
+        )?;
+        writeln!(
+            f,
+            "  RAM: {} bytes of {}: decoder plan {} ({} f32 words + {} i8 bytes, {}), model view {}, \
+             avatar buffers {}, framebuffer 320x240 RGB565 + z {}, IK state {}",
+            self.ram,
+            p.ram,
+            m.decoder_ram(),
+            m.plan.f32_words,
+            m.plan.i8_bytes,
+            if m.static_decoder {
+                "in static storage"
+            } else {
+                "reserved at start-up"
+            },
+            size_of::<ModelView<'static>>(),
+            m.avatar_ram,
+            m.framebuffer,
+            size_of::<IkState>(),
+        )?;
+        writeln!(
+            f,
+            "  peak stack (painted): decode {}, draw {}",
+            stack_text(m.stack[0]),
+            stack_text(m.stack[1])
+        )?;
+        writeln!(f, "  heap allocations after start-up: {}", m.heap_calls)?;
+        writeln!(
+            f,
+            "  decode: {} frames ({}); int8 MACs: start {}, per frame mean {} max {}",
+            m.frames,
+            if m.ended {
+                "ended by the counter"
+            } else {
+                "stopped at the frame limit"
+            },
+            m.macs.start,
+            m.macs.mean(),
+            m.macs.max()
+        )?;
+        writeln!(
+            f,
+            "  draw: {} vertices skinned, {} triangles ({} drawn, {} culled), {} pixels written",
+            m.vertices, m.triangles, m.stats.drawn, m.stats.culled, m.stats.pixels
+        )?;
+        writeln!(
+            f,
+            "  estimated: start {}, decode {} per frame (worst {}), draw {} per frame, word {}",
+            ms(self.start),
+            ms(self.decode_mean),
+            ms(self.decode_max),
+            ms(self.draw),
+            ms(self.word)
+        )?;
+        write!(f, "  playback: {}", self.playback)?;
+        if let Some(line) = self.overflow_line() {
+            write!(f, "\n  DOES NOT FIT: {line}")?;
+        }
+        Ok(())
+    }
+}
+
+/// A JSON string literal (the report's strings hold no control characters but may hold quotes).
+fn json_str(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if u32::from(c) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", u32::from(c));
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn json_opt(v: Option<usize>) -> String {
+    v.map_or("null".to_string(), |n| n.to_string())
+}
+
+impl Estimate<'_> {
+    /// The report as one JSON object.
+    pub fn json(&self) -> String {
+        let (m, p) = (self.m, self.p);
+        let (kind, seconds) = match self.playback {
+            Playback::RealTime { first_frame } => ("real-time", first_frame),
+            Playback::DecodeAhead { latency } => ("decode-ahead", latency),
+            Playback::TooSlow { fps } => ("too-slow", 1.0 / fps),
+        };
+        let overflows: Vec<String> = self
+            .overflows
+            .iter()
+            .map(|o| {
+                format!(
+                    "{{\"what\":{},\"needed\":{},\"available\":{},\"parts\":{}}}",
+                    json_str(o.what),
+                    o.needed,
+                    o.available,
+                    json_str(&o.parts)
+                )
+            })
+            .collect();
+        format!(
+            "{{\"profile\":{},\"model\":{},\"kind\":{},\"lod\":{},\"word\":{},\
+             \"flash\":{{\"total\":{},\"code\":{},\"model\":{},\"avatar\":{},\"available\":{}}},\
+             \"ram\":{{\"total\":{},\"decoder\":{},\"decoder_static\":{},\"avatar\":{},\"framebuffer\":{},\"available\":{}}},\
+             \"stack\":{{\"decode\":{},\"draw\":{}}},\"heap_allocations\":{},\
+             \"frames\":{},\"macs\":{{\"start\":{},\"frame_mean\":{},\"frame_max\":{}}},\
+             \"vertices\":{},\"triangles\":{},\"pixels\":{},\
+             \"seconds\":{{\"start\":{},\"decode_frame\":{},\"decode_frame_max\":{},\"draw_frame\":{},\"word\":{}}},\
+             \"playback\":{{\"kind\":{},\"seconds\":{}}},\"fits\":{},\"overflows\":[{}]}}",
+            json_str(p.name),
+            json_str(m.model.path),
+            json_str(m.model.kind),
+            m.lod,
+            json_str(&m.word),
+            self.flash,
+            json_opt(m.code.as_ref().map(|c| c.bytes)),
+            m.model.bytes.len(),
+            m.avatar_flash,
+            json_opt(p.flash),
+            self.ram,
+            m.decoder_ram(),
+            m.static_decoder,
+            m.avatar_ram,
+            m.framebuffer,
+            p.ram,
+            json_opt(m.stack[0]),
+            json_opt(m.stack[1]),
+            m.heap_calls,
+            m.frames,
+            m.macs.start,
+            m.macs.mean(),
+            m.macs.max(),
+            m.vertices,
+            m.triangles,
+            m.stats.pixels,
+            self.start,
+            self.decode_mean,
+            self.decode_max,
+            self.draw,
+            self.word,
+            json_str(kind),
+            seconds,
+            self.overflows.is_empty(),
+            overflows.join(",")
+        )
+    }
+}
+
+fn kib(n: usize) -> String {
+    #[allow(clippy::cast_precision_loss)]
+    let k = n as f64 / 1024.0;
+    format!("{k:.0} KiB")
+}
+
+/// The header of [`markdown_row`]'s table.
+pub const MARKDOWN_HEADER: &str = "| profile | model | LOD (triangles) | flash | RAM | \
+    MACs/frame (mean) | pixels | decode/frame | draw/frame | word | playback |\n\
+    |---|---|---|---|---|---|---|---|---|---|---|";
+
+/// One row of the README's budget table.
+pub fn markdown_row(e: &Estimate<'_>) -> String {
+    let (m, p) = (e.m, e.p);
+    let fits = |what: &str, have: Option<usize>, need: usize| {
+        let over = e.overflows.iter().any(|o| o.what == what);
+        match have {
+            Some(h) if over => format!("**{} > {}**", kib(need), kib(h)),
+            Some(h) => format!("{} of {}", kib(need), kib(h)),
+            None => kib(need),
+        }
+    };
+    let playback = match e.playback {
+        _ if !e.overflows.is_empty() => "does not fit".to_string(),
+        Playback::RealTime { first_frame } => {
+            format!("real time (first frame {})", ms(first_frame))
+        }
+        Playback::DecodeAhead { latency } => format!("decode ahead, starts after {}", ms(latency)),
+        Playback::TooSlow { fps } => format!("too slow ({fps:.1} fps)"),
+    };
+    format!(
+        "| {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} | {} |",
+        p.name,
+        m.model.kind,
+        m.lod,
+        m.triangles,
+        fits("flash", p.flash, e.flash),
+        fits("RAM", Some(p.ram), e.ram),
+        m.macs.mean(),
+        m.stats.pixels,
+        ms(e.decode_mean),
+        ms(e.draw),
+        ms(e.word),
+        playback
+    )
+}
