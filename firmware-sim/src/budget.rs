@@ -129,7 +129,7 @@ fn avatar_ram(n: usize, t: usize) -> usize {
 fn code_size() -> Option<Code> {
     let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let images = [
-        here.join("m7/target/thumbv7em-none-eabihf/release/stgt-m7"),
+        crate::qemu::image(),
         here.join("freestanding/target/release/stgt-freestanding"),
     ];
     images.iter().find_map(|path| {
@@ -287,6 +287,8 @@ pub struct Estimate<'a> {
     pub m: &'a Measured,
     /// The profile.
     pub p: &'a Profile,
+    /// Estimated cycles: decoder start, mean decoded frame, one drawn frame.
+    pub cycles: [f64; 3],
     /// Seconds: encoder start, mean and worst decoded frame, one drawn frame, the whole word.
     pub start: f64,
     /// See [`Estimate::start`].
@@ -313,12 +315,13 @@ impl<'a> Estimate<'a> {
     pub fn new(m: &'a Measured, p: &'a Profile) -> Self {
         let c = &p.cost;
         let hz = p.clock_hz as f64;
-        let mac_s = |macs: u64| macs as f64 / c.macs_per_cycle / hz;
-        let draw = (m.vertices as f64 * c.cycles_per_vertex
+        let mac_cycles = |macs: u64| macs as f64 / c.macs_per_cycle;
+        let mac_s = |macs: u64| mac_cycles(macs) / hz;
+        let draw_cycles = m.vertices as f64 * c.cycles_per_vertex
             + m.triangles as f64 * c.cycles_per_triangle
             + m.stats.pixels as f64 * c.cycles_per_pixel
-            + (WIDTH * HEIGHT) as f64 * c.cycles_per_clear)
-            / hz;
+            + (WIDTH * HEIGHT) as f64 * c.cycles_per_clear;
+        let draw = draw_cycles / hz;
         let decode: Vec<f64> = m.macs.frames.iter().map(|&n| mac_s(n)).collect();
         let start = mac_s(m.macs.start);
         let period = 1.0 / FPS;
@@ -391,6 +394,11 @@ impl<'a> Estimate<'a> {
         Estimate {
             m,
             p,
+            cycles: [
+                mac_cycles(m.macs.start),
+                mac_cycles(m.macs.mean()),
+                draw_cycles,
+            ],
             start,
             decode_mean: mac_s(m.macs.mean()),
             decode_max,
@@ -569,8 +577,8 @@ fn json_opt(v: Option<usize>) -> String {
 }
 
 impl Estimate<'_> {
-    /// The report as one JSON object.
-    pub fn json(&self) -> String {
+    /// The report as one JSON object, with the QEMU counts if there are any.
+    pub fn json(&self, qemu: Option<&crate::qemu::Counts>) -> String {
         let (m, p) = (self.m, self.p);
         let (kind, seconds) = match self.playback {
             Playback::RealTime { first_frame } => ("real-time", first_frame),
@@ -598,7 +606,7 @@ impl Estimate<'_> {
              \"frames\":{},\"macs\":{{\"start\":{},\"frame_mean\":{},\"frame_max\":{}}},\
              \"vertices\":{},\"triangles\":{},\"pixels\":{},\
              \"seconds\":{{\"start\":{},\"decode_frame\":{},\"decode_frame_max\":{},\"draw_frame\":{},\"word\":{}}},\
-             \"playback\":{{\"kind\":{},\"seconds\":{}}},\"fits\":{},\"overflows\":[{}]}}",
+             \"playback\":{{\"kind\":{},\"seconds\":{}}},\"fits\":{},\"overflows\":[{}],\"qemu\":{}}}",
             json_str(p.name),
             json_str(m.model.path),
             json_str(m.model.kind),
@@ -633,7 +641,12 @@ impl Estimate<'_> {
             json_str(kind),
             seconds,
             self.overflows.is_empty(),
-            overflows.join(",")
+            overflows.join(","),
+            qemu.map_or("null".to_string(), |q| format!(
+                "{{\"frames\":{},\"start\":{},\"frame_mean\":{},\"frame_max\":{},\"draw\":{:?},\
+                 \"decode_stack\":{},\"draw_stack\":{}}}",
+                q.frames, q.start, q.frame_mean, q.frame_max, q.draw, q.decode_stack, q.draw_stack
+            ))
         )
     }
 }
@@ -683,4 +696,133 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
         ms(e.word),
         playback
     )
+}
+
+/// Where this build's QEMU instruction count must lie relative to the Cortex-M7 cost model's
+/// cycles (count / estimate), and why (docs/BUDGETS.md, "Estimate against QEMU"): decoding runs
+/// this build's scalar int8 loop (4.5 instructions per MAC where the model assumes one SMLAD cycle)
+/// plus f32 glue the MAC count leaves out; drawing is f32 code whose per-vertex passes the model
+/// underestimates.
+pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 4.0)];
+
+/// The QEMU counts beside the estimate, for the default model on a Cortex-M7 profile; `Err` with
+/// the lines if a ratio leaves its [`AGREEMENT`] band.
+#[allow(clippy::cast_precision_loss)] // counts far below 2^52
+pub fn beside_qemu(e: &Estimate<'_>, q: &crate::qemu::Counts) -> Result<String, String> {
+    let (m, p) = (e.m, e.p);
+    if !p.part.contains("Cortex-M7") || m.model.path != MODELS[0].path {
+        return Ok(format!(
+            "  QEMU: counts are for the Cortex-M7 image with {}; none for this configuration",
+            MODELS[0].path
+        ));
+    }
+    let draw = q.draw.get(m.lod).copied().unwrap_or(0);
+    let rows = [
+        ("decode", "decoder start", q.start, e.cycles[0]),
+        ("decode", "decoded frame (mean)", q.frame_mean, e.cycles[1]),
+        ("draw", "drawn frame", draw, e.cycles[2]),
+    ];
+    let mut out = format!(
+        "  QEMU mps2-an500 Cortex-M7, -icount shift=0 ({} frames): instructions of this build vs \
+         the estimate's cycles:",
+        q.frames
+    );
+    let mut outside = false;
+    for (stage, what, count, cycles) in rows {
+        let ratio = count as f64 / cycles.max(1.0);
+        let (lo, hi) = AGREEMENT
+            .iter()
+            .find(|a| a.0 == stage)
+            .map_or((0.0, f64::INFINITY), |a| (a.1, a.2));
+        let ok = (lo..=hi).contains(&ratio);
+        outside |= !ok;
+        let _ = write!(
+            out,
+            "\n    {what}: {count} instructions, estimate {cycles:.0} cycles, ratio {ratio:.1} \
+             ({} {lo}..{hi})",
+            if ok { "within" } else { "OUTSIDE" }
+        );
+    }
+    let hz = p.clock_hz as f64;
+    let _ = write!(
+        out,
+        "\n    this build at 1 instruction per cycle on {}: decode {} per frame, draw {} per frame; \
+         painted stack on the Cortex-M7: decode {} bytes, draw {} bytes",
+        p.name,
+        ms(q.frame_mean as f64 / hz),
+        ms(draw as f64 / hz),
+        q.decode_stack,
+        q.draw_stack
+    );
+    if outside { Err(out) } else { Ok(out) }
+}
+
+/// The README's second table: the Cortex-M7 image's QEMU counts beside the Cortex-M7 estimate,
+/// per level of detail of the default model (`measured`, one per level); `Err` if a ratio leaves
+/// its [`AGREEMENT`] band.
+#[allow(clippy::cast_precision_loss)] // counts far below 2^52
+pub fn qemu_table(measured: &[&Measured], q: &crate::qemu::Counts) -> Result<String, String> {
+    let m7: Vec<&Profile> = crate::profile::PROFILES
+        .iter()
+        .filter(|p| p.part.contains("Cortex-M7"))
+        .collect();
+    let mut out = String::from(
+        "| LOD | decoded frame: QEMU instructions / estimated cycles | drawn frame: QEMU \
+         instructions / estimated cycles |",
+    );
+    for p in &m7 {
+        let _ = write!(out, " {} at 1 instruction/cycle: decode, draw |", p.name);
+    }
+    out.push_str("\n|---|---|---|");
+    for _ in &m7 {
+        out.push_str("---|");
+    }
+    let mut outside = Vec::new();
+    for m in measured {
+        let Some(p) = m7.first() else { break };
+        let e = Estimate::new(m, p);
+        let draw = q.draw.get(m.lod).copied().unwrap_or(0);
+        let mut ratio = |count: u64, cycles: f64, stage: &str| {
+            let r = count as f64 / cycles.max(1.0);
+            if let Some(a) = AGREEMENT.iter().find(|a| a.0 == stage)
+                && !(a.1..=a.2).contains(&r)
+            {
+                outside.push(format!(
+                    "{stage} LOD {}: ratio {r:.1} outside {}..{}",
+                    m.lod, a.1, a.2
+                ));
+            }
+            r
+        };
+        let dr = ratio(q.frame_mean, e.cycles[1], "decode");
+        let wr = ratio(draw, e.cycles[2], "draw");
+        let _ = write!(
+            out,
+            "\n| {} | {} / {:.0} = {dr:.1} | {draw} / {:.0} = {wr:.1} |",
+            m.lod, q.frame_mean, e.cycles[1], e.cycles[2]
+        );
+        for p in &m7 {
+            let hz = p.clock_hz as f64;
+            let _ = write!(
+                out,
+                " {}, {} |",
+                ms(q.frame_mean as f64 / hz),
+                ms(draw as f64 / hz)
+            );
+        }
+    }
+    let _ = write!(
+        out,
+        "\n\nDecoder start: {} instructions; painted stack on the Cortex-M7: decode {} bytes, draw {} \
+         bytes; {} frames.",
+        q.start, q.decode_stack, q.draw_stack, q.frames
+    );
+    if outside.is_empty() {
+        Ok(out)
+    } else {
+        Err(format!(
+            "{out}\nthe QEMU count left the stated band: {}",
+            outside.join("; ")
+        ))
+    }
 }

@@ -17,9 +17,13 @@ fn the_device_path_makes_no_heap_allocation_and_fits_the_stm32h7_at_the_smallest
     let e = Estimate::new(&m, profile::find("stm32h7").unwrap());
     assert_eq!(e.overflow_line(), None, "{e}");
     // The JSON is one object with the promised fields.
-    let json = e.json();
+    let json = e.json(None);
     assert!(json.starts_with('{') && json.ends_with('}'));
-    assert!(json.contains("\"heap_allocations\":0") && json.contains("\"fits\":true"));
+    assert!(
+        json.contains("\"heap_allocations\":0")
+            && json.contains("\"fits\":true")
+            && json.ends_with("\"qemu\":null}")
+    );
 }
 
 #[test]

@@ -12,6 +12,7 @@ struct Report {
     model: Model,
     lod: usize,
     json: bool,
+    qemu: bool,
 }
 
 fn value<'a>(args: &mut impl Iterator<Item = &'a String>, flag: &str) -> Result<&'a str, String> {
@@ -48,6 +49,7 @@ fn parse_report(args: &[String]) -> Result<Report, String> {
         model: MODELS[0],
         lod: 0,
         json: false,
+        qemu: false,
     };
     let mut named = false;
     while let Some(flag) = it.next() {
@@ -69,6 +71,7 @@ fn parse_report(args: &[String]) -> Result<Report, String> {
                     .map_err(|_| format!("--lod takes a number, not {v}"))?;
             }
             "--json" => r.json = true,
+            "--qemu" => r.qemu = true,
             other => return Err(format!("unknown argument {other}\n{}", crate::USAGE)),
         }
     }
@@ -89,12 +92,33 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
     let r = parse_report(args)?;
     let m = budget::measure(r.model, &r.word, r.lod)?;
     let e = Estimate::new(&m, r.profile);
+    let counts = if r.qemu { qemu_counts() } else { None };
     if r.json {
-        println!("{}", e.json());
+        println!("{}", e.json(counts.as_ref()));
     } else {
         println!("{e}");
     }
+    if let Some(c) = &counts {
+        match budget::beside_qemu(&e, c) {
+            Ok(lines) => println!("{lines}"),
+            Err(lines) => {
+                println!("{lines}");
+                return Err("the QEMU count left the stated agreement band".to_string());
+            }
+        }
+    }
     verdict(&m, &e)
+}
+
+/// The Cortex-M7 image's counts, or `None` after saying loudly why there are none.
+fn qemu_counts() -> Option<crate::qemu::Counts> {
+    match crate::qemu::run() {
+        Ok(c) => Some(c),
+        Err(why) => {
+            eprintln!("firmware-sim: QEMU instruction counts SKIPPED: {why}");
+            None
+        }
+    }
 }
 
 /// Failure if the device path allocated or the profile cannot hold the configuration.
@@ -114,11 +138,13 @@ fn verdict(m: &Measured, e: &Estimate<'_>) -> Result<ExitCode, String> {
 /// `budget [--markdown] [--text WORD]`: every bundled model and level of detail on every profile.
 fn budget_table(args: &[String]) -> Result<ExitCode, String> {
     let mut markdown = false;
+    let mut qemu = false;
     let mut word = sign::WORD.to_string();
     let mut it = args.iter();
     while let Some(flag) = it.next() {
         match flag.as_str() {
             "--markdown" => markdown = true,
+            "--qemu" => qemu = true,
             "--text" => word = value(&mut it, flag)?.to_uppercase(),
             other => return Err(format!("unknown argument {other}\n{}", crate::USAGE)),
         }
@@ -144,6 +170,14 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
                 println!("{e}\n");
             }
         }
+    }
+    if qemu && let Some(c) = qemu_counts() {
+        let default: Vec<&Measured> = measured
+            .iter()
+            .filter(|m| m.model.path == MODELS[0].path)
+            .collect();
+        let table = budget::qemu_table(&default, &c)?;
+        println!("\n{table}");
     }
     let allocated: usize = measured.iter().map(|m| m.heap_calls).sum();
     if allocated != 0 {

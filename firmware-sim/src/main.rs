@@ -33,6 +33,7 @@ mod heap;
 mod macs;
 mod paint;
 mod profile;
+mod qemu;
 mod sign;
 
 /// Every allocation of the binary goes through the counter; the device path must make none.
@@ -54,8 +55,8 @@ fn load(bytes: &'static [u8]) -> Result<&'static ModelView<'static>, stgt_weight
     Ok(VIEW.get_or_init(|| view))
 }
 
-pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--lod N] [--json]] \
-                     | budget [--markdown] [--text WORD]";
+pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--lod N] [--json] [--qemu]] \
+                     | budget [--markdown] [--text WORD] [--qemu]";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -28,6 +28,10 @@ extern crate stgt_freestanding_mem;
 
 mod rt;
 
+/// `static` working memory handed out once, shared with the Cortex-M7 image.
+#[path = "../../src/reserved.rs"]
+mod reserved;
+
 /// Stack painting, shared with the std simulator and the Cortex-M7 image.
 #[path = "../../src/paint.rs"]
 mod paint;
@@ -40,7 +44,8 @@ const PAINT: usize = 4 << 20;
 /// Shared with the std simulator, so both run the same frame.
 #[path = "../../src/avatar.rs"]
 mod avatar;
-/// Shared with the std simulator, so both decode the same word.
+/// Shared with the std simulator, so both decode the same word (`Storage::parts` is for the others).
+#[allow(dead_code)]
 #[path = "../../src/sign.rs"]
 mod sign;
 
@@ -154,7 +159,8 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
 }
 
 /// The decoder's working memory (`sign::Storage`, all zero: `.bss`).
-static SIGN_STORAGE: rt::Reserved<sign::Storage> = rt::Reserved::new(sign::Storage::new());
+static SIGN_STORAGE: reserved::Reserved<sign::Storage> =
+    reserved::Reserved::new(sign::Storage::new());
 
 fn sign_word(out: &mut impl Write, view: &ModelView<'_>) -> Result<(), Failure> {
     let storage = SIGN_STORAGE.take().ok_or(Failure::SignStorageTaken)?;
@@ -170,7 +176,8 @@ fn sign_word(out: &mut impl Write, view: &ModelView<'_>) -> Result<(), Failure> 
 }
 
 /// The avatar's working memory (`avatar::Storage`, all zero: `.bss`).
-static AVATAR_STORAGE: rt::Reserved<avatar::Storage> = rt::Reserved::new(avatar::Storage::new());
+static AVATAR_STORAGE: reserved::Reserved<avatar::Storage> =
+    reserved::Reserved::new(avatar::Storage::new());
 
 fn draw_avatar(out: &mut impl Write) -> Result<(), Failure> {
     let view = stgt_weights::avatar::AvatarView::parse(avatar::AVATAR).map_err(Failure::Avatar)?;

@@ -1,0 +1,97 @@
+//! The instruction counts of the Cortex-M7 image (`m7/`, built by `m7/run.sh`) under QEMU, read
+//! from its last line. Optional by design: where the image is not built or `qemu-system-arm` is
+//! missing, [`run`] says so and the report goes on without them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// What `stgt-m7` printed on its `stgt-m7 counts:` line: instructions, and the painted stack on the
+/// Cortex-M7.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Counts {
+    /// Frames decoded.
+    pub frames: u64,
+    /// The decoder's start (encoder, cross-attention keys and values).
+    pub start: u64,
+    /// Per decoded frame, mean and worst.
+    pub frame_mean: u64,
+    /// See [`Counts::frame_mean`].
+    pub frame_max: u64,
+    /// One drawn frame per level of detail.
+    pub draw: Vec<u64>,
+    /// Painted stack of decoding and drawing on the Cortex-M7, bytes.
+    pub decode_stack: u64,
+    /// See [`Counts::decode_stack`].
+    pub draw_stack: u64,
+}
+
+/// The image `m7/run.sh` builds.
+pub fn image() -> PathBuf {
+    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    here.join("m7/target/thumbv7em-none-eabihf/release/stgt-m7")
+}
+
+/// Parses the `stgt-m7 counts:` line of `output`.
+pub fn parse(output: &str) -> Option<Counts> {
+    let line = output
+        .lines()
+        .find_map(|l| l.strip_prefix("stgt-m7 counts:"))?;
+    let get = |key: &str| -> Option<u64> {
+        line.split_whitespace()
+            .find_map(|kv| kv.strip_prefix(key)?.strip_prefix('='))?
+            .parse()
+            .ok()
+    };
+    let draw: Vec<u64> = (0..).map_while(|lod| get(&format!("draw{lod}"))).collect();
+    Some(Counts {
+        frames: get("frames")?,
+        start: get("start")?,
+        frame_mean: get("frame_mean")?,
+        frame_max: get("frame_max")?,
+        draw,
+        decode_stack: get("decode_stack")?,
+        draw_stack: get("draw_stack")?,
+    })
+}
+
+/// Runs the image under `qemu-system-arm -M mps2-an500 -icount shift=0`; `Err` says why there are
+/// no counts (not built, QEMU missing, the image failed).
+pub fn run() -> Result<Counts, String> {
+    let elf = image();
+    if !elf.exists() {
+        return Err(format!(
+            "{} is not built (firmware-sim/m7/run.sh builds and runs it)",
+            elf.display()
+        ));
+    }
+    let out = Command::new("qemu-system-arm")
+        .args(["-M", "mps2-an500", "-cpu", "cortex-m7", "-nographic"])
+        .args(["-monitor", "none", "-serial", "none"])
+        .args(["-semihosting-config", "enable=on,target=native"])
+        .args(["-icount", "shift=0", "-kernel"])
+        .arg(&elf)
+        .output()
+        .map_err(|e| format!("cannot run qemu-system-arm: {e}"))?;
+    // QEMU writes the semihosting console to stderr.
+    let text = String::from_utf8_lossy(&out.stderr) + String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        return Err(format!(
+            "the image failed under QEMU ({}): {}",
+            out.status,
+            text.trim()
+        ));
+    }
+    parse(&text).ok_or(format!("no counts in the image's output: {}", text.trim()))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_counts_line_parses_and_a_missing_key_is_none() {
+        let out = "stgt-m7: other\nstgt-m7 counts: frames=60 start=7 frame_mean=20 frame_max=21 \
+                   decode_stack=10340 draw_stack=12424 draw0=5 draw1=4\n";
+        let c = super::parse(out).unwrap();
+        assert_eq!((c.frames, c.frame_max, c.draw), (60, 21, vec![5, 4]));
+        assert_eq!(super::parse("stgt-m7 counts: frames=60"), None);
+    }
+}
