@@ -88,8 +88,10 @@ pub struct Measured {
     pub avatar_ram: usize,
     /// Colour (RGB565) and depth (u16), bytes.
     pub framebuffer: usize,
-    /// Painted peak stack of decoding the word and of drawing a frame.
-    pub stack: [Option<usize>; 2],
+    /// Painted peak stack of parsing the model (start-up), decoding the word and drawing a frame.
+    pub stack: [Option<usize>; 3],
+    /// Which build [`Measured::stack`] was painted in.
+    pub stack_source: &'static str,
     /// Heap calls during the device path.
     pub heap_calls: usize,
     /// Frames decoded, and whether the counter ended them.
@@ -112,7 +114,7 @@ impl Measured {
         self.plan.f32_words * 4 + self.plan.i8_bytes
     }
 
-    /// The larger painted stack (decode and draw run one after the other).
+    /// The largest painted stack (parse, decode and draw run one after the other).
     pub fn stack_peak(&self) -> Option<usize> {
         self.stack.iter().flatten().copied().max()
     }
@@ -152,7 +154,7 @@ fn code_size() -> Option<Code> {
 struct Run {
     signed: Result<sign::Signed, stgt_core::Error>,
     frame: Result<avatar::Frame, stgt_core::Error>,
-    stack: [Option<usize>; 2],
+    stack: [Option<usize>; 3],
 }
 
 /// Measures decoding `word` with `model` and drawing the bundled avatar at `lod`.
@@ -196,6 +198,10 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
         std::thread::Builder::new()
             .stack_size(THREAD_STACK)
             .spawn_scoped(s, || {
+                // Parsing is start-up (outside the count), but its stack is part of the budget.
+                let (_, parse_stack) = paint::peak_stack(PAINT, || {
+                    ModelView::parse(model.bytes).map(|v| v.tensors().len())
+                });
                 heap::count(|| {
                     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
                         sign::sign_in(&view, word, f32s, i8s, &mut |_| {})
@@ -206,7 +212,7 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
                     Run {
                         signed,
                         frame,
-                        stack: [decode_stack, draw_stack],
+                        stack: [parse_stack, decode_stack, draw_stack],
                     }
                 })
             })
@@ -237,6 +243,7 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
         avatar_ram: avatar_ram(frame.vertices, frame.triangles),
         framebuffer: WIDTH * HEIGHT * 2 * size_of::<u16>(),
         stack: run.stack,
+        stack_source: "this x86-64 std build",
         heap_calls,
         frames: signed.frames,
         ended: signed.ended,
@@ -515,9 +522,11 @@ impl std::fmt::Display for Estimate<'_> {
         )?;
         writeln!(
             f,
-            "  peak stack (painted): decode {}, draw {}",
+            "  peak stack (painted in {}): model parse {}, decode {}, draw {}",
+            m.stack_source,
             stack_text(m.stack[0]),
-            stack_text(m.stack[1])
+            stack_text(m.stack[1]),
+            stack_text(m.stack[2])
         )?;
         writeln!(f, "  heap allocations after start-up: {}", m.heap_calls)?;
         writeln!(
@@ -602,7 +611,7 @@ impl Estimate<'_> {
             "{{\"profile\":{},\"model\":{},\"kind\":{},\"lod\":{},\"word\":{},\
              \"flash\":{{\"total\":{},\"code\":{},\"model\":{},\"avatar\":{},\"available\":{}}},\
              \"ram\":{{\"total\":{},\"decoder\":{},\"decoder_static\":{},\"avatar\":{},\"framebuffer\":{},\"available\":{}}},\
-             \"stack\":{{\"decode\":{},\"draw\":{}}},\"heap_allocations\":{},\
+             \"stack\":{{\"parse\":{},\"decode\":{},\"draw\":{}}},\"heap_allocations\":{},\
              \"frames\":{},\"macs\":{{\"start\":{},\"frame_mean\":{},\"frame_max\":{}}},\
              \"vertices\":{},\"triangles\":{},\"pixels\":{},\
              \"seconds\":{{\"start\":{},\"decode_frame\":{},\"decode_frame_max\":{},\"draw_frame\":{},\"word\":{}}},\
@@ -625,6 +634,7 @@ impl Estimate<'_> {
             p.ram,
             json_opt(m.stack[0]),
             json_opt(m.stack[1]),
+            json_opt(m.stack[2]),
             m.heap_calls,
             m.frames,
             m.macs.start,
@@ -644,8 +654,15 @@ impl Estimate<'_> {
             overflows.join(","),
             qemu.map_or("null".to_string(), |q| format!(
                 "{{\"frames\":{},\"start\":{},\"frame_mean\":{},\"frame_max\":{},\"draw\":{:?},\
-                 \"decode_stack\":{},\"draw_stack\":{}}}",
-                q.frames, q.start, q.frame_mean, q.frame_max, q.draw, q.decode_stack, q.draw_stack
+                 \"parse_stack\":{},\"decode_stack\":{},\"draw_stack\":{}}}",
+                q.frames,
+                q.start,
+                q.frame_mean,
+                q.frame_max,
+                q.draw,
+                q.parse_stack,
+                q.decode_stack,
+                q.draw_stack
             ))
         )
     }
@@ -705,12 +722,31 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
 /// underestimates.
 pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 4.0)];
 
+/// Whether `q` (the Cortex-M7 image, which embeds the default model) applies to `m` on `p`.
+fn counted(m: &Measured, p: &Profile) -> bool {
+    p.part.contains("Cortex-M7") && m.model.path == MODELS[0].path
+}
+
+/// `m` with the stack painted on the Cortex-M7 under QEMU where `q` applies to `p`: the target's
+/// own frames, not the host build's (which inlines and copies differently).
+pub fn on_target(m: &Measured, p: &Profile, q: Option<&crate::qemu::Counts>) -> Measured {
+    let mut m = m.clone();
+    if let Some(q) = q
+        && counted(&m, p)
+    {
+        let n = |v: u64| usize::try_from(v).ok();
+        m.stack = [n(q.parse_stack), n(q.decode_stack), n(q.draw_stack)];
+        m.stack_source = "the Cortex-M7 image under QEMU";
+    }
+    m
+}
+
 /// The QEMU counts beside the estimate, for the default model on a Cortex-M7 profile; `Err` with
 /// the lines if a ratio leaves its [`AGREEMENT`] band.
 #[allow(clippy::cast_precision_loss)] // counts far below 2^52
 pub fn beside_qemu(e: &Estimate<'_>, q: &crate::qemu::Counts) -> Result<String, String> {
     let (m, p) = (e.m, e.p);
-    if !p.part.contains("Cortex-M7") || m.model.path != MODELS[0].path {
+    if !counted(m, p) {
         return Ok(format!(
             "  QEMU: counts are for the Cortex-M7 image with {}; none for this configuration",
             MODELS[0].path
@@ -747,10 +783,11 @@ pub fn beside_qemu(e: &Estimate<'_>, q: &crate::qemu::Counts) -> Result<String, 
     let _ = write!(
         out,
         "\n    this build at 1 instruction per cycle on {}: decode {} per frame, draw {} per frame; \
-         painted stack on the Cortex-M7: decode {} bytes, draw {} bytes",
+         painted stack on the Cortex-M7: model parse {} bytes, decode {} bytes, draw {} bytes",
         p.name,
         ms(q.frame_mean as f64 / hz),
         ms(draw as f64 / hz),
+        q.parse_stack,
         q.decode_stack,
         q.draw_stack
     );
@@ -813,9 +850,9 @@ pub fn qemu_table(measured: &[&Measured], q: &crate::qemu::Counts) -> Result<Str
     }
     let _ = write!(
         out,
-        "\n\nDecoder start: {} instructions; painted stack on the Cortex-M7: decode {} bytes, draw {} \
-         bytes; {} frames.",
-        q.start, q.decode_stack, q.draw_stack, q.frames
+        "\n\nDecoder start: {} instructions; painted stack on the Cortex-M7: model parse {} bytes, \
+         decode {} bytes, draw {} bytes; {} frames.",
+        q.start, q.parse_stack, q.decode_stack, q.draw_stack, q.frames
     );
     if outside.is_empty() {
         Ok(out)

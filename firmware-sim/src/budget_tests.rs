@@ -1,43 +1,57 @@
-//! The profile report's promises: no heap on the device path, and an overflow named rather than a
-//! crash when a profile is too small.
+//! The profile report's promises: no heap on the device path (an allocation fails the run), and
+//! an overflow named rather than a crash when a profile is too small.
 
 use crate::budget::{self, Estimate, MODELS};
-use crate::{heap, profile};
+use crate::profile::{self, Profile};
+use crate::{cli, heap};
+
+fn smallest_lod() -> usize {
+    let view = stgt_weights::avatar::AvatarView::parse(crate::avatar::AVATAR).unwrap();
+    view.lod_count() - 1
+}
 
 #[test]
-fn the_device_path_makes_no_heap_allocation_and_fits_the_stm32h7_at_the_smallest_lod() {
-    let lods = stgt_weights::avatar::AvatarView::parse(crate::avatar::AVATAR)
-        .unwrap()
-        .lod_count();
-    let m = budget::measure(MODELS[0], "BERLIN", lods - 1).unwrap();
+fn the_device_path_makes_no_heap_allocation_and_the_report_says_what_fits() {
+    let m = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
     assert_eq!(m.heap_calls, 0);
     assert!(m.frames >= 1 && m.macs.frames.len() == m.frames);
     assert!(m.macs.max() >= m.macs.mean() && m.macs.mean() > 0);
     assert!(m.stack.iter().all(Option::is_some), "{:?}", m.stack);
-    let e = Estimate::new(&m, profile::find("stm32h7").unwrap());
+    // 2 MiB of SRAM holds the default model's plan, the avatar and the framebuffer.
+    let e = Estimate::new(&m, profile::find("imxrt1170").unwrap());
     assert_eq!(e.overflow_line(), None, "{e}");
-    // The JSON is one object with the promised fields.
+    assert!(cli::verdict(&m, &e).is_ok());
     let json = e.json(None);
-    assert!(json.starts_with('{') && json.ends_with('}'));
     assert!(
-        json.contains("\"heap_allocations\":0")
-            && json.contains("\"fits\":true")
-            && json.ends_with("\"qemu\":null}")
+        json.starts_with('{') && json.ends_with("\"qemu\":null}"),
+        "{json}"
     );
+    assert!(json.contains("\"heap_allocations\":0") && json.contains("\"fits\":true"));
+    // The STM32H7's 1 MiB does not hold the avatar's per-vertex buffers: said, not crashed.
+    let e = Estimate::new(&m, profile::find("stm32h7").unwrap());
+    let line = e.overflow_line().unwrap();
+    assert!(
+        line.contains("RAM needs") && line.contains("avatar buffers"),
+        "{line}"
+    );
+    assert!(!line.contains("flash needs"), "{line}");
 }
 
 #[test]
-fn an_allocation_on_the_device_path_is_caught() {
-    // What the report does around the device path, with a path that allocates on purpose.
+fn an_allocation_on_the_device_path_fails_the_run() {
+    let mut m = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    // What `measure` does around the device path, with a path that allocates on purpose.
     let (_, calls) = heap::count(|| std::hint::black_box(String::from("heap")));
-    assert_eq!(calls, 1);
+    m.heap_calls = calls;
+    let e = Estimate::new(&m, profile::find("pi-zero-2w").unwrap());
+    let err = cli::verdict(&m, &e).unwrap_err();
+    assert!(err.contains("made 1 heap allocations"), "{err}");
 }
 
 #[test]
 fn a_profile_too_small_names_what_overflows() {
     let m = budget::measure(MODELS[0], "BERLIN", 0).unwrap();
-    let small = profile::find("stm32f4").unwrap();
-    let e = Estimate::new(&m, small);
+    let e = Estimate::new(&m, profile::find("stm32f4").unwrap());
     let line = e
         .overflow_line()
         .expect("the full avatar cannot fit 192 KiB");
@@ -49,5 +63,33 @@ fn a_profile_too_small_names_what_overflows() {
         line.contains("decoder plan") && line.contains("framebuffer"),
         "{line}"
     );
-    assert!(line.contains("flash needs"), "{line}");
+    assert!(
+        cli::verdict(&m, &e)
+            .unwrap_err()
+            .contains("does not fit stm32f4")
+    );
+    // Flash too: a part with less flash than the model file itself.
+    let tiny = Profile {
+        name: "tiny",
+        flash: Some(64 << 10),
+        ..profile::PROFILES[0]
+    };
+    let e = Estimate::new(&m, &tiny);
+    let line = e.overflow_line().unwrap();
+    assert!(
+        line.contains("flash needs") && line.contains("model 297983"),
+        "{line}"
+    );
+}
+
+#[test]
+fn the_joint_token_model_is_measured_outside_the_static_storage() {
+    // Its plan (2.5 MB of KV caches) exceeds this build's static decoder storage: the buffers are
+    // reserved once at start-up, and the device path still makes no allocation.
+    let m = budget::measure(MODELS[1], "BERLIN", smallest_lod()).unwrap();
+    assert!(!m.static_decoder);
+    assert_eq!(m.heap_calls, 0);
+    // 50 tokens per frame against one: far more work per frame than the frame-token decoder.
+    let frame_token = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    assert!(m.macs.mean() > 10 * frame_token.macs.mean());
 }

@@ -90,9 +90,10 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
         return budget_table(args.get(1..).unwrap_or(&[]));
     }
     let r = parse_report(args)?;
-    let m = budget::measure(r.model, &r.word, r.lod)?;
-    let e = Estimate::new(&m, r.profile);
     let counts = if r.qemu { qemu_counts() } else { None };
+    let m = budget::measure(r.model, &r.word, r.lod)?;
+    let m = budget::on_target(&m, r.profile, counts.as_ref());
+    let e = Estimate::new(&m, r.profile);
     if r.json {
         println!("{}", e.json(counts.as_ref()));
     } else {
@@ -122,7 +123,7 @@ fn qemu_counts() -> Option<crate::qemu::Counts> {
 }
 
 /// Failure if the device path allocated or the profile cannot hold the configuration.
-fn verdict(m: &Measured, e: &Estimate<'_>) -> Result<ExitCode, String> {
+pub(crate) fn verdict(m: &Measured, e: &Estimate<'_>) -> Result<ExitCode, String> {
     if m.heap_calls != 0 {
         return Err(format!(
             "the device path made {} heap allocations after start-up (must be 0)",
@@ -158,12 +159,14 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
             measured.push(budget::measure(model, &word, lod)?);
         }
     }
+    let counts = if qemu { qemu_counts() } else { None };
     if markdown {
         println!("{}", budget::MARKDOWN_HEADER);
     }
     for p in &profile::PROFILES {
         for m in &measured {
-            let e = Estimate::new(m, p);
+            let m = budget::on_target(m, p, counts.as_ref());
+            let e = Estimate::new(&m, p);
             if markdown {
                 println!("{}", budget::markdown_row(&e));
             } else {
@@ -171,12 +174,12 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
             }
         }
     }
-    if qemu && let Some(c) = qemu_counts() {
+    if let Some(c) = &counts {
         let default: Vec<&Measured> = measured
             .iter()
             .filter(|m| m.model.path == MODELS[0].path)
             .collect();
-        let table = budget::qemu_table(&default, &c)?;
+        let table = budget::qemu_table(&default, c)?;
         println!("\n{table}");
     }
     let allocated: usize = measured.iter().map(|m| m.heap_calls).sum();

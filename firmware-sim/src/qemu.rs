@@ -19,7 +19,9 @@ pub struct Counts {
     pub frame_max: u64,
     /// One drawn frame per level of detail.
     pub draw: Vec<u64>,
-    /// Painted stack of decoding and drawing on the Cortex-M7, bytes.
+    /// Painted stack of parsing the model, decoding and drawing on the Cortex-M7, bytes.
+    pub parse_stack: u64,
+    /// See [`Counts::parse_stack`].
     pub decode_stack: u64,
     /// See [`Counts::decode_stack`].
     pub draw_stack: u64,
@@ -49,6 +51,7 @@ pub fn parse(output: &str) -> Option<Counts> {
         frame_mean: get("frame_mean")?,
         frame_max: get("frame_max")?,
         draw,
+        parse_stack: get("parse_stack")?,
         decode_stack: get("decode_stack")?,
         draw_stack: get("draw_stack")?,
     })
@@ -89,7 +92,7 @@ mod tests {
     #[test]
     fn the_counts_line_parses_and_a_missing_key_is_none() {
         let out = "stgt-m7: other\nstgt-m7 counts: frames=60 start=7 frame_mean=20 frame_max=21 \
-                   decode_stack=10340 draw_stack=12424 draw0=5 draw1=4\n";
+                   parse_stack=9 decode_stack=10340 draw_stack=12424 draw0=5 draw1=4\n";
         let c = super::parse(out).unwrap();
         assert_eq!((c.frames, c.frame_max, c.draw), (60, 21, vec![5, 4]));
         assert_eq!(super::parse("stgt-m7 counts: frames=60"), None);

@@ -40,7 +40,7 @@ static MODEL: &[u8] = include!("../../embedded_model.rs");
 /// Iterations of the calibration loop (two instructions each).
 const CALIBRATION: u32 = 1_000_000;
 /// Bytes painted below the stack pointer: RAM above `.bss` is the stack, far more than this.
-const PAINT: usize = 128 << 10;
+const PAINT: usize = 512 << 10;
 
 static SIGN_STORAGE: reserved::Reserved<sign::Storage> =
     reserved::Reserved::new(sign::Storage::new());
@@ -138,7 +138,8 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
         scale.instructions
     )?;
 
-    let (view, parse) = timed(|| ModelView::parse(MODEL))?;
+    let (parsed, parse_stack) = paint::peak_stack(PAINT, || timed(|| ModelView::parse(MODEL)));
+    let (view, parse) = parsed?;
     let view = view.map_err(Failure::Model)?;
 
     // Decode: one tick reading after the start and after every frame.
@@ -172,9 +173,10 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
     writeln!(
         out,
         "stgt-m7: instructions: model parse {}, decoder start {start}, per frame mean {mean} max {max}, \
-         {} frames {total}; decode peak stack {} bytes",
+         {} frames {total}; peak stack: model parse {} bytes, decode {} bytes",
         scale.of(parse),
         signed.frames,
+        Bytes(parse_stack),
         Bytes(decode_stack),
     )?;
 
@@ -207,8 +209,9 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
     write!(
         out,
         "stgt-m7 counts: frames={} start={start} frame_mean={mean} frame_max={max} \
-         decode_stack={} draw_stack={}",
+         parse_stack={} decode_stack={} draw_stack={}",
         signed.frames,
+        Bytes(parse_stack),
         Bytes(decode_stack),
         Bytes(draw_stack),
     )?;
