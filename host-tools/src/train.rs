@@ -132,7 +132,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 }
 
 /// A data set directory: ours (`manifest.json`) or Progressive Transformers' `.skels/.gloss/.files`.
-fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
+pub fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
     if dir.join("manifest.json").exists() || !dir.join("train.skels").exists() {
         Dataset::load(dir)
     } else {
@@ -458,6 +458,53 @@ fn dev_loss(model: &Stgt, dev: &[&Sample], cfg: &crate::model::TrainConfig) -> a
     })
 }
 
+/// One optimiser step `step` of the run `tc` on `train`: its batch, noise and self-feeding, the
+/// loss, backward and AdamW. Returns the total loss and the joint MSE.
+pub fn train_step(
+    model: &Stgt,
+    adam: &mut AdamW,
+    train: &[Sample],
+    tc: &crate::model::TrainConfig,
+    step: usize,
+) -> anyhow::Result<(f32, f32)> {
+    let idx = batch_indices(train, tc.batch, tc.seed, step);
+    let samples: Vec<&Sample> = idx.iter().map(|&i| &train[i]).collect();
+    let mut noise_rng = Rng::new(tc.seed ^ (step as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    let batch = make_batch(
+        model,
+        &samples,
+        tc.max_frames,
+        Some((tc.input_noise, &mut noise_rng)),
+    )?;
+    let share = tc.self_feed * step as f32 / tc.steps.max(1) as f32;
+    let batch = self_feed(model, batch, share, tc.self_feed_passes, &mut noise_rng)?;
+    let (l, joint) = loss(model, &batch, LossWeights::of(tc))?;
+    let grads = l.backward()?;
+    adam.step(
+        &grads,
+        learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup),
+    )?;
+    Ok((l.to_scalar::<f32>()?, joint.to_scalar::<f32>()?))
+}
+
+/// A fresh model and optimiser for `config` on `data`: vocabulary and rest frame from the training
+/// split, graph buffers from the config, weights from the seed.
+pub fn initialise(data: &Dataset, config: &Config) -> anyhow::Result<(Stgt, AdamW)> {
+    let device = Device::Cpu;
+    let vocab = vocabulary(&data.train);
+    let mut buffers = Buffers::from_graph(&config.model, &device)?;
+    let (rest, observed) = rest_statistics(&data.train);
+    buffers.rest_frame = Tensor::from_vec(rest.concat(), (JOINTS, 3), &device)?;
+    buffers.joint_observed = Tensor::from_vec(
+        observed.iter().map(|&o| f32::from(u8::from(o))).collect(),
+        JOINTS,
+        &device,
+    )?;
+    let model = Stgt::new(&config.model, vocab, buffers, config.train.seed, &device)?;
+    let adam = AdamW::new(model.store().vars(), config.train.weight_decay)?;
+    Ok((model, adam))
+}
+
 /// Trains `config` on `data` into `out`; returns the final state.
 pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyhow::Result<State> {
     let tc = &config.train;
@@ -504,17 +551,7 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
             "{} already holds a training run; pass --resume to continue it or choose another --out",
             out.display()
         );
-        let vocab = vocabulary(&data.train);
-        let mut buffers = Buffers::from_graph(&config.model, &device)?;
-        let (rest, observed) = rest_statistics(&data.train);
-        buffers.rest_frame = Tensor::from_vec(rest.concat(), (JOINTS, 3), &device)?;
-        buffers.joint_observed = Tensor::from_vec(
-            observed.iter().map(|&o| f32::from(u8::from(o))).collect(),
-            JOINTS,
-            &device,
-        )?;
-        let model = Stgt::new(&config.model, vocab, buffers, tc.seed, &device)?;
-        let adam = AdamW::new(model.store().vars(), tc.weight_decay)?;
+        let (model, adam) = initialise(data, config)?;
         (model, State::default(), adam)
     };
     let meta = Meta {
@@ -551,24 +588,7 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
     let mut window = (0f64, 0usize);
     while state.step < end {
         let step = state.step;
-        let idx = batch_indices(&data.train, tc.batch, tc.seed, step);
-        let samples: Vec<&Sample> = idx.iter().map(|&i| &data.train[i]).collect();
-        let mut noise_rng = Rng::new(tc.seed ^ (step as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
-        let batch = make_batch(
-            &model,
-            &samples,
-            tc.max_frames,
-            Some((tc.input_noise, &mut noise_rng)),
-        )?;
-        let share = tc.self_feed * step as f32 / tc.steps.max(1) as f32;
-        let batch = self_feed(&model, batch, share, tc.self_feed_passes, &mut noise_rng)?;
-        let (l, joint) = loss(&model, &batch, LossWeights::of(tc))?;
-        let grads = l.backward()?;
-        adam.step(
-            &grads,
-            learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup),
-        )?;
-        let lv = l.to_scalar::<f32>()?;
+        let (lv, joint) = train_step(&model, &mut adam, &data.train, tc, step)?;
         anyhow::ensure!(
             lv.is_finite(),
             "training diverged at step {step}: loss {lv}"
@@ -577,10 +597,7 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         window.1 += 1;
         state.step += 1;
         bar.set_position(state.step as u64);
-        bar.set_message(format!(
-            "loss {lv:.5} (joints {:.5})",
-            joint.to_scalar::<f32>()?
-        ));
+        bar.set_message(format!("loss {lv:.5} (joints {joint:.5})"));
         if state.step % tc.eval_every.max(1) == 0 || state.step == end {
             state
                 .train_curve

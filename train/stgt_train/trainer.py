@@ -142,6 +142,30 @@ def self_feed(model, batch: data_mod.Batch, picked: torch.Tensor, passes: int) -
         batch.inputs = shifted * picked + truth * (1.0 - picked)
 
 
+def train_step(model, net, opt, samples, d: Dist, vocab_index, rest, observed, tc, step: int, device) -> float:
+    """One optimiser step on the global batch `samples` of `step`; returns the batch's loss.
+    `net` is `model`, or its DDP wrapper when there are several ranks."""
+    batch, picked, denominators = rank_batch(samples, d, vocab_index, rest, observed, tc, step)
+    batch, picked = batch.to(device), picked.to(device)
+    autocast = torch.autocast("cuda", dtype=torch.bfloat16) if device.type == "cuda" else nullcontext()
+    with autocast:
+        self_feed(model, batch, picked, tc.self_feed_passes)
+        loss, _ = objective(
+            net, batch, tc.counter_weight, tc.guided_attention, tc.guided_width,
+            tuple(x.to(device) for x in denominators),
+        )
+    # DDP averages gradients over ranks; each rank's loss is its share of the global sum.
+    (loss * d.world).backward()
+    for group in opt.param_groups:
+        group["lr"] = learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup)
+    opt.step()
+    opt.zero_grad(set_to_none=True)
+    lv = torch.tensor([float(loss.detach())], device=device)
+    if d.world > 1:
+        dist.all_reduce(lv)
+    return float(lv)
+
+
 def dev_loss(model, dev: list, vocab_index, rest, cfg, device) -> float:
     total, count = 0.0, 0
     with torch.no_grad():
@@ -197,6 +221,38 @@ def load_optimizer_state(opt, names: dict, saved: dict, step: int, origin: Path)
         }
 
 
+@dataclass
+class Run:
+    """A resumable run as loaded from its checkpoint directory."""
+
+    model: Stgt
+    opt: torch.optim.AdamW
+    names: dict
+    meta: dict
+    buffers: dict
+    state: ckpt.State
+
+    @staticmethod
+    def load(out: Path, cfg: Config, device) -> "Run":
+        meta = ckpt.load_meta(out)
+        tensors = ckpt.load_tensors(out / "last.safetensors")
+        state = ckpt.load_state(out)
+        buffers = {k: tensors[k] for k in ckpt.BUFFERS if k in tensors}
+        missing = [k for k in ckpt.BUFFERS if k not in buffers]
+        if missing:
+            raise TrainError(f"{out / 'last.safetensors'}: missing buffer(s) {missing}")
+        model = Stgt(cfg.model, len(meta["vocab"]), buffers)
+        ckpt.assign(model, tensors, out / "last.safetensors")
+        model.to(device)
+        names = {p: n for n, p in model.named_parameters()}
+        tc = cfg.train
+        opt = torch.optim.AdamW(
+            model.parameters(), lr=tc.lr_max, betas=(0.9, 0.999), eps=1e-8, weight_decay=tc.weight_decay
+        )
+        load_optimizer_state(opt, names, ckpt.load_tensors(out / "optimizer.safetensors"), state.step, out)
+        return Run(model, opt, names, meta, buffers, state)
+
+
 def train(opts: Options) -> ckpt.State:
     cfg, tc = opts.config, opts.config.train
     device = pick_device(opts.device)
@@ -219,21 +275,8 @@ def train(opts: Options) -> ckpt.State:
     if d.world > 1:
         dist.barrier()
 
-    meta = ckpt.load_meta(out)
-    tensors = ckpt.load_tensors(out / "last.safetensors")
-    state = ckpt.load_state(out)
-    buffers = {k: tensors[k] for k in ckpt.BUFFERS if k in tensors}
-    missing = [k for k in ckpt.BUFFERS if k not in buffers]
-    if missing:
-        raise TrainError(f"{out / 'last.safetensors'}: missing buffer(s) {missing}")
-    model = Stgt(cfg.model, len(meta["vocab"]), buffers)
-    ckpt.assign(model, tensors, out / "last.safetensors")
-    model.to(device)
-    names = {p: n for n, p in model.named_parameters()}
-    opt = torch.optim.AdamW(
-        model.parameters(), lr=tc.lr_max, betas=(0.9, 0.999), eps=1e-8, weight_decay=tc.weight_decay
-    )
-    load_optimizer_state(opt, names, ckpt.load_tensors(out / "optimizer.safetensors"), state.step, out)
+    run = Run.load(out, cfg, device)
+    model, opt, names, meta, buffers, state = run.model, run.opt, run.names, run.meta, run.buffers, run.state
     ddp = (
         torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
         if d.world > 1
@@ -246,10 +289,6 @@ def train(opts: Options) -> ckpt.State:
     train_set = data.splits["train"]
     lengths = [len(s.frames) for s in train_set]
     dev = [s for s in data.splits["dev"] if all(g in vocab_index for g in s.glosses)]
-    autocast = (
-        torch.autocast("cuda", dtype=torch.bfloat16) if device.type == "cuda" else nullcontext()
-    )
-
     end = tc.steps if opts.stop_after is None else min(state.step + opts.stop_after, tc.steps)
     bar = tqdm(total=tc.steps, initial=state.step, disable=not (opts.progress and d.main), unit="step", dynamic_ncols=True)
     started, seconds_before = time.monotonic(), state.seconds
@@ -257,25 +296,7 @@ def train(opts: Options) -> ckpt.State:
     while state.step < end:
         step = state.step
         samples = [train_set[i] for i in data_mod.batch_indices(lengths, tc.batch, tc.seed, step)]
-        batch, picked, denominators = rank_batch(samples, d, vocab_index, rest, observed, tc, step)
-        batch, picked = batch.to(device), picked.to(device)
-        with autocast:
-            self_feed(model, batch, picked, tc.self_feed_passes)
-            loss, _ = objective(
-                ddp, batch, tc.counter_weight, tc.guided_attention, tc.guided_width,
-                tuple(x.to(device) for x in denominators),
-            )
-        # DDP averages gradients over ranks; each rank's loss is its share of the global sum.
-        (loss * d.world).backward()
-        for group in opt.param_groups:
-            group["lr"] = learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup)
-        opt.step()
-        opt.zero_grad(set_to_none=True)
-        lv = float(loss.detach()) * d.world
-        if d.world > 1:
-            t = torch.tensor([lv / d.world], device=device)
-            dist.all_reduce(t)
-            lv = float(t)
+        lv = train_step(model, ddp, opt, samples, d, vocab_index, rest, observed, tc, step, device)
         if not np.isfinite(lv):
             raise TrainError(f"training diverged at step {step}: loss {lv}")
         window[0] += lv
