@@ -20,6 +20,7 @@ use crate::render::{Clip, Lift, lift_clip, synthetic};
 use stgt_weights::avatar::AvatarView;
 
 pub mod decode;
+pub mod train;
 
 /// Benchmarks.
 #[derive(Debug, clap::Subcommand)]
@@ -28,6 +29,8 @@ pub enum Command {
     Skin(SkinArgs),
     /// Per-frame decode time: int8 device decoder vs candle f32, one thread each.
     Decode(decode::DecodeArgs),
+    /// Seconds per candle training step (PyTorch's side: `python -m stgt_train.bench`).
+    Train(train::TrainArgs),
 }
 
 /// Arguments of `bench skin`.
@@ -131,6 +134,7 @@ pub struct SkinReport {
 pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Decode(a) => decode::run(a),
+        Command::Train(a) => train::run(&a),
         Command::Skin(a) => {
             let report = if a.synthetic {
                 let mesh = synthetic::arm(104, 128);
