@@ -132,7 +132,7 @@ fn code_size() -> Option<Code> {
     let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
     let images = [
         crate::qemu::image(),
-        here.join("freestanding/target/release/stgt-freestanding"),
+        crate::qemu::target_dir("freestanding").join("release/stgt-freestanding"),
     ];
     images.iter().find_map(|path| {
         let bytes = std::fs::read(path).ok()?;

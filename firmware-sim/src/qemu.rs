@@ -27,10 +27,22 @@ pub struct Counts {
     pub draw_stack: u64,
 }
 
+/// The target dir a build script of `firmware-sim/<dir>` uses: `$CARGO_TARGET_DIR`, else the
+/// `target/` beside its manifest (as `m7/run.sh` and `freestanding/check.sh` do).
+pub fn target_dir(dir: &str) -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map_or_else(
+        || {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join(dir)
+                .join("target")
+        },
+        PathBuf::from,
+    )
+}
+
 /// The image `m7/run.sh` builds.
 pub fn image() -> PathBuf {
-    let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    here.join("m7/target/thumbv7em-none-eabihf/release/stgt-m7")
+    target_dir("m7").join("thumbv7em-none-eabihf/release/stgt-m7")
 }
 
 /// Parses the `stgt-m7 counts:` line of `output`.
