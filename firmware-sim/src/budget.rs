@@ -168,9 +168,8 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
     let av = AvatarView::parse(avatar::AVATAR).map_err(|e| format!("avatar rejected: {e}"))?;
     if lod >= av.lod_count() {
         return Err(format!(
-            "the avatar has {} levels of detail (0..{}), not {lod}",
-            av.lod_count(),
-            av.lod_count()
+            "the avatar has levels of detail 0 to {}, not {lod}",
+            av.lod_count().saturating_sub(1)
         ));
     }
     // Start-up: take the static storage, or reserve buffers of the plan's size once.
@@ -237,13 +236,13 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
         lods: av.lod_count(),
         word: word.to_string(),
         code: code_size(),
-        avatar_flash: avatar::AVATAR.len() - others,
+        avatar_flash: avatar::AVATAR.len().saturating_sub(others),
         plan,
         static_decoder,
         avatar_ram: avatar_ram(frame.vertices, frame.triangles),
         framebuffer: WIDTH * HEIGHT * 2 * size_of::<u16>(),
         stack: run.stack,
-        stack_source: "this x86-64 std build",
+        stack_source: "this host std build",
         heap_calls,
         frames: signed.frames,
         ended: signed.ended,
@@ -718,9 +717,10 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
 /// Where this build's QEMU instruction count must lie relative to the Cortex-M7 cost model's
 /// cycles (count / estimate), and why (docs/BUDGETS.md, "Estimate against QEMU"): decoding runs
 /// this build's scalar int8 loop (4.5 instructions per MAC where the model assumes one SMLAD cycle)
-/// plus f32 glue the MAC count leaves out; drawing is f32 code whose per-vertex passes the model
-/// underestimates.
-pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 4.0)];
+/// plus f32 glue the MAC count leaves out; a drawn frame lies between its per-triangle ratio
+/// (~282 instructions against 250 cycles) and its per-vertex ratio (~1,000 against 150), nearer
+/// the second the fewer triangles a level has.
+pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 7.0)];
 
 /// Whether `q` (the Cortex-M7 image, which embeds the default model) applies to `m` on `p`.
 fn counted(m: &Measured, p: &Profile) -> bool {
