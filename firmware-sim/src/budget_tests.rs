@@ -93,3 +93,23 @@ fn the_joint_token_model_is_measured_outside_the_static_storage() {
     let frame_token = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
     assert!(m.macs.mean() > 10 * frame_token.macs.mean());
 }
+
+#[test]
+fn bad_arguments_are_one_line_each() {
+    let run = |args: &[&str]| {
+        let args: Vec<String> = args.iter().map(|a| a.to_string()).collect();
+        cli::run(&args).unwrap_err()
+    };
+    let e = run(&["--profile", "nope"]);
+    assert!(
+        e.starts_with("unknown profile nope; known: stm32f4, stm32h7"),
+        "{e}"
+    );
+    let e = run(&["--profile", "stm32h7", "--lod", "9"]);
+    assert!(
+        e.starts_with("the avatar has levels of detail 0 to "),
+        "{e}"
+    );
+    assert!(run(&["--text", "AB"]).starts_with("--profile NAME is required"));
+    assert!(run(&["budget", "--wat"]).starts_with("unknown argument --wat"));
+}
