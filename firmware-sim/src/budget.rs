@@ -19,6 +19,7 @@ use stgt_weights::avatar::{AvatarView, TRIANGLE_BYTES};
 use crate::avatar::{self, HEIGHT, WIDTH};
 use crate::macs::{self, Macs};
 use crate::profile::Profile;
+use crate::qemu::Counts;
 use crate::{heap, paint, sign};
 
 /// Frames per second the word plays at.
@@ -130,8 +131,9 @@ fn avatar_ram(n: usize, t: usize) -> usize {
 /// freestanding x86-64 one.
 fn code_size() -> Option<Code> {
     let here = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let [m7, _] = crate::qemu::images();
     let images = [
-        crate::qemu::image(),
+        m7,
         crate::qemu::target_dir("freestanding").join("release/stgt-freestanding"),
     ];
     images.iter().find_map(|path| {
@@ -329,7 +331,10 @@ impl<'a> Estimate<'a> {
             + (WIDTH * HEIGHT) as f64 * c.cycles_per_clear;
         let draw = draw_cycles / hz;
         let decode: Vec<f64> = m.macs.frames.iter().map(|&n| mac_s(n)).collect();
-        let start = mac_s(m.macs.start);
+        // The decoder's start also zeroes its whole plan (the KV caches above all).
+        let start_cycles =
+            mac_cycles(m.macs.start) + m.decoder_ram() as f64 / c.fill_bytes_per_cycle;
+        let start = start_cycles / hz;
         let period = 1.0 / FPS;
         // The decoding core's spare time per period once playback runs: all of it where another
         // core draws, else what drawing leaves. Frame k (from 0) must be decoded by
@@ -400,11 +405,7 @@ impl<'a> Estimate<'a> {
         Estimate {
             m,
             p,
-            cycles: [
-                mac_cycles(m.macs.start),
-                mac_cycles(m.macs.mean()),
-                draw_cycles,
-            ],
+            cycles: [start_cycles, mac_cycles(m.macs.mean()), draw_cycles],
             start,
             decode_mean: mac_s(m.macs.mean()),
             decode_max,
@@ -586,7 +587,7 @@ fn json_opt(v: Option<usize>) -> String {
 
 impl Estimate<'_> {
     /// The report as one JSON object, with the QEMU counts if there are any.
-    pub fn json(&self, qemu: Option<&crate::qemu::Counts>) -> String {
+    pub fn json(&self, qemu: Option<&Counts>) -> String {
         let (m, p) = (self.m, self.p);
         let (kind, seconds) = match self.playback {
             Playback::RealTime { first_frame } => ("real-time", first_frame),
@@ -722,17 +723,18 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
 /// the second the fewer triangles a level has.
 pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 7.0)];
 
-/// Whether `q` (the Cortex-M7 image, which embeds the default model) applies to `m` on `p`.
-fn counted(m: &Measured, p: &Profile) -> bool {
-    p.part.contains("Cortex-M7") && m.model.path == MODELS[0].path
+/// Whether counts from the Cortex-M7 images apply on `p`.
+fn on_m7(p: &Profile) -> bool {
+    p.part.contains("Cortex-M7")
 }
 
-/// `m` with the stack painted on the Cortex-M7 under QEMU where `q` applies to `p`: the target's
-/// own frames, not the host build's (which inlines and copies differently).
-pub fn on_target(m: &Measured, p: &Profile, q: Option<&crate::qemu::Counts>) -> Measured {
+/// `m` with the stack painted on the Cortex-M7 under QEMU where `q` (the image with `m`'s model)
+/// applies to `p`: the target's own frames, not the host build's (which inlines and copies
+/// differently).
+pub fn on_target(m: &Measured, p: &Profile, q: Option<&Counts>) -> Measured {
     let mut m = m.clone();
     if let Some(q) = q
-        && counted(&m, p)
+        && on_m7(p)
     {
         let n = |v: u64| usize::try_from(v).ok();
         m.stack = [n(q.parse_stack), n(q.decode_stack), n(q.draw_stack)];
@@ -741,45 +743,54 @@ pub fn on_target(m: &Measured, p: &Profile, q: Option<&crate::qemu::Counts>) -> 
     m
 }
 
-/// The QEMU counts beside the estimate, for the default model on a Cortex-M7 profile; `Err` with
-/// the lines if a ratio leaves its [`AGREEMENT`] band.
+/// One QEMU count against the estimate: the ratio, whether it lies in `stage`'s [`AGREEMENT`]
+/// band, and the band.
 #[allow(clippy::cast_precision_loss)] // counts far below 2^52
-pub fn beside_qemu(e: &Estimate<'_>, q: &crate::qemu::Counts) -> Result<String, String> {
-    let (m, p) = (e.m, e.p);
-    if !counted(m, p) {
-        return Ok(format!(
-            "  QEMU: counts are for the Cortex-M7 image with {}; none for this configuration",
-            MODELS[0].path
-        ));
+fn ratio(stage: &str, count: u64, cycles: f64) -> (f64, bool, (f64, f64)) {
+    let r = count as f64 / cycles.max(1.0);
+    let band = AGREEMENT
+        .iter()
+        .find(|a| a.0 == stage)
+        .map_or((0.0, f64::INFINITY), |a| (a.1, a.2));
+    (r, (band.0..=band.1).contains(&r), band)
+}
+
+/// The three compared stages of `e` with `q`: name, band stage, count, estimated cycles.
+fn stages(e: &Estimate<'_>, q: &Counts) -> [(&'static str, &'static str, u64, f64); 3] {
+    let draw = q.draw.get(e.m.lod).copied().unwrap_or(0);
+    [
+        ("decoder start", "decode", q.start, e.cycles[0]),
+        ("decoded frame (mean)", "decode", q.frame_mean, e.cycles[1]),
+        ("drawn frame", "draw", draw, e.cycles[2]),
+    ]
+}
+
+/// The QEMU counts beside the estimate on a Cortex-M7 profile (`q`: the image with `e`'s model);
+/// `Err` with the lines if a ratio leaves its [`AGREEMENT`] band.
+#[allow(clippy::cast_precision_loss)] // counts far below 2^52
+pub fn beside_qemu(e: &Estimate<'_>, q: &Counts) -> Result<String, String> {
+    let p = e.p;
+    if !on_m7(p) {
+        return Ok("  QEMU: the counts are for a Cortex-M7; none for this profile".to_string());
     }
-    let draw = q.draw.get(m.lod).copied().unwrap_or(0);
-    let rows = [
-        ("decode", "decoder start", q.start, e.cycles[0]),
-        ("decode", "decoded frame (mean)", q.frame_mean, e.cycles[1]),
-        ("draw", "drawn frame", draw, e.cycles[2]),
-    ];
     let mut out = format!(
         "  QEMU mps2-an500 Cortex-M7, -icount shift=0 ({} frames): instructions of this build vs \
          the estimate's cycles:",
         q.frames
     );
     let mut outside = false;
-    for (stage, what, count, cycles) in rows {
-        let ratio = count as f64 / cycles.max(1.0);
-        let (lo, hi) = AGREEMENT
-            .iter()
-            .find(|a| a.0 == stage)
-            .map_or((0.0, f64::INFINITY), |a| (a.1, a.2));
-        let ok = (lo..=hi).contains(&ratio);
+    for (what, stage, count, cycles) in stages(e, q) {
+        let (r, ok, (lo, hi)) = ratio(stage, count, cycles);
         outside |= !ok;
         let _ = write!(
             out,
-            "\n    {what}: {count} instructions, estimate {cycles:.0} cycles, ratio {ratio:.1} \
+            "\n    {what}: {count} instructions, estimate {cycles:.0} cycles, ratio {r:.1} \
              ({} {lo}..{hi})",
             if ok { "within" } else { "OUTSIDE" }
         );
     }
     let hz = p.clock_hz as f64;
+    let draw = q.draw.get(e.m.lod).copied().unwrap_or(0);
     let _ = write!(
         out,
         "\n    this build at 1 instruction per cycle on {}: decode {} per frame, draw {} per frame; \
@@ -794,50 +805,46 @@ pub fn beside_qemu(e: &Estimate<'_>, q: &crate::qemu::Counts) -> Result<String, 
     if outside { Err(out) } else { Ok(out) }
 }
 
-/// The README's second table: the Cortex-M7 image's QEMU counts beside the Cortex-M7 estimate,
-/// per level of detail of the default model (`measured`, one per level); `Err` if a ratio leaves
-/// its [`AGREEMENT`] band.
+/// The README's second table: each Cortex-M7 image's QEMU counts beside the Cortex-M7 estimate,
+/// per model and level of detail (`measured`: the budget's measurements; those without an image
+/// are left out); `Err` if a ratio leaves its [`AGREEMENT`] band.
 #[allow(clippy::cast_precision_loss)] // counts far below 2^52
-pub fn qemu_table(measured: &[&Measured], q: &crate::qemu::Counts) -> Result<String, String> {
+pub fn qemu_table(measured: &[Measured], counts: &[Counts]) -> Result<String, String> {
     let m7: Vec<&Profile> = crate::profile::PROFILES
         .iter()
-        .filter(|p| p.part.contains("Cortex-M7"))
+        .filter(|p| on_m7(p))
         .collect();
-    let mut out = String::from(
-        "| LOD | decoded frame: QEMU instructions / estimated cycles | drawn frame: QEMU \
-         instructions / estimated cycles |",
-    );
+    let mut out =
+        String::from("| model | LOD | decoder start | decoded frame (mean) | drawn frame |");
     for p in &m7 {
         let _ = write!(out, " {} at 1 instruction/cycle: decode, draw |", p.name);
     }
-    out.push_str("\n|---|---|---|");
+    out.push_str("\n|---|---|---|---|---|");
     for _ in &m7 {
         out.push_str("---|");
     }
     let mut outside = Vec::new();
+    let mut notes = Vec::new();
     for m in measured {
-        let Some(p) = m7.first() else { break };
+        let (Some(p), Some(q)) = (
+            m7.first(),
+            crate::qemu::for_model(counts, m.model.bytes.len()),
+        ) else {
+            continue;
+        };
         let e = Estimate::new(m, p);
-        let draw = q.draw.get(m.lod).copied().unwrap_or(0);
-        let mut ratio = |count: u64, cycles: f64, stage: &str| {
-            let r = count as f64 / cycles.max(1.0);
-            if let Some(a) = AGREEMENT.iter().find(|a| a.0 == stage)
-                && !(a.1..=a.2).contains(&r)
-            {
+        let _ = write!(out, "\n| {} | {} |", m.model.kind, m.lod);
+        for (what, stage, count, cycles) in stages(&e, q) {
+            let (r, ok, (lo, hi)) = ratio(stage, count, cycles);
+            if !ok {
                 outside.push(format!(
-                    "{stage} LOD {}: ratio {r:.1} outside {}..{}",
-                    m.lod, a.1, a.2
+                    "{} LOD {} {what}: {r:.1} outside {lo}..{hi}",
+                    m.model.kind, m.lod
                 ));
             }
-            r
-        };
-        let dr = ratio(q.frame_mean, e.cycles[1], "decode");
-        let wr = ratio(draw, e.cycles[2], "draw");
-        let _ = write!(
-            out,
-            "\n| {} | {} / {:.0} = {dr:.1} | {draw} / {:.0} = {wr:.1} |",
-            m.lod, q.frame_mean, e.cycles[1], e.cycles[2]
-        );
+            let _ = write!(out, " {count} / {cycles:.0} = {r:.1} |");
+        }
+        let draw = q.draw.get(m.lod).copied().unwrap_or(0);
         for p in &m7 {
             let hz = p.clock_hz as f64;
             let _ = write!(
@@ -847,12 +854,18 @@ pub fn qemu_table(measured: &[&Measured], q: &crate::qemu::Counts) -> Result<Str
                 ms(draw as f64 / hz)
             );
         }
+        if m.lod == 0 {
+            notes.push(format!(
+                "{}: painted stack on the Cortex-M7: model parse {} bytes, decode {} bytes, draw {} \
+                 bytes; {} frames",
+                m.model.kind, q.parse_stack, q.decode_stack, q.draw_stack, q.frames
+            ));
+        }
     }
     let _ = write!(
         out,
-        "\n\nDecoder start: {} instructions; painted stack on the Cortex-M7: model parse {} bytes, \
-         decode {} bytes, draw {} bytes; {} frames.",
-        q.start, q.parse_stack, q.decode_stack, q.draw_stack, q.frames
+        "\n\nEach cell: QEMU instructions / estimated cycles = ratio. {}.",
+        notes.join("; ")
     );
     if outside.is_empty() {
         Ok(out)

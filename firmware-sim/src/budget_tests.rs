@@ -84,7 +84,7 @@ fn a_profile_too_small_names_what_overflows() {
 
 #[test]
 fn the_joint_token_model_is_measured_outside_the_static_storage() {
-    // Its plan (2.5 MB of KV caches) exceeds this build's static decoder storage: the buffers are
+    // Its plan (2.6 MB, mostly KV caches) exceeds this build's static decoder storage: the buffers are
     // reserved once at start-up, and the device path still makes no allocation.
     let m = budget::measure(MODELS[1], "BERLIN", smallest_lod()).unwrap();
     assert!(!m.static_decoder);

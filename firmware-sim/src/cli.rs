@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use crate::budget::{self, Estimate, MODELS, Measured, Model};
-use crate::{profile, sign};
+use crate::{profile, qemu, sign};
 
 /// Options of `--profile`.
 struct Report {
@@ -90,16 +90,23 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
         return budget_table(args.get(1..).unwrap_or(&[]));
     }
     let r = parse_report(args)?;
-    let counts = if r.qemu { qemu_counts() } else { None };
+    let counts = if r.qemu { qemu_counts() } else { Vec::new() };
     let m = budget::measure(r.model, &r.word, r.lod)?;
-    let m = budget::on_target(&m, r.profile, counts.as_ref());
+    let q = qemu::for_model(&counts, m.model.bytes.len());
+    if r.qemu && !counts.is_empty() && q.is_none() {
+        eprintln!(
+            "firmware-sim: QEMU: no Cortex-M7 image embeds {}",
+            m.model.path
+        );
+    }
+    let m = budget::on_target(&m, r.profile, q);
     let e = Estimate::new(&m, r.profile);
     if r.json {
-        println!("{}", e.json(counts.as_ref()));
+        println!("{}", e.json(q));
     } else {
         println!("{e}");
     }
-    if let Some(c) = &counts {
+    if let Some(c) = q {
         match budget::beside_qemu(&e, c) {
             Ok(lines) => println!("{lines}"),
             Err(lines) => {
@@ -111,15 +118,12 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
     verdict(&m, &e)
 }
 
-/// The Cortex-M7 image's counts, or `None` after saying loudly why there are none.
-fn qemu_counts() -> Option<crate::qemu::Counts> {
-    match crate::qemu::run() {
-        Ok(c) => Some(c),
-        Err(why) => {
-            eprintln!("firmware-sim: QEMU instruction counts SKIPPED: {why}");
-            None
-        }
-    }
+/// The Cortex-M7 images' counts, or none after saying loudly why.
+fn qemu_counts() -> Vec<qemu::Counts> {
+    qemu::run().unwrap_or_else(|why| {
+        eprintln!("firmware-sim: QEMU instruction counts SKIPPED: {why}");
+        Vec::new()
+    })
 }
 
 /// Failure if the device path allocated or the profile cannot hold the configuration.
@@ -159,13 +163,14 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
             measured.push(budget::measure(model, &word, lod)?);
         }
     }
-    let counts = if qemu { qemu_counts() } else { None };
+    let counts = if qemu { qemu_counts() } else { Vec::new() };
     if markdown {
         println!("{}", budget::MARKDOWN_HEADER);
     }
     for p in &profile::PROFILES {
         for m in &measured {
-            let m = budget::on_target(m, p, counts.as_ref());
+            let q = qemu::for_model(&counts, m.model.bytes.len());
+            let m = budget::on_target(m, p, q);
             let e = Estimate::new(&m, p);
             if markdown {
                 println!("{}", budget::markdown_row(&e));
@@ -174,13 +179,8 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
             }
         }
     }
-    if let Some(c) = &counts {
-        let default: Vec<&Measured> = measured
-            .iter()
-            .filter(|m| m.model.path == MODELS[0].path)
-            .collect();
-        let table = budget::qemu_table(&default, c)?;
-        println!("\n{table}");
+    if !counts.is_empty() {
+        println!("\n{}", budget::qemu_table(&measured, &counts)?);
     }
     let allocated: usize = measured.iter().map(|m| m.heap_calls).sum();
     if allocated != 0 {

@@ -19,6 +19,8 @@ pub struct CostModel {
     pub cycles_per_pixel: f64,
     /// Cycles per framebuffer pixel to clear colour and depth.
     pub cycles_per_clear: f64,
+    /// Bytes zeroed per cycle (the decoder clears its buffers at the start of a word).
+    pub fill_bytes_per_cycle: f64,
     /// Where the figures come from, for the report.
     pub source: &'static str,
 }
@@ -53,13 +55,15 @@ const MIB: usize = 1024 * KIB;
 /// sustained 1 MAC/cycle is assumed, half the SMLAD peak. f32: one add or multiply issued per
 /// cycle (FPv5-SP, no FMA under the numeric contract): a four-influence blend of position and
 /// normal is ~100 flops plus loads, taken as 150 cycles; a pixel ~30 cycles for the edge-function
-/// step (i64 on a 32-bit core), depth compare, Lambert shade and RGB565 store.
+/// step (i64 on a 32-bit core), depth compare, Lambert shade and RGB565 store; zeroing, one
+/// word store per cycle.
 const CORTEX_M7: CostModel = CostModel {
     macs_per_cycle: 1.0,
     cycles_per_vertex: 150.0,
     cycles_per_triangle: 250.0,
     cycles_per_pixel: 30.0,
     cycles_per_clear: 2.0,
+    fill_bytes_per_cycle: 4.0,
     source: "Cortex-M7: SMLAD dual 16-bit MAC/cycle (CMSIS-NN, arXiv:1801.06601; M7 TRM), \
              1 int8 MAC/cycle sustained assumed; FPv5 1 f32 op/cycle",
 };
@@ -72,6 +76,7 @@ const CORTEX_M4: CostModel = CostModel {
     cycles_per_triangle: 320.0,
     cycles_per_pixel: 40.0,
     cycles_per_clear: 2.0,
+    fill_bytes_per_cycle: 4.0,
     source: "Cortex-M4: SMLAD as on the M7 (CMSIS-NN, arXiv:1801.06601), single issue; FPv4 1 f32 op/cycle",
 };
 
@@ -79,13 +84,14 @@ const CORTEX_M4: CostModel = CostModel {
 /// four 16×16→32 MACs per 64-bit half; the A53's NEON datapath is 64 bits wide, so a 128-bit
 /// instruction takes two cycles (Arm Cortex-A53 TRM, "Advanced SIMD and floating-point"): 4
 /// MACs/cycle peak, 2 sustained assumed. f32: two lanes per cycle, so about half the M7's cycles
-/// per vertex; the raster stays scalar.
+/// per vertex; the raster stays scalar; zeroing, one 64-bit store per cycle.
 const CORTEX_A53: CostModel = CostModel {
     macs_per_cycle: 2.0,
     cycles_per_vertex: 80.0,
     cycles_per_triangle: 150.0,
     cycles_per_pixel: 15.0,
     cycles_per_clear: 1.0,
+    fill_bytes_per_cycle: 8.0,
     source: "Cortex-A53: NEON SMLAL 4 int16 MACs per 64-bit cycle (A53 TRM), 2 int8 MACs/cycle \
              sustained assumed; 2 f32 lanes/cycle",
 };

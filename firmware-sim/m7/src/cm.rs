@@ -25,13 +25,29 @@ global_asm!(
 unsafe extern "C" {
     static mut _sbss: u32;
     static mut _ebss: u32;
+    static mut _spsram: u32;
+    static mut _epsram: u32;
+}
+
+/// Zeroes the words of `[start, end)`.
+///
+/// # Safety
+/// The range must be a word-aligned section of RAM in which no Rust object has been created yet.
+unsafe fn zero(start: *mut u32, end: *mut u32) {
+    let mut p = start;
+    while p < end {
+        // SAFETY: within the range the caller vouches for.
+        unsafe { p.write_volatile(0) };
+        // SAFETY: p < end, so one past it is at most `end`.
+        p = unsafe { p.add(1) };
+    }
 }
 
 /// Armv7-M coprocessor access control register; CP10 and CP11 are the FPU.
 const CPACR: *mut u32 = 0xE000_ED88 as *mut u32;
 
 /// Reset: enable the FPU (the target is hard-float, so any f32 before this would fault), zero
-/// `.bss`, run `main`, exit with its status.
+/// `.bss` and `.psram`, run `main`, exit with its status.
 #[unsafe(no_mangle)]
 pub extern "C" fn reset() -> ! {
     // SAFETY: CPACR is a word-aligned system register that exists on every Armv7-M core with an
@@ -41,15 +57,12 @@ pub extern "C" fn reset() -> ! {
         CPACR.write_volatile(CPACR.read_volatile() | (0xF << 20));
         asm!("dsb", "isb", options(nostack, preserves_flags));
     }
-    // SAFETY: [_sbss, _ebss) is the .bss section the linker script lays out in RAM, word aligned;
-    // no Rust object has been created in it yet, so writing zeros is what initialises it.
+    // SAFETY: [_sbss, _ebss) and [_spsram, _epsram) are the .bss and .psram sections the linker
+    // script lays out, word aligned; no Rust object has been created in them yet, so writing zeros
+    // is what initialises them.
     unsafe {
-        let mut p = &raw mut _sbss;
-        let end = &raw mut _ebss;
-        while p < end {
-            p.write_volatile(0);
-            p = p.add(1);
-        }
+        zero(&raw mut _sbss, &raw mut _ebss);
+        zero(&raw mut _spsram, &raw mut _epsram);
     }
     exit(crate::main())
 }

@@ -1,0 +1,57 @@
+//! The same counts as `stgt-m7` for the joint-token STGT (`models/stgt.stgt`): 50 tokens per
+//! frame and a KV cache for its whole 400-frame window, 2.6 MB of decoder buffers, more than the
+//! board's 4 MiB SRAM holds beside the avatar's, so they live in the AN500's 16 MiB PSRAM
+//! (`.psram`, zeroed by `cm::reset`).
+#![no_std]
+#![no_main]
+
+#[path = "../cm.rs"]
+mod cm;
+#[path = "../counts.rs"]
+mod counts;
+
+/// Shared with the std simulator (this image calls `draw_lod` only).
+#[allow(dead_code)]
+#[path = "../../../src/avatar.rs"]
+mod avatar;
+/// Stack painting, shared with the other builds.
+#[path = "../../../src/paint.rs"]
+mod paint;
+/// `static` working memory handed out once, shared with the other builds.
+#[path = "../../../src/reserved.rs"]
+mod reserved;
+/// Shared with the std simulator (this image calls `sign_in` only).
+#[allow(dead_code)]
+#[path = "../../../src/sign.rs"]
+mod sign;
+
+/// The joint-token model file, in flash.
+static MODEL: &[u8] = include_bytes!("../../../../models/stgt.stgt");
+
+/// f32 words of the decoder buffers: the joint-token plan for 24 glosses is 23,296.
+const F32_WORDS: usize = 1 << 15;
+/// int8 bytes: the plan is 2,573,104 (keys and values of 50 joints × 400 frames × 2 layers).
+const I8_BYTES: usize = 2_600_000;
+
+/// The decoder's working memory for this model.
+struct Decoder {
+    f32s: [f32; F32_WORDS],
+    i8s: [i8; I8_BYTES],
+}
+
+// The section is NOLOAD and zeroed at reset, which is this static's all-zero initial value (the
+// `Reserved` flag false, the buffers 0).
+#[allow(unsafe_code)]
+#[unsafe(link_section = ".psram")]
+static DECODER: reserved::Reserved<Decoder> = reserved::Reserved::new(Decoder {
+    f32s: [0.0; F32_WORDS],
+    i8s: [0; I8_BYTES],
+});
+
+/// Called by `cm::reset`; the return value is the exit status.
+fn main() -> i32 {
+    counts::report(
+        MODEL,
+        DECODER.take().map(|d| (&mut d.f32s[..], &mut d.i8s[..])),
+    )
+}
