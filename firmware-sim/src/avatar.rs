@@ -28,10 +28,10 @@ pub static FRAME: [Vec3; JOINTS] = include!("../frame_gsg_b.rs");
 pub const WIDTH: usize = 320;
 /// See [`WIDTH`].
 pub const HEIGHT: usize = 240;
-/// Vertex capacity of the static buffers: the bundled avatar's 13,380 with headroom.
+/// Vertex capacity of the static buffers: the bundled avatar's 13,524 with headroom.
 pub const MAX_VERTICES: usize = 14_000;
-/// Triangle capacity: the bundled avatar's full mesh has 26,756.
-pub const MAX_TRIANGLES: usize = 27_000;
+/// Triangle capacity: the bundled avatar's full mesh has 27,036 (body and eyeballs).
+pub const MAX_TRIANGLES: usize = 27_500;
 
 /// Background and skin colours and the lighting of `host-tools render`'s avatar panel.
 pub const BACKGROUND: [u8; 3] = [24, 26, 32];
@@ -234,11 +234,13 @@ pub fn draw_lod(
     let color = b.color.get_mut(..pixels).unwrap_or_default();
     let mut target = Target::new(WIDTH, HEIGHT, Color::Rgb565(color), &mut *b.depth)?;
     target.clear(BACKGROUND);
-    let stats = raster::draw_mesh(
+    // The file's per-vertex colours (clothes, face) are read in place, zero-copy.
+    let stats = raster::draw_mesh_painted(
         &mut target,
         &camera,
         posed,
         has_normals.then_some(&*posed_n),
+        avatar.colors(),
         b.triangles.get(..nt).unwrap_or_default(),
         &SHADING,
         &mut *b.scratch,
@@ -262,7 +264,7 @@ pub fn draw_lod(
     })
 }
 
-/// The static storage behind [`Buffers`] for the bundled avatar, 1,337,200 bytes of zero-initialised
+/// The static storage behind [`Buffers`] for the bundled avatar, 1,340,200 bytes of zero-initialised
 /// memory (`.bss`): what a firmware reserves at link time.
 #[derive(Debug)]
 pub struct Storage {

@@ -1,6 +1,6 @@
 //! Fault injection for the avatar frame (STYLE.md): every working buffer of [`avatar::draw`] one
 //! entry short must give the typed capacity error naming exactly what the bundled avatar needs
-//! (13,380 vertices, 26,756 triangles, 320 × 240 pixels), never a panic or a partial frame.
+//! (13,524 vertices, 27,036 triangles, 320 × 240 pixels), never a panic or a partial frame.
 
 use stgt_core::Error;
 use stgt_core::ik::IkState;
@@ -9,8 +9,8 @@ use stgt_weights::avatar::AvatarView;
 
 use crate::avatar::{self, AVATAR, Buffers, FRAME, HEIGHT, WIDTH};
 
-const VERTICES: usize = 13_380;
-const TRIANGLES: usize = 26_756;
+const VERTICES: usize = 13_524;
+const TRIANGLES: usize = 27_036;
 
 /// Heap-backed buffers with the given lengths (tests only; the binary uses the static storage).
 struct Owned {
@@ -77,11 +77,12 @@ fn the_embedded_frame_draws_the_same_raised_hand_twice() {
         ppm.extend([c(p >> 11, 5), c((p >> 5) & 63, 6), c(p & 31, 5)]);
     }
     std::fs::write(std::env::temp_dir().join("stgt-firmware-frame.ppm"), ppm).unwrap();
-    // Raised right hand beside the face: skin in the top-left ninth of the panel, above the
-    // shoulders (the signer's right is the image's left).
+    // Raised right hand beside the face: skin in the top third of the panel, left of the head
+    // (the signer's right is the image's left; the slimmer clothed avatar puts the hand at 30–37 %
+    // of the width, so the region reaches 40 %).
     let bg = stgt_core::raster::pack_rgb565(avatar::BACKGROUND);
     let upper_left = (0..HEIGHT / 3)
-        .flat_map(|y| (0..WIDTH / 3).map(move |x| y * WIDTH + x))
+        .flat_map(|y| (0..WIDTH * 2 / 5).map(move |x| y * WIDTH + x))
         .filter(|&i| b.color[i] != bg)
         .count();
     assert!(upper_left > 300, "{upper_left}");

@@ -268,7 +268,8 @@ pub fn bench_skin(
             let t0 = Instant::now();
             scene::skin(&view, m, &mut work)?;
             let t1 = Instant::now();
-            let stats = scene::draw_avatar(&mut target, &camera, tris, smooth, &mut work)?;
+            let stats =
+                scene::draw_avatar(&mut target, &camera, tris, smooth, &mesh.colors, &mut work)?;
             let t2 = Instant::now();
             std::hint::black_box((&rgb565, &rgb888));
             bar.inc(1);

@@ -16,7 +16,7 @@ use crate::Error;
 /// File magic: "STGA" (STGT avatar).
 pub const MAGIC: [u8; 4] = crate::envelope::MAGIC_AVATAR;
 /// The one format version this build reads.
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 /// Most bones a file may hold; bone indices are `u8`.
 pub const MAX_BONES: usize = 64;
 /// Most index lists (the full mesh plus lower levels of detail).
@@ -44,6 +44,8 @@ pub const POSITION_BYTES: usize = 6;
 pub const NORMAL_BYTES: usize = 3;
 /// Bytes per triangle (three little-endian `u16` vertex indices).
 pub const TRIANGLE_BYTES: usize = 6;
+/// Bytes per vertex colour (RGB888).
+pub const COLOR_BYTES: usize = 3;
 
 /// How a bone's rotation is found from the pose joints (DESIGN §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -154,6 +156,9 @@ pub struct AvatarRepr<'a> {
     pub skin_weights: &'a [u8],
     /// One anchor per pose joint, exactly [`JOINTS`].
     pub joints: heapless::Vec<JointAnchor, JOINTS>,
+    /// `n × 3` RGB888 surface colours (skin, clothes, face), optional: without them a renderer
+    /// paints one colour. They belong to the vertices, so skinning carries them with the body.
+    pub colors: Option<&'a [u8]>,
 }
 
 /// A validated avatar file. Every accessor is infallible.
@@ -238,6 +243,11 @@ impl<'a> AvatarView<'a> {
             && nrm.len() != n * NORMAL_BYTES
         {
             return Err(shape("normals", n * NORMAL_BYTES, nrm.len()));
+        }
+        if let Some(c) = r.colors
+            && c.len() != n * COLOR_BYTES
+        {
+            return Err(shape("colors", n * COLOR_BYTES, c.len()));
         }
         if r.lods.is_empty() {
             return Err(invalid("lods", 0));
@@ -341,6 +351,11 @@ impl<'a> AvatarView<'a> {
                 [f(0), f(1), f(2)]
             })
         })
+    }
+
+    /// Per-vertex RGB888 colours, if the file has them (zero-copy: one `[r, g, b]` per vertex).
+    pub fn colors(&self) -> Option<&'a [[u8; COLOR_BYTES]]> {
+        self.repr.colors.map(|c| c.as_chunks::<COLOR_BYTES>().0)
     }
 
     /// Number of index lists (1 + lower levels of detail).
@@ -471,6 +486,7 @@ mod tests {
             skin_bones: &skin_bones,
             skin_weights: &skin_weights,
             joints,
+            colors: Some(&[10, 20, 30, 40, 50, 60, 70, 80, 90, 255, 0, 128]),
         };
         write(&repr).unwrap()
     }
@@ -501,6 +517,7 @@ mod tests {
         assert_eq!(skin[3], ([1, 1, 0, 0], [85, 85, 85, 0]));
         assert_eq!(view.joints().len(), JOINTS);
         assert_eq!(view.joints()[1].bone, Some(1));
+        assert_eq!(view.colors().unwrap()[3], [255, 0, 128]);
     }
 
     #[test]
@@ -551,6 +568,17 @@ mod tests {
             Error::InvalidAvatar {
                 field: "skin weight sum",
                 index: 3
+            }
+        );
+        let mut bad = view.repr().clone();
+        bad.colors = Some(&w[..9]);
+        assert_eq!(
+            write(&bad).unwrap_err(),
+            Error::Shape {
+                what: "colors",
+                index: 0,
+                expected: 12,
+                actual: 9
             }
         );
         let mut bad = view.repr().clone();
@@ -608,16 +636,16 @@ mod tests {
     #[cfg(target_pointer_width = "64")]
     fn view_size_is_bounded() {
         // SPEC.md states this (x86-64); a firmware budgets it on its stack or in a static.
-        assert_eq!(size_of::<AvatarView<'_>>(), 5096);
+        assert_eq!(size_of::<AvatarView<'_>>(), 5112);
     }
 
     #[test]
     fn wrong_version_is_reported() {
         let mut bytes = sample_bytes();
-        bytes[4] = 2;
+        bytes[4] = 1;
         assert_eq!(
             AvatarView::parse(&bytes).unwrap_err(),
-            Error::UnsupportedVersion(2)
+            Error::UnsupportedVersion(1)
         );
     }
 }

@@ -156,6 +156,7 @@ fn sample_avatar() -> Vec<u8> {
         skin_bones: &skin_bones,
         skin_weights: &skin_weights,
         joints: heapless::Vec::from_slice(&anchors).unwrap(),
+        colors: None,
     };
     write(&repr).unwrap()
 }

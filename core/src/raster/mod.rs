@@ -1,6 +1,7 @@
 //! Software rasterizer for the skinned avatar (DESIGN §8): fixed-point edge functions, a 16-bit
-//! z-buffer, Lambert shading with one directional light plus ambient, into a caller framebuffer in
-//! RGB565 or RGB888; an optional skeleton overlay drawn as lines on top.
+//! z-buffer, Lambert shading with one directional light plus ambient, of one surface colour or of
+//! colours per vertex (clothes, face), into a caller framebuffer in RGB565 or RGB888; an optional
+//! skeleton overlay drawn as lines on top.
 //!
 //! Contract:
 //! - All memory is the caller's: a colour buffer (`&mut [u16]` RGB565 or `&mut [u8]` RGB888), a depth
@@ -40,7 +41,9 @@ mod triangle;
 pub use camera::{Bounds, Camera};
 pub use line::{draw_lines, draw_points};
 pub use target::{Color, Target, pack_rgb565, pack_rgb888};
-pub use triangle::{Cull, DrawStats, ScreenVertex, Shading, draw_mesh, vertex_normals};
+pub use triangle::{
+    Cull, DrawStats, ScreenVertex, Shading, draw_mesh, draw_mesh_painted, vertex_normals,
+};
 
 /// Largest supported framebuffer side, in pixels.
 pub const MAX_DIM: usize = 2048;

@@ -78,14 +78,37 @@ pub fn draw_mesh(
     shading: &Shading,
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
+    draw_mesh_painted(
+        target, camera, positions, normals, None, triangles, shading, scratch,
+    )
+}
+
+/// [`draw_mesh`] with an optional surface colour per vertex (`colors`, one `[r, g, b]` per
+/// position), interpolated across each triangle and lit like [`Shading::color`], which it
+/// replaces; `None` paints `shading.color` everywhere. A `colors` slice of the wrong length is
+/// [`Error::LengthMismatch`] before anything is drawn.
+#[allow(clippy::too_many_arguments)]
+pub fn draw_mesh_painted(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    positions: &[[f32; 3]],
+    normals: Option<&[[f32; 3]]>,
+    colors: Option<&[[u8; 3]]>,
+    triangles: &[[u16; 3]],
+    shading: &Shading,
+    scratch: &mut [ScreenVertex],
+) -> Result<DrawStats, Error> {
     let n = positions.len();
-    if let Some(nr) = normals
-        && nr.len() != n
+    for len in [normals.map(<[_]>::len), colors.map(<[_]>::len)]
+        .into_iter()
+        .flatten()
     {
-        return Err(Error::LengthMismatch {
-            expected: n,
-            actual: nr.len(),
-        });
+        if len != n {
+            return Err(Error::LengthMismatch {
+                expected: n,
+                actual: len,
+            });
+        }
     }
     if scratch.len() < n {
         return Err(Error::CapacityExceeded {
@@ -141,6 +164,7 @@ pub fn draw_mesh(
         scratch: &*scratch,
         triangles,
         shading,
+        colors,
         smooth: normals.is_some(),
         lambert: &lambert,
     };
@@ -159,6 +183,7 @@ struct Ctx<'c, L: Fn([f32; 3]) -> f32> {
     scratch: &'c [ScreenVertex],
     triangles: &'c [[u16; 3]],
     shading: &'c Shading,
+    colors: Option<&'c [[u8; 3]]>,
     smooth: bool,
     lambert: &'c L,
 }
@@ -198,6 +223,17 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 stats.skipped += 1;
                 continue;
             };
+            // The vertex colours in the scan's vertex order (front faces swapped b and c).
+            let paint = self.colors.map(|cs| {
+                let rgb = |i: u16| {
+                    cs.get(usize::from(i))
+                        .copied()
+                        .unwrap_or([0; 3])
+                        .map(f32::from)
+                };
+                let [ca, cb, cc] = [rgb(t[0]), rgb(t[1]), rgb(t[2])];
+                if back { [ca, cb, cc] } else { [ca, cc, cb] }
+            });
             let flat = if self.smooth {
                 0.0
             } else {
@@ -212,10 +248,13 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 (self.lambert)(nrm)
             };
             stats.drawn += 1;
-            stats.pixels += if self.smooth {
-                scan::<P, true>(v, area, flat, &lut, self.width, self.height, px, depth)
-            } else {
-                scan::<P, false>(v, area, flat, &lut, self.width, self.height, px, depth)
+            let tri = Tri { v, area, flat };
+            stats.pixels += match (self.smooth, paint) {
+                (true, None) => scan::<P, true>(&tri, &lut, self.width, self.height, px, depth),
+                (false, None) => scan::<P, false>(&tri, &lut, self.width, self.height, px, depth),
+                (smooth, Some(c)) => {
+                    scan_painted::<P>(&tri, smooth, c, self.width, self.height, px, depth)
+                }
             };
         }
         stats
@@ -325,18 +364,24 @@ fn for_each_pixel(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn scan<P: Pixels, const SMOOTH: bool>(
+/// One positive-area triangle ready to scan: its vertices in scan order, twice its area in
+/// fixed-point units, and its flat shade (used without vertex normals).
+struct Tri {
     v: [ScreenVertex; 3],
     area: i64,
     flat: f32,
+}
+
+#[inline(always)]
+fn scan<P: Pixels, const SMOOTH: bool>(
+    tri: &Tri,
     lut: &[u32; 256],
     width: usize,
     height: usize,
     px: &mut P,
     depth: &mut [u16],
 ) -> usize {
+    let (v, area, flat) = (tri.v, tri.area, tri.flat);
     let [a, b, c] = v;
     let inv = 1.0 / area as f32;
     let (dz1, dz2) = ((b.depth - a.depth) * inv, (c.depth - a.depth) * inv);
@@ -363,6 +408,62 @@ fn scan<P: Pixels, const SMOOTH: bool>(
                         flat_color
                     };
                     px.put(i, color);
+                    written += 1;
+                }
+            }
+        },
+    );
+    written
+}
+
+/// [`scan`] for a painted triangle: the colour is interpolated from the three vertex colours
+/// `paint` (scan order) and scaled by the shade, per pixel, in the same fixed order of f32
+/// operations as the depth (so bit-identical across runs and targets).
+#[inline(always)]
+fn scan_painted<P: Pixels>(
+    tri: &Tri,
+    smooth: bool,
+    paint: [[f32; 3]; 3],
+    width: usize,
+    height: usize,
+    px: &mut P,
+    depth: &mut [u16],
+) -> usize {
+    let [a, b, c] = tri.v;
+    let inv = 1.0 / tri.area as f32;
+    let (dz1, dz2) = ((b.depth - a.depth) * inv, (c.depth - a.depth) * inv);
+    let (ds1, ds2) = if smooth {
+        ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv)
+    } else {
+        (0.0, 0.0)
+    };
+    let s0 = if smooth { a.shade } else { tri.flat };
+    let [pa, pb, pc] = paint;
+    let delta = |p: [f32; 3]| {
+        let ([x, y, z], [ax, ay, az]) = (p, pa);
+        [(x - ax) * inv, (y - ay) * inv, (z - az) * inv]
+    };
+    // Per channel: the colour at vertex a, and its steps along the edge values w1 and w2.
+    let ([ar, ag, ab], [r1, g1, b1], [r2, g2, b2]) = (pa, delta(pb), delta(pc));
+    let channels = [(ar, r1, r2), (ag, g1, g2), (ab, b1, b2)];
+    let mut written = 0usize;
+    for_each_pixel(
+        [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
+        width,
+        height,
+        |x, y, w1, w2| {
+            let (w1, w2) = (w1 as f32, w2 as f32);
+            let z = a.depth + w1 * dz1 + w2 * dz2;
+            let i = y * width + x;
+            if let Some(d) = depth.get_mut(i) {
+                let zq = z as u16;
+                if zq < *d {
+                    *d = zq;
+                    // Shade 0..=255 → 0..=1; `as u8` saturates, so overshoot cannot wrap.
+                    let s = (s0 + w1 * ds1 + w2 * ds2) * (1.0 / 255.0);
+                    let rgb =
+                        channels.map(|(c0, c1, c2)| ((c0 + w1 * c1 + w2 * c2) * s + 0.5) as u8);
+                    px.put(i, P::pack(rgb));
                     written += 1;
                 }
             }
@@ -792,6 +893,76 @@ mod tests {
             );
         }
         assert!(red(0, 0) < red(6, 0));
+    }
+
+    #[test]
+    fn painted_triangles_blend_vertex_colours() {
+        // Red, green and blue corners lit head-on with diffuse 1: every pixel is a blend of the
+        // three, nearer the corner it is nearer; a wrong-length colour slice is refused.
+        let (w, h) = (8usize, 8usize);
+        let cam = unit_camera(w, h);
+        let p = [[0.0, 0.0, 0.0], [0.0, -8.0, 0.0], [8.0, 0.0, 0.0]];
+        let colors = [[255, 0, 0], [0, 255, 0], [0, 0, 255]];
+        let mut fb = vec![0u8; 3 * w * h];
+        let mut zb = vec![DEPTH_FAR; w * h];
+        let mut scratch = [ScreenVertex::default(); 3];
+        let shading = Shading {
+            color: [1, 2, 3],
+            light: [0.0, 0.0, 1.0],
+            ambient: 0.0,
+            diffuse: 1.0,
+            cull: Cull::Back,
+        };
+        let mut t = Target::new(w, h, Color::Rgb888(&mut fb), &mut zb).unwrap();
+        assert_eq!(
+            draw_mesh_painted(
+                &mut t,
+                &cam,
+                &p,
+                None,
+                Some(&colors[..2]),
+                &[[0, 1, 2]],
+                &shading,
+                &mut scratch,
+            )
+            .unwrap_err(),
+            Error::LengthMismatch {
+                expected: 3,
+                actual: 2
+            }
+        );
+        let s = draw_mesh_painted(
+            &mut t,
+            &cam,
+            &p,
+            None,
+            Some(&colors),
+            &[[0, 1, 2]],
+            &shading,
+            &mut scratch,
+        )
+        .unwrap();
+        assert_eq!(s.pixels, 28);
+        let at = |x: usize, y: usize| {
+            [
+                fb[3 * (y * w + x)],
+                fb[3 * (y * w + x) + 1],
+                fb[3 * (y * w + x) + 2],
+            ]
+        };
+        // Pixel (x, y) has the centre (x + .5, y + .5): weights (x + .5)/8 for the +x (blue)
+        // corner, (y + .5)/8 for the −y (green) one, the rest red.
+        for (x, y) in [(0, 0), (6, 0), (0, 6), (3, 2)] {
+            let (wb, wg) = ((x as f32 + 0.5) / 8.0, (y as f32 + 0.5) / 8.0);
+            let expect = [1.0 - wb - wg, wg, wb].map(|v| (255.0 * v + 0.5) as u8);
+            let got = at(x, y);
+            for k in 0..3 {
+                assert!(
+                    got[k].abs_diff(expect[k]) <= 1,
+                    "({x}, {y}): {got:?} vs {expect:?}"
+                );
+            }
+        }
     }
 
     #[test]

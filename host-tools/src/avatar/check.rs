@@ -386,8 +386,20 @@ mod tests {
     fn committed_avatar_has_the_documented_counts_and_anchors() {
         let bytes = avatar();
         let v = AvatarView::parse(&bytes).unwrap();
-        assert_eq!(v.vertex_count(), 13_380);
-        assert_eq!(v.triangle_count(0), 26_756);
+        // The body's 13,380 vertices and the two eyeballs' 72 each.
+        assert_eq!(v.vertex_count(), 13_524);
+        assert_eq!(v.triangle_count(0), 27_036);
+        // Clothed in the default look (measured: shirt 16 %, trousers 10 %, skin 53 % of the vertices,
+        // the face and the hands being the most finely meshed parts).
+        let look = super::super::look::Look::default();
+        let colors = v.colors().expect("the committed avatar is painted");
+        let share = |c: [u8; 3]| colors.iter().filter(|&&x| x == c).count() as f32 / 13_524.0;
+        let (shirt, trousers, skin) = (share(look.shirt), share(look.trousers), share(look.skin));
+        assert!(
+            shirt > 0.12 && trousers > 0.05 && skin > 0.1,
+            "{shirt} {trousers} {skin}"
+        );
+        assert!(share(look.hair) > 0.01 && share(look.iris) > 0.0);
         assert_eq!(v.lod_count(), 3);
         assert_eq!(v.bones().len(), 53);
         assert!(

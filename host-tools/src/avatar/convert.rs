@@ -8,13 +8,16 @@ use stgt_core::math::{self, Quat, Vec3};
 use stgt_weights::avatar::{self as fmt, AvatarRepr, Bone, Drive, JointAnchor, WEIGHT_SUM};
 use stgt_weights::heapless;
 
+use super::look::{self, Landmarks, Look, Part};
 use super::obj::Obj;
 use super::rig::{RigBone, Weights, place};
 
 /// The MakeHuman mesh is in decimetres; the avatar file is in metres.
 pub const UNIT: f32 = 0.1;
-/// The skin group of the base mesh; the rest are helpers (tights, hair, joint cubes) and excluded.
+/// The skin group of the base mesh; the other helpers (tights, hair, joint cubes) are excluded.
 pub const BODY_GROUP: &str = "body";
+/// The eyeball helpers, kept so that the face has eyes (painted sclera, iris and pupil).
+pub const EYE_GROUPS: [&str; 2] = ["helper-l-eye", "helper-r-eye"];
 
 /// What the import measured, for the operator and the report.
 #[derive(Debug, Default, Clone)]
@@ -53,6 +56,8 @@ pub struct Imported {
     pub triangles: Vec<[u16; 3]>,
     /// All source influences per vertex (for measuring truncation).
     pub influences: Vec<Influences>,
+    /// Per-vertex colours (what the file stores).
+    pub colors: Vec<[u8; 3]>,
     /// The sealed file.
     pub bytes: Vec<u8>,
     /// Counts and measured errors.
@@ -207,12 +212,26 @@ fn joint_of(name: &str) -> Result<usize> {
         .with_context(|| format!("joint `{name}` is not in stgt_core::graph"))
 }
 
-/// Convert the three MakeHuman sources into the avatar file.
+/// Mean of a helper group's vertices, metres.
+fn group_centre(obj: &Obj, group: &str) -> Result<Vec3> {
+    let v = obj
+        .group_vertices(group)
+        .filter(|v| !v.is_empty())
+        .with_context(|| format!("base mesh has no `{group}` group"))?;
+    let sum = v
+        .iter()
+        .fold([0.0; 3], |s, &i| math::add(s, obj.positions[i as usize]));
+    Ok(math::scale(sum, UNIT / v.len() as f32))
+}
+
+/// Convert the three MakeHuman sources (the mesh already shaped by `look.body`) into the avatar
+/// file, painted as `look` says.
 pub fn convert(
     obj: &Obj,
     rig: &BTreeMap<String, RigBone>,
     weights: &Weights,
     lods: &[f32],
+    look: &Look,
 ) -> Result<Imported> {
     let mut stats = Stats::default();
     let body = obj
@@ -220,7 +239,22 @@ pub fn convert(
         .get(BODY_GROUP)
         .with_context(|| format!("base mesh has no `{BODY_GROUP}` group"))?;
     stats.source_faces = body.len();
-    let used = obj.group_vertices(BODY_GROUP).unwrap_or_default();
+    let mut faces: Vec<&Vec<u32>> = body.iter().collect();
+    let mut used = obj.group_vertices(BODY_GROUP).unwrap_or_default();
+    for g in EYE_GROUPS {
+        let eye = obj
+            .groups
+            .get(g)
+            .with_context(|| format!("base mesh has no `{g}` group"))?;
+        faces.extend(eye);
+        used.extend(obj.group_vertices(g).unwrap_or_default());
+    }
+    used.sort_unstable();
+    used.dedup();
+    let eye_vertices: std::collections::BTreeSet<u32> = EYE_GROUPS
+        .iter()
+        .flat_map(|g| obj.group_vertices(g).unwrap_or_default())
+        .collect();
     if used.len() > fmt::MAX_VERTICES {
         bail!(
             "body has {} vertices; u16 indices allow {}",
@@ -241,7 +275,7 @@ pub fn convert(
     stats.vertices = positions.len();
 
     let mut triangles = Vec::new();
-    for f in body {
+    for f in faces {
         let f: Vec<u16> = f.iter().map(|v| remap[v]).collect();
         if f.len() == 4 {
             // Split a quad along its shorter diagonal: flatter, better-shaped triangles.
@@ -445,6 +479,51 @@ pub fn convert(
         dropped.iter().sum::<f32>() / dropped.len() as f32
     };
 
+    let marks = Landmarks {
+        eyes: [
+            group_centre(obj, EYE_GROUPS[0])?,
+            group_centre(obj, EYE_GROUPS[1])?,
+        ],
+        // Between the teeth helpers: where the lips meet (the `joint-mouth` cube sits higher,
+        // at the nose).
+        mouth: math::scale(
+            math::add(
+                group_centre(obj, "helper-upper-teeth")?,
+                group_centre(obj, "helper-lower-teeth")?,
+            ),
+            0.5,
+        ),
+        neck: head_of("neck_01")?,
+        spine: head_of("spine_01")?,
+        pelvis: head_of("pelvis")?,
+        forearms: [
+            (head_of("lowerarm_l")?, tail_of("lowerarm_l")?),
+            (head_of("lowerarm_r")?, tail_of("lowerarm_r")?),
+        ],
+    };
+    let parts: Vec<Part> = used
+        .iter()
+        .map(|v| {
+            if eye_vertices.contains(v) {
+                Part::Eye
+            } else {
+                Part::Body
+            }
+        })
+        .collect();
+    let dominant: Vec<&str> = influences
+        .iter()
+        .map(|inf| inf.first().map_or("", |&(b, _)| order[b as usize].as_str()))
+        .collect();
+    let colors = look::paint(look, &marks, &positions, &parts, &dominant);
+    let clothed: Vec<bool> = colors
+        .iter()
+        .map(|c| [look.shirt, look.trousers].contains(c))
+        .collect();
+    let mut positions = positions;
+    look::drape(&mut positions, &triangles, &clothed, look::DRAPE_ITERATIONS);
+    let color_bytes: Vec<u8> = colors.iter().flatten().copied().collect();
+
     let (scale, offset, qpos, qerr) = quantise_positions(&positions);
     stats.quant_error = qerr;
     let nrm = normals(&positions, &triangles);
@@ -474,8 +553,16 @@ pub fn convert(
             .push(&l[..])
             .map_err(|_| anyhow::anyhow!("too many levels of detail"))?;
     }
+    let name = format!(
+        "MakeHuman hm08 base mesh, game_engine rig (anny 0.6.2, CC0); body {}",
+        look.body
+            .iter()
+            .map(|(t, w)| format!("{t}:{w}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    );
     let repr = AvatarRepr {
-        name: "MakeHuman hm08 base mesh, game_engine rig (anny 0.6.2, CC0)",
+        name: &name,
         vertex_count: positions.len() as u32,
         position_scale: scale,
         position_offset: offset,
@@ -486,6 +573,7 @@ pub fn convert(
         skin_bones: &skin_bones,
         skin_weights: &skin_weights,
         joints: heapless::Vec::from_slice(&anchors).map_err(|_| anyhow::anyhow!("joint table"))?,
+        colors: Some(&color_bytes),
     };
     let bytes = fmt::write(&repr)
         .map_err(|e| anyhow::anyhow!("avatar file rejected by its own reader: {e}"))?;
@@ -493,6 +581,7 @@ pub fn convert(
         positions,
         triangles,
         influences,
+        colors,
         bytes,
         stats,
     })

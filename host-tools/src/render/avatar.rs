@@ -35,6 +35,7 @@ pub fn mesh_from_avatar(view: &AvatarView<'_>) -> Result<SkinnedMesh> {
         bones,
         weights,
         lods,
+        colors: view.colors().map(<[_]>::to_vec).unwrap_or_default(),
     })
 }
 
@@ -110,37 +111,103 @@ impl AvatarClip {
         width: usize,
         height: usize,
     ) -> Result<AvatarClip> {
-        use stgt_core::raster::{Bounds, Camera};
         let mesh = mesh_from_avatar(view)?;
         let skin = mesh.view()?;
         let mut work = super::scene::Work::new(mesh.rest.len());
         let mut poser = Poser::new(view);
+        let mut fit = Framing::new(view, &mesh);
         let (mut matrices, mut anchors) = (Vec::new(), Vec::new());
-        let mut depth = Bounds::EMPTY;
         for (f, joints) in frames.iter().enumerate() {
             let mut m = Vec::new();
             poser
                 .pose(joints, &mut m)
                 .with_context(|| format!("frame {f}"))?;
             super::scene::skin(&skin, &m, &mut work)?;
-            depth = depth.union(&Bounds::of(&work.posed));
-            anchors.push(poser.joints()?);
+            let a = poser.joints()?;
+            fit.add(&a, &work.posed);
+            anchors.push(a);
             matrices.push(m);
         }
-        let mut frame = super::framing_bounds(anchors.iter());
-        // The nose anchor is mid-face: reach up to the crown, the top of the rest mesh, so the
-        // head is not cut off.
-        let crown = Bounds::of(&mesh.rest).max[1];
-        if let Some(nose) = anchors.first().map(|a| a[stgt_core::graph::NOSE]) {
-            frame.include([nose[0], crown, nose[2]]);
-        }
-        let camera = Camera::frame(&frame, &depth, width, height, 0.06);
+        let camera = fit.camera(width, height);
         Ok(AvatarClip {
             mesh,
             matrices,
             anchors,
             camera,
         })
+    }
+}
+
+/// The upper-body framing of a clip, accumulated frame by frame so that nothing per frame is
+/// kept: the posed head, shoulders, wrists and hands (the hands only while above mid-torso, so a
+/// lowered arm does not pull the frame down to the knees), up to the crown; depth over the posed
+/// mesh. The panel shows the signer from the crown to mid-torso, where the hands are large
+/// (the signing hand spans 40 px or more at 320×240).
+#[derive(Debug, Clone)]
+pub struct Framing {
+    frame: stgt_core::raster::Bounds,
+    depth: stgt_core::raster::Bounds,
+    crown: f32,
+    chest: Option<f32>,
+    first_nose: Option<[f32; 3]>,
+}
+
+/// Framing margin, a fraction of each side.
+pub const MARGIN: f32 = 0.04;
+
+impl Framing {
+    /// Empty framing for `view`: the head of its `spine_02` (mid-torso, above the navel) is the
+    /// lowest line the panel must show, if the rig has that bone.
+    pub fn new(view: &AvatarView<'_>, mesh: &SkinnedMesh) -> Framing {
+        use stgt_core::raster::Bounds;
+        let chest = view
+            .bones()
+            .iter()
+            .find(|b| b.name == "spine_02")
+            .map(|b| b.head[1]);
+        Framing {
+            frame: Bounds::EMPTY,
+            depth: Bounds::EMPTY,
+            crown: Bounds::of(&mesh.rest).max[1],
+            chest,
+            first_nose: None,
+        }
+    }
+
+    /// Adds one posed frame: its joint anchors and skinned vertices.
+    pub fn add(&mut self, anchors: &[[f32; 3]; JOINTS], posed: &[[f32; 3]]) {
+        use stgt_core::graph::{L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE, R_SHOULDER, R_WRIST};
+        for (j, p) in anchors.iter().enumerate() {
+            let body = [NOSE, NECK, R_SHOULDER, L_SHOULDER].contains(&j);
+            let hand = j >= L_HAND || [R_WRIST, L_WRIST].contains(&j);
+            if body || (hand && self.chest.is_none_or(|w| p[1] >= w)) {
+                self.frame.include(*p);
+            }
+        }
+        if self.first_nose.is_none() {
+            self.first_nose = Some(anchors[NOSE]);
+        }
+        self.depth = self.depth.union(&stgt_core::raster::Bounds::of(posed));
+    }
+
+    /// The camera for a `width × height` panel.
+    pub fn camera(&self, width: usize, height: usize) -> stgt_core::raster::Camera {
+        let mut frame = self.frame;
+        // The nose anchor is mid-face: reach up to the crown, the top of the rest mesh, so the
+        // head is not cut off; and down to mid-torso.
+        if let Some(nose) = self.first_nose {
+            frame.include([nose[0], self.crown, nose[2]]);
+            if let Some(w) = self.chest {
+                frame.include([nose[0], w, nose[2]]);
+            }
+            // Symmetric about the face, so the signer stands in the middle of the panel.
+            if frame.min[0] <= frame.max[0] {
+                let half = (nose[0] - frame.min[0]).max(frame.max[0] - nose[0]);
+                frame.include([nose[0] - half, nose[1], nose[2]]);
+                frame.include([nose[0] + half, nose[1], nose[2]]);
+            }
+        }
+        stgt_core::raster::Camera::frame(&frame, &self.depth, width, height, MARGIN)
     }
 }
 
@@ -256,6 +323,7 @@ mod tests {
             skin_bones: &skin_bones,
             skin_weights: &skin_weights,
             joints,
+            colors: None,
         })
         .unwrap()
     }

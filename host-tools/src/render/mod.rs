@@ -1,26 +1,23 @@
 //! `host-tools render`: a `.pose` clip as skeleton and skinned avatar side by side, as an animated
 //! GIF at the clip's frame rate (and optionally one PNG per frame).
 //!
-//! Every pixel comes from `stgt_core::skin` and `stgt_core::raster`, the code a device runs; this
-//! module only reads files, fits the cameras and encodes images.
+//! Every pixel comes from `stgt_core::ik`, `stgt_core::skin` and `stgt_core::raster`, the code a
+//! device runs, through [`pipeline`], which `sign` draws with too; this module reads files.
 
 pub mod avatar;
+pub mod pipeline;
 pub mod scene;
 pub mod synthetic;
 
-use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use image::codecs::gif::{GifEncoder, Repeat};
-use image::{Delay, Frame, RgbImage, RgbaImage};
+use image::RgbImage;
 
-use avatar::AvatarClip;
-use scene::{EdgeGroup, Panel, Skeleton, Work, draw_avatar, draw_skeleton};
+use scene::{EdgeGroup, Panel};
 use stgt_core::graph::JOINTS;
 use stgt_core::graph::edges::{LEFT_HAND_EDGES, RIGHT_HAND_EDGES, UPPER_LIMB_EDGES, WRIST_TIES};
-use stgt_core::raster::{Bounds, Camera};
+use stgt_core::raster::Bounds;
 use stgt_weights::avatar::AvatarView;
 
 use crate::pose::{Pose, layout};
@@ -59,6 +56,11 @@ pub struct Args {
     /// shoulder width, as in 2D-tracked or flat-z recordings), `on`/`off` force it.
     #[arg(long, value_enum, default_value_t = Lift::Auto)]
     pub lift_planar: Lift,
+    /// Panels of each image: `both` (skeleton beside avatar), `avatar` (what `sign` writes, so
+    /// `sign --pose x.pose` then `render --pose x.pose --panels avatar` gives the same GIF), or
+    /// `skeleton`.
+    #[arg(long, value_enum, default_value_t = pipeline::Panels::Both)]
+    pub panels: pipeline::Panels,
 }
 
 /// Whether to rebuild a clip's depth before IK (see [`lift_clip`]).
@@ -136,27 +138,21 @@ pub fn lift_clip(
 
 /// Renders the clip.
 pub fn run(args: Args) -> Result<()> {
-    anyhow::ensure!(
-        (1..=stgt_core::raster::MAX_DIM).contains(&args.width)
-            && (1..=stgt_core::raster::MAX_DIM).contains(&args.height),
-        "--width/--height {}x{}: each must be 1..={}",
-        args.width,
-        args.height,
-        stgt_core::raster::MAX_DIM
-    );
+    let opts = pipeline::Options {
+        width: args.width,
+        height: args.height,
+        lod: args.lod,
+        overlay: args.overlay,
+        lift: args.lift_planar,
+        panels: args.panels,
+    };
+    opts.check().context("--width/--height")?;
     let clip = Clip::read(&args.pose)?;
     anyhow::ensure!(
         !clip.frames.is_empty(),
         "{}: the clip has no frames",
         args.pose.display()
     );
-    let skeleton_cam = {
-        let b = scene::bounds_over(clip.frames.iter().map(|f| &f[..]));
-        let frame = framing_bounds(clip.frames.iter());
-        Camera::frame(&frame, &b, args.width, args.height, 0.08)
-    };
-    let groups = skeleton_groups();
-    let skeleton = Skeleton { groups: &groups };
     let bytes = match &args.avatar {
         Some(p) => {
             Some(std::fs::read(p).with_context(|| format!("reading avatar {}", p.display()))?)
@@ -170,62 +166,30 @@ pub fn run(args: Args) -> Result<()> {
         ),
         _ => None,
     };
-    let avatar = match &view {
-        Some(v) => {
-            let (targets, lifted) = lift_clip(v, &clip.frames, args.lift_planar);
-            if lifted {
-                println!(
-                    "{}: depth rebuilt from the avatar's proportions (depth spread {})",
-                    args.pose.display(),
-                    depth_spread(&clip.frames).map_or("unmeasurable".to_string(), |s| format!(
-                        "{:.1} %",
-                        100.0 * s
-                    ))
-                );
-            }
-            let a = AvatarClip::prepare(v, &targets, args.width, args.height)?;
-            a.mesh.triangles(args.lod)?;
-            Some(a)
-        }
-        None => None,
-    };
-    let skin_view = avatar.as_ref().map(|a| a.mesh.view()).transpose()?;
-    let mut work = avatar.as_ref().map(|a| Work::new(a.mesh.rest.len()));
-    let mut left = Panel::new(args.width, args.height);
-    let mut right = Panel::new(args.width, args.height);
-    let mut images = Vec::with_capacity(clip.frames.len());
     let bar = indicatif::ProgressBar::new(clip.frames.len() as u64).with_message("render");
-    for (f, joints) in clip.frames.iter().enumerate() {
-        {
-            let mut t = left.target()?;
-            t.clear(scene::BACKGROUND);
-            draw_skeleton(&mut t, &skeleton_cam, joints, &skeleton)?;
-        }
-        if let (Some(a), Some(sv), Some(work)) = (&avatar, &skin_view, work.as_mut()) {
-            scene::skin(sv, &a.matrices[f], work)?;
-            {
-                let mut t = right.target()?;
-                let tris = a.mesh.triangles(args.lod)?;
-                draw_avatar(&mut t, &a.camera, tris, sv.has_normals(), work)?;
-                if args.overlay {
-                    draw_skeleton(&mut t, &a.camera, &a.anchors[f], &skeleton)?;
-                }
-            }
-            images.push(compose(&[&left, &right]));
-        } else {
-            images.push(compose(&[&left]));
-        }
-        bar.inc(1);
-    }
+    let drawn = pipeline::write_clip(
+        &clip,
+        view.as_ref(),
+        &opts,
+        &args.out,
+        args.png_dir.as_deref(),
+        &mut |done, _| bar.set_position(done),
+    )?;
     bar.finish_and_clear();
-    write_gif(&args.out, &images, clip.fps)?;
-    if let Some(dir) = &args.png_dir {
-        write_pngs(dir, &images)?;
+    if drawn.lifted {
+        println!(
+            "{}: depth rebuilt from the avatar's proportions (depth spread {})",
+            args.pose.display(),
+            depth_spread(&clip.frames).map_or("unmeasurable".to_string(), |s| format!(
+                "{:.1} %",
+                100.0 * s
+            ))
+        );
     }
     println!(
         "{}: {} frames at {} fps -> {}",
         args.pose.display(),
-        images.len(),
+        drawn.frames,
         clip.fps,
         args.out.display()
     );
@@ -252,10 +216,15 @@ impl Clip {
             layout::convert(&pose)
                 .with_context(|| format!("mapping {} to 50 joints", path.display()))?
         };
+        Clip::from_pose(&pose).with_context(|| path.display().to_string())
+    }
+
+    /// The clip of a 50-joint pose (image axes, as `.pose` files hold it) in avatar axes; joints
+    /// with confidence 0 become NaN.
+    pub fn from_pose(pose: &Pose) -> Result<Clip> {
         anyhow::ensure!(
             pose.points() == JOINTS && pose.people > 0,
-            "{}: expected {JOINTS} joints of at least one person, found {} points, {} people",
-            path.display(),
+            "expected {JOINTS} joints of at least one person, found {} points, {} people",
             pose.points(),
             pose.people
         );
@@ -337,36 +306,13 @@ pub fn compose(panels: &[&Panel]) -> RgbImage {
     img
 }
 
-/// Writes `frames` as an endlessly looping GIF at `fps`. GIF delays are whole centiseconds, so
-/// 30 fps plays at 1/0.03 ≈ 33 fps; 25 and 50 fps are exact.
+/// Writes `frames` as an endlessly looping GIF at `fps` (atomically: see [`pipeline::GifSink`]).
 pub fn write_gif(path: &Path, frames: &[RgbImage], fps: f32) -> Result<()> {
-    anyhow::ensure!(
-        fps.is_finite() && fps > 0.0,
-        "{}: frame rate {fps} is not positive",
-        path.display()
-    );
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    // Encode into a temporary file and rename, so an interrupted run never leaves a half GIF.
-    let tmp = path.with_extension("gif.partial");
-    let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth at these sizes.
-    let mut enc = GifEncoder::new_with_speed(BufWriter::new(file), 10);
-    enc.set_repeat(Repeat::Infinite)
-        .with_context(|| format!("writing {}", path.display()))?;
-    let delay = Delay::from_numer_denom_ms(1000, fps.round().max(1.0) as u32);
-    let bar = indicatif::ProgressBar::new(frames.len() as u64).with_message("gif");
+    let mut g = pipeline::GifSink::create(path, fps)?;
     for f in frames {
-        let rgba: RgbaImage = image::DynamicImage::ImageRgb8(f.clone()).to_rgba8();
-        enc.encode_frame(Frame::from_parts(rgba, 0, 0, delay))
-            .with_context(|| format!("writing {}", path.display()))?;
-        bar.inc(1);
+        g.push(f)?;
     }
-    bar.finish_and_clear();
-    drop(enc);
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    g.finish()
 }
 
 /// Writes `frames` as `dir/frame_0000.png`, ….
@@ -439,7 +385,7 @@ mod tests {
         let (w, h) = (320usize, 240usize);
         let (targets, lifted) = lift_clip(&view, &clip.frames, Lift::Auto);
         assert!(lifted);
-        let a = AvatarClip::prepare(&view, &targets, w, h).unwrap();
+        let a = avatar::AvatarClip::prepare(&view, &targets, w, h).unwrap();
         let sv = a.mesh.view().unwrap();
         let mut work = Work::new(a.mesh.rest.len());
         let f = 12;
@@ -447,7 +393,15 @@ mod tests {
         let mut panel = Panel::new(w, h);
         let stats = {
             let mut t = panel.target().unwrap();
-            draw_avatar(&mut t, &a.camera, &a.mesh.lods[0], true, &mut work).unwrap()
+            draw_avatar(
+                &mut t,
+                &a.camera,
+                &a.mesh.lods[0],
+                true,
+                &a.mesh.colors,
+                &mut work,
+            )
+            .unwrap()
         };
         assert!(stats.pixels > 10_000, "{stats:?}");
         let at = |p: [f32; 3]| {
@@ -551,7 +505,8 @@ mod tests {
             let mut panel = Panel::new(160, 120);
             {
                 let mut t = panel.target().unwrap();
-                let s = draw_avatar(&mut t, &cam, &mesh.lods[0], true, &mut work).unwrap();
+                let s = draw_avatar(&mut t, &cam, &mesh.lods[0], true, &mesh.colors, &mut work)
+                    .unwrap();
                 assert_eq!(s.skipped, 0);
                 assert!(s.culled > 0 && s.drawn > 0);
                 let bones: Vec<[f32; 3]> = heads.to_vec();

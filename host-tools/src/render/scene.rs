@@ -3,8 +3,8 @@
 
 use anyhow::{Context, Result};
 use stgt_core::raster::{
-    Bounds, Camera, Color, Cull, DrawStats, ScreenVertex, Shading, Target, draw_lines, draw_mesh,
-    draw_points,
+    Bounds, Camera, Color, Cull, DrawStats, ScreenVertex, Shading, Target, draw_lines,
+    draw_mesh_painted, draw_points,
 };
 use stgt_core::skin::{Mat3x4, Mesh, RestPositions};
 
@@ -36,6 +36,8 @@ pub struct SkinnedMesh {
     pub weights: Vec<[u8; 4]>,
     /// Triangle lists, full mesh first.
     pub lods: Vec<Vec<[u16; 3]>>,
+    /// Surface colour per vertex (clothes, face); empty paints [`SKIN`] everywhere.
+    pub colors: Vec<[u8; 3]>,
 }
 
 impl SkinnedMesh {
@@ -127,21 +129,24 @@ pub fn skin(mesh: &Mesh<'_>, matrices: &[Mat3x4], work: &mut Work) -> Result<()>
         .context("skinning")
 }
 
-/// Clears `target` and draws the posed mesh of `work` (smooth-shaded when the mesh has normals).
+/// Clears `target` and draws the posed mesh of `work` (smooth-shaded when the mesh has normals),
+/// in the per-vertex `colors` when there are any.
 pub fn draw_avatar(
     target: &mut Target<'_>,
     camera: &Camera,
     triangles: &[[u16; 3]],
     smooth: bool,
+    colors: &[[u8; 3]],
     work: &mut Work,
 ) -> Result<DrawStats> {
     target.clear(BACKGROUND);
     let normals = smooth.then_some(&work.posed_normals[..]);
-    draw_mesh(
+    draw_mesh_painted(
         target,
         camera,
         &work.posed,
         normals,
+        (!colors.is_empty()).then_some(colors),
         triangles,
         &SHADING,
         &mut work.scratch,
