@@ -12,7 +12,9 @@ built) and uses ${CARGO_TARGET_DIR:-target}/release/host-tools.
 For every real clip under tests/fixtures/lexicon/ it runs `host-tools pose convert CLIP --out TMP.pose`
 (our v0.2 writer, 50-joint layout), and it builds a three-word corpus from those clips with
 `host-tools data build`; it reads each clip, each converted file and each corpus sample with
-pose-format's Python reader and with ours (`host-tools pose info FILE --dump-json -`), and compares
+pose-format's Python reader and with ours (`host-tools pose info FILE --dump-json -`); it also signs
+a short text with `host-tools sign --pose` (the bundled int8 model and avatar) and checks that
+pose-format reads the 50-joint sequence it writes. It compares
 the header (version, canvas, component names, formats, point names, limbs, colours) and every data
 and confidence value exactly (float32 equality, NaN equal to NaN). Extra .pose files given as arguments (e.g. a data set's samples, or
 pose-format's conformance inputs) are compared too, without converting. Exits 1 on any mismatch,
@@ -123,6 +125,17 @@ def main() -> int:
                         "--speed-jitter", "0.1", "--scale-jitter", "0.05"],
                        check=True, capture_output=True)
         targets += sorted((pathlib.Path(tmp) / "set").rglob("*.pose"))
+        # `sign --pose`: the sequence the GIF of `sign` is drawn from.
+        signed = pathlib.Path(tmp) / "sign.pose"
+        subprocess.run([args.host_tools, "sign", "--text", "Gleis drei Berlin", "--size", "64x48",
+                        "--model", str(ROOT / "models/default.stgt"), "--avatar", str(ROOT / "assets/avatar.stga"),
+                        "--out", str(pathlib.Path(tmp) / "sign.gif"), "--pose", str(signed)],
+                       check=True, capture_output=True)
+        shape = Pose.read(signed.read_bytes()).body.data.shape
+        if shape[0] < 1 or shape[1:] != (1, 50, 3):
+            print(f"MISMATCH {signed.name}: pose-format reads shape {shape}, expected (frames, 1, 50, 3)")
+            failed += 1
+        targets.append(signed)
         for path in targets + list(args.extra):
             problems = compare(args.host_tools, path)
             checked += 1

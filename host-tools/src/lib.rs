@@ -14,4 +14,5 @@ pub mod infer;
 pub mod model;
 pub mod pose;
 pub mod render;
+pub mod sign;
 pub mod train;

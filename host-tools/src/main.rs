@@ -32,6 +32,8 @@ enum Command {
     ConvertWeights(host_tools::convert::Args),
     /// Convert the MakeHuman avatar into the device avatar file.
     ImportAvatar(host_tools::avatar::Args),
+    /// Sign text: fingerspell it with the int8 device model and draw the avatar (GIF, .pose, PNG).
+    Sign(host_tools::sign::Args),
     /// Render a `.pose` as skeleton and skinned avatar to GIF/PNG.
     Render(host_tools::render::Args),
     /// Check the int8 model file against its float checkpoint (teacher-forced and free-running).
@@ -53,6 +55,7 @@ fn main() {
         Command::Forward(a) => host_tools::forward::run(a),
         Command::ConvertWeights(a) => host_tools::convert::run(a),
         Command::ImportAvatar(a) => host_tools::avatar::run(a),
+        Command::Sign(a) => host_tools::sign::run(a),
         Command::Render(a) => host_tools::render::run(a),
         Command::Check(a) => host_tools::check::run(a),
         Command::Bench(c) => host_tools::bench::run(c),

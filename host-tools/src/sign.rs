@@ -1,0 +1,743 @@
+//! `host-tools sign`: text in, a signing avatar out — the product's main job, on the bundled
+//! model and avatar, through the code a device runs.
+//!
+//! Each word is fingerspelled letter by letter and decoded on its own by the int8 decoder of
+//! `stgt-core` (`Decoder`, over buffers sized by its `MemoryPlan`): the device model caps the
+//! glosses and frames of one sequence, and a word is what a signer spells in one go. A word
+//! longer than the model's gloss capacity is decoded in pieces of that many letters. The words
+//! are joined by a short rest (a blend to the model's rest frame and back), and the clip is drawn
+//! by `render::pipeline` — IK, skinning and the fixed-point raster of `stgt-core` — exactly as
+//! `render` draws a `.pose`, so `--pose` + `render --panels avatar` give the same GIF.
+//!
+//! Letters the model does not know are one error naming them all and listing its alphabet,
+//! before anything is decoded or written. Every output is written atomically.
+//!
+//! Timing options (applied to the decoded frames, in this order, before drawing):
+//! - `--hold S`: each letter's clearest frame (the one where the hands move least within the
+//!   letter) is held for `S` seconds. Deaf users asked for longer holds between fingerspelled
+//!   letters (spoken-to-signed, fingerspelling pull request #42).
+//! - `--speed X`: playback `X` times real speed, by resampling the joints (linear interpolation).
+//! - `--fps F`: the output frame rate, resampled likewise from the model's.
+//!
+//! Frame count: with `N` decoded frames (rests included) at the model's `fps_m`, `L` letters
+//! and `H = round(hold · fps_m)`, the output has `max(1, round((N + L·H) · F / (fps_m · X)))`
+//! frames.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_core::graph::JOINTS;
+use stgt_weights::ModelView;
+use stgt_weights::avatar::AvatarView;
+
+use crate::pose::{Pose, layout};
+use crate::render::{Clip, Lift, pipeline};
+
+/// Letters per decoded piece with `--float` (the float model has no fixed capacity).
+pub const FLOAT_MAX_GLOSSES: usize = 24;
+/// Frames per piece at most with `--float`, as `infer`'s default.
+pub const FLOAT_MAX_FRAMES: usize = 400;
+
+/// One frame of 50 joints (image axes, shoulder widths: what the model and `.pose` files hold).
+pub type Joints = [[f32; 3]; JOINTS];
+
+/// Arguments of `host-tools sign`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct Args {
+    /// The text to sign, e.g. "Gleis 3 Berlin" is refused (3 is not a letter), "Gleis drei
+    /// Berlin" is signed. Letters are upper-cased; ä, ö, ü become Ä, Ö, Ü; ß stays ß.
+    #[arg(long)]
+    pub text: String,
+    /// Animated GIF to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Device model file (int8).
+    #[arg(long, default_value = "models/default.stgt")]
+    pub model: PathBuf,
+    /// Avatar file.
+    #[arg(long, default_value = "assets/avatar.stga")]
+    pub avatar: PathBuf,
+    /// Decode with this float checkpoint (candle) instead of the int8 device model, for
+    /// comparison.
+    #[arg(long, value_name = "CHECKPOINT")]
+    pub float: Option<PathBuf>,
+    /// Also write the 50-joint sequence as a `.pose` (pose-format v0.2).
+    #[arg(long)]
+    pub pose: Option<PathBuf>,
+    /// Also write every frame as `DIR/frame_0000.png`, ….
+    #[arg(long)]
+    pub png_dir: Option<PathBuf>,
+    /// Print a JSON summary (frames, seconds, each letter and where it starts) instead of the
+    /// one-line report.
+    #[arg(long)]
+    pub json: bool,
+    /// Playback speed: 0.5 is half speed (twice the frames), 2 double speed.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f32,
+    /// Hold each letter's clearest frame this many seconds (0: no hold).
+    #[arg(long, default_value_t = 0.0)]
+    pub hold: f32,
+    /// Rest between words, seconds.
+    #[arg(long, default_value_t = 0.4)]
+    pub rest: f32,
+    /// Image size, `WxH`.
+    #[arg(long, default_value = "320x240", value_parser = parse_size)]
+    pub size: (usize, usize),
+    /// Output frame rate (the model's frames are resampled to it).
+    #[arg(long, default_value_t = 25.0)]
+    pub fps: f32,
+}
+
+/// `WxH` → (W, H).
+pub fn parse_size(s: &str) -> std::result::Result<(usize, usize), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("`{s}`: expected WxH, e.g. 320x240"))?;
+    let n = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("`{s}`: expected WxH, e.g. 320x240"))
+    };
+    Ok((n(w)?, n(h)?))
+}
+
+/// A letter of the signed text and where it starts in the output.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Letter {
+    /// The gloss (an upper-case letter).
+    pub letter: String,
+    /// Index of its word in the text.
+    pub word: usize,
+    /// First output frame of the letter.
+    pub frame: usize,
+    /// Its start, seconds.
+    pub seconds: f32,
+}
+
+/// What `sign` produced.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// The text as given.
+    pub text: String,
+    /// The words signed, as glosses.
+    pub words: Vec<String>,
+    /// `int8` (the device decoder) or `float` (the candle checkpoint).
+    pub decoder: &'static str,
+    /// Output frames.
+    pub frames: usize,
+    /// Output frame rate.
+    pub fps: f32,
+    /// Duration, seconds.
+    pub seconds: f32,
+    /// Frames decoded by the model (rests included), at its own rate.
+    pub decoded_frames: usize,
+    /// The model's frame rate.
+    pub model_fps: f32,
+    /// Each letter and where it starts.
+    pub letters: Vec<Letter>,
+    /// Peak resident memory of this process so far, KiB (Linux; absent elsewhere).
+    pub peak_rss_kib: Option<u64>,
+}
+
+/// A decoded sequence on the model's timeline: frames, and the frame each letter starts at.
+#[derive(Debug, Clone, Default)]
+pub struct Timeline {
+    /// Frames at the model's rate.
+    pub frames: Vec<Joints>,
+    /// `(gloss, word index, first frame)` per letter.
+    pub letters: Vec<(String, usize, usize)>,
+}
+
+/// The words of `text` as glosses, or one error naming every character the model cannot sign.
+pub fn words(text: &str, vocab: &[&str]) -> Result<Vec<Vec<String>>> {
+    let words: Vec<Vec<String>> = text.split_whitespace().map(crate::infer::spell).collect();
+    let mut unknown: Vec<String> = Vec::new();
+    for g in words.iter().flatten() {
+        if !vocab.contains(&g.as_str()) && !unknown.contains(g) {
+            unknown.push(g.clone());
+        }
+    }
+    if !unknown.is_empty() {
+        let alphabet: Vec<&str> = vocab
+            .iter()
+            .copied()
+            .filter(|g| !g.starts_with('<'))
+            .collect();
+        bail!(
+            "{:?}: the model cannot sign {} (not in its alphabet: {}); spell numbers as words",
+            text,
+            unknown
+                .iter()
+                .map(|u| format!("{u:?}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            alphabet.join(" ")
+        );
+    }
+    if words.is_empty() {
+        bail!("--text {text:?}: nothing to sign (no letters)");
+    }
+    Ok(words)
+}
+
+/// Decodes glosses with the device's int8 decoder; returns the frames and each frame's counter.
+pub fn decode_int8(view: &ModelView<'_>, glosses: &[String]) -> Result<(Vec<Joints>, Vec<f32>)> {
+    let ids: Vec<u16> = glosses
+        .iter()
+        .map(|g| {
+            view.gloss_id(g)
+                .with_context(|| format!("unknown gloss {g:?}"))
+        })
+        .collect::<Result<_>>()?;
+    let plan = MemoryPlan::for_model(view, ids.len())
+        .map_err(|e| anyhow::anyhow!("memory plan for {} glosses: {e}", ids.len()))?;
+    let mut f32s = vec![0f32; plan.f32_words];
+    let mut i8s = vec![0i8; plan.i8_bytes];
+    let mut dec = Decoder::start(view, &ids, &mut f32s, &mut i8s)
+        .map_err(|e| anyhow::anyhow!("starting the decoder: {e}"))?;
+    let (mut frames, mut counters) = (Vec::new(), Vec::new());
+    let mut frame = [[0f32; 3]; JOINTS];
+    while let Some(c) = dec
+        .next_frame(&mut frame)
+        .map_err(|e| anyhow::anyhow!("decoding: {e}"))?
+    {
+        frames.push(frame);
+        counters.push(c);
+    }
+    Ok((frames, counters))
+}
+
+/// First frame of each of `letters` letters: letter k starts where the counter (progress 0→1)
+/// first reaches k / letters; evenly spaced when there are no counters.
+pub fn letter_starts(counters: &[f32], frames: usize, letters: usize) -> Vec<usize> {
+    (0..letters)
+        .map(|k| {
+            let at = k as f32 / letters as f32;
+            if counters.is_empty() {
+                k * frames / letters.max(1)
+            } else {
+                counters.iter().position(|&c| c >= at).unwrap_or(frames)
+            }
+        })
+        .collect()
+}
+
+/// `a + t·(b − a)` per joint.
+fn lerp(a: &Joints, b: &Joints, t: f32) -> Joints {
+    std::array::from_fn(|j| std::array::from_fn(|k| a[j][k] + t * (b[j][k] - a[j][k])))
+}
+
+/// Appends a decoded piece to `line`, after a rest of `rest_frames` frames (a blend from the
+/// line's last frame to `rest`; none before the first piece, whose decoding starts at rest).
+pub fn append(
+    line: &mut Timeline,
+    piece: &[Joints],
+    starts: &[usize],
+    glosses: &[String],
+    word: usize,
+    rest: &Joints,
+    rest_frames: usize,
+) {
+    if let Some(last) = line.frames.last().copied() {
+        for i in 1..=rest_frames {
+            line.frames
+                .push(lerp(&last, rest, i as f32 / rest_frames as f32));
+        }
+    }
+    let base = line.frames.len();
+    for (g, s) in glosses.iter().zip(starts) {
+        line.letters.push((g.clone(), word, base + s));
+    }
+    line.frames.extend_from_slice(piece);
+}
+
+/// The frame of each letter where the hands move least (the clearest handshape), within the
+/// letter's span.
+pub fn clearest(line: &Timeline) -> Vec<usize> {
+    let n = line.frames.len();
+    let motion = |f: usize| -> f32 {
+        let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
+        (stgt_core::graph::L_HAND..JOINTS)
+            .map(|j| {
+                let d = stgt_core::math::sub(line.frames[b][j], line.frames[a][j]);
+                stgt_core::math::norm(d)
+            })
+            .filter(|d| d.is_finite())
+            .sum()
+    };
+    line.letters
+        .iter()
+        .enumerate()
+        .map(|(k, &(_, _, s))| {
+            let end = line
+                .letters
+                .get(k + 1)
+                .map_or(n, |l| l.2)
+                .clamp(s.min(n), n);
+            (s.min(n.saturating_sub(1))..end.max(s.min(n.saturating_sub(1)) + 1))
+                .min_by(|&a, &b| motion(a).total_cmp(&motion(b)))
+                .unwrap_or(s)
+        })
+        .collect()
+}
+
+/// Holds each letter's clearest frame for `hold_frames` extra frames; letter starts move with
+/// the frames inserted before them.
+pub fn hold(line: &Timeline, hold_frames: usize) -> Timeline {
+    if hold_frames == 0 || line.frames.is_empty() {
+        return line.clone();
+    }
+    let at = clearest(line);
+    let mut out = Timeline::default();
+    let mut k = 0;
+    for (f, frame) in line.frames.iter().enumerate() {
+        while k < line.letters.len() && line.letters[k].2 <= f {
+            let (g, w, _) = &line.letters[k];
+            // Letters that start before the previous letter's held frame keep their place.
+            out.letters.push((g.clone(), *w, out.frames.len()));
+            k += 1;
+        }
+        out.frames.push(*frame);
+        let holds = at.iter().filter(|&&c| c == f).count();
+        for _ in 0..holds * hold_frames {
+            out.frames.push(*frame);
+        }
+    }
+    for (g, w, _) in &line.letters[k..] {
+        out.letters.push((g.clone(), *w, out.frames.len()));
+    }
+    out
+}
+
+/// Resamples `line` by `step` input frames per output frame (linear interpolation; NaN joints
+/// stay NaN); letter starts are mapped to the nearest output frame.
+pub fn resample(line: &Timeline, step: f32) -> Timeline {
+    let n = line.frames.len();
+    if n == 0 {
+        return line.clone();
+    }
+    let out_n = ((n as f32 / step).round() as usize).max(1);
+    let frames = (0..out_n)
+        .map(|i| {
+            let t = (i as f32 * step).min((n - 1) as f32);
+            let (a, frac) = (t.floor() as usize, t.fract());
+            let b = (a + 1).min(n - 1);
+            lerp(&line.frames[a], &line.frames[b], frac)
+        })
+        .collect();
+    let letters = line
+        .letters
+        .iter()
+        .map(|(g, w, s)| {
+            let f = ((*s as f32 / step).round() as usize).min(out_n - 1);
+            (g.clone(), *w, f)
+        })
+        .collect();
+    Timeline { frames, letters }
+}
+
+/// A 50-joint pose of `frames` at `fps`, every joint observed.
+pub fn to_pose(frames: &[Joints], fps: f32) -> Pose {
+    Pose {
+        header: layout::header_50(0, 0, 0),
+        fps,
+        frames: frames.len(),
+        people: 1,
+        data: frames.iter().flatten().flatten().copied().collect(),
+        confidence: vec![1.0; frames.len() * JOINTS],
+    }
+}
+
+/// What decodes one word piece: the int8 device model or the float checkpoint.
+enum Model<'a> {
+    Int8(&'a ModelView<'a>),
+    Float(&'a crate::model::Stgt, usize),
+}
+
+impl Model<'_> {
+    fn decode(&self, glosses: &[String]) -> Result<(Vec<Joints>, Vec<f32>)> {
+        match self {
+            Model::Int8(v) => decode_int8(v, glosses),
+            Model::Float(m, max_frames) => {
+                let (frames, _) = crate::infer::decode(m, glosses, *max_frames, 0.97)?;
+                Ok((frames, Vec::new()))
+            }
+        }
+    }
+}
+
+/// Runs the command; `progress(stage, done, total)` reports decoding (per word piece) and
+/// drawing (per frame).
+pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Summary> {
+    anyhow::ensure!(
+        args.speed.is_finite() && args.speed > 0.0,
+        "--speed {}: must be positive",
+        args.speed
+    );
+    anyhow::ensure!(
+        args.hold.is_finite() && (0.0..=10.0).contains(&args.hold),
+        "--hold {}: expected 0 to 10 seconds",
+        args.hold
+    );
+    anyhow::ensure!(
+        args.rest.is_finite() && (0.0..=10.0).contains(&args.rest),
+        "--rest {}: expected 0 to 10 seconds",
+        args.rest
+    );
+    anyhow::ensure!(
+        args.fps.is_finite() && (1.0..=100.0).contains(&args.fps),
+        "--fps {}: expected 1 to 100",
+        args.fps
+    );
+    let (width, height) = args.size;
+    let opts = pipeline::Options {
+        width,
+        height,
+        lod: 0,
+        overlay: false,
+        lift: Lift::Auto,
+        panels: pipeline::Panels::Avatar,
+    };
+    opts.check().context("--size")?;
+    let model_bytes = std::fs::read(&args.model)
+        .with_context(|| format!("reading model {}", args.model.display()))?;
+    let view = ModelView::parse(&model_bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", args.model.display()))?;
+    let avatar_bytes = std::fs::read(&args.avatar)
+        .with_context(|| format!("reading avatar {}", args.avatar.display()))?;
+    let avatar = AvatarView::parse(&avatar_bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not a valid avatar file: {e}", args.avatar.display()))?;
+
+    let float = match &args.float {
+        Some(dir) => Some(
+            crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
+                .with_context(|| format!("loading checkpoint {}", dir.display()))?,
+        ),
+        None => None,
+    };
+    let (vocab, model_fps, rest, max_glosses): (Vec<String>, f32, Joints, usize) = match &float {
+        Some((m, _, meta)) => {
+            let r: Vec<f32> = m.buffers.rest_frame.flatten_all()?.to_vec1()?;
+            let rest = std::array::from_fn(|j| std::array::from_fn(|k| r[3 * j + k]));
+            (m.vocab.clone(), meta.fps, rest, FLOAT_MAX_GLOSSES)
+        }
+        None => {
+            let c = view.config();
+            // The rest frame the decoder starts from, read from a decoder started on one letter.
+            let first = view
+                .vocab()
+                .iter()
+                .position(|g| !g.starts_with('<'))
+                .and_then(|i| u16::try_from(i).ok())
+                .with_context(|| format!("{}: the model has no letters", args.model.display()))?;
+            let plan = MemoryPlan::for_model(&view, 1)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", args.model.display()))?;
+            let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
+            let rest = *Decoder::start(&view, &[first], &mut f, &mut i)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", args.model.display()))?
+                .rest_frame();
+            (
+                view.vocab().iter().map(|s| s.to_string()).collect(),
+                f32::from(c.fps),
+                rest,
+                usize::from(c.max_glosses),
+            )
+        }
+    };
+    let vocab_refs: Vec<&str> = vocab.iter().map(String::as_str).collect();
+    let words = words(&args.text, &vocab_refs)?;
+    let model = match &float {
+        Some((m, _, _)) => Model::Float(m, FLOAT_MAX_FRAMES),
+        None => Model::Int8(&view),
+    };
+
+    let pieces: Vec<(usize, &[String])> = words
+        .iter()
+        .enumerate()
+        .flat_map(|(w, g)| g.chunks(max_glosses.max(1)).map(move |c| (w, c)))
+        .collect();
+    let rest_frames = (args.rest * model_fps).round() as usize;
+    let mut line = Timeline::default();
+    for (done, (w, glosses)) in pieces.iter().enumerate() {
+        let (frames, counters) = model
+            .decode(glosses)
+            .with_context(|| format!("decoding {}", glosses.concat()))?;
+        let starts = letter_starts(&counters, frames.len(), glosses.len());
+        append(&mut line, &frames, &starts, glosses, *w, &rest, rest_frames);
+        progress("decode", done as u64 + 1, pieces.len() as u64);
+    }
+    let decoded_frames = line.frames.len();
+    anyhow::ensure!(decoded_frames > 0, "the model decoded no frames");
+    let held = hold(&line, (args.hold * model_fps).round() as usize);
+    let out = resample(&held, args.speed * model_fps / args.fps);
+
+    let pose = to_pose(&out.frames, args.fps);
+    let clip = Clip::from_pose(&pose)?;
+    if let Some(p) = &args.pose {
+        if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        pose.write(p)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    let drawn = pipeline::write_clip(
+        &clip,
+        Some(&avatar),
+        &opts,
+        &args.out,
+        args.png_dir.as_deref(),
+        &mut |done, total| progress("draw", done, total),
+    )?;
+    Ok(Summary {
+        text: args.text.clone(),
+        words: words.iter().map(|w| w.concat()).collect(),
+        decoder: if float.is_some() { "float" } else { "int8" },
+        frames: drawn.frames,
+        fps: args.fps,
+        seconds: drawn.frames as f32 / args.fps,
+        decoded_frames,
+        model_fps,
+        letters: out
+            .letters
+            .iter()
+            .map(|(g, w, f)| Letter {
+                letter: g.clone(),
+                word: *w,
+                frame: *f,
+                seconds: *f as f32 / args.fps,
+            })
+            .collect(),
+        peak_rss_kib: peak_rss_kib(),
+    })
+}
+
+/// `VmHWM` of `/proc/self/status`: the peak resident set, KiB.
+pub fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// The command: a progress bar on the terminal, then one line (or the JSON summary).
+pub fn run(args: Args) -> Result<()> {
+    let bar = indicatif::ProgressBar::new(0);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{msg:>6} [{bar:40}] {pos}/{len}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let s = sign(&args, &mut |stage, done, total| {
+        if bar.length() != Some(total) || bar.message() != stage {
+            bar.set_message(stage.to_string());
+            bar.set_length(total);
+        }
+        bar.set_position(done);
+    })?;
+    bar.finish_and_clear();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&s)?);
+    } else {
+        println!(
+            "{:?}: {} letters in {} words, {} frames ({:.1} s at {} fps, {} decoder) -> {}",
+            s.text,
+            s.letters.len(),
+            s.words.len(),
+            s.frames,
+            s.seconds,
+            s.fps,
+            s.decoder,
+            args.out.display()
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn root() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    fn args(text: &str, dir: &Path) -> Args {
+        Args {
+            text: text.to_string(),
+            out: dir.join("out.gif"),
+            model: root().join("models/default.stgt"),
+            avatar: root().join("assets/avatar.stga"),
+            float: None,
+            pose: Some(dir.join("out.pose")),
+            png_dir: None,
+            json: false,
+            speed: 1.0,
+            hold: 0.0,
+            rest: 0.4,
+            size: (64, 48),
+            fps: 25.0,
+        }
+    }
+
+    fn tmp(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("stgt-sign-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn unknown_letters_are_one_error_and_nothing_is_written() {
+        let dir = tmp("unknown");
+        let a = args("Gleis 3 Berlin!", &dir);
+        let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
+        assert!(e.contains(r#"cannot sign "3", "!""#), "{e}");
+        assert!(e.contains("A B C D") && e.contains("Ü ß"), "{e}");
+        assert!(!a.out.exists() && !dir.join("out.pose").exists());
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn empty_text_is_an_error_and_nothing_is_written() {
+        let dir = tmp("empty");
+        for text in ["", "  \t "] {
+            let a = args(text, &dir);
+            let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
+            assert!(e.contains("nothing to sign"), "{e}");
+        }
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    }
+
+    /// The frame counts of the module docs: `max(1, round((N + L·H) · F / (fps_m · X)))`.
+    #[test]
+    fn speed_and_hold_change_the_frame_count_as_stated() {
+        let dir = tmp("timing");
+        let base = sign(&args("Gleis Berlin", &dir), &mut |_, _, _| {}).unwrap();
+        let (n, l, fm) = (base.decoded_frames, base.letters.len(), base.model_fps);
+        assert_eq!(l, 11);
+        let expect = |hold: f32, speed: f32, fps: f32| {
+            let h = (hold * fm).round() as usize;
+            let step = speed * fm / fps;
+            (((n + l * h) as f32 / step).round() as usize).max(1)
+        };
+        assert_eq!(base.frames, expect(0.0, 1.0, 25.0));
+        for (hold, speed, fps) in [
+            (0.0, 0.5, 25.0),
+            (0.0, 2.0, 25.0),
+            (0.5, 1.0, 25.0),
+            (1.0, 0.5, 12.0),
+        ] {
+            let mut a = args("Gleis Berlin", &dir);
+            (a.hold, a.speed, a.fps) = (hold, speed, fps);
+            let s = sign(&a, &mut |_, _, _| {}).unwrap();
+            assert_eq!(s.decoded_frames, n);
+            assert_eq!(
+                s.frames,
+                expect(hold, speed, fps),
+                "hold {hold} speed {speed} fps {fps}"
+            );
+            // Letters start in order, the first word's before the second's.
+            assert!(s.letters.windows(2).all(|w| w[0].frame <= w[1].frame));
+            assert_eq!(s.letters[5].word, 1);
+        }
+        // Half speed is twice the frames (within rounding), a hold adds its frames per letter.
+        let mut slow = args("Gleis Berlin", &dir);
+        slow.speed = 0.5;
+        let slow = sign(&slow, &mut |_, _, _| {}).unwrap();
+        assert!(slow.frames.abs_diff(2 * base.frames) <= 1);
+    }
+
+    /// `sign` draws the `.pose` it writes exactly as `render` draws that file: the GIFs are the
+    /// same bytes. And the signing hand spans at least 40 pixels at 320×240.
+    #[test]
+    fn sign_and_render_of_the_same_pose_draw_the_same_frames() {
+        let dir = tmp("same");
+        let mut a = args("Berlin", &dir);
+        a.size = (320, 240);
+        a.png_dir = Some(dir.join("png"));
+        let s = sign(&a, &mut |_, _, _| {}).unwrap();
+        let again = dir.join("render.gif");
+        crate::render::run(crate::render::Args {
+            pose: dir.join("out.pose"),
+            avatar: Some(a.avatar.clone()),
+            out: again.clone(),
+            png_dir: None,
+            width: 320,
+            height: 240,
+            lod: 0,
+            overlay: false,
+            lift_planar: Lift::Auto,
+            panels: pipeline::Panels::Avatar,
+        })
+        .unwrap();
+        let (x, y) = (
+            std::fs::read(&a.out).unwrap(),
+            std::fs::read(&again).unwrap(),
+        );
+        assert!(x.len() > 10_000);
+        assert!(x == y, "sign and render GIFs differ");
+        assert_eq!(
+            std::fs::read_dir(dir.join("png")).unwrap().count(),
+            s.frames
+        );
+
+        // Hand span: the posed right-hand anchors (wrist to fingertips) projected with the clip's
+        // camera, the largest distance between two of them, median over frames.
+        let bytes = std::fs::read(&a.avatar).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let clip = Clip::read(&dir.join("out.pose")).unwrap();
+        let (targets, _) = crate::render::lift_clip(&view, &clip.frames, Lift::Auto);
+        let mesh = crate::render::avatar::mesh_from_avatar(&view).unwrap();
+        let cam = pipeline::camera_for(&view, &mesh, &targets, 320, 240).unwrap();
+        let mut poser = crate::render::avatar::Poser::new(&view);
+        let mut m = Vec::new();
+        let mut spans: Vec<f32> = targets
+            .iter()
+            .map(|t| {
+                poser.pose(t, &mut m).unwrap();
+                let j = poser.joints().unwrap();
+                let px: Vec<[f32; 2]> = j[stgt_core::graph::R_HAND..]
+                    .iter()
+                    .map(|p| cam.project(*p).0)
+                    .collect();
+                px.iter()
+                    .flat_map(|a| px.iter().map(move |b| (a[0] - b[0]).hypot(a[1] - b[1])))
+                    .fold(0.0, f32::max)
+            })
+            .collect();
+        spans.sort_by(f32::total_cmp);
+        let median = spans[spans.len() / 2];
+        eprintln!(
+            "right-hand span at 320x240: median {median:.1} px, min {:.1}",
+            spans[0]
+        );
+        assert!(median >= 40.0, "{median}");
+    }
+
+    /// Hundreds of letters: every piece is decoded and every frame drawn and streamed (progress
+    /// reaches both totals); frames are not kept, so memory stays that of one image.
+    #[test]
+    fn a_long_text_streams_with_progress() {
+        let dir = tmp("long");
+        let text = "Gleis drei Berlin Hauptbahnhof Abfahrt München Köln Düsseldorf ".repeat(6);
+        let letters = text.chars().filter(|c| c.is_alphabetic()).count();
+        assert!(letters >= 300, "{letters}");
+        let mut a = args(&text, &dir);
+        (a.size, a.fps) = ((32, 24), 5.0);
+        let mut seen: Vec<(String, u64, u64)> = Vec::new();
+        let s = sign(&a, &mut |stage, done, total| {
+            seen.push((stage.into(), done, total))
+        })
+        .unwrap();
+        assert_eq!(s.letters.len(), letters);
+        let last = |stage: &str| seen.iter().rev().find(|p| p.0 == stage).cloned().unwrap();
+        assert_eq!(last("decode").1, last("decode").2);
+        assert_eq!(
+            last("draw"),
+            ("draw".into(), s.frames as u64, s.frames as u64)
+        );
+        assert_eq!(seen.iter().filter(|p| p.0 == "draw").count(), s.frames);
+        assert!(Pose::read(&dir.join("out.pose")).unwrap().frames == s.frames);
+    }
+}
