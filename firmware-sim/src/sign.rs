@@ -62,6 +62,8 @@ pub struct Signed {
     pub glosses: usize,
     /// The model's buffer sizes for [`MAX_GLOSSES`].
     pub plan: MemoryPlan,
+    /// Bytes of the buffers it ran in.
+    pub capacity: usize,
     /// Frames decoded.
     pub frames: usize,
     /// Whether the counter ended the sequence (else [`MAX_FRAMES`] did).
@@ -81,7 +83,7 @@ impl core::fmt::Display for Signed {
         write!(
             f,
             "{} letters -> {} frames decoded, {}, last counter {:.3}, mean right-wrist travel {:.3} \
-             shoulder widths, frames FNV-1a {:08x}; plan {} f32 words + {} i8 bytes of {} bytes static",
+             shoulder widths, frames FNV-1a {:08x}; plan {} f32 words + {} i8 bytes of {} bytes",
             self.glosses,
             self.frames,
             if self.ended {
@@ -94,7 +96,7 @@ impl core::fmt::Display for Signed {
             self.checksum,
             self.plan.f32_words,
             self.plan.i8_bytes,
-            size_of::<Storage>(),
+            self.capacity,
         )
     }
 }
@@ -158,6 +160,7 @@ pub fn sign_in(
         }
     }
     let glosses = ids.get(..n).unwrap_or(&[]);
+    let capacity = size_of_val(f32s) + size_of_val(i8s);
     let mut dec = Decoder::start(model, glosses, f32s, i8s)?;
     mark(0);
     let rest = *dec.rest_frame();
@@ -165,6 +168,7 @@ pub fn sign_in(
     let mut out = Signed {
         glosses: n,
         plan,
+        capacity,
         frames: 0,
         ended: false,
         counter: 0.0,
