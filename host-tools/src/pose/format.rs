@@ -26,6 +26,21 @@ use std::path::Path;
 /// The version we write.
 pub const WRITE_VERSION: f32 = 0.2;
 
+/// Most components a header may declare.
+pub const MAX_COMPONENTS: usize = 64;
+/// Most points per person over all components (MediaPipe Holistic has 586, OpenPose 137).
+pub const MAX_POINTS: usize = 4096;
+/// Most spatial dimensions per point (a format of at most this many letters plus `C`).
+pub const MAX_DIMS: usize = 8;
+/// Most people per frame.
+pub const MAX_PEOPLE: usize = 64;
+/// Most frames (about 9.7 hours at 30 fps).
+pub const MAX_FRAMES: usize = 1 << 20;
+/// Most values (coordinates plus confidences) a body may decode to: 256 MiB of `f32`, ten minutes
+/// of MediaPipe Holistic at 30 fps. A v0.0 frame without people is 2 bytes on disk but a whole frame
+/// of zeros in memory, so the byte count alone does not bound the body.
+pub const MAX_VALUES: usize = 1 << 26;
+
 /// File versions we read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Version {
@@ -179,8 +194,9 @@ impl Pose {
     /// Check that the tensors match the header before writing or using them.
     pub fn validate(&self) -> Result<()> {
         let p = self.points();
+        let (values, confidences) = body_len(self.frames, self.people, p, self.dims())?;
         ensure!(
-            self.data.len() == self.frames * self.people * p * self.dims(),
+            self.data.len() == values,
             "data holds {} values, expected frames {} × people {} × points {p} × dims {}",
             self.data.len(),
             self.frames,
@@ -188,7 +204,7 @@ impl Pose {
             self.dims()
         );
         ensure!(
-            self.confidence.len() == self.frames * self.people * p,
+            self.confidence.len() == confidences,
             "confidence holds {} values, expected frames {} × people {} × points {p}",
             self.confidence.len(),
             self.frames,
@@ -210,23 +226,26 @@ impl Pose {
                 let fps = f32::from(r.u16()?);
                 let _stored_frames = r.u16()?;
                 let people = usize::from(r.u16()?);
-                let per_frame = people * points * (dims + 1) * 4;
+                let (per_frame, _) = body_len(1, people, points, dims + 1)?;
+                let per_frame = per_frame * 4;
                 ensure!(
                     per_frame > 0 || r.left() == 0,
                     "v0.1 body with {people} people × {points} points cannot hold {} bytes",
                     r.left()
                 );
                 let frames = r.left().checked_div(per_frame).unwrap_or(0);
-                let data = r.f32s(frames * people * points * dims)?;
-                let confidence = r.f32s(frames * people * points)?;
+                let (values, confidences) = body_len(frames, people, points, dims)?;
+                let data = r.f32s(values)?;
+                let confidence = r.f32s(confidences)?;
                 (fps, frames, people, data, confidence)
             }
             Version::V0_2 => {
                 let fps = r.f32()?;
                 let frames = r.u32()? as usize;
                 let people = usize::from(r.u16()?);
-                let data = r.f32s(frames * people * points * dims)?;
-                let confidence = r.f32s(frames * people * points)?;
+                let (values, confidences) = body_len(frames, people, points, dims)?;
+                let data = r.f32s(values)?;
+                let confidence = r.f32s(confidences)?;
                 (fps, frames, people, data, confidence)
             }
         };
@@ -314,6 +333,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// Values and confidences of a body of `frames × people × points × dims`, each count checked
+/// against its limit and the products against [`MAX_VALUES`] without overflow.
+fn body_len(frames: usize, people: usize, points: usize, dims: usize) -> Result<(usize, usize)> {
+    for (n, max, what) in [
+        (frames, MAX_FRAMES, "frames"),
+        (people, MAX_PEOPLE, "people"),
+        (points, MAX_POINTS, "points"),
+        (dims, MAX_DIMS, "dimensions"),
+    ] {
+        ensure!(n <= max, "{n} {what} exceed the limit of {max}");
+    }
+    let confidences = frames
+        .checked_mul(people)
+        .and_then(|n| n.checked_mul(points));
+    let values = confidences.and_then(|n| n.checked_mul(dims));
+    match (values, confidences) {
+        (Some(v), Some(c)) if v.saturating_add(c) <= MAX_VALUES => Ok((v, c)),
+        _ => bail!(
+            "frames {frames} × people {people} × points {points} × (dims {dims} + confidence) \
+             exceed the limit of {MAX_VALUES} values"
+        ),
+    }
+}
+
 fn put_u16(out: &mut Vec<u8>, n: usize, what: &str) -> Result<()> {
     let v = u16::try_from(n)
         .with_context(|| format!("{n} {what} do not fit the format's u16 count"))?;
@@ -394,12 +437,35 @@ fn read_header(r: &mut Reader) -> Result<Header> {
     let version = r.f32()?;
     Version::from_f32(version)?;
     let (width, height, depth) = (r.u16()?, r.u16()?, r.u16()?);
-    let n = r.u16()?;
-    let mut components = Vec::with_capacity(usize::from(n));
+    let n = usize::from(r.u16()?);
+    ensure!(
+        n <= MAX_COMPONENTS,
+        "{n} components exceed the limit of {MAX_COMPONENTS}"
+    );
+    let mut components = Vec::with_capacity(n);
+    let mut total_points = 0usize;
     for _ in 0..n {
         let name = r.str()?;
         let format = r.str()?;
+        ensure!(
+            format.chars().count() <= MAX_DIMS + 1,
+            "component {name} has format {format:?}: more than the limit of {MAX_DIMS} dimensions"
+        );
         let (np, nl, nc) = (r.u16()?, r.u16()?, r.u16()?);
+        total_points += usize::from(np);
+        ensure!(
+            total_points <= MAX_POINTS,
+            "component {name} brings the points to {total_points}, over the limit of {MAX_POINTS}"
+        );
+        // Each point name, limb and colour takes at least 2, 4 and 6 bytes: refuse counts the
+        // remaining bytes cannot hold before reading them.
+        let least = 2 * usize::from(np) + 4 * usize::from(nl) + 6 * usize::from(nc);
+        ensure!(
+            least <= r.left(),
+            "component {name} declares {np} points, {nl} limbs and {nc} colors: at least {least} \
+             bytes, but {} are left",
+            r.left()
+        );
         let points = (0..np).map(|_| r.str()).collect::<Result<Vec<_>>>()?;
         let limbs = (0..nl)
             .map(|_| Ok((r.u16()?, r.u16()?)))
@@ -445,10 +511,23 @@ fn read_body_v0_0(r: &mut Reader, header: &Header) -> Result<Body> {
             dims
         );
     }
-    let mut data = Vec::with_capacity(frames * points * dims);
-    let mut confidence = Vec::with_capacity(frames * points);
+    let (values, confidences) = body_len(frames, 1, points, dims)?;
+    // Every frame takes at least its 2-byte people count.
+    ensure!(
+        2 * frames <= r.left(),
+        "v0.0 header declares {frames} frames: at least {} bytes, but {} are left",
+        2 * frames,
+        r.left()
+    );
+    // Reserve only what the bytes left can justify; a frame without people grows the vectors.
+    let mut data = Vec::with_capacity(values.min(r.left() / 4));
+    let mut confidence = Vec::with_capacity(confidences.min(r.left() / 4));
     for _ in 0..frames {
         let people = r.u16()?;
+        ensure!(
+            usize::from(people) <= MAX_PEOPLE,
+            "a v0.0 frame declares {people} people, over the limit of {MAX_PEOPLE}"
+        );
         if people == 0 {
             data.extend(std::iter::repeat_n(0.0, points * dims));
             confidence.extend(std::iter::repeat_n(0.0, points));
@@ -514,6 +593,94 @@ mod tests {
         for n in 0..bytes.len() {
             assert!(Pose::parse(&bytes[..n]).is_err(), "length {n}");
         }
+    }
+
+    /// A header of `components` components of `points` one-letter points each, format `format`.
+    fn crafted_header(version: f32, components: usize, points: u16, format: &str) -> Vec<u8> {
+        let mut b = version.to_le_bytes().to_vec();
+        for v in [640u16, 480, 1, components as u16] {
+            b.extend_from_slice(&v.to_le_bytes());
+        }
+        for c in 0..components {
+            put_str(&mut b, &format!("C{c}")).unwrap();
+            put_str(&mut b, format).unwrap();
+            for v in [points, 0, 0] {
+                b.extend_from_slice(&v.to_le_bytes());
+            }
+            for _ in 0..points {
+                put_str(&mut b, "p").unwrap();
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn a_v0_0_file_of_empty_frames_cannot_reserve_a_gigabyte() {
+        // 65,535 frames without people are 131 KB on disk and 65,535 × 1,334 × 3 floats (1.05 GB)
+        // in memory: the limit on decoded values refuses it before anything is reserved.
+        let mut b = crafted_header(0.0, 1, 1334, "XYZC");
+        b.extend_from_slice(&25u16.to_le_bytes());
+        b.extend_from_slice(&u16::MAX.to_le_bytes());
+        b.extend(std::iter::repeat_n(0u8, 2 * usize::from(u16::MAX)));
+        assert!(b.len() < 140_000);
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains(&format!("limit of {MAX_VALUES} values")), "{e}");
+        // A frame count the bytes cannot hold is refused as well.
+        let mut b = crafted_header(0.0, 1, 2, "XYZC");
+        b.extend_from_slice(&25u16.to_le_bytes());
+        b.extend_from_slice(&1000u16.to_le_bytes());
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains("declares 1000 frames"), "{e}");
+    }
+
+    #[test]
+    fn a_v0_2_body_whose_size_wraps_to_zero_is_refused() {
+        // 2^31 frames × 2^15 people × 2^18 points × 4 dims is 2^64 + 2^66: it wrapped to 0 and the
+        // file parsed as 2,147,483,648 frames of nothing.
+        let mut b = crafted_header(0.2, 8, 1 << 15, "XYZWC");
+        b.extend_from_slice(&25f32.to_le_bytes());
+        b.extend_from_slice(&(1u32 << 31).to_le_bytes());
+        b.extend_from_slice(&(1u16 << 15).to_le_bytes());
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains(&format!("limit of {MAX_POINTS}")), "{e}");
+        // Within the point limit, the frame count is checked against its own limit.
+        let mut b = crafted_header(0.2, 1, 50, "XYZC");
+        b.extend_from_slice(&25f32.to_le_bytes());
+        b.extend_from_slice(&(1u32 << 31).to_le_bytes());
+        b.extend_from_slice(&1u16.to_le_bytes());
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(
+            e.contains(&format!(
+                "2147483648 frames exceed the limit of {MAX_FRAMES}"
+            )),
+            "{e}"
+        );
+        // Counts within every limit but beyond the bytes left are a truncation.
+        let mut b = crafted_header(0.2, 1, 50, "XYZC");
+        b.extend_from_slice(&25f32.to_le_bytes());
+        b.extend_from_slice(&1000u32.to_le_bytes());
+        b.extend_from_slice(&2u16.to_le_bytes());
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains("truncated"), "{e}");
+    }
+
+    #[test]
+    fn header_counts_are_checked_against_limits_and_bytes() {
+        let b = crafted_header(0.2, 1, 10, "XYZXYZXYZXYZC");
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(
+            e.contains(&format!("limit of {MAX_DIMS} dimensions")),
+            "{e}"
+        );
+        let mut b = crafted_header(0.2, 0, 0, "XYZC");
+        b[10..12].copy_from_slice(&u16::MAX.to_le_bytes());
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains(&format!("limit of {MAX_COMPONENTS}")), "{e}");
+        let mut b = crafted_header(0.2, 1, 3, "XYZC");
+        let at = b.len() - 3 * 3 - 6;
+        b[at..at + 2].copy_from_slice(&4000u16.to_le_bytes());
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains("declares 4000 points"), "{e}");
     }
 
     #[test]
