@@ -372,21 +372,22 @@ struct Tri {
     flat: f32,
 }
 
+/// The depth-tested fill shared by every shading mode: for each pixel centre inside `tri`,
+/// interpolate depth from the edge values, and where it is strictly nearer write `color(w1, w2)`
+/// (the colour at the pixel's unbiased edge values of vertices 1 and 2, as f32). Returns the
+/// pixels written.
 #[inline(always)]
-fn scan<P: Pixels, const SMOOTH: bool>(
+fn fill<P: Pixels>(
     tri: &Tri,
-    lut: &[u32; 256],
     width: usize,
     height: usize,
     px: &mut P,
     depth: &mut [u16],
+    color: impl Fn(f32, f32) -> u32,
 ) -> usize {
-    let (v, area, flat) = (tri.v, tri.area, tri.flat);
-    let [a, b, c] = v;
-    let inv = 1.0 / area as f32;
+    let [a, b, c] = tri.v;
+    let inv = 1.0 / tri.area as f32;
     let (dz1, dz2) = ((b.depth - a.depth) * inv, (c.depth - a.depth) * inv);
-    let (ds1, ds2) = ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv);
-    let flat_color = lut.get(flat as usize).copied().unwrap_or(0);
     let mut written = 0usize;
     for_each_pixel(
         [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
@@ -401,13 +402,7 @@ fn scan<P: Pixels, const SMOOTH: bool>(
                 let zq = z as u16;
                 if zq < *d {
                     *d = zq;
-                    let color = if SMOOTH {
-                        let s = a.shade + w1 * ds1 + w2 * ds2;
-                        lut.get(s as usize).copied().unwrap_or(0)
-                    } else {
-                        flat_color
-                    };
-                    px.put(i, color);
+                    px.put(i, color(w1, w2));
                     written += 1;
                 }
             }
@@ -416,9 +411,34 @@ fn scan<P: Pixels, const SMOOTH: bool>(
     written
 }
 
-/// [`scan`] for a painted triangle: the colour is interpolated from the three vertex colours
-/// `paint` (scan order) and scaled by the shade, per pixel, in the same fixed order of f32
-/// operations as the depth (so bit-identical across runs and targets).
+/// One surface colour: the shade (flat, or interpolated with `SMOOTH`) picks a packed colour
+/// from `lut`.
+#[inline(always)]
+fn scan<P: Pixels, const SMOOTH: bool>(
+    tri: &Tri,
+    lut: &[u32; 256],
+    width: usize,
+    height: usize,
+    px: &mut P,
+    depth: &mut [u16],
+) -> usize {
+    let [a, b, c] = tri.v;
+    let inv = 1.0 / tri.area as f32;
+    let (ds1, ds2) = ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv);
+    let flat_color = lut.get(tri.flat as usize).copied().unwrap_or(0);
+    fill(tri, width, height, px, depth, |w1, w2| {
+        if SMOOTH {
+            let s = a.shade + w1 * ds1 + w2 * ds2;
+            lut.get(s as usize).copied().unwrap_or(0)
+        } else {
+            flat_color
+        }
+    })
+}
+
+/// A painted triangle: the colour is interpolated from the three vertex colours `paint` (scan
+/// order) and scaled by the shade, per pixel, in a fixed order of f32 operations (so
+/// bit-identical across runs and targets).
 #[inline(always)]
 fn scan_painted<P: Pixels>(
     tri: &Tri,
@@ -431,7 +451,6 @@ fn scan_painted<P: Pixels>(
 ) -> usize {
     let [a, b, c] = tri.v;
     let inv = 1.0 / tri.area as f32;
-    let (dz1, dz2) = ((b.depth - a.depth) * inv, (c.depth - a.depth) * inv);
     let (ds1, ds2) = if smooth {
         ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv)
     } else {
@@ -446,30 +465,11 @@ fn scan_painted<P: Pixels>(
     // Per channel: the colour at vertex a, and its steps along the edge values w1 and w2.
     let ([ar, ag, ab], [r1, g1, b1], [r2, g2, b2]) = (pa, delta(pb), delta(pc));
     let channels = [(ar, r1, r2), (ag, g1, g2), (ab, b1, b2)];
-    let mut written = 0usize;
-    for_each_pixel(
-        [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
-        width,
-        height,
-        |x, y, w1, w2| {
-            let (w1, w2) = (w1 as f32, w2 as f32);
-            let z = a.depth + w1 * dz1 + w2 * dz2;
-            let i = y * width + x;
-            if let Some(d) = depth.get_mut(i) {
-                let zq = z as u16;
-                if zq < *d {
-                    *d = zq;
-                    // Shade 0..=255 → 0..=1; `as u8` saturates, so overshoot cannot wrap.
-                    let s = (s0 + w1 * ds1 + w2 * ds2) * (1.0 / 255.0);
-                    let rgb =
-                        channels.map(|(c0, c1, c2)| ((c0 + w1 * c1 + w2 * c2) * s + 0.5) as u8);
-                    px.put(i, P::pack(rgb));
-                    written += 1;
-                }
-            }
-        },
-    );
-    written
+    fill(tri, width, height, px, depth, |w1, w2| {
+        // Shade 0..=255 → 0..=1; `as u8` saturates, so overshoot cannot wrap.
+        let s = (s0 + w1 * ds1 + w2 * ds2) * (1.0 / 255.0);
+        P::pack(channels.map(|(c0, c1, c2)| ((c0 + w1 * c1 + w2 * c2) * s + 0.5) as u8))
+    })
 }
 
 /// Area-weighted vertex normals of a triangle mesh (rest normals for skinning), unit length or zero
