@@ -8,7 +8,6 @@
 
 pub mod calibrate;
 pub mod quantize;
-pub mod validate;
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -81,13 +80,8 @@ pub struct Checkpoint {
 impl Checkpoint {
     /// Reads and validates `dir`.
     pub fn load(dir: &Path) -> Result<Self> {
-        let config = Config::load(&dir.join("config.json"))?;
-        let meta = Meta::load(dir)?;
-        let path = dir.join("model.safetensors");
-        let tensors = checkpoint::load_tensors(&path, &Device::Cpu)?;
-        let expected = validate::expected(&config.model, &meta.vocab)
-            .with_context(|| format!("{}: building the model of its config", dir.display()))?;
-        validate::check(&expected, &tensors, &path.display().to_string())?;
+        let (_, config, meta, tensors) =
+            checkpoint::load_checked(dir, "model.safetensors", &Device::Cpu)?;
         Ok(Checkpoint {
             config,
             meta,
@@ -572,7 +566,7 @@ mod tests {
             bias_init: BiasInit::Lsym,
         };
         let vocab: Vec<String> = ["<pad>", "A", "B"].map(String::from).to_vec();
-        let tensors = validate::expected(&cfg, &vocab)
+        let tensors = checkpoint::expected(&cfg, &vocab)
             .unwrap()
             .into_iter()
             .map(|(n, s)| {

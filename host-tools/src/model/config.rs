@@ -176,27 +176,53 @@ pub struct Config {
     pub train: TrainConfig,
 }
 
+/// Largest token width a config may declare (the paper's is 512).
+pub const MAX_D_MODEL: usize = 2048;
+/// Most attention heads.
+pub const MAX_HEADS: usize = 64;
+/// Largest FFN hidden width (the paper's is 4 × 512).
+pub const MAX_FFN: usize = 8192;
+/// Most encoder or decoder blocks (the paper has 4 + 4).
+pub const MAX_LAYERS: usize = 32;
+/// Longest relative-offset temporal bias (the device counts frames in a `u16`).
+pub const MAX_OFFSET: usize = 4096;
+
 impl ModelConfig {
-    /// Rejects configurations no model can be built from.
+    /// Rejects configurations no model can be built from, and any width, depth or length beyond
+    /// its stated limit, before a single tensor is allocated.
     pub fn validate(&self) -> anyhow::Result<()> {
-        anyhow::ensure!(
-            self.d_model > 0 && self.heads > 0,
-            "d_model and heads must be positive"
-        );
+        for (name, v, lo, hi) in [
+            ("d_model", self.d_model, 1, MAX_D_MODEL),
+            ("heads", self.heads, 1, MAX_HEADS),
+            ("ffn", self.ffn, 1, MAX_FFN),
+            ("encoder_layers", self.encoder_layers, 0, MAX_LAYERS),
+            ("decoder_layers", self.decoder_layers, 1, MAX_LAYERS),
+            ("max_offset", self.max_offset, 2, MAX_OFFSET),
+            (
+                "laplacian_pe",
+                self.laplacian_pe,
+                1,
+                stgt_core::graph::JOINTS - 1,
+            ),
+        ] {
+            anyhow::ensure!((lo..=hi).contains(&v), "{name} {v} is outside {lo}..={hi}");
+        }
         anyhow::ensure!(
             self.d_model.is_multiple_of(self.heads),
             "d_model {} is not divisible by heads {}",
             self.d_model,
             self.heads
         );
-        anyhow::ensure!(self.ffn > 0, "ffn must be positive");
-        anyhow::ensure!(self.max_offset >= 2, "max_offset must be at least 2");
-        anyhow::ensure!(
-            self.laplacian_pe >= 1 && self.laplacian_pe < stgt_core::graph::JOINTS,
-            "laplacian_pe must be in 1..{}",
-            stgt_core::graph::JOINTS
-        );
         Ok(())
+    }
+
+    /// A lower bound on the parameters of this config: every block holds at least an attention's
+    /// four `d × d` projections and the FFN's two `d × ffn` matrices, the embedding `vocab × d`. A
+    /// checkpoint file with fewer values than this cannot match, so it is refused before building.
+    pub fn least_parameters(&self, vocab: usize) -> u64 {
+        let (d, f) = (self.d_model as u64, self.ffn as u64);
+        let layers = (self.encoder_layers + self.decoder_layers) as u64;
+        layers * (4 * d * d + 2 * d * f) + vocab as u64 * d
     }
 }
 
