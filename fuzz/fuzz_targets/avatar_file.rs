@@ -10,7 +10,7 @@
 
 use libfuzzer_sys::fuzz_target;
 use stgt_core::ik::{self, IkState};
-use stgt_core::raster::{Camera, Color, Cull, ScreenVertex, Shading, Target, draw_mesh};
+use stgt_core::raster::{Camera, Color, Cull, ScreenVertex, Shading, Target, draw_mesh_painted};
 use stgt_core::skin::{Mesh, RestPositions, rigid};
 use stgt_weights::avatar::{self, AvatarView, INFLUENCES, JOINTS, WEIGHT_SUM};
 use stgt_weights::envelope::{HEADER_LEN, seal};
@@ -126,11 +126,13 @@ fn check(data: &[u8]) {
     let tris: Vec<[u16; 3]> = a.triangles(0).collect();
     let mut scratch = vec![ScreenVertex::default(); n];
     let normals_out = normals.as_ref().map(|_| &posed_n[..]);
-    let stats = draw_mesh(
+    // The file's own vertex colours, when it has them (validated to one per vertex).
+    let stats = draw_mesh_painted(
         &mut target,
         &camera,
         &posed,
         normals_out,
+        a.colors(),
         &tris,
         &shading,
         &mut scratch,
