@@ -28,6 +28,8 @@ pub const FPS: f64 = 25.0;
 const PAINT: usize = 4 << 20;
 /// The measuring thread's stack: the painted range plus room for the thread's own frames.
 const THREAD_STACK: usize = 16 << 20;
+/// Where [`measure`] paints the stack.
+const HOST_STACK: &str = "this host std build";
 /// One decoded frame kept for playback (50 joints × 3 f32), when the word is decoded ahead.
 const FRAME_BYTES: usize = stgt_core::graph::JOINTS * 3 * 4;
 
@@ -244,7 +246,7 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
         avatar_ram: avatar_ram(frame.vertices, frame.triangles),
         framebuffer: WIDTH * HEIGHT * 2 * size_of::<u16>(),
         stack: run.stack,
-        stack_source: "this host std build",
+        stack_source: HOST_STACK,
         heap_calls,
         frames: signed.frames,
         ended: signed.ended,
@@ -386,6 +388,16 @@ impl<'a> Estimate<'a> {
                 ),
                 available: p.ram,
             });
+            // What the rest leaves for the avatar: the vertex count a smaller mesh must keep to.
+            let rest = ram - m.avatar_ram + m.triangles * TRIANGLE_BYTES;
+            let room = p.ram.saturating_sub(rest) / avatar_ram(1, 0);
+            if let Some(o) = overflows.last_mut() {
+                let _ = write!(
+                    o.parts,
+                    "; the rest leaves room for {room} of the avatar's {} vertices",
+                    m.vertices
+                );
+            }
         }
         if let Some(have) = p.flash
             && flash > have
@@ -522,11 +534,16 @@ impl std::fmt::Display for Estimate<'_> {
         )?;
         writeln!(
             f,
-            "  peak stack (painted in {}): model parse {}, decode {}, draw {}",
+            "  peak stack (painted in {}): model parse {}, decode {}, draw {}{}",
             m.stack_source,
             stack_text(m.stack[0]),
             stack_text(m.stack[1]),
-            stack_text(m.stack[2])
+            stack_text(m.stack[2]),
+            if m.stack_source == HOST_STACK && p.part.contains("Cortex-M7") {
+                " (the host build's frames are larger; --qemu paints the Cortex-M7 image's)"
+            } else {
+                ""
+            }
         )?;
         writeln!(f, "  heap allocations after start-up: {}", m.heap_calls)?;
         writeln!(
