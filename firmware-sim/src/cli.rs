@@ -86,6 +86,10 @@ fn parse_report(args: &[String]) -> Result<Report, String> {
 
 /// Runs the command in `args` (not empty).
 pub fn run(args: &[String]) -> Result<ExitCode, String> {
+    if matches!(args.first().map(String::as_str), Some("--help" | "-h")) {
+        println!("{}\nprofiles: {}", crate::USAGE, profile::names());
+        return Ok(ExitCode::SUCCESS);
+    }
     if args.first().map(String::as_str) == Some("budget") {
         return budget_table(args.get(1..).unwrap_or(&[]));
     }
@@ -107,10 +111,12 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
         println!("{e}");
     }
     if let Some(c) = q {
+        // With --json the counts are in the object; the comparison is still checked.
         match budget::beside_qemu(&e, c) {
-            Ok(lines) => println!("{lines}"),
+            Ok(lines) if !r.json => println!("{lines}"),
+            Ok(_) => {}
             Err(lines) => {
-                println!("{lines}");
+                eprintln!("{lines}");
                 return Err("the QEMU count left the stated agreement band".to_string());
             }
         }
