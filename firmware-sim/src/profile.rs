@@ -50,8 +50,8 @@ const MIB: usize = 1024 * KIB;
 /// Cortex-M7 (Armv7E-M, DSP extension, FPv5 single-precision FPU, dual issue).
 ///
 /// int8: CMSIS-NN widens int8 pairs to int16 with SXTB16 and accumulates with SMLAD, two 16×16
-/// MACs per instruction, single-cycle on the M7 (Lai, Suda, Chandra, "CMSIS-NN", arXiv:1801.06601,
-/// §3; Arm Cortex-M7 TRM, DSP instruction timing). With the loads and the widening around it a
+/// MACs per instruction, single-cycle on the M7 (Lai, Suda, Chandra, "CMSIS-NN", arXiv:1801.06601;
+/// Arm Cortex-M7 TRM, DSP instruction timing). With the loads and the widening around it a
 /// sustained 1 MAC/cycle is assumed, half the SMLAD peak. f32: one add or multiply issued per
 /// cycle (FPv5-SP, no FMA under the numeric contract): a four-influence blend of position and
 /// normal is ~100 flops plus loads, taken as 150 cycles; a pixel ~30 cycles for the edge-function
