@@ -113,3 +113,51 @@ fn bad_arguments_are_one_line_each() {
     assert!(run(&["--text", "AB"]).starts_with("--profile NAME is required"));
     assert!(run(&["budget", "--wat"]).starts_with("unknown argument --wat"));
 }
+
+#[test]
+fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
+    use crate::budget::Playback;
+    let m = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    let h7 = profile::find("stm32h7").unwrap();
+    assert!(matches!(
+        Estimate::new(&m, h7).playback,
+        Playback::RealTime { .. }
+    ));
+    // Ten frames of 60 ms decoding each on one core: it must run ahead. Playback may start once
+    // the last frame is ready in time: start + 10 · 60 ms − 9 · (40 ms − draw), then one draw.
+    let mut slow = m.clone();
+    let per_frame = 0.060 * h7.clock_hz as f64 * h7.cost.macs_per_cycle;
+    slow.macs.frames = vec![per_frame as u64; 10];
+    slow.frames = 10;
+    let e = Estimate::new(&slow, h7);
+    let want = e.start + 10.0 * e.decode_max - 9.0 * (0.040 - e.draw) + e.draw;
+    match e.playback {
+        Playback::DecodeAhead { latency } => {
+            assert!((latency - want).abs() < 1e-6, "{latency} {want}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // With a second core drawing, the decoding core has the whole period.
+    let pi = Profile {
+        clock_hz: h7.clock_hz,
+        cost: h7.cost,
+        ..*profile::find("pi-zero-2w").unwrap()
+    };
+    let e = Estimate::new(&slow, &pi);
+    let want = e.start + 10.0 * e.decode_max - 9.0 * 0.040 + e.draw;
+    match e.playback {
+        Playback::DecodeAhead { latency } => {
+            assert!((latency - want).abs() < 1e-6, "{latency} {want}")
+        }
+        other => panic!("{other:?}"),
+    }
+    // A clock so slow that drawing alone misses the period.
+    let crawl = Profile {
+        clock_hz: 10_000_000,
+        ..*h7
+    };
+    assert!(matches!(
+        Estimate::new(&m, &crawl).playback,
+        Playback::TooSlow { fps } if fps < 25.0
+    ));
+}
