@@ -261,11 +261,12 @@ pub struct Args {
     /// from its rest frame, stopping on its own counter (never the sample's length or first frame).
     #[arg(long, value_name = "DIR")]
     pub checkpoint: Option<PathBuf>,
-    /// Frame limit for checkpoint decoding when the counter never ends a sequence.
-    #[arg(long, default_value_t = 400)]
+    /// Frame limit for checkpoint decoding when the counter never ends a sequence (1..=1000:
+    /// memory grows with every frame).
+    #[arg(long, default_value_t = 400, value_parser = crate::infer::frames_arg)]
     pub max_frames: usize,
-    /// Counter value (progress 0→1) that ends a decoded sequence.
-    #[arg(long, default_value_t = 0.97)]
+    /// Counter value (progress 0→1) that ends a decoded sequence (a finite number).
+    #[arg(long, default_value_t = 0.97, value_parser = crate::infer::finite_arg)]
     pub stop_at: f32,
     /// Print the results as one JSON object instead of a table.
     #[arg(long)]
@@ -362,9 +363,12 @@ fn checkpoint_row(
     max_frames: usize,
     stop_at: f32,
 ) -> anyhow::Result<Row> {
-    let (model, _, _) =
+    let (model, _, meta) =
         crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
             .with_context(|| format!("loading checkpoint {}", dir.display()))?;
+    if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, data.fps) {
+        eprintln!("{w}");
+    }
     let samples = match split {
         Split::Dev => &data.dev,
         Split::Test => &data.test,

@@ -29,8 +29,8 @@ pub struct Args {
     #[arg(long)]
     pub stats: bool,
     /// Print the K smallest non-trivial eigenvectors of the whole-graph normalised Laplacian (the
-    /// spatial positional encoding), one row per joint, with their eigenvalues.
-    #[arg(long, value_name = "K")]
+    /// spatial positional encoding), one row per joint, with their eigenvalues (K in 1..=49).
+    #[arg(long, value_name = "K", value_parser = pe_arg)]
     pub pe: Option<usize>,
     /// Edge set for --pe: `c` (connectivity) or `c+m` (connectivity and motion).
     #[arg(long, value_name = "SET", default_value = "c+m", value_parser = parse_edge_set)]
@@ -43,6 +43,16 @@ pub fn parse_edge_set(s: &str) -> anyhow::Result<EdgeSet> {
         .into_iter()
         .find(|e| e.name().eq_ignore_ascii_case(s))
         .with_context(|| format!("unknown edge set {s:?}: expected `c` or `c+m`"))
+}
+
+/// Parses `--pe K`: the graph has `JOINTS − 1` non-trivial eigenvectors, and 0 prints nothing.
+fn pe_arg(s: &str) -> Result<usize, String> {
+    let k: usize = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if (1..JOINTS).contains(&k) {
+        Ok(k)
+    } else {
+        Err(format!("{k} is outside 1..={}", JOINTS - 1))
+    }
 }
 
 /// Runs the command.
@@ -344,6 +354,9 @@ mod tests {
         let c = laplacian_pe(EdgeSet::ConnectivityMotion, 3).unwrap();
         assert_eq!(&a[..3], &c[..]);
         assert!(laplacian_pe(EdgeSet::Connectivity, 0).unwrap().is_empty());
+        assert_eq!(pe_arg("0").unwrap_err(), "0 is outside 1..=49");
+        assert_eq!(pe_arg("50").unwrap_err(), "50 is outside 1..=49");
+        assert_eq!(pe_arg("49"), Ok(49));
         assert_eq!(laplacian_pe(EdgeSet::Connectivity, 49).unwrap().len(), 49);
     }
 

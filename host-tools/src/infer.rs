@@ -16,6 +16,32 @@ use crate::dataset::Sample;
 use crate::model::Stgt;
 use crate::model::checkpoint;
 
+/// Most frames one float decode may run: the KV caches grow with every frame and T-GSA's cost
+/// with its square, so memory is bounded here (40 s at 25 fps; the device default is 400).
+pub const MAX_FRAMES: usize = 1000;
+/// Most glosses one float decode may encode (the device default is 64).
+pub const MAX_GLOSSES: usize = 256;
+
+/// Parses `--max-frames`: an integer in `1..=MAX_FRAMES`.
+pub fn frames_arg(s: &str) -> Result<usize, String> {
+    let n: usize = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if (1..=MAX_FRAMES).contains(&n) {
+        Ok(n)
+    } else {
+        Err(format!("{n} is outside 1..={MAX_FRAMES}"))
+    }
+}
+
+/// Parses a float argument that must be finite (not NaN, not ±inf).
+pub fn finite_arg(s: &str) -> Result<f32, String> {
+    let v: f32 = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(format!("{s} is not a finite number"))
+    }
+}
+
 /// Decode glosses with a trained float checkpoint.
 #[derive(Debug, clap::Args)]
 #[command(group(clap::ArgGroup::new("input").required(true).args(["glosses", "word"])))]
@@ -32,17 +58,22 @@ pub struct Args {
     /// Output `.pose` file (50-joint layout, pose-format v0.2), written atomically.
     #[arg(long)]
     pub out: PathBuf,
-    /// Stop after this many frames if the counter has not ended the sequence.
-    #[arg(long, default_value_t = 400)]
+    /// Stop after this many frames if the counter has not ended the sequence (1..=1000: memory
+    /// grows with every frame).
+    #[arg(long, default_value_t = 400, value_parser = frames_arg)]
     pub max_frames: usize,
-    /// The sequence ends at the first frame whose predicted counter (progress 0→1) reaches this.
-    #[arg(long, default_value_t = 0.97)]
+    /// The sequence ends at the first frame whose predicted counter (progress 0→1) reaches this
+    /// (a finite number).
+    #[arg(long, default_value_t = 0.97, value_parser = finite_arg)]
     pub stop_at: f32,
 }
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    anyhow::ensure!(args.max_frames > 0, "--max-frames must be positive");
+    crate::pose::format::check_output(
+        &args.out,
+        &checkpoint::files(&args.checkpoint, "model.safetensors"),
+    )?;
     let (model, _, meta) = checkpoint::load(&args.checkpoint, "model.safetensors", &Device::Cpu)
         .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
     let glosses: Vec<String> = match (&args.glosses, &args.word) {
@@ -94,13 +125,27 @@ fn write_pose(sample: &Sample, fps: f32, path: &Path) -> anyhow::Result<()> {
 }
 
 /// Decodes `glosses` from the rest frame until the counter reaches `stop_at` or `max_frames`
-/// frames; returns the frames and whether the counter ended the sequence.
+/// frames; returns the frames and whether the counter ended the sequence. At most [`MAX_GLOSSES`]
+/// glosses and [`MAX_FRAMES`] frames; `stop_at` must be finite.
 pub fn decode(
     model: &Stgt,
     glosses: &[String],
     max_frames: usize,
     stop_at: f32,
 ) -> anyhow::Result<(Vec<[[f32; 3]; JOINTS]>, bool)> {
+    anyhow::ensure!(
+        (1..=MAX_GLOSSES).contains(&glosses.len()),
+        "{} glosses: a float decode takes 1..={MAX_GLOSSES}",
+        glosses.len()
+    );
+    anyhow::ensure!(
+        (1..=MAX_FRAMES).contains(&max_frames),
+        "a frame limit of {max_frames}: a float decode runs 1..={MAX_FRAMES} frames"
+    );
+    anyhow::ensure!(
+        stop_at.is_finite(),
+        "the counter stop {stop_at} is not finite"
+    );
     let tokens = model.tokens(glosses)?;
     let enc = model.encode_one(&tokens)?;
     let mut state = model.start(&enc)?;
@@ -191,6 +236,33 @@ mod tests {
                 assert!((row[k] - frames[4][jj][k]).abs() < 1e-5);
             }
         }
+    }
+
+    #[test]
+    fn frames_glosses_and_the_stop_are_bounded() {
+        let m = model();
+        let long: Vec<String> = std::iter::repeat_n("A".to_string(), MAX_GLOSSES + 1).collect();
+        let e = decode(&m, &long, 5, 0.9).unwrap_err().to_string();
+        assert_eq!(e, "257 glosses: a float decode takes 1..=256");
+        let g = vec!["A".to_string()];
+        let e = decode(&m, &g, MAX_FRAMES + 1, 0.9).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "a frame limit of 1001: a float decode runs 1..=1000 frames"
+        );
+        for bad in [f32::NAN, f32::INFINITY] {
+            assert!(decode(&m, &g, 5, bad).is_err());
+        }
+        assert_eq!(frames_arg("1000"), Ok(1000));
+        assert_eq!(frames_arg("0").unwrap_err(), "0 is outside 1..=1000");
+        assert_eq!(frames_arg("3200").unwrap_err(), "3200 is outside 1..=1000");
+        for bad in ["NaN", "inf", "-inf"] {
+            assert_eq!(
+                finite_arg(bad).unwrap_err(),
+                format!("{bad} is not a finite number")
+            );
+        }
+        assert_eq!(finite_arg("0.5"), Ok(0.5));
     }
 
     #[test]

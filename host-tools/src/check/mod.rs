@@ -282,8 +282,11 @@ pub fn run(a: Args) -> Result<()> {
         std::fs::read(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
     let view = ModelView::parse(&bytes)
         .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", a.model.display()))?;
-    let (model, _, _) = checkpoint::load(&a.checkpoint, "model.safetensors", &Device::Cpu)?;
+    let (model, _, meta) = checkpoint::load(&a.checkpoint, "model.safetensors", &Device::Cpu)?;
     let data = Dataset::load(&a.data)?;
+    if let Some(w) = checkpoint::fps_mismatch(&meta, &a.checkpoint, data.fps) {
+        eprintln!("{w}");
+    }
     let split = data.split(&a.split).with_context(|| {
         format!(
             "{}: no split {:?} (train, dev, test)",
@@ -292,6 +295,12 @@ pub fn run(a: Args) -> Result<()> {
         )
     })?;
     let split = &split[..a.samples.unwrap_or(split.len()).min(split.len())];
+    anyhow::ensure!(
+        !split.is_empty(),
+        "{}: split {} holds no sequence to check",
+        a.data.display(),
+        a.split
+    );
     let max_glosses = usize::from(view.config().max_glosses);
     let plan = MemoryPlan::for_model(&view, max_glosses).map_err(core_err)?;
     let cplan = MemoryPlan::for_calibration(&view, max_glosses).map_err(core_err)?;

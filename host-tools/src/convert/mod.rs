@@ -55,8 +55,8 @@ pub struct Args {
     /// Temporal ring buffer length W; W ≥ max_frames keeps full causal attention as in training.
     #[arg(long)]
     pub window: Option<u16>,
-    /// Decoding ends at the first frame whose counter reaches this (as `infer --stop-at`).
-    #[arg(long, default_value_t = 0.97)]
+    /// Decoding ends at the first frame whose counter reaches this (as `infer --stop-at`; finite).
+    #[arg(long, default_value_t = 0.97, value_parser = crate::infer::finite_arg)]
     pub counter_stop: f32,
     /// Keep the float biases as they are (skip the correction of int8 rounding's mean error).
     #[arg(long)]
@@ -458,6 +458,9 @@ pub struct Report {
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     anyhow::ensure!(args.samples > 0, "--samples must be positive");
+    let mut inputs = checkpoint::files(&args.checkpoint, "model.safetensors").to_vec();
+    inputs.push(args.calibration.join("manifest.json"));
+    crate::pose::format::check_output(&args.out, &inputs)?;
     let ckpt = Checkpoint::load(&args.checkpoint)?;
     let limits = Limits {
         max_glosses: args.max_glosses,

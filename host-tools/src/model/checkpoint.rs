@@ -242,6 +242,27 @@ pub fn check(
     Ok(())
 }
 
+/// The warning eval and check print when a corpus is not at the fps the checkpoint was trained at
+/// (decoded frames then run at another speed than the ground truth they are scored against).
+pub fn fps_mismatch(meta: &Meta, dir: &Path, corpus_fps: f32) -> Option<String> {
+    (meta.fps != corpus_fps).then(|| {
+        format!(
+            "warning: the corpus is at {corpus_fps} fps but checkpoint {} was trained at {} fps",
+            dir.display(),
+            meta.fps
+        )
+    })
+}
+
+/// The files [`load`] reads from `dir`: config, meta and `weights`.
+pub fn files(dir: &Path, weights: &str) -> [std::path::PathBuf; 3] {
+    [
+        dir.join("config.json"),
+        dir.join("meta.json"),
+        dir.join(weights),
+    ]
+}
+
 /// Reads and checks the checkpoint saved in `dir` under `weights` (see the module doc): the model,
 /// its config and meta, and the tensors as read.
 pub fn load_checked(

@@ -1,0 +1,308 @@
+//! The hostile-user matrix of issue 15 over the commands that read files: a missing file, a wrong
+//! format, a truncated file, an unknown gloss, an output that is a directory or cannot be created,
+//! an output that is an input, arguments that mean nothing. Each must exit non-zero with one line
+//! that names the file and the problem, and leave nothing behind.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_host-tools");
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn clip() -> PathBuf {
+    root().join("tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose")
+}
+
+/// A fresh scratch directory with a copy of the bundled float checkpoint and the fixture clip.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stgt-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let ckpt = dir.join("ckpt");
+    std::fs::create_dir_all(&ckpt).unwrap();
+    for f in ["config.json", "meta.json", "model.safetensors"] {
+        std::fs::copy(root().join("models/default").join(f), ckpt.join(f)).unwrap();
+    }
+    std::fs::copy(clip(), dir.join("clip.pose")).unwrap();
+    dir
+}
+
+/// Every file under `dir`, relative, sorted.
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p.clone());
+            }
+            out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+        }
+    }
+    out.sort();
+    out
+}
+
+/// Runs `args` in `dir`; asserts a non-zero exit, an unchanged directory and an error whose first
+/// line contains every one of `want`; our own errors (not clap's) must be exactly one line.
+fn fails(dir: &Path, args: &[&str], want: &[&str]) {
+    let before = listing(dir);
+    let hashes: Vec<Vec<u8>> = before
+        .iter()
+        .filter(|p| dir.join(p).is_file())
+        .map(|p| std::fs::read(dir.join(p)).unwrap())
+        .collect();
+    let out = Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded: {stderr}");
+    let first = stderr.lines().next().unwrap_or("");
+    assert!(first.starts_with("error: "), "{args:?}: {stderr}");
+    for w in want {
+        assert!(first.contains(w), "{args:?}: {first:?} lacks {w:?}");
+    }
+    let clap = stderr.contains("For more information, try '--help'.");
+    assert!(
+        clap || stderr.lines().count() == 1,
+        "{args:?}: not one line: {stderr}"
+    );
+    assert!(!stderr.contains("backtrace"), "{args:?}: {stderr}");
+    assert_eq!(
+        listing(dir),
+        before,
+        "{args:?} left files behind or removed some"
+    );
+    let after: Vec<Vec<u8>> = before
+        .iter()
+        .filter(|p| dir.join(p).is_file())
+        .map(|p| std::fs::read(dir.join(p)).unwrap())
+        .collect();
+    assert!(after == hashes, "{args:?} changed an input");
+}
+
+#[test]
+fn pose_info_and_convert() {
+    let d = scratch("pose");
+    std::fs::write(d.join("text.pose"), "not a pose file at all").unwrap();
+    let bytes = std::fs::read(d.join("clip.pose")).unwrap();
+    std::fs::write(d.join("cut.pose"), &bytes[..bytes.len() / 2]).unwrap();
+    std::fs::create_dir(d.join("outdir")).unwrap();
+    fails(
+        &d,
+        &["pose", "info", "none.pose"],
+        &["none.pose", "No such file"],
+    );
+    fails(
+        &d,
+        &["pose", "info", "text.pose"],
+        &["text.pose", "not a readable .pose"],
+    );
+    fails(
+        &d,
+        &["pose", "info", "cut.pose"],
+        &["cut.pose", "truncated"],
+    );
+    fails(
+        &d,
+        &["pose", "info", "clip.pose", "--dump-json", "clip.pose"],
+        &["refusing to write clip.pose: it is the input clip.pose"],
+    );
+    fails(
+        &d,
+        &["pose", "convert", "clip.pose", "--out", "./clip.pose"],
+        &["refusing to write ./clip.pose: it is the input clip.pose"],
+    );
+    std::fs::hard_link(d.join("clip.pose"), d.join("outdir/link.pose")).unwrap();
+    fails(
+        &d,
+        &["pose", "convert", "clip.pose", "--out", "outdir/link.pose"],
+        &["refusing to write outdir/link.pose"],
+    );
+    fails(
+        &d,
+        &["pose", "convert", "clip.pose", "--out", "outdir"],
+        &["outdir is a directory"],
+    );
+    fails(
+        &d,
+        &[
+            "pose",
+            "convert",
+            "clip.pose",
+            "--out",
+            "missing/dir/x.pose",
+        ],
+        &["missing/dir/.x.pose.tmp"],
+    );
+    fails(
+        &d,
+        &["pose", "convert", "cut.pose", "--out", "x.pose"],
+        &["cut.pose", "truncated"],
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn infer() {
+    let d = scratch("infer");
+    std::fs::create_dir(d.join("outdir")).unwrap();
+    let base = ["infer", "--checkpoint", "ckpt", "--glosses", "A B"];
+    let with = |extra: &[&'static str]| -> Vec<&'static str> {
+        base.iter().copied().chain(extra.iter().copied()).collect()
+    };
+    fails(
+        &d,
+        &[
+            "infer",
+            "--checkpoint",
+            "none",
+            "--glosses",
+            "A",
+            "--out",
+            "x.pose",
+        ],
+        &["none/config.json"],
+    );
+    fails(
+        &d,
+        &[
+            "infer",
+            "--checkpoint",
+            "ckpt",
+            "--glosses",
+            "A QQ",
+            "--out",
+            "x.pose",
+        ],
+        &["unknown gloss \"QQ\""],
+    );
+    fails(
+        &d,
+        &with(&["--out", "ckpt/model.safetensors"]),
+        &["refusing to write ckpt/model.safetensors: it is the input ckpt/model.safetensors"],
+    );
+    fails(&d, &with(&["--out", "outdir"]), &["outdir is a directory"]);
+    fails(
+        &d,
+        &with(&["--out", "x.pose", "--stop-at", "NaN"]),
+        &["NaN is not a finite number"],
+    );
+    fails(
+        &d,
+        &with(&["--out", "x.pose", "--stop-at", "inf"]),
+        &["inf is not a finite number"],
+    );
+    fails(
+        &d,
+        &with(&["--out", "x.pose", "--max-frames", "3200"]),
+        &["3200 is outside 1..=1000"],
+    );
+    fails(
+        &d,
+        &with(&["--out", "x.pose", "--max-frames", "0"]),
+        &["0 is outside 1..=1000"],
+    );
+    let long = "A ".repeat(300);
+    fails(
+        &d,
+        &[
+            "infer",
+            "--checkpoint",
+            "ckpt",
+            "--glosses",
+            &long,
+            "--out",
+            "x.pose",
+        ],
+        &["300 glosses: a float decode takes 1..=256"],
+    );
+    // A truncated weights file and a meta.json of the wrong format name their file.
+    let w = d.join("ckpt/model.safetensors");
+    let bytes = std::fs::read(&w).unwrap();
+    std::fs::write(&w, &bytes[..bytes.len() / 2]).unwrap();
+    fails(&d, &with(&["--out", "x.pose"]), &["ckpt/model.safetensors"]);
+    std::fs::write(&w, &bytes).unwrap();
+    std::fs::write(d.join("ckpt/meta.json"), "[1, 2]").unwrap();
+    fails(&d, &with(&["--out", "x.pose"]), &["ckpt/meta.json"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn convert_weights_eval_check_and_graph() {
+    let d = scratch("convert");
+    fails(
+        &d,
+        &[
+            "convert-weights",
+            "--checkpoint",
+            "ckpt",
+            "--calibration",
+            "none",
+            "--out",
+            "ckpt/model.safetensors",
+        ],
+        &["refusing to write ckpt/model.safetensors: it is the input ckpt/model.safetensors"],
+    );
+    fails(
+        &d,
+        &[
+            "convert-weights",
+            "--checkpoint",
+            "ckpt",
+            "--calibration",
+            "none",
+            "--out",
+            "m.stgt",
+            "--counter-stop",
+            "NaN",
+        ],
+        &["NaN is not a finite number"],
+    );
+    fails(
+        &d,
+        &[
+            "eval",
+            "--data",
+            "none",
+            "--checkpoint",
+            "ckpt",
+            "--stop-at=-inf",
+        ],
+        &["-inf is not a finite number"],
+    );
+    fails(
+        &d,
+        &[
+            "eval",
+            "--data",
+            "none",
+            "--checkpoint",
+            "ckpt",
+            "--max-frames",
+            "100000",
+        ],
+        &["100000 is outside 1..=1000"],
+    );
+    fails(&d, &["eval", "--data", "none"], &["none"]);
+    fails(
+        &d,
+        &[
+            "check",
+            "--model",
+            "none.stgt",
+            "--checkpoint",
+            "ckpt",
+            "--data",
+            "none",
+        ],
+        &["none.stgt"],
+    );
+    fails(&d, &["graph", "--pe", "0"], &["0 is outside 1..=49"]);
+    let _ = std::fs::remove_dir_all(&d);
+}
