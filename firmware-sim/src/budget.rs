@@ -736,7 +736,7 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
 /// cycles (count / estimate), and why (docs/BUDGETS.md, "Estimate against QEMU"): decoding runs
 /// this build's scalar int8 loop (4.5 instructions per MAC where the model assumes one SMLAD cycle)
 /// plus f32 glue the MAC count leaves out; a drawn frame lies between its per-triangle ratio
-/// (~344 instructions against 250 cycles) and its per-vertex ratio (~1,040 against 150), nearer
+/// (~342 instructions against 250 cycles) and its per-vertex ratio (~1,040 against 150), nearer
 /// the second the fewer triangles a level has.
 pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 7.0)];
 
