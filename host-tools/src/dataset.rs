@@ -285,6 +285,17 @@ impl Dataset {
                 other => bail!("{}: unknown split {other:?}", dir.join(MANIFEST).display()),
             };
             for e in entries {
+                // A manifest names files inside its own directory: an absolute path or `..` could
+                // make a hostile manifest read any file (`/dev/zero` never ends).
+                ensure!(
+                    Path::new(&e.file)
+                        .components()
+                        .all(|c| matches!(c, std::path::Component::Normal(_))),
+                    "{}: entry {:?} names {:?}, not a file inside the data-set directory",
+                    dir.join(MANIFEST).display(),
+                    e.id,
+                    e.file
+                );
                 let path = dir.join(&e.file);
                 let pose = Pose::read(&path)?;
                 let s = Sample::from_pose(&e.id, e.glosses.clone(), &pose)
@@ -308,5 +319,31 @@ impl Dataset {
     /// see [`crate::data::pt`].
     pub fn load_pt(dir: &Path) -> Result<Dataset> {
         crate::data::pt::load(dir)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_manifest_entry_outside_the_directory_is_refused_before_it_is_read() {
+        let dir = std::env::temp_dir().join(format!("stgt-manifest-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for file in ["/dev/zero", "../outside.pose", "a/../../b.pose"] {
+            let m = serde_json::json!({
+                "format": "stgt-dataset", "version": MANIFEST_VERSION, "fps": 25.0, "joints": 50,
+                "coordinates": "", "splits": {"train": [
+                    {"id": "W", "file": file, "glosses": ["A"], "frames": 1}
+                ]}
+            });
+            std::fs::write(dir.join(MANIFEST), m.to_string()).unwrap();
+            let e = format!("{:#}", Dataset::load(&dir).unwrap_err());
+            assert!(
+                e.contains("not a file inside the data-set directory"),
+                "{file}: {e}"
+            );
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -208,13 +208,30 @@ pub fn laplacian_pe_with_eigenvalues(
     set: EdgeSet,
     k: usize,
 ) -> anyhow::Result<Vec<(f64, [f32; JOINTS])>> {
+    laplacian_pe_of(&graph_lsym(set), k, set.name())
+}
+
+/// [`laplacian_pe_with_eigenvalues`] of any joint-graph `L_sym` (`name` for the errors): the fuzz
+/// target drives it with Laplacians of arbitrary edge lists and partitions.
+///
+/// # Errors
+/// If `k > JOINTS − 1`, if `l` holds a value that is not finite, or if the graph is not connected.
+pub fn laplacian_pe_of(
+    l: &JointMatrix,
+    k: usize,
+    name: &str,
+) -> anyhow::Result<Vec<(f64, [f32; JOINTS])>> {
     if k > JOINTS - 1 {
         bail!(
             "--pe {k} is too large: the {JOINTS}-joint graph has only {} non-trivial eigenvectors",
             JOINTS - 1
         );
     }
-    let l = submatrix(&graph_lsym(set), |_| true);
+    ensure!(
+        l.iter().flatten().all(|v| v.is_finite()),
+        "the {name} Laplacian holds a value that is not finite"
+    );
+    let l = submatrix(l, |_| true);
     let eig = SymmetricEigen::new(l);
     let mut order: Vec<usize> = (0..JOINTS).collect();
     order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
@@ -222,7 +239,7 @@ pub fn laplacian_pe_with_eigenvalues(
     ensure!(
         values[0].abs() < DEGENERATE && values[1] > DEGENERATE,
         "the {} graph is not connected (eigenvalues {:.3e}, {:.3e}): no single trivial eigenvector",
-        set.name(),
+        name,
         values[0],
         values[1]
     );
