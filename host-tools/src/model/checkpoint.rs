@@ -555,4 +555,56 @@ mod tests {
             );
         }
     }
+
+    /// `fuzz/corpus/checkpoint/pt_tiny.bin`: a frame-token checkpoint of width 8 in the fuzz
+    /// target's framing (`u16 config length | u16 meta length | config | meta | safetensors`).
+    /// `STGT_WRITE_SEEDS=1` rewrites it; otherwise it must load as it is.
+    #[test]
+    fn writes_the_checkpoint_fuzz_seed() {
+        let seed =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/checkpoint/pt_tiny.bin");
+        if std::env::var_os("STGT_WRITE_SEEDS").is_some() {
+            let dir = std::env::temp_dir().join(format!("stgt-ckpt-seed-{}", std::process::id()));
+            let dev = Device::Cpu;
+            let mut cfg = tiny();
+            cfg.variant = super::super::Variant::Pt;
+            cfg.encoder_layers = 1;
+            cfg.decoder_layers = 1;
+            let config = Config {
+                model: cfg.clone(),
+                train: crate::train::tests::tiny_train(),
+            };
+            let meta = Meta {
+                vocab: vocab(),
+                fps: 25.0,
+            };
+            let b = Buffers::from_graph(&cfg, &dev).unwrap();
+            let model = Stgt::new(&cfg, vocab(), b, 1, &dev).unwrap();
+            save(&dir, &config, &meta, &model, "model.safetensors").unwrap();
+            let c = serde_json::to_vec(&config).unwrap();
+            let m = serde_json::to_vec(&meta).unwrap();
+            let mut out = Vec::new();
+            out.extend_from_slice(&(c.len() as u16).to_le_bytes());
+            out.extend_from_slice(&(m.len() as u16).to_le_bytes());
+            out.extend(c);
+            out.extend(m);
+            out.extend(std::fs::read(dir.join("model.safetensors")).unwrap());
+            std::fs::create_dir_all(seed.parent().unwrap()).unwrap();
+            std::fs::write(&seed, out).unwrap();
+            let _ = std::fs::remove_dir_all(&dir);
+        }
+        let bytes = std::fs::read(&seed).unwrap();
+        let (c, m) = (
+            usize::from(u16::from_le_bytes([bytes[0], bytes[1]])),
+            usize::from(u16::from_le_bytes([bytes[2], bytes[3]])),
+        );
+        let dir = std::env::temp_dir().join(format!("stgt-ckpt-seedload-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("config.json"), &bytes[4..4 + c]).unwrap();
+        std::fs::write(dir.join("meta.json"), &bytes[4 + c..4 + c + m]).unwrap();
+        std::fs::write(dir.join("model.safetensors"), &bytes[4 + c + m..]).unwrap();
+        let loaded = load(&dir, "model.safetensors", &Device::Cpu);
+        let _ = std::fs::remove_dir_all(&dir);
+        loaded.unwrap();
+    }
 }
