@@ -567,7 +567,7 @@ mod tests {
             let dir = std::env::temp_dir().join(format!("stgt-ckpt-seed-{}", std::process::id()));
             let dev = Device::Cpu;
             let mut cfg = tiny();
-            cfg.variant = super::super::Variant::Pt;
+            cfg.variant = Variant::Pt;
             cfg.encoder_layers = 1;
             cfg.decoder_layers = 1;
             let config = Config {
