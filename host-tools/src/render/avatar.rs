@@ -139,10 +139,10 @@ impl AvatarClip {
 }
 
 /// The upper-body framing of a clip, accumulated frame by frame so that nothing per frame is
-/// kept: the posed head, shoulders, wrists and hands (the hands only while above mid-torso, so a
-/// lowered arm does not pull the frame down to the knees), up to the crown; depth over the posed
-/// mesh. The panel shows the signer from the crown to mid-torso, where the hands are large
-/// (the signing hand spans 40 px or more at 320×240).
+/// kept: the posed head, shoulders, wrists and hands (the hands only while above the chest line,
+/// so a lowered arm does not pull the frame down to the knees), up to the crown; depth over the
+/// posed mesh. The panel shows the signer from the crown to the chest, where the hands are large
+/// (the signing hand spans about 47 px at 320×240, median over BERLIN's frames).
 #[derive(Debug, Clone)]
 pub struct Framing {
     frame: stgt_core::raster::Bounds,
@@ -156,14 +156,14 @@ pub struct Framing {
 pub const MARGIN: f32 = 0.04;
 
 impl Framing {
-    /// Empty framing for `view`: the head of its `spine_02` (mid-torso, above the navel) is the
-    /// lowest line the panel must show, if the rig has that bone.
+    /// Empty framing for `view`: the head of its `spine_03` (the chest, below the breastbone's
+    /// middle) is the lowest line the panel must show, if the rig has that bone.
     pub fn new(view: &AvatarView<'_>, mesh: &SkinnedMesh) -> Framing {
         use stgt_core::raster::Bounds;
         let chest = view
             .bones()
             .iter()
-            .find(|b| b.name == "spine_02")
+            .find(|b| b.name == "spine_03")
             .map(|b| b.head[1]);
         Framing {
             frame: Bounds::EMPTY,
@@ -194,7 +194,7 @@ impl Framing {
     pub fn camera(&self, width: usize, height: usize) -> stgt_core::raster::Camera {
         let mut frame = self.frame;
         // The nose anchor is mid-face: reach up to the crown, the top of the rest mesh, so the
-        // head is not cut off; and down to mid-torso.
+        // head is not cut off; and down to the chest line.
         if let Some(nose) = self.first_nose {
             frame.include([nose[0], self.crown, nose[2]]);
             if let Some(w) = self.chest {
