@@ -539,6 +539,19 @@ mod tests {
     }
 
     #[test]
+    fn a_corpus_at_another_fps_is_warned_about() {
+        let meta = Meta {
+            vocab: vocab(),
+            fps: 25.0,
+        };
+        assert_eq!(fps_mismatch(&meta, Path::new("ck"), 25.0), None);
+        assert_eq!(
+            fps_mismatch(&meta, Path::new("ck"), 30.0).unwrap(),
+            "warning: the corpus is at 30 fps but checkpoint ck was trained at 25 fps"
+        );
+    }
+
+    #[test]
     fn meta_fps_must_be_finite_and_sane() {
         for fps in [
             serde_json::json!(0.0),
