@@ -12,8 +12,8 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 
 use candle_core::{Device, Tensor};
-use host_tools::convert::{self, Limits, calibrate::InputScale, validate};
-use host_tools::model::checkpoint::Meta;
+use host_tools::convert::{self, Limits, calibrate::InputScale};
+use host_tools::model::checkpoint::{self, Meta};
 use host_tools::model::{BiasInit, Buffers, GraphKind, ModelConfig, Rng, Variant};
 use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_core::graph::JOINTS;
@@ -57,7 +57,7 @@ fn model_file(variant: Variant) -> Vec<u8> {
     let cfg = config(variant);
     let mut vocab = vec!["<pad>".to_string()];
     vocab.extend(('A'..='Z').map(String::from));
-    let expected = validate::expected(&cfg, &vocab).unwrap();
+    let expected = checkpoint::expected(&cfg, &vocab).unwrap();
     let graph = Buffers::from_graph(&cfg, &Device::Cpu).unwrap();
     let mut rng = Rng::new(0x5EED_0004);
     let mut tensors = HashMap::new();
