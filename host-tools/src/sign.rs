@@ -50,9 +50,16 @@ pub struct Args {
     /// Berlin" is signed. Letters are upper-cased; ä, ö, ü become Ä, Ö, Ü; ß stays ß.
     #[arg(long)]
     pub text: String,
-    /// Animated GIF to write.
+    /// Animated GIF to write (optional with `--gltf`).
+    #[arg(long, required_unless_present = "gltf")]
+    pub out: Option<PathBuf>,
+    /// Also write the signing avatar as a binary glTF 2.0 (`.glb`) for browser and 3D players:
+    /// mesh, skin, vertex colours and the same IK's bone rotations per frame.
     #[arg(long)]
-    pub out: PathBuf,
+    pub gltf: Option<PathBuf>,
+    /// Level of detail of the avatar mesh, in the GIF and the glTF (0 = full mesh).
+    #[arg(long, default_value_t = 0)]
+    pub lod: usize,
     /// Device model file (int8).
     #[arg(long, default_value = "models/default.stgt")]
     pub model: PathBuf,
@@ -395,7 +402,7 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
     let opts = pipeline::Options {
         width,
         height,
-        lod: 0,
+        lod: args.lod,
         overlay: false,
         lift: Lift::Auto,
         panels: pipeline::Panels::Avatar,
@@ -482,14 +489,23 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         pose.write(p)
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    let drawn = pipeline::write_clip(
-        &clip,
-        Some(&avatar),
-        &opts,
-        &args.out,
-        args.png_dir.as_deref(),
-        &mut |done, total| progress("draw", done, total),
-    )?;
+    if let Some(g) = &args.gltf {
+        crate::render::glb::write(g, &avatar, &clip, args.lod, opts.lift)?;
+    }
+    let drawn = match &args.out {
+        Some(out) => pipeline::write_clip(
+            &clip,
+            Some(&avatar),
+            &opts,
+            out,
+            args.png_dir.as_deref(),
+            &mut |done, total| progress("draw", done, total),
+        )?,
+        None => pipeline::Drawn {
+            frames: clip.frames.len(),
+            lifted: false,
+        },
+    };
     Ok(Summary {
         text: args.text.clone(),
         words: words.iter().map(|w| w.concat()).collect(),
@@ -547,7 +563,12 @@ pub fn run(args: Args) -> Result<()> {
             s.seconds,
             s.fps,
             s.decoder,
-            args.out.display()
+            [&args.out, &args.gltf]
+                .into_iter()
+                .flatten()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     Ok(())
@@ -565,7 +586,9 @@ mod tests {
     fn args(text: &str, dir: &Path) -> Args {
         Args {
             text: text.to_string(),
-            out: dir.join("out.gif"),
+            out: Some(dir.join("out.gif")),
+            gltf: None,
+            lod: 0,
             model: root().join("models/default.stgt"),
             avatar: root().join("assets/avatar.stga"),
             float: None,
@@ -588,13 +611,28 @@ mod tests {
     }
 
     #[test]
+    fn gltf_alone_writes_the_glb_and_no_gif() {
+        let dir = tmp("gltf");
+        let mut a = args("Berlin", &dir);
+        a.out = None;
+        a.gltf = Some(dir.join("berlin.glb"));
+        a.lod = 2;
+        let s = sign(&a, &mut |_, _, _| {}).unwrap();
+        let g = gltf::Gltf::open(dir.join("berlin.glb")).unwrap();
+        let anim = g.animations().next().unwrap();
+        let keys = anim.channels().next().unwrap().sampler().input().count();
+        assert_eq!(keys, s.frames);
+        assert!(!dir.join("out.gif").exists());
+    }
+
+    #[test]
     fn unknown_letters_are_one_error_and_nothing_is_written() {
         let dir = tmp("unknown");
         let a = args("Gleis 3 Berlin!", &dir);
         let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
         assert!(e.contains(r#"cannot sign "3", "!""#), "{e}");
         assert!(e.contains("A B C D") && e.contains("Ü ß"), "{e}");
-        assert!(!a.out.exists() && !dir.join("out.pose").exists());
+        assert!(!dir.join("out.gif").exists() && !dir.join("out.pose").exists());
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     }
 
@@ -661,7 +699,8 @@ mod tests {
         crate::render::run(crate::render::Args {
             pose: dir.join("out.pose"),
             avatar: Some(a.avatar.clone()),
-            out: again.clone(),
+            out: Some(again.clone()),
+            gltf: None,
             png_dir: None,
             width: 320,
             height: 240,
@@ -672,7 +711,7 @@ mod tests {
         })
         .unwrap();
         let (x, y) = (
-            std::fs::read(&a.out).unwrap(),
+            std::fs::read(dir.join("out.gif")).unwrap(),
             std::fs::read(&again).unwrap(),
         );
         assert!(x.len() > 10_000);

@@ -79,6 +79,12 @@ impl<'v, 'a> Poser<'v, 'a> {
         Ok(())
     }
 
+    /// Each bone's local rotation `[x, y, z, w]` from the last [`Poser::pose`] (what `--gltf`
+    /// keys; forward kinematics normalises it).
+    pub fn local(&self) -> &[Quat] {
+        &self.local
+    }
+
     /// The 50 joints' anchors on the avatar as posed by the last [`Poser::pose`].
     pub fn joints(&self) -> Result<[[f32; 3]; JOINTS]> {
         let mut out = [[0.0; 3]; JOINTS];

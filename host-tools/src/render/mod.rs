@@ -5,6 +5,7 @@
 //! device runs, through [`pipeline`], which `sign` draws with too; this module reads files.
 
 pub mod avatar;
+pub mod glb;
 pub mod pipeline;
 pub mod scene;
 pub mod synthetic;
@@ -33,9 +34,13 @@ pub struct Args {
     /// beside the skeleton. Without it only the skeleton panel is drawn.
     #[arg(long)]
     pub avatar: Option<PathBuf>,
-    /// Animated GIF to write.
+    /// Animated GIF to write (optional with `--gltf`).
+    #[arg(long, required_unless_present = "gltf")]
+    pub out: Option<PathBuf>,
+    /// Also write the clip on the avatar (needs `--avatar`) as a binary glTF 2.0 (`.glb`): mesh at
+    /// `--lod`, skin, vertex colours and one rotation keyframe per bone per frame from the same IK.
     #[arg(long)]
-    pub out: PathBuf,
+    pub gltf: Option<PathBuf>,
     /// Also write every frame as `DIR/frame_0000.png`, … (created if missing).
     #[arg(long)]
     pub png_dir: Option<PathBuf>,
@@ -166,12 +171,30 @@ pub fn run(args: Args) -> Result<()> {
         ),
         _ => None,
     };
+    if let Some(g) = &args.gltf {
+        let v = view
+            .as_ref()
+            .context("--gltf needs --avatar (e.g. assets/avatar.stga)")?;
+        let e = glb::write(g, v, &clip, args.lod, args.lift_planar)?;
+        println!(
+            "{}: {} frames, {} joints, {} triangles -> {} ({} bytes)",
+            args.pose.display(),
+            e.keyframes,
+            e.joints,
+            e.triangles,
+            g.display(),
+            e.bytes
+        );
+    }
+    let Some(out) = &args.out else {
+        return Ok(());
+    };
     let bar = indicatif::ProgressBar::new(clip.frames.len() as u64).with_message("render");
     let drawn = pipeline::write_clip(
         &clip,
         view.as_ref(),
         &opts,
-        &args.out,
+        out,
         args.png_dir.as_deref(),
         &mut |done, _| bar.set_position(done),
     )?;
@@ -191,7 +214,7 @@ pub fn run(args: Args) -> Result<()> {
         args.pose.display(),
         drawn.frames,
         clip.fps,
-        args.out.display()
+        out.display()
     );
     Ok(())
 }
