@@ -795,12 +795,13 @@ mod tests {
     fn render_writes_only_the_glb_when_asked_only_for_it() {
         let dir = out_dir();
         let path = dir.join("cse_b_lod0.glb");
-        crate::render::run(crate::render::Args {
+        // `render --pose CSE_B [--avatar assets/avatar.stga] --gltf PATH`, no --out.
+        let args = |avatar: bool, gltf: PathBuf| crate::render::Args {
             pose: root()
                 .join("tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"),
-            avatar: Some(root().join("assets/avatar.stga")),
+            avatar: avatar.then(|| root().join("assets/avatar.stga")),
             out: None,
-            gltf: Some(path.clone()),
+            gltf: Some(gltf),
             png_dir: None,
             width: 320,
             height: 240,
@@ -808,27 +809,13 @@ mod tests {
             overlay: false,
             lift_planar: Lift::Auto,
             panels: crate::render::pipeline::Panels::Avatar,
-        })
-        .unwrap();
+        };
+        crate::render::run(args(true, path.clone())).unwrap();
         let g = gltf::Gltf::open(&path).unwrap();
         assert_eq!(g.animations().count(), 1);
         let e = format!(
             "{:#}",
-            crate::render::run(crate::render::Args {
-                pose: root()
-                    .join("tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"),
-                avatar: None,
-                out: None,
-                gltf: Some(dir.join("none.glb")),
-                png_dir: None,
-                width: 320,
-                height: 240,
-                lod: 0,
-                overlay: false,
-                lift_planar: Lift::Auto,
-                panels: crate::render::pipeline::Panels::Avatar,
-            })
-            .unwrap_err()
+            crate::render::run(args(false, dir.join("none.glb"))).unwrap_err()
         );
         assert!(e.contains("--gltf needs --avatar"), "{e}");
         assert!(!dir.join("none.glb").exists());
