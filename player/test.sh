@@ -12,7 +12,7 @@ node "$here/validate.mjs" "$glb"
 chromium="${CHROMIUM:-/usr/bin/chromium}"
 if [ ! -x "$chromium" ]; then
   if ! { apt-get update -qq && apt-get install -y -qq chromium; } >/dev/null 2>&1 || [ ! -x "$chromium" ]; then
-    echo "SKIPPED: player browser test: chromium is not installed and apt-get could not install it" >&2
+    echo "SKIPPED: player browser test: no chromium at $chromium and apt-get could not install it" >&2
     exit 77
   fi
 fi

@@ -615,10 +615,12 @@ mod tests {
         let dir = tmp("gltf");
         let mut a = args("Berlin", &dir);
         a.out = None;
-        a.gltf = Some(dir.join("berlin.glb"));
+        // Beside the render tests' exports, which CI runs the glTF-Validator over.
+        let glb = root().join("target/gltf-test/sign_berlin_lod2.glb");
+        a.gltf = Some(glb.clone());
         a.lod = 2;
         let s = sign(&a, &mut |_, _, _| {}).unwrap();
-        let g = gltf::Gltf::open(dir.join("berlin.glb")).unwrap();
+        let g = gltf::Gltf::open(&glb).unwrap();
         let anim = g.animations().next().unwrap();
         let keys = anim.channels().next().unwrap().sampler().input().count();
         assert_eq!(keys, s.frames);
