@@ -822,6 +822,32 @@ mod tests {
     }
 
     #[test]
+    fn unweighted_vertices_bind_to_the_armature_and_unused_ones_are_dropped() {
+        let mesh = scene::SkinnedMesh {
+            rest: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [5.0; 3]],
+            normals: vec![[0.0, 0.0, 2.0]; 4],
+            bones: vec![[1, 0, 0, 0]; 4],
+            weights: vec![[255, 0, 0, 0], [0; 4], [100, 0, 0, 0], [255, 0, 0, 0]],
+            lods: vec![vec![[2, 1, 0]]],
+            colors: Vec::new(),
+        };
+        let g = Geometry::new(&mesh, &mesh.lods[0], 2).unwrap();
+        // Vertex 3 is in no triangle; the others are renumbered in first-use order.
+        assert_eq!(g.positions, [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0; 3]]);
+        assert_eq!(g.indices, [[0, 1, 2]]);
+        assert!(g.uses_armature);
+        assert_eq!(g.joints[1], [2, 0, 0, 0]);
+        assert_eq!(g.weights[0], [1.0, 0.0, 0.0, 0.0]);
+        assert_eq!(g.normals[0], [0.0, 0.0, 1.0]);
+        assert!(g.colors.is_none());
+        let bad = scene::SkinnedMesh {
+            lods: vec![vec![[0, 1, 9]]],
+            ..mesh
+        };
+        assert!(Geometry::new(&bad, &bad.lods[0], 2).is_err());
+    }
+
+    #[test]
     fn influences_merge_duplicates_and_normalise() {
         let (j, w) = influences([3, 3, 1, 0], [100, 100, 55, 0], 4).unwrap();
         assert_eq!(j, [3, 1, 0, 0]);
