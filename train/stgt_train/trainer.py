@@ -312,7 +312,7 @@ def train(opts: Options) -> ckpt.State:
                 dv = dev_loss(model, dev, vocab_index, rest, cfg, device) if dev else state.train_curve[-1][1]
                 model.train()
                 state.dev_curve.append((state.step, dv))
-                weights = {**{k: v for k, v in model.state_dict().items()}, **buffers}
+                weights = {**model.state_dict(), **buffers}
                 if state.best_dev is None or dv < state.best_dev:
                     state.best_dev = dv
                     ckpt.save(out, cfg, meta, weights, "model.safetensors")
