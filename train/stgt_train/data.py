@@ -135,14 +135,6 @@ class Batch:
         moved = {k: (v.to(device) if isinstance(v, torch.Tensor) else v) for k, v in vars(self).items()}
         return Batch(**moved)
 
-    def narrow(self, start: int, count: int) -> "Batch":
-        """Sequences `start..start+count` (one rank's share of a global batch), padding kept."""
-        part = {
-            k: (v[start : start + count] if isinstance(v, (torch.Tensor, list)) else v)
-            for k, v in vars(self).items()
-        }
-        return Batch(**part)
-
 
 def vocabulary_index(vocab: list[str]) -> dict[str, int]:
     return {g: i for i, g in enumerate(vocab) if i > 0}

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -86,5 +85,3 @@ def run(cmd: list, **kw) -> subprocess.CompletedProcess:
     assert r.returncode == 0, f"{' '.join(map(str, cmd))} failed:\n{r.stdout}\n{r.stderr}"
     return r
 
-
-__all__ = ["ROOT", "tiny_config", "synthetic_samples", "random_buffers", "run", "shutil"]
