@@ -239,7 +239,7 @@ impl Dataset {
             splits,
         };
         let json = serde_json::to_string_pretty(&manifest)?;
-        crate::pose::format::write_atomic(&dir.join(MANIFEST), json.as_bytes())
+        crate::output::write_atomic(&dir.join(MANIFEST), json.as_bytes())
     }
 
     /// Read the manifest of a data-set directory.

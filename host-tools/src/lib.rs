@@ -12,6 +12,7 @@ pub mod forward;
 pub mod graph_stats;
 pub mod infer;
 pub mod model;
+pub mod output;
 pub mod pose;
 pub mod render;
 pub mod sign;

@@ -45,6 +45,9 @@ enum Command {
 
 fn main() {
     let cli = Cli::parse();
+    if let Err(e) = host_tools::output::remove_partials_on_signal() {
+        eprintln!("warning: {e:#}; an interrupted run may leave hidden .partial files");
+    }
     let result = match cli.command {
         Command::Graph(a) => host_tools::graph_stats::run(a),
         Command::Pose(c) => host_tools::pose::run(c),

@@ -649,11 +649,11 @@ fn save_progress(
     }
     checkpoint::save(out, config, meta, model, "last.safetensors")?;
     checkpoint::save_tensors(&out.join("optimizer.safetensors"), &adam.state())?;
-    checkpoint::write_atomic(
+    crate::output::write_atomic(
         &out.join("state.json"),
         serde_json::to_string_pretty(state)?.as_bytes(),
     )?;
-    checkpoint::write_atomic(
+    crate::output::write_atomic(
         &out.join("loss.png"),
         &plot::loss_png(&state.train_curve, &state.dev_curve)?,
     )

@@ -114,7 +114,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     }
-    crate::pose::format::write_atomic(&args.out, &imported.bytes)
+    crate::output::write_atomic(&args.out, &imported.bytes)
         .with_context(|| format!("writing {}", args.out.display()))?;
     let s = &imported.stats;
     println!(

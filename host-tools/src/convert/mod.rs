@@ -504,7 +504,7 @@ pub fn run(args: Args) -> Result<()> {
         let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
         Decoder::start(&v, &[1], &mut f, &mut i).map_err(core_err)?;
     }
-    checkpoint::write_atomic(&args.out, &bytes)?;
+    crate::output::write_atomic(&args.out, &bytes)?;
     let report = Report {
         parameters: ckpt.parameters(),
         file_bytes: bytes.len(),

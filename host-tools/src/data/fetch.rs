@@ -104,7 +104,7 @@ pub fn extract_lexicon<R: Read + Seek>(wheel: R, out: &Path) -> Result<usize> {
         entry
             .read_to_end(&mut bytes)
             .with_context(|| format!("inflating {name}"))?;
-        crate::pose::format::write_atomic(&target, &bytes)?;
+        crate::output::write_atomic(&target, &bytes)?;
         written += 1;
     }
     bar.finish_and_clear();

@@ -74,22 +74,11 @@ impl Meta {
     }
 }
 
-/// Writes `bytes` to `path` atomically (temporary file in the same directory, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-}
-
 /// Saves named tensors as safetensors, atomically.
 pub fn save_tensors(path: &Path, tensors: &[(String, Tensor)]) -> anyhow::Result<()> {
-    let map: HashMap<String, Tensor> = tensors.iter().cloned().collect();
-    let tmp = path.with_extension("tmp");
-    candle_core::safetensors::save(&map, &tmp)
-        .with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
+    let bytes = safetensors::serialize(tensors.iter().map(|(n, t)| (n.as_str(), t)), None)
+        .with_context(|| format!("serialising {}", path.display()))?;
+    crate::output::write_atomic(path, &bytes)
 }
 
 /// Loads a safetensors file.
@@ -162,11 +151,11 @@ pub fn save(
     weights: &str,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(
+    crate::output::write_atomic(
         &dir.join("config.json"),
         serde_json::to_string_pretty(config)?.as_bytes(),
     )?;
-    write_atomic(
+    crate::output::write_atomic(
         &dir.join("meta.json"),
         serde_json::to_string_pretty(meta)?.as_bytes(),
     )?;

@@ -50,7 +50,7 @@ pub fn run(command: Command) -> Result<()> {
                 if out.as_os_str() == "-" {
                     println!("{json}");
                 } else {
-                    format::write_atomic(&out, json.as_bytes())?;
+                    crate::output::write_atomic(&out, json.as_bytes())?;
                 }
             }
             Ok(())

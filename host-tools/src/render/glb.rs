@@ -43,8 +43,8 @@ pub struct Exported {
     pub bytes: usize,
 }
 
-/// Writes `clip` on `view` at level of detail `lod` to `path` as a `.glb`, atomically (into
-/// `PATH.partial`, then renamed, so an interrupted run leaves no half file nor replaces a good one).
+/// Writes `clip` on `view` at level of detail `lod` to `path` as a `.glb`, atomically
+/// ([`crate::output`]).
 pub fn write(
     path: &Path,
     view: &AvatarView<'_>,
@@ -55,15 +55,7 @@ pub fn write(
     let (bytes, mut info) =
         export(view, clip, lod, lift).with_context(|| format!("exporting {}", path.display()))?;
     info.bytes = bytes.len();
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".partial");
-    let tmp = std::path::PathBuf::from(tmp);
-    std::fs::write(&tmp, &bytes).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))?;
+    crate::output::write_atomic(path, &bytes)?;
     Ok(info)
 }
 

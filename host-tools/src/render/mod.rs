@@ -329,26 +329,6 @@ pub fn compose(panels: &[&Panel]) -> RgbImage {
     img
 }
 
-/// Writes `frames` as an endlessly looping GIF at `fps` (atomically: see [`pipeline::GifSink`]).
-pub fn write_gif(path: &Path, frames: &[RgbImage], fps: f32) -> Result<()> {
-    let mut g = pipeline::GifSink::create(path, fps)?;
-    for f in frames {
-        g.push(f)?;
-    }
-    g.finish()
-}
-
-/// Writes `frames` as `dir/frame_0000.png`, ….
-pub fn write_pngs(dir: &Path, frames: &[RgbImage]) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    for (i, f) in frames.iter().enumerate() {
-        let p = dir.join(format!("frame_{i:04}.png"));
-        f.save(&p)
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::scene::*;
@@ -549,8 +529,14 @@ mod tests {
         // Every frame shows a substantial arm.
         assert!(covered.iter().all(|&c| c > 1000), "{covered:?}");
         let dir = std::env::temp_dir().join("stgt-render-test");
-        write_pngs(&dir, &frames).unwrap();
-        write_gif(&dir.join("arm.gif"), &frames, 25.0).unwrap();
+        let mut gif = crate::output::GifSink::create(&dir.join("arm.gif"), 25.0).unwrap();
+        let mut pngs = crate::output::PngSink::create(&dir).unwrap();
+        for f in &frames {
+            gif.push(f).unwrap();
+            pngs.push(f).unwrap();
+        }
+        pngs.finish().unwrap();
+        gif.finish().unwrap();
         assert!(std::fs::metadata(dir.join("arm.gif")).unwrap().len() > 1000);
     }
 }

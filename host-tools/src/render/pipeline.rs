@@ -8,15 +8,14 @@
 //! still over the whole clip, once to draw; nothing per frame is kept between the two, so memory
 //! does not grow with the clip beyond its joints (600 bytes a frame).
 
-use std::fs::File;
-use std::io::BufWriter;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{Context, Result};
-use image::codecs::gif::{GifEncoder, Repeat};
-use image::{Delay, Frame, RgbImage, RgbaImage};
+use image::RgbImage;
 use stgt_core::raster::Camera;
 use stgt_weights::avatar::AvatarView;
+
+use crate::output::{GifSink, PngSink};
 
 use super::avatar::{Framing, Poser, mesh_from_avatar};
 use super::scene::{self, Panel, Skeleton, Work, draw_avatar, draw_skeleton};
@@ -193,97 +192,6 @@ fn skeleton_panel(
     draw_skeleton(&mut t, camera, joints, skeleton)
 }
 
-/// An endlessly looping GIF written frame by frame into `PATH.partial` and renamed onto `PATH`
-/// by [`GifSink::finish`], so an interrupted run never leaves a half GIF (nor replaces a good
-/// one). GIF delays are whole centiseconds: 12.5 and 25 fps are exact, 30 fps plays at 1/0.03.
-pub struct GifSink {
-    path: PathBuf,
-    tmp: PathBuf,
-    enc: GifEncoder<BufWriter<File>>,
-    delay: Delay,
-}
-
-impl std::fmt::Debug for GifSink {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "GifSink({})", self.path.display())
-    }
-}
-
-impl GifSink {
-    /// Starts `path` at `fps` (creating its folder).
-    pub fn create(path: &Path, fps: f32) -> Result<GifSink> {
-        anyhow::ensure!(
-            fps.is_finite() && fps > 0.0,
-            "{}: frame rate {fps} is not positive",
-            path.display()
-        );
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let tmp = path.with_extension("gif.partial");
-        let file = File::create(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-        // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth.
-        let mut enc = GifEncoder::new_with_speed(BufWriter::new(file), 10);
-        enc.set_repeat(Repeat::Infinite)
-            .with_context(|| format!("writing {}", path.display()))?;
-        let micros = (1e6 / fps).round().clamp(1.0, u32::MAX as f32) as u32;
-        Ok(GifSink {
-            path: path.to_path_buf(),
-            tmp,
-            enc,
-            delay: Delay::from_numer_denom_ms(micros, 1000),
-        })
-    }
-
-    /// Appends one frame.
-    pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
-        let rgba: RgbaImage = image::DynamicImage::ImageRgb8(frame.clone()).to_rgba8();
-        self.enc
-            .encode_frame(Frame::from_parts(rgba, 0, 0, self.delay))
-            .with_context(|| format!("writing {}", self.tmp.display()))
-    }
-
-    /// Flushes and renames the GIF into place.
-    pub fn finish(self) -> Result<()> {
-        let GifSink { path, tmp, enc, .. } = self;
-        drop(enc);
-        std::fs::rename(&tmp, &path)
-            .with_context(|| format!("renaming {} to {}", tmp.display(), path.display()))
-    }
-}
-
-/// `DIR/frame_0000.png`, … written as they come (each atomically).
-#[derive(Debug)]
-pub struct PngSink {
-    dir: PathBuf,
-    next: usize,
-}
-
-impl PngSink {
-    /// Creates `dir` if missing.
-    pub fn create(dir: &Path) -> Result<PngSink> {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        Ok(PngSink {
-            dir: dir.to_path_buf(),
-            next: 0,
-        })
-    }
-
-    /// Writes the next frame.
-    pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
-        let p = self.dir.join(format!("frame_{:04}.png", self.next));
-        let tmp = self
-            .dir
-            .join(format!(".frame_{:04}.png.partial", self.next));
-        frame
-            .save_with_format(&tmp, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", tmp.display()))?;
-        std::fs::rename(&tmp, &p).with_context(|| format!("writing {}", p.display()))?;
-        self.next += 1;
-        Ok(())
-    }
-}
-
 /// Draws `clip` into a GIF (and PNGs) with a progress bar: what `render` and `sign` both call.
 pub fn write_clip(
     clip: &Clip,
@@ -295,6 +203,7 @@ pub fn write_clip(
 ) -> Result<Drawn> {
     let mut g = GifSink::create(gif, clip.fps)?;
     let mut pngs = png_dir.map(PngSink::create).transpose()?;
+    // Nothing appears under its real name until every frame is drawn.
     let drawn = draw(clip, avatar, opts, progress, &mut |img| {
         g.push(img)?;
         if let Some(p) = pngs.as_mut() {
@@ -302,6 +211,9 @@ pub fn write_clip(
         }
         Ok(())
     })?;
+    if let Some(p) = pngs {
+        p.finish()?;
+    }
     g.finish()?;
     Ok(drawn)
 }

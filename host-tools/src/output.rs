@@ -1,0 +1,471 @@
+//! Every file host-tools writes goes through here, so that no command leaves a half-written file
+//! under its real name, nor replaces a good file with a broken one.
+//!
+//! A file is written into a hidden sibling with a unique name (`.NAME.XXXXXX.partial`, same
+//! directory so the final rename is atomic) and renamed onto its path only when whole. An error
+//! drops the temporary, which removes it; SIGINT, SIGTERM and SIGHUP remove every live temporary
+//! before the process exits (once [`remove_partials_on_signal`] is installed, as `main` does).
+//! SIGKILL cannot be caught: it leaves at most a hidden `.partial`, never a truncated file under
+//! the real name. Unique names mean two runs writing one path never mix their bytes: the last
+//! rename wins, whole.
+
+use anyhow::{Context, Result};
+use image::codecs::gif::{GifEncoder, Repeat};
+use image::{Delay, Frame, RgbImage, RgbaImage};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+
+/// Temporaries (files and staging folders) not yet renamed into place or removed.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    // A panic while holding the list leaves it usable: it is only paths.
+    LIVE.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn forget(path: &Path) {
+    live().retain(|p| p != path);
+}
+
+/// Installs a handler for SIGINT, SIGTERM and SIGHUP that removes every live temporary and exits
+/// with status 130 (the shell's code for an interrupted command).
+pub fn remove_partials_on_signal() -> Result<()> {
+    ctrlc::set_handler(|| {
+        // Held until exit, so no rename can slip in between the sweep and the exit.
+        let live = live();
+        for p in live.iter() {
+            let _ = std::fs::remove_file(p).or_else(|_| std::fs::remove_dir_all(p));
+        }
+        eprintln!("host-tools: interrupted; partial outputs removed");
+        std::process::exit(130);
+    })
+    .context("installing the SIGINT/SIGTERM handler")
+}
+
+/// The folder `path` will live in (`.` for a bare file name), created if missing.
+fn parent_dir(path: &Path) -> Result<PathBuf> {
+    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) => d.to_path_buf(),
+        None => PathBuf::from("."),
+    };
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    Ok(dir)
+}
+
+/// `.NAME.` for the temporaries of `path`.
+fn hidden_prefix(path: &Path) -> Result<String> {
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} has no file name", path.display()))?;
+    Ok(format!(".{}.", name.to_string_lossy()))
+}
+
+/// A file being written: bytes go to a unique hidden temporary beside `path`, which
+/// [`AtomicFile::commit`] renames onto `path`. Dropped uncommitted, it removes the temporary.
+#[derive(Debug)]
+pub struct AtomicFile {
+    path: PathBuf,
+    /// `None` only inside [`AtomicFile::commit`].
+    tmp: Option<tempfile::NamedTempFile>,
+}
+
+impl AtomicFile {
+    /// Starts writing `path` (creating its folder).
+    pub fn create(path: &Path) -> Result<AtomicFile> {
+        let dir = parent_dir(path)?;
+        if path.is_dir() {
+            anyhow::bail!("{} is a directory, not a file", path.display());
+        }
+        // Registered while the lock is held, so a signal cannot land between create and register.
+        let mut live = live();
+        let tmp = tempfile::Builder::new()
+            .prefix(&hidden_prefix(path)?)
+            .suffix(".partial")
+            .tempfile_in(&dir)
+            .with_context(|| format!("creating a temporary file for {}", path.display()))?;
+        live.push(tmp.path().to_path_buf());
+        Ok(AtomicFile {
+            path: path.to_path_buf(),
+            tmp: Some(tmp),
+        })
+    }
+
+    fn tmp_mut(&mut self) -> std::io::Result<&mut tempfile::NamedTempFile> {
+        self.tmp
+            .as_mut()
+            .ok_or_else(|| std::io::Error::other("the file was already committed"))
+    }
+
+    /// The path this file will have once committed.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Flushes to disk and renames the temporary onto the path.
+    pub fn commit(mut self) -> Result<()> {
+        let path = std::mem::take(&mut self.path);
+        let tmp = self.tmp.take().context("the temporary file is gone")?;
+        tmp.as_file()
+            .sync_all()
+            .with_context(|| format!("writing {}", path.display()))?;
+        let mut live = live();
+        let tmp_path = tmp.path().to_path_buf();
+        live.retain(|p| *p != tmp_path);
+        // On failure the error owns the temporary; dropping it removes the file.
+        tmp.persist(&path)
+            .map(drop)
+            .map_err(|e| e.error)
+            .with_context(|| format!("renaming {} to {}", tmp_path.display(), path.display()))
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        // The error path (a commit has taken the temporary): dropping it removes the file.
+        if let Some(tmp) = &self.tmp {
+            forget(tmp.path());
+        }
+    }
+}
+
+impl Write for AtomicFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.tmp_mut()?.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.tmp_mut()?.flush()
+    }
+}
+
+/// Writes `bytes` to `path` atomically (creating its folder).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut f = AtomicFile::create(path)?;
+    f.write_all(bytes)
+        .with_context(|| format!("writing {}", path.display()))?;
+    f.commit()
+}
+
+/// A writer that keeps the first error it meets, for encoders that write their last bytes in
+/// `Drop` (where an error would otherwise vanish).
+#[derive(Debug)]
+struct ErrorLatch<W> {
+    inner: Arc<Mutex<W>>,
+    error: Arc<Mutex<Option<std::io::Error>>>,
+}
+
+impl<W> Clone for ErrorLatch<W> {
+    fn clone(&self) -> Self {
+        ErrorLatch {
+            inner: Arc::clone(&self.inner),
+            error: Arc::clone(&self.error),
+        }
+    }
+}
+
+impl<W: Write> Write for ErrorLatch<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self
+            .inner
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .write(buf);
+        self.keep(r)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        let r = self
+            .inner
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .flush();
+        self.keep(r)
+    }
+}
+
+impl<W> ErrorLatch<W> {
+    fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
+        if let Err(e) = &r {
+            let mut slot = self.error.lock().unwrap_or_else(PoisonError::into_inner);
+            if slot.is_none() {
+                *slot = Some(std::io::Error::new(e.kind(), e.to_string()));
+            }
+        }
+        r
+    }
+}
+
+/// An endlessly looping GIF encoded frame by frame into an [`AtomicFile`], so memory stays one
+/// frame whatever the clip's length. GIF delays are whole centiseconds: 12.5 and 25 fps are
+/// exact, 30 fps plays at 1/0.03.
+pub struct GifSink {
+    file: Arc<Mutex<AtomicFile>>,
+    latch: ErrorLatch<AtomicFile>,
+    enc: GifEncoder<BufWriter<ErrorLatch<AtomicFile>>>,
+    delay: Delay,
+}
+
+impl std::fmt::Debug for GifSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let file = self.file.lock().unwrap_or_else(PoisonError::into_inner);
+        write!(f, "GifSink({})", file.path().display())
+    }
+}
+
+impl GifSink {
+    /// Starts `path` at `fps` (creating its folder).
+    pub fn create(path: &Path, fps: f32) -> Result<GifSink> {
+        anyhow::ensure!(
+            fps.is_finite() && fps > 0.0,
+            "{}: frame rate {fps} is not positive",
+            path.display()
+        );
+        let file = Arc::new(Mutex::new(AtomicFile::create(path)?));
+        let latch = ErrorLatch {
+            inner: Arc::clone(&file),
+            error: Arc::default(),
+        };
+        // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth.
+        let mut enc = GifEncoder::new_with_speed(BufWriter::new(latch.clone()), 10);
+        enc.set_repeat(Repeat::Infinite)
+            .with_context(|| format!("writing {}", path.display()))?;
+        let micros = (1e6 / fps).round().clamp(1.0, u32::MAX as f32) as u32;
+        Ok(GifSink {
+            file,
+            latch,
+            enc,
+            delay: Delay::from_numer_denom_ms(micros, 1000),
+        })
+    }
+
+    /// Appends one frame.
+    pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
+        let rgba: RgbaImage = image::DynamicImage::ImageRgb8(frame.clone()).to_rgba8();
+        self.enc
+            .encode_frame(Frame::from_parts(rgba, 0, 0, self.delay))
+            .with_context(|| format!("writing {:?}", self))
+    }
+
+    /// Writes the trailer and renames the GIF into place.
+    pub fn finish(self) -> Result<()> {
+        let GifSink {
+            file, latch, enc, ..
+        } = self;
+        // The encoder writes the trailer and the buffer flushes when dropped; the latch keeps
+        // any error they meet.
+        drop(enc);
+        let error = latch.error.lock().unwrap_or_else(PoisonError::into_inner).take();
+        drop(latch);
+        let file = Arc::into_inner(file)
+            .context("the GIF encoder still holds its file")?
+            .into_inner()
+            .unwrap_or_else(PoisonError::into_inner);
+        if let Some(e) = error {
+            return Err(e).with_context(|| format!("writing {}", file.path().display()));
+        }
+        file.commit()
+    }
+}
+
+/// `DIR/frame_0000.png`, … staged in a hidden sibling folder and moved into `DIR` by
+/// [`PngSink::finish`], so an interrupted run leaves no frame behind (nor a 0-byte one), and
+/// frames of an earlier, longer clip beyond this one's end are removed.
+#[derive(Debug)]
+pub struct PngSink {
+    dir: PathBuf,
+    staging: Option<tempfile::TempDir>,
+    next: usize,
+}
+
+impl PngSink {
+    /// Creates `dir` if missing (so an unusable folder fails before any drawing).
+    pub fn create(dir: &Path) -> Result<PngSink> {
+        let parent = parent_dir(dir)?;
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let mut live = live();
+        let staging = tempfile::Builder::new()
+            .prefix(&hidden_prefix(dir)?)
+            .suffix(".partial")
+            .tempdir_in(&parent)
+            .with_context(|| format!("creating a staging folder for {}", dir.display()))?;
+        live.push(staging.path().to_path_buf());
+        Ok(PngSink {
+            dir: dir.to_path_buf(),
+            staging: Some(staging),
+            next: 0,
+        })
+    }
+
+    fn staging(&self) -> Result<&Path> {
+        Ok(self
+            .staging
+            .as_ref()
+            .context("the PNG staging folder is gone")?
+            .path())
+    }
+
+    /// Writes the next frame into the staging folder.
+    pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
+        let p = self.staging()?.join(frame_name(self.next));
+        frame
+            .save_with_format(&p, image::ImageFormat::Png)
+            .with_context(|| format!("writing {}", self.dir.join(frame_name(self.next)).display()))?;
+        self.next += 1;
+        Ok(())
+    }
+
+    /// Moves the frames into the folder (each rename atomic) and removes stale later frames.
+    pub fn finish(mut self) -> Result<()> {
+        let staging = self.staging()?.to_path_buf();
+        for i in 0..self.next {
+            let to = self.dir.join(frame_name(i));
+            std::fs::rename(staging.join(frame_name(i)), &to)
+                .with_context(|| format!("writing {}", to.display()))?;
+        }
+        for i in self.next.. {
+            let stale = self.dir.join(frame_name(i));
+            if std::fs::remove_file(&stale).is_err() {
+                break;
+            }
+        }
+        if let Some(s) = self.staging.take() {
+            forget(s.path());
+            s.close()
+                .with_context(|| format!("removing {}", staging.display()))?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for PngSink {
+    fn drop(&mut self) {
+        if let Some(s) = &self.staging {
+            forget(s.path());
+        }
+    }
+}
+
+fn frame_name(i: usize) -> String {
+    format!("frame_{i:04}.png")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scratch(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("stgt-output-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    fn entries(dir: &Path) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+
+    #[test]
+    fn an_uncommitted_file_leaves_nothing_and_keeps_the_old_one() {
+        let d = scratch("drop");
+        let p = d.join("a.bin");
+        std::fs::write(&p, b"old").unwrap();
+        {
+            let mut f = AtomicFile::create(&p).unwrap();
+            f.write_all(b"new but unfinished").unwrap();
+            assert_eq!(entries(&d).len(), 2, "the temporary sits beside the file");
+        }
+        assert_eq!(entries(&d), ["a.bin"]);
+        assert_eq!(std::fs::read(&p).unwrap(), b"old");
+        assert!(live().iter().all(|t| !t.starts_with(&d)));
+    }
+
+    #[test]
+    fn two_writers_of_one_path_never_mix_their_bytes() {
+        let d = scratch("race");
+        let p = d.join("a.gif");
+        let mut a = AtomicFile::create(&p).unwrap();
+        let mut b = AtomicFile::create(&p).unwrap();
+        a.write_all(&[b'a'; 1000]).unwrap();
+        b.write_all(&[b'b'; 10]).unwrap();
+        b.commit().unwrap();
+        a.commit().unwrap();
+        assert_eq!(std::fs::read(&p).unwrap(), vec![b'a'; 1000]);
+        assert_eq!(entries(&d), ["a.gif"]);
+    }
+
+    #[test]
+    fn a_failed_rename_removes_the_temporary() {
+        let d = scratch("rename");
+        let p = d.join("target");
+        let mut f = AtomicFile::create(&p).unwrap();
+        f.write_all(b"x").unwrap();
+        // A non-empty folder appears where the file should go: the rename must fail.
+        std::fs::create_dir_all(p.join("inside")).unwrap();
+        let e = f.commit().unwrap_err();
+        assert!(format!("{e:#}").contains("renaming"), "{e:#}");
+        assert_eq!(entries(&d), ["target"]);
+    }
+
+    #[test]
+    fn a_directory_is_not_a_file() {
+        let d = scratch("isdir");
+        let e = write_atomic(&d, b"x").unwrap_err();
+        assert!(format!("{e:#}").contains("is a directory"), "{e:#}");
+    }
+
+    #[test]
+    fn gif_and_pngs_appear_whole_at_finish_only() {
+        let d = scratch("sinks");
+        let gif = d.join("clip.gif");
+        let pngs = d.join("frames");
+        // Frames of an earlier, longer clip.
+        std::fs::create_dir_all(&pngs).unwrap();
+        for i in 0..5 {
+            std::fs::write(pngs.join(frame_name(i)), b"old").unwrap();
+        }
+        let mut g = GifSink::create(&gif, 12.5).unwrap();
+        let mut p = PngSink::create(&pngs).unwrap();
+        for i in 0..3u8 {
+            let img = RgbImage::from_pixel(8, 6, image::Rgb([i * 80, 0, 0]));
+            g.push(&img).unwrap();
+            p.push(&img).unwrap();
+        }
+        assert!(!gif.exists());
+        assert_eq!(std::fs::read(pngs.join(frame_name(0))).unwrap(), b"old");
+        p.finish().unwrap();
+        g.finish().unwrap();
+        assert_eq!(entries(&d), ["clip.gif", "frames"]);
+        assert_eq!(
+            entries(&pngs),
+            ["frame_0000.png", "frame_0001.png", "frame_0002.png"]
+        );
+        let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
+            std::fs::File::open(&gif).unwrap(),
+        ))
+        .unwrap();
+        use image::AnimationDecoder;
+        assert_eq!(frames.into_frames().count(), 3);
+        let png = image::open(pngs.join(frame_name(2))).unwrap().to_rgb8();
+        assert_eq!(png.get_pixel(0, 0).0, [160, 0, 0]);
+    }
+
+    #[test]
+    fn abandoned_sinks_leave_nothing() {
+        let d = scratch("abandon");
+        {
+            let mut g = GifSink::create(&d.join("x.gif"), 25.0).unwrap();
+            let mut p = PngSink::create(&d.join("png")).unwrap();
+            let img = RgbImage::new(4, 4);
+            g.push(&img).unwrap();
+            p.push(&img).unwrap();
+        }
+        assert_eq!(entries(&d), ["png"]);
+        assert!(entries(&d.join("png")).is_empty());
+    }
+}

@@ -1,0 +1,122 @@
+//! Outputs under interruption and collision: a run stopped by SIGINT or SIGTERM while it encodes
+//! leaves nothing behind (no GIF, no frame, no hidden temporary), and two runs writing one path
+//! at once leave one whole GIF.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_host-tools");
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stgt-outputs-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Every entry under `dir`, relative, sorted.
+fn listing(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p.clone());
+            }
+            out.push(p.strip_prefix(dir).unwrap().to_path_buf());
+        }
+    }
+    out.sort();
+    out
+}
+
+/// `sign` of a long text at a large size: encoding takes seconds, long enough to interrupt.
+fn slow_sign(dir: &Path) -> Child {
+    Command::new(BIN)
+        .current_dir(root())
+        .args(["sign", "--text", &"BERLIN HAMBURG MUENCHEN KOELN ".repeat(3)])
+        .args(["--size", "640x480", "--out"])
+        .arg(dir.join("clip.gif"))
+        .arg("--png-dir")
+        .arg(dir.join("frames"))
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits until a frame has been staged (the run is mid-encoding), or panics after a minute.
+fn wait_for_staged_frames(dir: &Path) {
+    let start = Instant::now();
+    loop {
+        let staged = listing(dir).iter().any(|p| {
+            p.components().count() == 2 && p.to_string_lossy().contains(".partial")
+        });
+        if staged {
+            return;
+        }
+        assert!(start.elapsed() < Duration::from_secs(60), "no frame staged in a minute");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn interrupted_run_leaves_nothing(signal: &str) {
+    let dir = scratch(signal);
+    let child = slow_sign(&dir);
+    wait_for_staged_frames(&dir);
+    let killed = Command::new("kill")
+        .args([&format!("-{signal}"), &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    // `--png-dir` is created up front (so a bad folder fails before any drawing); it stays empty.
+    assert_eq!(listing(&dir), [PathBuf::from("frames")], "left behind");
+}
+
+#[test]
+fn sigterm_while_encoding_leaves_nothing() {
+    interrupted_run_leaves_nothing("TERM");
+}
+
+#[test]
+fn sigint_while_encoding_leaves_nothing() {
+    interrupted_run_leaves_nothing("INT");
+}
+
+#[test]
+fn two_renders_to_one_path_leave_one_whole_gif() {
+    let dir = scratch("race");
+    let clip = root().join("tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose");
+    let out = dir.join("same.gif");
+    let run = || {
+        Command::new(BIN)
+            .args(["render", "--pose"])
+            .arg(&clip)
+            .arg("--out")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (run(), run());
+    for c in [a, b] {
+        let o = c.wait_with_output().unwrap();
+        assert!(o.status.success(), "{o:?}");
+    }
+    assert_eq!(listing(&dir), [PathBuf::from("same.gif")]);
+    let gif = std::fs::read(&out).unwrap();
+    // One GIF: the header once and the trailer as the last byte (concatenated runs would repeat
+    // the header).
+    assert!(gif.starts_with(b"GIF89a"));
+    assert_eq!(gif.last(), Some(&0x3b));
+    assert_eq!(gif.windows(6).filter(|w| *w == b"GIF89a").count(), 1);
+}
