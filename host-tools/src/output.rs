@@ -255,7 +255,11 @@ impl GifSink {
         // The encoder writes the trailer and the buffer flushes when dropped; the latch keeps
         // any error they meet.
         drop(enc);
-        let error = latch.error.lock().unwrap_or_else(PoisonError::into_inner).take();
+        let error = latch
+            .error
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take();
         drop(latch);
         let file = Arc::into_inner(file)
             .context("the GIF encoder still holds its file")?
@@ -310,7 +314,9 @@ impl PngSink {
         let p = self.staging()?.join(frame_name(self.next));
         frame
             .save_with_format(&p, image::ImageFormat::Png)
-            .with_context(|| format!("writing {}", self.dir.join(frame_name(self.next)).display()))?;
+            .with_context(|| {
+                format!("writing {}", self.dir.join(frame_name(self.next)).display())
+            })?;
         self.next += 1;
         Ok(())
     }

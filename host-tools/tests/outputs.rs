@@ -40,7 +40,11 @@ fn listing(dir: &Path) -> Vec<PathBuf> {
 fn slow_sign(dir: &Path) -> Child {
     Command::new(BIN)
         .current_dir(root())
-        .args(["sign", "--text", &"BERLIN HAMBURG MUENCHEN KOELN ".repeat(3)])
+        .args([
+            "sign",
+            "--text",
+            &"BERLIN HAMBURG MUENCHEN KOELN ".repeat(3),
+        ])
         .args(["--size", "640x480", "--out"])
         .arg(dir.join("clip.gif"))
         .arg("--png-dir")
@@ -55,13 +59,16 @@ fn slow_sign(dir: &Path) -> Child {
 fn wait_for_staged_frames(dir: &Path) {
     let start = Instant::now();
     loop {
-        let staged = listing(dir).iter().any(|p| {
-            p.components().count() == 2 && p.to_string_lossy().contains(".partial")
-        });
+        let staged = listing(dir)
+            .iter()
+            .any(|p| p.components().count() == 2 && p.to_string_lossy().contains(".partial"));
         if staged {
             return;
         }
-        assert!(start.elapsed() < Duration::from_secs(60), "no frame staged in a minute");
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no frame staged in a minute"
+        );
         std::thread::sleep(Duration::from_millis(50));
     }
 }
@@ -94,7 +101,8 @@ fn sigint_while_encoding_leaves_nothing() {
 #[test]
 fn two_renders_to_one_path_leave_one_whole_gif() {
     let dir = scratch("race");
-    let clip = root().join("tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose");
+    let clip =
+        root().join("tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose");
     let out = dir.join("same.gif");
     let run = || {
         Command::new(BIN)
