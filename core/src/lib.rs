@@ -11,12 +11,15 @@
 //! - [`skin`]: linear blend skinning with ≤4 influences into caller buffers (paper §III-D).
 //! - [`raster`]: fixed-point edge-function triangles, z-buffer, Lambert shading and a skeleton
 //!   overlay into a caller RGB565/RGB888 framebuffer.
+//! - [`avatar`]: the avatar-frame pipeline over [`ik`], [`skin`] and [`raster`] (pose, skin, frame,
+//!   draw), with its buffer plan sized from the avatar file ([`avatar::FramePlan`]).
 //! - [`quant`]: the int8 W8A8 kernels (scalar reference + run-time-dispatched x86-64 SIMD) and the
 //!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 //! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
+#![deny(clippy::undocumented_unsafe_blocks)]
 #![cfg_attr(
     not(test),
     deny(
@@ -27,6 +30,7 @@
     )
 )]
 
+pub mod avatar;
 pub mod decode;
 pub mod error;
 pub mod graph;

@@ -22,6 +22,7 @@ struct Owned {
     scratch: Vec<ScreenVertex>,
     color: Vec<u16>,
     depth: Vec<u16>,
+    poser: Box<stgt_core::avatar::Poser>,
 }
 
 impl Owned {
@@ -36,17 +37,21 @@ impl Owned {
             scratch: vec![ScreenVertex::default(); len(5, VERTICES)],
             color: vec![0; len(6, WIDTH * HEIGHT)],
             depth: vec![0; len(7, WIDTH * HEIGHT)],
+            poser: Box::default(),
         }
     }
 
     fn buffers(&mut self) -> Buffers<'_> {
         Buffers {
-            rest: &mut self.rest,
-            rest_normals: &mut self.rest_normals,
-            triangles: &mut self.triangles,
-            posed: &mut self.posed,
-            posed_normals: &mut self.posed_normals,
-            scratch: &mut self.scratch,
+            mesh: stgt_core::avatar::Buffers {
+                rest: &mut self.rest,
+                rest_normals: &mut self.rest_normals,
+                triangles: &mut self.triangles,
+                posed: &mut self.posed,
+                posed_normals: &mut self.posed_normals,
+                scratch: &mut self.scratch,
+                poser: &mut self.poser,
+            },
             color: &mut self.color,
             depth: &mut self.depth,
         }

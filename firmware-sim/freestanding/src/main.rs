@@ -15,8 +15,9 @@
 //! own plan, frames pulled until the counter ends the word; it prints the frame count, the last
 //! counter and a checksum of the frames (`check.sh` requires at least one frame).
 //!
-//! Then it draws one avatar frame exactly as `firmware-sim` does (the shared `../src/avatar.rs`):
-//! the embedded `assets/avatar.stga` parsed by `AvatarView::parse`, the embedded gsg B pose lifted,
+//! Then it draws one avatar frame exactly as `firmware-sim` does (the shared `../src/avatar.rs`, the
+//! embedded avatar, pose and static capacities over core's `stgt_core::avatar::Pipeline`): the
+//! embedded `assets/avatar.stga` parsed by `AvatarView::parse`, the embedded gsg B pose lifted,
 //! solved by IK, skinned and rasterised into a static 320×240 RGB565 framebuffer, and prints the
 //! pixels covered and the framebuffer's checksum (`check.sh` requires the coverage), with the
 //! peak stack of the whole frame.
@@ -41,7 +42,7 @@ mod paint;
 /// default), so touching it is what grows it.
 const PAINT: usize = 4 << 20;
 
-/// Shared with the std simulator, so both run the same frame.
+/// The embedded avatar, pose and buffers, shared with the std simulator so both draw the same frame.
 #[path = "../../src/avatar.rs"]
 mod avatar;
 /// Shared with the std simulator, so both decode the same word (`Storage::parts` is for the others).
