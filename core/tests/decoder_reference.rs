@@ -7,7 +7,10 @@
 //! the file (`q · scale`), f64 everywhere. Activation scales come from the decoder's own calibration
 //! mode (max |x| / 127), the flow `host-tools convert-weights` follows.
 
+mod golden;
+
 use std::collections::HashMap;
+use std::fmt::Write as _;
 
 use stgt_core::Error;
 use stgt_core::decode::{Decoder, MemoryPlan, Observer, Tap};
@@ -1021,17 +1024,6 @@ fn capacities_and_bad_input_are_typed_errors_body() {
     );
 }
 
-/// FNV-1a over the bits of every value.
-fn fnv(values: impl Iterator<Item = f32>) -> u64 {
-    let mut h = 0xcbf2_9ce4_8422_2325u64;
-    for v in values {
-        for b in v.to_bits().to_le_bytes() {
-            h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-    h
-}
-
 #[test]
 fn golden_hashes_of_free_running_output() {
     // Fixed seeds, every variant: the hash of all frames and counters. Any change to the numerics
@@ -1047,7 +1039,7 @@ fn golden_hashes_of_free_running_output() {
             })
             .collect::<Vec<_>>()
     });
-    let mut hashes = Vec::new();
+    let mut hashes = String::new();
     for (v, bytes) in DecoderVariant::ALL.into_iter().zip(files) {
         // Parsing and decoding on a bounded stack (the view itself is ~74 KB of it).
         let h = with_stack(DECODE_STACK, move || {
@@ -1056,32 +1048,22 @@ fn golden_hashes_of_free_running_output() {
             let mut f = vec![0f32; plan.f32_words];
             let mut i = vec![0i8; plan.i8_bytes];
             let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
-            let mut values = Vec::new();
+            let mut h = golden::Fnv1a::default();
             let mut out = [[0f32; 3]; G];
             while let Some(c) = dec.next_frame(&mut out).unwrap() {
-                values.extend(out.iter().flatten().copied());
-                values.push(c);
+                h.f32s(out.iter().flatten().copied());
+                h.f32s([c]);
             }
-            fnv(values.into_iter())
+            h.finish()
         });
-        hashes.push((v.name(), h));
+        writeln!(hashes, "{} output {h:016x}", v.name()).unwrap();
     }
-    eprintln!("{hashes:x?}");
-    assert_eq!(hashes, GOLDEN);
+    golden::check("decoder_reference.txt", &hashes);
 }
 
-/// Stack for parsing a model and decoding, in debug and release. Measured here: release passes with
-/// 512 KiB and overflows 256 KiB; debug: `ModelView::parse` alone overflows
-/// 1 MiB unoptimised and everything passes with 2 MiB; 4 MiB leaves room.
+/// Stack for parsing a model and decoding, in debug and release: unoptimised, `ModelView::parse`
+/// alone needs more than 1 MiB; 4 MiB leaves room.
 const DECODE_STACK: usize = 4 << 20;
-
-const GOLDEN: [(&str, u64); 5] = [
-    ("pt", 0x607e_83e4_fc89_8191),
-    ("s-gsa+gcn", 0x6fc5_d98b_4225_679a),
-    ("gcn+t-gsa", 0x693f_2e37_88ce_2151),
-    ("st-gsa", 0x2fd3_1c65_f83b_9d3a),
-    ("st-gsa+gcn", 0x3141_0e99_77a6_ae1b),
-];
 
 #[test]
 fn memory_plan_of_the_default_config() {

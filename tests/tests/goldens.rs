@@ -1,12 +1,15 @@
-//! Goldens of the device decoder (issue 4 item 4, DESIGN §5): fixed-seed model files of the
+//! Goldens of the device decoder (DESIGN §5): fixed-seed model files of the
 //! default shape, one per decoder variant, decoded free-running from fixed glosses; an FNV-1a 64
 //! hash over the f32 bits of every output frame and counter must equal the committed value in
 //! `tests/goldens/decode.txt`, in debug and in release (`cargo test -p stgt-tests --test goldens`
 //! and `cargo test --release -p stgt-tests --test goldens` both pass) and across runs.
 //!
-//! The model file's own bytes are hashed too (the converter is deterministic). To re-bless after an
-//! intended numeric change: `STGT_BLESS=1 cargo test --release -p stgt-tests --test goldens`, then
-//! check the debug build still passes and say why in the commit.
+//! The model file's own bytes are hashed too (the converter is deterministic). Re-blessing is the
+//! one golden mechanism's (`core/tests/golden/mod.rs`):
+//! `STGT_BLESS=1 cargo test --release -p stgt-tests --test goldens`.
+
+#[path = "../../core/tests/golden/mod.rs"]
+mod golden;
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -23,15 +26,6 @@ use stgt_weights::model::{DType, ModelView};
 const GLOSSES: [u16; 8] = [3, 1, 4, 1, 5, 9, 2, 6];
 /// Frames cap (the header's `max_frames`): small so that the debug build stays fast.
 const MAX_FRAMES: u16 = 12;
-
-fn fnv1a(hash: &mut u64, bytes: &[u8]) {
-    for &b in bytes {
-        *hash ^= u64::from(b);
-        *hash = hash.wrapping_mul(0x0000_0100_0000_01B3);
-    }
-}
-
-const FNV_OFFSET: u64 = 0xCBF2_9CE4_8422_2325;
 
 /// The default config's shape (configs/default.json at the time of writing), fixed here so that
 /// tuning the default model does not move the goldens.
@@ -141,15 +135,13 @@ fn decode_hash(bytes: &[u8]) -> (usize, u64) {
     let mut i = vec![0i8; plan.i8_bytes];
     let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
     let mut out = [[0f32; 3]; JOINTS];
-    let (mut h, mut frames) = (FNV_OFFSET, 0);
+    let (mut h, mut frames) = (golden::Fnv1a::default(), 0);
     while let Some(counter) = dec.next_frame(&mut out).unwrap() {
-        for v in out.iter().flatten() {
-            fnv1a(&mut h, &v.to_bits().to_le_bytes());
-        }
-        fnv1a(&mut h, &counter.to_bits().to_le_bytes());
+        h.f32s(out.iter().flatten().copied());
+        h.f32s([counter]);
         frames += 1;
     }
-    (frames, h)
+    (frames, h.finish())
 }
 
 /// `ModelView` parsing and model building take more than a default test thread's stack in the
@@ -168,8 +160,9 @@ fn goldens() {
     let mut actual = String::new();
     for v in Variant::ALL {
         let bytes = model_file(v);
-        let mut fh = FNV_OFFSET;
-        fnv1a(&mut fh, &bytes);
+        let mut fh = golden::Fnv1a::default();
+        fh.bytes(&bytes);
+        let fh = fh.finish();
         let (frames, h) = decode_hash(&bytes);
         // Across runs within one process: a second decode from fresh buffers is identical.
         assert_eq!(
@@ -184,12 +177,7 @@ fn goldens() {
         )
         .unwrap();
     }
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("goldens/decode.txt");
-    if std::env::var("STGT_BLESS").as_deref() == Ok("1") {
-        std::fs::write(&path, &actual).unwrap();
-    }
-    let committed = std::fs::read_to_string(&path).unwrap_or_default();
-    assert_eq!(actual, committed, "goldens differ from {}", path.display());
+    golden::check("decode.txt", &actual);
 }
 
 fn serde_json_name(v: Variant) -> &'static str {

@@ -305,19 +305,9 @@ fn quantize_dequantize_round_trip_error() {
     }
 }
 
-/// FNV-1a over the bit patterns of `values`.
-fn fnv1a(values: &[f32]) -> u64 {
-    values
-        .iter()
-        .flat_map(|v| v.to_bits().to_le_bytes())
-        .fold(0xcbf2_9ce4_8422_2325, |h, b| {
-            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
-        })
-}
-
-/// Hash of the fixed-seed pipeline below. It must not change between debug and release, runs,
-/// kernels or targets (DESIGN §5); it changes only when a numeric rule here changes on purpose.
-const PIPELINE_GOLDEN: u64 = 0x6ff9_8a5c_e669_b66c;
+/// The golden mechanism of the crate's integration tests (a committed file in `tests/goldens/`).
+#[path = "../../tests/golden/mod.rs"]
+mod golden;
 
 #[test]
 fn pipeline_golden_is_stable() {
@@ -338,6 +328,9 @@ fn pipeline_golden_is_stable() {
     }
     let mut q = vec![0i8; tokens * d];
     quantize(&h, 4.0 / 127.0, &mut q).unwrap();
+    // The hash must not change between debug and release, runs, kernels or targets (DESIGN §5);
+    // it changes only when a numeric rule here changes on purpose.
+    let mut hashes = Vec::new();
     for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
         let mut y = vec![0f32; tokens * d];
         matmul_with(k, &m, &q, tokens, 4.0 / 127.0, Some(&bias), &mut y).unwrap();
@@ -348,9 +341,15 @@ fn pipeline_golden_is_stable() {
         for row in z.chunks_mut(d) {
             softmax_in_place(row);
         }
-        let hash = fnv1a(&y) ^ fnv1a(&z).rotate_left(1);
-        assert_eq!(hash, PIPELINE_GOLDEN, "{k:?}: {hash:#018x}");
+        let hash = golden::hash_f32s(y.iter().copied())
+            ^ golden::hash_f32s(z.iter().copied()).rotate_left(1);
+        hashes.push((k, hash));
     }
+    let (_, scalar) = hashes[0];
+    for &(k, hash) in &hashes {
+        assert_eq!(hash, scalar, "{k:?} differs from the scalar kernel");
+    }
+    golden::check("quant_pipeline.txt", &format!("pipeline {scalar:016x}\n"));
 }
 
 #[test]
