@@ -2,6 +2,8 @@
 
 use core::fmt;
 
+use crate::model::TensorName;
+
 /// Everything that can go wrong in `stgt-core`.
 #[non_exhaustive]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -14,6 +16,8 @@ pub enum Error {
         /// Elements available.
         max: usize,
     },
+    /// A size computed from the model's dimensions (a buffer, a matrix) does not fit in `usize`.
+    SizeOverflow,
     /// A slice does not have the length its shape requires (kernel arguments, weight views).
     LengthMismatch {
         /// Elements the shape requires.
@@ -57,11 +61,20 @@ pub enum Error {
     MissingTensor(TensorName),
     /// A model tensor has the wrong element type (weights must be `I8`, the rest `F32`).
     TensorDType(TensorName),
-    /// A model tensor's dimension `dim` (or element count, `dim` = 255) is not what the config implies.
+    /// A model tensor has another number of dimensions than the config implies.
+    TensorRank {
+        /// The tensor.
+        name: TensorName,
+        /// Dimensions the config implies.
+        expected: u8,
+        /// Dimensions in the file.
+        actual: u8,
+    },
+    /// A model tensor's dimension `dim` is not the size the config implies.
     TensorShape {
         /// The tensor.
         name: TensorName,
-        /// Which dimension; 255 for the rank or the element count.
+        /// Which dimension, outermost first.
         dim: u8,
         /// Size the config implies.
         expected: usize,
@@ -84,67 +97,13 @@ pub enum Error {
     },
 }
 
-/// A tensor name carried by an [`Error`] (copied, at most 96 bytes, longer names are cut).
-#[derive(Clone, Copy, PartialEq, Eq)]
-pub struct TensorName {
-    bytes: [u8; TensorName::MAX],
-    len: u8,
-}
-
-impl TensorName {
-    /// Longest name kept (the model file's `MAX_NAME_LEN`).
-    pub const MAX: usize = 96;
-
-    /// Copies `name`, cut at [`Self::MAX`] bytes on a character boundary.
-    pub fn new(name: &str) -> Self {
-        let mut end = name.len().min(Self::MAX);
-        while !name.is_char_boundary(end) {
-            end -= 1;
-        }
-        let mut bytes = [0u8; Self::MAX];
-        let src = name.as_bytes().get(..end).unwrap_or(&[]);
-        if let Some(dst) = bytes.get_mut(..end) {
-            dst.copy_from_slice(src);
-        }
-        #[allow(clippy::cast_possible_truncation)] // end <= 96
-        Self {
-            bytes,
-            len: end as u8,
-        }
-    }
-
-    /// The name.
-    pub fn as_str(&self) -> &str {
-        let b = self.bytes.get(..usize::from(self.len)).unwrap_or(&[]);
-        core::str::from_utf8(b).unwrap_or("")
-    }
-}
-
-impl fmt::Debug for TensorName {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        fmt::Debug::fmt(self.as_str(), f)
-    }
-}
-
-impl fmt::Display for TensorName {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-#[cfg(feature = "defmt")]
-impl defmt::Format for TensorName {
-    fn format(&self, f: defmt::Formatter<'_>) {
-        defmt::write!(f, "{=str}", self.as_str());
-    }
-}
-
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::CapacityExceeded { needed, max } => {
                 write!(f, "capacity exceeded: needed {needed}, have {max}")
             }
+            Error::SizeOverflow => write!(f, "a size computed from the model overflows usize"),
             Error::LengthMismatch { expected, actual } => {
                 write!(
                     f,
@@ -175,24 +134,23 @@ impl fmt::Display for Error {
                 f,
                 "tensor {name} has the wrong dtype (Linear weights are I8, everything else F32)"
             ),
+            Error::TensorRank {
+                name,
+                expected,
+                actual,
+            } => write!(
+                f,
+                "tensor {name} has {actual} dimensions, expected {expected}"
+            ),
             Error::TensorShape {
                 name,
                 dim,
                 expected,
                 actual,
-            } => {
-                if *dim == u8::MAX {
-                    write!(
-                        f,
-                        "tensor {name}: expected {expected} elements, found {actual}"
-                    )
-                } else {
-                    write!(
-                        f,
-                        "tensor {name}: dimension {dim} is {actual}, expected {expected}"
-                    )
-                }
-            }
+            } => write!(
+                f,
+                "tensor {name}: dimension {dim} is {actual}, expected {expected}"
+            ),
             Error::UnknownGloss { id, vocab } => {
                 write!(f, "gloss id {id} is not in the vocabulary of {vocab}")
             }
@@ -207,5 +165,50 @@ impl core::error::Error for Error {}
 impl From<stgt_weights::Error> for Error {
     fn from(e: stgt_weights::Error) -> Self {
         Error::Format(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every fallible call returns an `Error` by value, so it stays a few words: a tensor name is
+    /// kept in pieces rather than as text, and the largest variant is the file error it wraps.
+    #[test]
+    fn errors_stay_small() {
+        assert_eq!(size_of::<TensorName>(), 3 * size_of::<usize>());
+        assert!(size_of::<Error>() <= size_of::<stgt_weights::Error>() + size_of::<usize>());
+        #[cfg(target_pointer_width = "64")]
+        assert_eq!(size_of::<Error>(), 56);
+    }
+
+    #[test]
+    fn overflow_and_rank_have_variants_of_their_own() {
+        use crate::model::{Leaf, Scope};
+        let name = TensorName::in_layer(Scope::Decoder(0), ".temporal.bias");
+        assert_eq!(
+            Error::TensorRank {
+                name,
+                expected: 2,
+                actual: 1
+            }
+            .to_string(),
+            "tensor decoder.layers.0.temporal.bias has 1 dimensions, expected 2"
+        );
+        let name = TensorName::top("decoder.joint_out").leaf(Leaf::Weight);
+        assert_eq!(
+            Error::TensorShape {
+                name,
+                dim: 1,
+                expected: 64,
+                actual: 32
+            }
+            .to_string(),
+            "tensor decoder.joint_out.weight: dimension 1 is 32, expected 64"
+        );
+        assert_eq!(
+            Error::SizeOverflow.to_string(),
+            "a size computed from the model overflows usize"
+        );
     }
 }

@@ -1022,6 +1022,41 @@ fn capacities_and_bad_input_are_typed_errors_body() {
         ),
         "{e}"
     );
+    let mut m = ModelFile::from_view(&view);
+    for t in &mut m.tensors {
+        if t.name == "buffers.rest_frame" {
+            t.shape = vec![150];
+        }
+    }
+    let b = m.to_bytes().unwrap();
+    let e = MemoryPlan::for_model(&ModelView::parse(&b).unwrap(), 2).unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "tensor buffers.rest_frame has 1 dimensions, expected 2"
+    );
+    assert!(
+        matches!(
+            e,
+            Error::TensorRank {
+                expected: 2,
+                actual: 1,
+                ..
+            }
+        ),
+        "{e}"
+    );
+
+    // More decoder layers than the decoder binds is a capacity error before anything runs.
+    let mut deep = spec(DecoderVariant::Pt);
+    deep.dec = stgt_core::model::MAX_DECODER_LAYERS + 1;
+    let b = file(&deep, &floats(&deep, 32), &HashMap::new());
+    assert_eq!(
+        MemoryPlan::for_model(&ModelView::parse(&b).unwrap(), 2),
+        Err(Error::CapacityExceeded {
+            needed: stgt_core::model::MAX_DECODER_LAYERS + 1,
+            max: stgt_core::model::MAX_DECODER_LAYERS
+        })
+    );
 }
 
 #[test]

@@ -8,8 +8,11 @@
 //!   itself and can live in a `static` with its buffers.
 //! - No panic for any gloss id, any model file that parsed, any buffer length: an unknown id is
 //!   [`Error::UnknownGloss`], a short buffer [`Error::CapacityExceeded`], a model that lacks a
-//!   tensor or has the wrong shape [`Error::MissingTensor`] / [`Error::TensorShape`], and
-//!   NaN/∞ input joints quantise to 0/±127 (a defined, finite result).
+//!   tensor or has the wrong shape [`Error::MissingTensor`] / [`Error::TensorShape`] (both found
+//!   when the memory is planned or the decoder starts, never while it decodes), and NaN/∞ input
+//!   joints quantise to 0/±127 (a defined, finite result).
+//! - Tensors are resolved once: [`Decoder::start`] binds every weight a frame reads to a view of
+//!   the file, so [`Decoder::next_frame`] does no name lookup.
 //! - Deterministic: integer products are exact, every f32 sum runs in one fixed order, no FMA.
 //! - Honest decoding: [`Decoder::next_frame`] starts from the model's rest frame
 //!   (`buffers.rest_frame`) and feeds back its own output; it never sees a ground-truth length.
@@ -21,18 +24,18 @@
 //! stops after the first frame whose counter reaches `config.counter_stop`, or after
 //! `config.max_frames` frames.
 //!
-//! API notes against the brief: calibration keeps its attention caches in f32, so it needs the
-//! larger buffers of [`MemoryPlan::for_calibration`]; taps (per-block outputs) and the observer are
-//! passed together to [`Decoder::start_with`]; [`Decoder::start`] and
-//! [`Decoder::start_calibrating`] are its two common cases.
+//! Calibration keeps its attention caches in f32, so it needs the larger buffers of
+//! [`MemoryPlan::for_calibration`]; taps (per-block outputs) and the observer are passed together
+//! to [`Decoder::start_with`]; [`Decoder::start`] and [`Decoder::start_calibrating`] are its two
+//! common cases.
 
 use stgt_weights::ModelView;
 
 use crate::Error;
 use crate::graph::JOINTS;
 use crate::model::{
-    Bank, Ctx, Dims, EncBufs, Hooks, Scratch8, StepBufs, check_scales, cross_kv, encoder_block,
-    encoder_embed,
+    Bank, Blocks, Ctx, Dims, EncBufs, EncoderLayer, Hooks, Scratch8, StepBufs, Weights,
+    check_scales, cross_kv, encoder_block, encoder_embed,
 };
 pub use crate::model::{Observer, Tap};
 
@@ -49,20 +52,25 @@ impl MemoryPlan {
     /// Buffers for decoding any sentence of at most `max_glosses` glosses with `model`.
     ///
     /// Errors: the model's own [`Error`]s (missing or mis-shaped tensors, unsupported config);
-    /// [`Error::CapacityExceeded`] if `max_glosses` exceeds the config's `max_glosses`.
+    /// [`Error::CapacityExceeded`] if `max_glosses` exceeds the config's `max_glosses` or the model
+    /// has more than [`MAX_DECODER_LAYERS`](crate::model::MAX_DECODER_LAYERS) decoder layers.
     pub fn for_model(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
-        Ok(Sizes::new(&dims_for(model, max_glosses)?, false)?.plan())
+        let (dims, _) = bind(model, max_glosses)?;
+        Sizes::new(&dims, false)?.plan()
     }
 
     /// Buffers for [`Decoder::start_calibrating`]: as [`for_model`](Self::for_model) plus the
     /// attention caches in f32.
     pub fn for_calibration(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
-        Ok(Sizes::new(&dims_for(model, max_glosses)?, true)?.plan())
+        let (dims, _) = bind(model, max_glosses)?;
+        Sizes::new(&dims, true)?.plan()
     }
 }
 
-fn dims_for(model: &ModelView<'_>, glosses: usize) -> Result<Dims, Error> {
+/// The model's sizes for `glosses` glosses and its tensors, checked and bound.
+fn bind<'m>(model: &ModelView<'m>, glosses: usize) -> Result<(Dims, Weights<'m>), Error> {
     let mut dims = Dims::new(model)?;
+    let weights = Weights::bind(model, &dims)?;
     if glosses > dims.smax {
         return Err(Error::CapacityExceeded {
             needed: glosses,
@@ -70,14 +78,11 @@ fn dims_for(model: &ModelView<'_>, glosses: usize) -> Result<Dims, Error> {
         });
     }
     dims.smax = glosses.max(1);
-    Ok(dims)
+    Ok((dims, weights))
 }
 
 fn cap(a: usize, b: usize) -> Result<usize, Error> {
-    a.checked_mul(b).ok_or(Error::CapacityExceeded {
-        needed: usize::MAX,
-        max: usize::MAX,
-    })
+    a.checked_mul(b).ok_or(Error::SizeOverflow)
 }
 
 /// Region lengths, in the order [`split`] takes them.
@@ -138,46 +143,36 @@ impl Sizes {
         })
     }
 
-    fn banks(&self) -> Result<usize, Error> {
-        let s = self
-            .cross
-            .checked_add(self.cache)
-            .and_then(|v| v.checked_add(self.tmp));
-        s.and_then(|v| v.checked_mul(2))
-            .ok_or(Error::CapacityExceeded {
-                needed: usize::MAX,
-                max: usize::MAX,
-            })
-    }
-
-    fn plan(&self) -> MemoryPlan {
-        let banks = self.banks().unwrap_or(usize::MAX);
-        let scratch = [
+    fn plan(&self) -> Result<MemoryPlan, Error> {
+        let sum = |parts: &[usize]| {
+            parts
+                .iter()
+                .try_fold(0usize, |a, &b| a.checked_add(b))
+                .ok_or(Error::SizeOverflow)
+        };
+        let banks = cap(sum(&[self.cross, self.cache, self.tmp])?, 2)?;
+        let f = sum(&[
             self.pe_g,
             self.prev_y,
-            cap(self.rd, 7).unwrap_or(usize::MAX),
+            cap(self.rd, 7)?,
             self.hid,
             self.logits,
             self.inp,
             self.row,
             self.ln,
-        ];
-        let f = scratch.iter().fold(0usize, |a, &b| a.saturating_add(b));
-        let i = self
-            .s8x
-            .saturating_add(self.s8q)
-            .saturating_add(self.logits);
-        if self.calib {
+        ])?;
+        let i = sum(&[self.s8x, self.s8q, self.logits])?;
+        Ok(if self.calib {
             MemoryPlan {
-                f32_words: f.saturating_add(banks),
+                f32_words: sum(&[f, banks])?,
                 i8_bytes: i,
             }
         } else {
             MemoryPlan {
                 f32_words: f,
-                i8_bytes: i.saturating_add(banks),
+                i8_bytes: sum(&[i, banks])?,
             }
-        }
+        })
     }
 }
 
@@ -225,7 +220,7 @@ struct Parts<'x> {
 }
 
 fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result<Parts<'x>, Error> {
-    let plan = sz.plan();
+    let plan = sz.plan()?;
     if f32_buf.len() < plan.f32_words {
         return Err(Error::CapacityExceeded {
             needed: plan.f32_words,
@@ -280,8 +275,8 @@ pub type Frame = [[f32; 3]; JOINTS];
 
 /// A decoding in progress: borrows the model and the caller's buffers.
 pub struct Decoder<'m, 'b> {
-    model: &'m ModelView<'m>,
     dims: Dims,
+    weights: Weights<'m>,
     sizes: Sizes,
     hooks: Hooks<'b>,
     f32_buf: &'b mut [f32],
@@ -343,7 +338,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
         tap: Option<&'b mut dyn Tap>,
     ) -> Result<Self, Error> {
         let calib = observer.is_some();
-        let dims = dims_for(model, glosses.len())?;
+        let (dims, weights) = bind(model, glosses.len())?;
         if glosses.is_empty() {
             return Err(Error::NoGlosses);
         }
@@ -361,8 +356,8 @@ impl<'m, 'b> Decoder<'m, 'b> {
         }
         let sizes = Sizes::new(&dims, calib)?;
         let mut dec = Decoder {
-            model,
             dims,
+            weights,
             sizes,
             hooks: Hooks { observer, tap },
             f32_buf,
@@ -374,31 +369,23 @@ impl<'m, 'b> Decoder<'m, 'b> {
             rest: [[0.0; 3]; JOINTS],
             observed: [true; JOINTS],
         };
-        let rest = model
-            .tensor("buffers.rest_frame")
-            .and_then(|t| t.f32s())
-            .ok_or(Error::MissingTensor(crate::error::TensorName::new(
-                "buffers.rest_frame",
-            )))?;
+        let rest = dec.weights.rest_frame;
         for (j, xyz) in dec.rest.iter_mut().enumerate() {
             for (c, v) in xyz.iter_mut().enumerate() {
                 *v = rest.get(j * 3 + c).unwrap_or(0.0);
             }
         }
-        if let Some(obs) = model
-            .tensor("buffers.joint_observed")
-            .and_then(|t| t.f32s())
-        {
+        if let Some(obs) = dec.weights.observed {
             for (j, o) in dec.observed.iter_mut().enumerate() {
                 *o = obs.get(j).unwrap_or(1.0) > 0.5;
             }
         }
         dec.prev = dec.rest;
-        dec.encode(glosses)?;
+        dec.encode(model, glosses)?;
         Ok(dec)
     }
 
-    fn encode(&mut self, glosses: &[u16]) -> Result<(), Error> {
+    fn encode(&mut self, model: &ModelView<'m>, glosses: &[u16]) -> Result<(), Error> {
         let dims = self.dims;
         let s = glosses.len();
         let d = dims.d;
@@ -416,7 +403,6 @@ impl<'m, 'b> Decoder<'m, 'b> {
             ..
         } = p;
         let mut ctx = Ctx {
-            model: self.model,
             hooks: &mut self.hooks,
             s8,
             ln,
@@ -431,18 +417,30 @@ impl<'m, 'b> Decoder<'m, 'b> {
             hid: step.hid,
             logits: step.logits,
         };
-        encoder_embed(&mut ctx, d, glosses, b.x)?;
-        for layer in 0..dims.enc_layers {
-            encoder_block(&mut ctx, &dims, layer, s, &mut b, &mut tmp)?;
+        let w = &self.weights;
+        encoder_embed(&mut ctx, &w.embed, d, glosses, b.x)?;
+        for i in 0..dims.enc_layers {
+            let layer = EncoderLayer::bind(model, &dims, i)?;
+            encoder_block(&mut ctx, &dims, &layer, s, &mut b, &mut tmp)?;
         }
         let sd = cap(s, d)?;
         let stride = cap(dims.smax, d)?;
-        for layer in 0..dims.dec_layers {
+        let mut project = |layer: usize, a| {
             let mut bank = cross.part(cap(layer, stride)?, sd)?;
-            cross_kv(&mut ctx, &dims, layer, s, b.x, b.k, b.v, &mut bank)?;
-        }
-        if dims.joint {
-            crate::model::joint_pe(&mut ctx, &dims, step.inp, pe_g)?;
+            cross_kv(&mut ctx, &dims, a, s, b.x, b.k, b.v, &mut bank)
+        };
+        match &w.blocks {
+            Blocks::Frame { layers, .. } => {
+                for (i, l) in layers.iter().enumerate() {
+                    project(i, &l.rest.cross)?;
+                }
+            }
+            Blocks::Joint(jw) => {
+                for (i, l) in jw.layers.iter().enumerate() {
+                    project(i, &l.rest.cross)?;
+                }
+                crate::model::joint_pe(&mut ctx, &dims, jw, step.inp, pe_g)?;
+            }
         }
         Ok(())
     }
@@ -467,46 +465,55 @@ impl<'m, 'b> Decoder<'m, 'b> {
             mut step,
         } = p;
         let mut ctx = Ctx {
-            model: self.model,
             hooks: &mut self.hooks,
             s8,
             ln,
         };
+        let w = &self.weights;
+        let heads = [&w.joint_out, &w.counter_out];
         let mut flat = [0f32; 3 * JOINTS];
         for (o, v) in flat.iter_mut().zip(prev.iter().flatten()) {
             *o = *v;
         }
         let mut joints = [0f32; 3 * JOINTS];
-        let counter = if dims.joint {
-            let mut st = crate::model::JointState {
-                pe_g,
-                prev_y,
-                cache,
-                cross,
-                tmp,
-            };
-            crate::model::joint_step(
-                &mut ctx,
-                &dims,
-                self.t,
-                self.glosses,
-                &flat,
-                &mut st,
-                &mut step,
-                &mut joints,
-            )?
-        } else {
-            let mut st = crate::model::FrameState { cache, cross };
-            crate::model::frame_step(
-                &mut ctx,
-                &dims,
-                self.t,
-                self.glosses,
-                &flat,
-                &mut st,
-                &mut step,
-                &mut joints,
-            )?
+        let counter = match &w.blocks {
+            Blocks::Joint(jw) => {
+                let mut st = crate::model::JointState {
+                    pe_g,
+                    prev_y,
+                    cache,
+                    cross,
+                    tmp,
+                };
+                crate::model::joint_step(
+                    &mut ctx,
+                    &dims,
+                    jw,
+                    heads,
+                    self.t,
+                    self.glosses,
+                    &flat,
+                    &mut st,
+                    &mut step,
+                    &mut joints,
+                )?
+            }
+            Blocks::Frame { frame_in, layers } => {
+                let mut st = crate::model::FrameState { cache, cross };
+                crate::model::frame_step(
+                    &mut ctx,
+                    &dims,
+                    frame_in,
+                    layers,
+                    heads,
+                    self.t,
+                    self.glosses,
+                    &flat,
+                    &mut st,
+                    &mut step,
+                    &mut joints,
+                )?
+            }
         };
         for (o, v) in out.iter_mut().flatten().zip(joints.iter()) {
             *o = *v;

@@ -2,10 +2,9 @@
 //! and a ReLU FFN. One sentence, no padding, so no key mask. Its output is consumed at once: the
 //! cross-attention keys and values of every decoder layer are projected into their banks.
 
-use stgt_weights::DType;
-
-use super::ops::{AttnScales, Bank, Geom, inv_sqrt, sinusoid, sub, sub_mut};
-use super::{Ctx, Dims, Name};
+use super::bind::{Attention, Embed, EncoderLayer};
+use super::ops::{Bank, Geom, inv_sqrt, sinusoid, sub, sub_mut};
+use super::{Ctx, Dims};
 use crate::Error;
 use crate::quant::relu_in_place;
 
@@ -24,13 +23,13 @@ pub(crate) struct EncBufs<'a> {
     pub logits: &'a mut [f32],
 }
 
-/// Cross-attention keys and values of decoder layer `layer` from the encoder memory `x`
-/// (`s` tokens) into `bank` (capacity `s` rows per head); `k`, `v` are `s × d` work areas.
+/// Cross-attention `a`'s keys and values from the encoder memory `x` (`s` tokens) into `bank`
+/// (capacity `s` rows per head); `k`, `v` are `s × d` work areas.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn cross_kv(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
-    layer: usize,
+    a: &Attention<'_>,
     s: usize,
     x: &[f32],
     k: &mut [f32],
@@ -38,17 +37,15 @@ pub(crate) fn cross_kv(
     bank: &mut Bank<'_>,
 ) -> Result<(), Error> {
     let d = dims.d;
-    let a = Name::layer("decoder.layers.", layer).with(".cross_attn");
-    let sc = AttnScales::read(ctx, &a)?;
-    ctx.linear(&a.with(".k"), x, s, k)?;
-    ctx.linear(&a.with(".v"), x, s, v)?;
+    ctx.linear(&a.k, x, s, k)?;
+    ctx.linear(&a.v, x, s, v)?;
     let g = Geom {
         heads: dims.heads,
         dk: dims.dk,
         cap: s,
     };
     for i in 0..s {
-        bank.store(ctx, &a, g, i, sub(k, i * d, d)?, sub(v, i * d, d)?, sc)?;
+        bank.store(ctx, a, g, i, sub(k, i * d, d)?, sub(v, i * d, d)?)?;
     }
     Ok(())
 }
@@ -56,31 +53,25 @@ pub(crate) fn cross_kv(
 /// Token embeddings `embed[id] · √d + PE(pos)` into `x` (`S × d`).
 pub(crate) fn embed(
     ctx: &mut Ctx<'_, '_>,
+    table: &Embed<'_>,
     d: usize,
     glosses: &[u16],
     x: &mut [f32],
 ) -> Result<(), Error> {
-    let t = ctx
-        .model
-        .tensor("encoder.embed.weight")
-        .ok_or(Error::MissingTensor(crate::error::TensorName::new(
-            "encoder.embed.weight",
-        )))?;
     #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
     let sqrt_d = libm::sqrt(d as f64) as f32;
     for (i, &id) in glosses.iter().enumerate() {
         let row = sub_mut(x, i * d, d)?;
         let at = usize::from(id) * d;
-        match t.dtype() {
-            DType::F32 => {
-                let v = t.f32s().ok_or(Error::NoGlosses)?;
+        match table {
+            Embed::F32(v) => {
                 for (c, o) in row.iter_mut().enumerate() {
                     *o = v.get(at + c).unwrap_or(0.0) * sqrt_d;
                 }
             }
-            _ => {
-                let s = t.scales().get(usize::from(id)).unwrap_or(0.0);
-                let q = sub(t.data(), at, d)?;
+            Embed::I8 { data, scales } => {
+                let s = scales.get(usize::from(id)).unwrap_or(0.0);
+                let q = sub(data, at, d)?;
                 for (o, &b) in row.iter_mut().zip(q) {
                     *o = f32::from(b.cast_signed()) * s * sqrt_d;
                 }
@@ -95,58 +86,56 @@ pub(crate) fn embed(
     Ok(())
 }
 
-/// One encoder block in place on `b.x` (`s` tokens).
+/// One encoder block `l` in place on `b.x` (`s` tokens).
 pub(crate) fn block(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
-    layer: usize,
+    l: &EncoderLayer<'_>,
     s: usize,
     b: &mut EncBufs<'_>,
     bank: &mut Bank<'_>,
 ) -> Result<(), Error> {
     let d = dims.d;
-    let l = Name::layer("encoder.layers.", layer);
-    let a = l.with(".self_attn");
-    let sc = AttnScales::read(ctx, &a)?;
+    let a = &l.attn;
     let sd = s * d;
-    ctx.linear(&a.with(".q"), b.x, s, b.q)?;
+    ctx.linear(&a.q, b.x, s, b.q)?;
     let inv = inv_sqrt(dims.dk);
     for v in sub_mut(b.q, 0, sd)? {
         *v *= inv;
     }
-    ctx.linear(&a.with(".k"), b.x, s, b.k)?;
-    ctx.linear(&a.with(".v"), b.x, s, b.v)?;
+    ctx.linear(&a.k, b.x, s, b.k)?;
+    ctx.linear(&a.v, b.x, s, b.v)?;
     let g = Geom {
         heads: dims.heads,
         dk: dims.dk,
         cap: s,
     };
     for i in 0..s {
-        bank.store(ctx, &a, g, i, sub(b.k, i * d, d)?, sub(b.v, i * d, d)?, sc)?;
+        bank.store(ctx, a, g, i, sub(b.k, i * d, d)?, sub(b.v, i * d, d)?)?;
     }
     for i in 0..s {
         let q = sub(b.q, i * d, d)?;
         let o = sub_mut(b.att, i * d, d)?;
-        bank.attend(ctx, &a, g, s, q, &|_, _| 0.0, sc, b.logits, o)?;
+        bank.attend(ctx, a, g, s, q, &|_, _| 0.0, b.logits, o)?;
     }
-    ctx.linear(&a.with(".o"), b.att, s, b.y)?;
+    ctx.linear(&a.o, b.att, s, b.y)?;
     ctx.add_norm(
-        &l.with(".norm1"),
+        &l.norm1,
         sub_mut(b.x, 0, sd)?,
         sub_mut(b.y, 0, sd)?,
         d,
         dims.eps,
     )?;
-    ctx.linear(&l.with(".ffn.fc1"), b.x, s, b.hid)?;
+    ctx.linear(&l.fc1, b.x, s, b.hid)?;
     relu_in_place(sub_mut(b.hid, 0, s * dims.ffn)?);
-    ctx.linear(&l.with(".ffn.fc2"), b.hid, s, b.y)?;
+    ctx.linear(&l.fc2, b.hid, s, b.y)?;
     ctx.add_norm(
-        &l.with(".norm2"),
+        &l.norm2,
         sub_mut(b.x, 0, sd)?,
         sub_mut(b.y, 0, sd)?,
         d,
         dims.eps,
     )?;
-    ctx.tap(&l, sub(b.x, 0, sd)?);
+    ctx.tap(l.name, sub(b.x, 0, sd)?);
     Ok(())
 }

@@ -2,11 +2,14 @@
 //! `model/pt.rs` `FrameDecoder::step`): one token per frame, `frame_in(y_{t−1}) + PE(t)`, post-LN
 //! blocks of causal self-attention (int8 KV ring of `W` frames), cross-attention and FFN.
 
+use super::bind::{FrameLayer, Linear, MAX_DECODER_LAYERS};
 use super::joint::{counter, cross_ffn};
-use super::ops::{AttnScales, Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
-use super::{Ctx, Dims, Name};
+use super::name::TensorName;
+use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
+use super::{Ctx, Dims};
 use crate::Error;
 use crate::graph::JOINTS;
+use stgt_weights::heapless;
 
 /// Decoder state that lives across frames.
 #[derive(Debug)]
@@ -22,6 +25,9 @@ pub(crate) struct FrameState<'a> {
 pub(crate) fn frame_step(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
+    frame_in: &Linear<'_>,
+    layers: &heapless::Vec<FrameLayer<'_>, MAX_DECODER_LAYERS>,
+    heads: [&Linear<'_>; 2],
     t: usize,
     s_len: usize,
     prev: &[f32],
@@ -31,13 +37,13 @@ pub(crate) fn frame_step(
 ) -> Result<f32, Error> {
     let d = dims.d;
     let inv = inv_sqrt(dims.dk);
-    ctx.linear_refined(&Name::new("decoder.frame_in"), prev, 1, b.x)?;
+    ctx.linear_refined(frame_in, prev, 1, b.x)?;
     let row = sub_mut(b.row, 0, d)?;
     sinusoid(t, row);
     for (o, &p) in sub_mut(b.x, 0, d)?.iter_mut().zip(row.iter()) {
         *o += p;
     }
-    ctx.tap(&Name::new("decoder.embed"), sub(b.x, 0, d)?);
+    ctx.tap(TensorName::top("decoder.embed"), sub(b.x, 0, d)?);
     let ring = mul(dims.window, d)?;
     let slot = t % dims.window.max(1);
     let n_keys = (t + 1).min(dims.window);
@@ -46,42 +52,34 @@ pub(crate) fn frame_step(
         dk: dims.dk,
         cap: dims.window,
     };
-    for layer in 0..dims.dec_layers {
-        let l = Name::layer("decoder.layers.", layer);
-        let a = l.with(".self_attn");
-        let sc = AttnScales::read(ctx, &a)?;
-        ctx.linear(&a.with(".q"), b.x, 1, b.q)?;
+    for (layer, l) in layers.iter().enumerate() {
+        let a = &l.attn;
+        ctx.linear(&a.q, b.x, 1, b.q)?;
         for v in sub_mut(b.q, 0, d)? {
             *v *= inv;
         }
-        ctx.linear(&a.with(".k"), b.x, 1, b.a)?;
-        ctx.linear(&a.with(".v"), b.x, 1, b.b)?;
+        ctx.linear(&a.k, b.x, 1, b.a)?;
+        ctx.linear(&a.v, b.x, 1, b.b)?;
         let mut bank = st.cache.part(mul(layer, ring)?, ring)?;
-        bank.store(ctx, &a, geom, slot, b.a, b.b, sc)?;
-        bank.attend(ctx, &a, geom, n_keys, b.q, &|_, _| 0.0, sc, b.logits, b.att)?;
-        ctx.linear(&a.with(".o"), b.att, 1, b.c)?;
+        bank.store(ctx, a, geom, slot, b.a, b.b)?;
+        bank.attend(ctx, a, geom, n_keys, b.q, &|_, _| 0.0, b.logits, b.att)?;
+        ctx.linear(&a.o, b.att, 1, b.c)?;
         ctx.add_norm(
-            &l.with(".norm1"),
+            &l.norm1,
             sub_mut(b.x, 0, d)?,
             sub_mut(b.c, 0, d)?,
             d,
             dims.eps,
         )?;
-        cross_ffn(
-            ctx,
-            dims,
-            &l,
-            layer,
-            s_len,
-            1,
-            &mut st.cross,
-            b,
-            [".norm2", ".norm3"],
-        )?;
-        ctx.tap(&l, sub(b.x, 0, d)?);
+        cross_ffn(ctx, dims, &l.rest, layer, s_len, 1, &mut st.cross, b)?;
+        ctx.tap(l.rest.layer, sub(b.x, 0, d)?);
     }
-    ctx.linear_refined(&Name::new("decoder.joint_out"), b.x, 1, joints)?;
-    ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * JOINTS)?);
+    let [joint_out, counter_out] = heads;
+    ctx.linear_refined(joint_out, b.x, 1, joints)?;
+    ctx.tap(
+        TensorName::top("decoder.joint_out"),
+        sub(joints, 0, 3 * JOINTS)?,
+    );
     sub_mut(b.row, 0, d)?.copy_from_slice(sub(b.x, 0, d)?);
-    counter(ctx, b)
+    counter(ctx, counter_out, b)
 }

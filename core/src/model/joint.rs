@@ -7,8 +7,10 @@
 //! `max_offset − 1`) and the previous frame's sub-layer input for the temporal GCN
 //! (`1·y_t − 0.5·y_{t−1}`, `y_{−1} = 0`).
 
-use super::ops::{AttnScales, Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
-use super::{Ctx, Dims, Name};
+use super::bind::{CrossFfn, Gate, JointWeights, Linear, SubLayer};
+use super::name::TensorName;
+use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
+use super::{Ctx, Dims};
 use crate::Error;
 use crate::graph::JOINTS;
 use crate::graph::temporal_offset_bias;
@@ -33,16 +35,16 @@ pub(crate) struct JointState<'a> {
 pub(crate) fn joint_pe(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
+    w: &JointWeights<'_>,
     inp: &mut [f32],
     pe_g: &mut [f32],
 ) -> Result<(), Error> {
     let k = dims.pe_k;
-    let pe = ctx.model.laplacian_pe();
     let inp = sub_mut(inp, 0, mul(JOINTS, k)?)?;
-    for (o, v) in inp.iter_mut().zip(pe.iter()) {
+    for (o, v) in inp.iter_mut().zip(w.laplacian_pe.iter()) {
         *o = v;
     }
-    ctx.linear(&Name::new("decoder.pe_proj"), inp, JOINTS, pe_g)
+    ctx.linear(&w.pe_proj, inp, JOINTS, pe_g)
 }
 
 /// `c ← (1 − σ) ⊙ e + σ ⊙ c` with `σ = sigmoid(w1 y + w2 e + w3 c)` (eq. 9–10), as the float
@@ -50,7 +52,7 @@ pub(crate) fn joint_pe(
 #[allow(clippy::too_many_arguments)]
 fn gate(
     ctx: &mut Ctx<'_, '_>,
-    prefix: &Name,
+    w: &Gate<'_>,
     n: usize,
     y: &[f32],
     e: &[f32],
@@ -59,12 +61,12 @@ fn gate(
     b: &mut [f32],
 ) -> Result<(), Error> {
     let nd = y.len();
-    ctx.linear(&prefix.with(".gate.w1"), y, n, a)?;
-    ctx.linear(&prefix.with(".gate.w2"), e, n, b)?;
+    ctx.linear(&w.w1, y, n, a)?;
+    ctx.linear(&w.w2, e, n, b)?;
     for (p, &v) in sub_mut(a, 0, nd)?.iter_mut().zip(b.iter()) {
         *p += v;
     }
-    ctx.linear(&prefix.with(".gate.w3"), c, n, b)?;
+    ctx.linear(&w.w3, c, n, b)?;
     let a = sub_mut(a, 0, nd)?;
     for (p, &v) in a.iter_mut().zip(b.iter()) {
         *p += v;
@@ -82,6 +84,8 @@ fn gate(
 pub(crate) fn joint_step(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
+    w: &JointWeights<'_>,
+    heads: [&Linear<'_>; 2],
     t: usize,
     s_len: usize,
     prev: &[f32],
@@ -99,7 +103,7 @@ pub(crate) fn joint_step(
     };
 
     // Tokens: joint_in(y_{t−1, g}) + pe_proj(PE_g) + PE(t).
-    ctx.linear_refined(&Name::new("decoder.joint_in"), prev, g, b.x)?;
+    ctx.linear_refined(&w.joint_in, prev, g, b.x)?;
     let row = sub_mut(b.row, 0, d)?;
     sinusoid(t, row);
     let x = sub_mut(b.x, 0, nd)?;
@@ -112,110 +116,86 @@ pub(crate) fn joint_step(
             *o = *o + p + r;
         }
     }
-    ctx.tap(&Name::new("decoder.embed"), x);
+    ctx.tap(TensorName::top("decoder.embed"), x);
 
     let ring = mul(dims.window, d)?;
     let slot = t % dims.window.max(1);
     let n_keys = (t + 1).min(dims.window);
-    for layer in 0..dims.dec_layers {
-        let l = Name::layer("decoder.layers.", layer);
-
+    for (layer, l) in w.layers.iter().enumerate() {
         // Spatial sub-layer: S-GSA over the G joints of this frame ‖ σ(gcn(L_sym · Y_t)).
-        let sp = l.with(".spatial");
-        if dims.s_attn {
-            let a = sp.with(".attn");
-            let sc = AttnScales::read(ctx, &a)?;
-            ctx.linear(&a.with(".q"), b.x, g, b.q)?;
+        let sp = &l.spatial;
+        if let Some(a) = &sp.attn {
+            ctx.linear(&a.q, b.x, g, b.q)?;
             for v in sub_mut(b.q, 0, nd)? {
                 *v *= inv;
             }
-            ctx.linear(&a.with(".k"), b.x, g, b.a)?;
-            ctx.linear(&a.with(".v"), b.x, g, b.b)?;
+            ctx.linear(&a.k, b.x, g, b.a)?;
+            ctx.linear(&a.v, b.x, g, b.b)?;
             for j in 0..g {
-                st.tmp.store(
-                    ctx,
-                    &a,
-                    geom(g),
-                    j,
-                    sub(b.a, j * d, d)?,
-                    sub(b.b, j * d, d)?,
-                    sc,
-                )?;
+                st.tmp
+                    .store(ctx, a, geom(g), j, sub(b.a, j * d, d)?, sub(b.b, j * d, d)?)?;
             }
-            let bias = ctx.f32s(&sp.with(".bias"))?;
+            let bias = sp.bias;
             for i in 0..g {
                 let add = |h: usize, j: usize| bias.get((h * g + i) * g + j).unwrap_or(0.0) * inv;
                 let q = sub(b.q, i * d, d)?;
                 let o = sub_mut(b.att, i * d, d)?;
-                st.tmp
-                    .attend(ctx, &a, geom(g), g, q, &add, sc, b.logits, o)?;
+                st.tmp.attend(ctx, a, geom(g), g, q, &add, b.logits, o)?;
             }
-            ctx.linear(&a.with(".o"), b.att, g, b.c)?;
+            ctx.linear(&a.o, b.att, g, b.c)?;
         }
-        if dims.s_gcn {
-            let lsym = ctx.f32s(&Name::new("buffers.lsym"))?;
+        if let Some(gcn) = &sp.gcn {
             let x = sub(b.x, 0, nd)?;
             let z = sub_mut(b.a, 0, nd)?;
             for (i, zi) in z.chunks_exact_mut(d.max(1)).enumerate() {
                 zi.fill(0.0);
                 for (j, xj) in x.chunks_exact(d.max(1)).enumerate() {
-                    let w = lsym.get(i * g + j).unwrap_or(0.0);
+                    let w = w.lsym.get(i * g + j).unwrap_or(0.0);
                     for (o, &v) in zi.iter_mut().zip(xj) {
                         *o += w * v;
                     }
                 }
             }
-            ctx.linear(&sp.with(".gcn"), b.a, g, b.e)?;
+            ctx.linear(gcn, b.a, g, b.e)?;
             sigmoid_in_place(sub_mut(b.e, 0, nd)?);
         }
-        fuse(
-            ctx,
-            dims,
-            &sp,
-            dims.s_attn,
-            dims.s_gcn,
-            g,
-            b,
-            &l.with(".norm_s"),
-        )?;
-        ctx.tap(&sp, sub(b.x, 0, nd)?);
+        fuse(ctx, dims, sp, g, b)?;
+        ctx.tap(sp.name, sub(b.x, 0, nd)?);
 
         // Temporal sub-layer, one token per joint: causal T-GSA over the ring ‖ temporal GCN.
-        let tp = l.with(".temporal");
-        if dims.t_attn {
-            let a = tp.with(".attn");
-            let sc = AttnScales::read(ctx, &a)?;
-            ctx.linear(&a.with(".q"), b.x, g, b.q)?;
+        let tp = &l.temporal;
+        if let Some(a) = &tp.attn {
+            ctx.linear(&a.q, b.x, g, b.q)?;
             for v in sub_mut(b.q, 0, nd)? {
                 *v *= inv;
             }
-            ctx.linear(&a.with(".k"), b.x, g, b.a)?;
-            ctx.linear(&a.with(".v"), b.x, g, b.b)?;
-            let bias = ctx.f32s(&tp.with(".bias"))?;
-            let w = dims.window;
-            let last = dims.offsets.saturating_sub(1);
+            ctx.linear(&a.k, b.x, g, b.a)?;
+            ctx.linear(&a.v, b.x, g, b.b)?;
+            let bias = tp.bias;
+            let win = dims.window;
+            let offsets = w.offsets;
+            let last = offsets.saturating_sub(1);
             let add = |h: usize, s: usize| {
-                let age = (slot + w - s) % w.max(1);
-                bias.get(h * dims.offsets + age.min(last)).unwrap_or(0.0) * inv
+                let age = (slot + win - s) % win.max(1);
+                bias.get(h * offsets + age.min(last)).unwrap_or(0.0) * inv
             };
             for j in 0..g {
                 let mut bank = st.cache.part(mul(layer * g + j, ring)?, ring)?;
                 bank.store(
                     ctx,
-                    &a,
-                    geom(w),
+                    a,
+                    geom(win),
                     slot,
                     sub(b.a, j * d, d)?,
                     sub(b.b, j * d, d)?,
-                    sc,
                 )?;
                 let q = sub(b.q, j * d, d)?;
                 let o = sub_mut(b.att, j * d, d)?;
-                bank.attend(ctx, &a, geom(w), n_keys, q, &add, sc, b.logits, o)?;
+                bank.attend(ctx, a, geom(win), n_keys, q, &add, b.logits, o)?;
             }
-            ctx.linear(&a.with(".o"), b.att, g, b.c)?;
+            ctx.linear(&a.o, b.att, g, b.c)?;
         }
-        if dims.t_gcn {
+        if let Some(gcn) = &tp.gcn {
             let (c0, c1) = (temporal_offset_bias(0), temporal_offset_bias(1));
             let prev_y = sub_mut(st.prev_y, mul(layer, nd)?, nd)?;
             let x = sub(b.x, 0, nd)?;
@@ -225,38 +205,20 @@ pub(crate) fn joint_step(
                 *o = v * c0 + *p * c1;
                 *p = v;
             }
-            ctx.linear(&tp.with(".gcn"), b.a, g, b.e)?;
+            ctx.linear(gcn, b.a, g, b.e)?;
             sigmoid_in_place(sub_mut(b.e, 0, nd)?);
         }
-        fuse(
-            ctx,
-            dims,
-            &tp,
-            dims.t_attn,
-            dims.t_gcn,
-            g,
-            b,
-            &l.with(".norm_t"),
-        )?;
-        ctx.tap(&tp, sub(b.x, 0, nd)?);
+        fuse(ctx, dims, tp, g, b)?;
+        ctx.tap(tp.name, sub(b.x, 0, nd)?);
 
-        cross_ffn(
-            ctx,
-            dims,
-            &l,
-            layer,
-            s_len,
-            g,
-            &mut st.cross,
-            b,
-            [".norm_c", ".norm_f"],
-        )?;
-        ctx.tap(&l, sub(b.x, 0, nd)?);
+        cross_ffn(ctx, dims, &l.rest, layer, s_len, g, &mut st.cross, b)?;
+        ctx.tap(l.rest.layer, sub(b.x, 0, nd)?);
     }
 
     // Heads: joints per token; the counter from the mean token.
-    ctx.linear_refined(&Name::new("decoder.joint_out"), b.x, g, joints)?;
-    ctx.tap(&Name::new("decoder.joint_out"), sub(joints, 0, 3 * g)?);
+    let [joint_out, counter_out] = heads;
+    ctx.linear_refined(joint_out, b.x, g, joints)?;
+    ctx.tap(TensorName::top("decoder.joint_out"), sub(joints, 0, 3 * g)?);
     let mean = sub_mut(b.row, 0, d)?;
     mean.fill(0.0);
     for xt in sub(b.x, 0, nd)?.chunks_exact(d.max(1)) {
@@ -269,48 +231,44 @@ pub(crate) fn joint_step(
     for m in mean.iter_mut() {
         *m *= inv_g;
     }
-    counter(ctx, b)
+    counter(ctx, counter_out, b)
 }
 
 /// The counter head on `b.row` (one token).
-pub(crate) fn counter(ctx: &mut Ctx<'_, '_>, b: &mut StepBufs<'_>) -> Result<f32, Error> {
+pub(crate) fn counter(
+    ctx: &mut Ctx<'_, '_>,
+    head: &Linear<'_>,
+    b: &mut StepBufs<'_>,
+) -> Result<f32, Error> {
     let mut out = [0f32; 1];
-    ctx.linear_refined(&Name::new("decoder.counter_out"), b.row, 1, &mut out)?;
-    ctx.tap(&Name::new("decoder.counter_out"), &out);
+    ctx.linear_refined(head, b.row, 1, &mut out)?;
+    ctx.tap(TensorName::top("decoder.counter_out"), &out);
     Ok(out[0])
 }
 
-/// Residual + LayerNorm `norm` of the sub-layer output: the gated fusion of GSA (`b.c`) and GCN
+/// Residual + LayerNorm of the sub-layer output: the gated fusion of GSA (`b.c`) and GCN
 /// (`b.e`), or the one branch present.
-#[allow(clippy::too_many_arguments)]
 fn fuse(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
-    prefix: &Name,
-    attn: bool,
-    gcn: bool,
+    sl: &SubLayer<'_>,
     n: usize,
     b: &mut StepBufs<'_>,
-    norm: &Name,
 ) -> Result<(), Error> {
     let nd = mul(n, dims.d)?;
     let x = sub_mut(b.x, 0, nd)?;
-    let f = match (attn, gcn) {
-        (true, true) => {
+    let f = match (&sl.gate, sl.attn.is_some()) {
+        (Some(w), _) => {
             let e = sub(b.e, 0, nd)?;
             let c = sub_mut(b.c, 0, nd)?;
-            gate(ctx, prefix, n, x, e, c, b.a, b.b)?;
+            gate(ctx, w, n, x, e, c, b.a, b.b)?;
             c
         }
-        (true, false) => sub_mut(b.c, 0, nd)?,
-        (false, true) => sub_mut(b.e, 0, nd)?,
-        (false, false) => {
-            return Err(Error::UnsupportedModel {
-                what: "a sub-layer without a branch",
-            });
-        }
+        (None, true) => sub_mut(b.c, 0, nd)?,
+        // Binding leaves a sub-layer without attention only when it has a GCN.
+        (None, false) => sub_mut(b.e, 0, nd)?,
     };
-    ctx.add_norm(norm, x, f, dims.d, dims.eps)
+    ctx.add_norm(&sl.norm, x, f, dims.d, dims.eps)
 }
 
 /// Cross-attention over the encoder memory and the FFN, each post-LN, on `n` tokens of `b.x`.
@@ -318,20 +276,18 @@ fn fuse(
 pub(crate) fn cross_ffn(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
-    l: &Name,
+    l: &CrossFfn<'_>,
     layer: usize,
     s_len: usize,
     n: usize,
     cross: &mut Bank<'_>,
     b: &mut StepBufs<'_>,
-    norms: [&str; 2],
 ) -> Result<(), Error> {
     let d = dims.d;
     let nd = mul(n, d)?;
     let inv = inv_sqrt(dims.dk);
-    let a = l.with(".cross_attn");
-    let sc = AttnScales::read(ctx, &a)?;
-    ctx.linear(&a.with(".q"), b.x, n, b.q)?;
+    let a = &l.cross;
+    ctx.linear(&a.q, b.x, n, b.q)?;
     for v in sub_mut(b.q, 0, nd)? {
         *v *= inv;
     }
@@ -345,22 +301,22 @@ pub(crate) fn cross_ffn(
     for i in 0..n {
         let q = sub(b.q, i * d, d)?;
         let o = sub_mut(b.att, i * d, d)?;
-        bank.attend(ctx, &a, geom, s_len, q, &|_, _| 0.0, sc, b.logits, o)?;
+        bank.attend(ctx, a, geom, s_len, q, &|_, _| 0.0, b.logits, o)?;
     }
-    ctx.linear(&a.with(".o"), b.att, n, b.c)?;
+    ctx.linear(&a.o, b.att, n, b.c)?;
     ctx.add_norm(
-        &l.with(norms[0]),
+        &l.norm_cross,
         sub_mut(b.x, 0, nd)?,
         sub_mut(b.c, 0, nd)?,
         d,
         dims.eps,
     )?;
-    ctx.tap(&l.with(".cross"), sub(b.x, 0, nd)?);
-    ctx.linear(&l.with(".ffn.fc1"), b.x, n, b.hid)?;
+    ctx.tap(l.cross_out, sub(b.x, 0, nd)?);
+    ctx.linear(&l.fc1, b.x, n, b.hid)?;
     relu_in_place(sub_mut(b.hid, 0, mul(n, dims.ffn)?)?);
-    ctx.linear(&l.with(".ffn.fc2"), b.hid, n, b.c)?;
+    ctx.linear(&l.fc2, b.hid, n, b.c)?;
     ctx.add_norm(
-        &l.with(norms[1]),
+        &l.norm_ffn,
         sub_mut(b.x, 0, nd)?,
         sub_mut(b.c, 0, nd)?,
         d,

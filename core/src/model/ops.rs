@@ -7,11 +7,10 @@
 //! so both products are plain [`crate::quant::matvec`] calls with a per-tensor scale. Only rows
 //! (keys) `0..n` are valid; value columns `n..cap` meet probability 0.
 
-use stgt_weights::{DType, F32Le, ModelView};
-
-use super::{Name, Observer, Tap};
+use super::bind::{Attention, Linear, Norm};
+use super::name::{Leaf, TensorName};
+use super::{Observer, Tap};
 use crate::Error;
-use crate::error::TensorName;
 use crate::quant::{
     Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate_scalar, matvec, quantize,
     quantize_one, softmax_in_place,
@@ -43,23 +42,20 @@ fn short(end: usize, len: usize) -> Error {
 
 /// `&s[a..a + n]`, or a capacity error.
 pub(crate) fn sub<T>(s: &[T], a: usize, n: usize) -> Result<&[T], Error> {
-    let end = a.checked_add(n).ok_or(short(usize::MAX, s.len()))?;
+    let end = a.checked_add(n).ok_or(Error::SizeOverflow)?;
     s.get(a..end).ok_or(short(end, s.len()))
 }
 
 /// `&mut s[a..a + n]`, or a capacity error.
 pub(crate) fn sub_mut<T>(s: &mut [T], a: usize, n: usize) -> Result<&mut [T], Error> {
     let len = s.len();
-    let end = a.checked_add(n).ok_or(short(usize::MAX, len))?;
+    let end = a.checked_add(n).ok_or(Error::SizeOverflow)?;
     s.get_mut(a..end).ok_or(short(end, len))
 }
 
-/// `a · b` with overflow as a capacity error.
+/// `a · b`, or [`Error::SizeOverflow`].
 pub(crate) fn mul(a: usize, b: usize) -> Result<usize, Error> {
-    a.checked_mul(b).ok_or(Error::CapacityExceeded {
-        needed: usize::MAX,
-        max: usize::MAX,
-    })
+    a.checked_mul(b).ok_or(Error::SizeOverflow)
 }
 
 /// Adds `W · r` to `out` (`tokens` rows), where `r` is the rounding residual of quantising `x` to
@@ -96,14 +92,13 @@ pub(crate) struct Scratch8<'a> {
 
 /// Everything an operation needs besides its f32 operands.
 pub(crate) struct Ctx<'a, 'h> {
-    pub model: &'a ModelView<'a>,
     pub hooks: &'a mut Hooks<'h>,
     pub s8: Scratch8<'a>,
     /// `2·d` f32: LayerNorm's γ and β copied out of the (possibly unaligned) file, or a PE row.
     pub ln: &'a mut [f32],
 }
 
-impl<'a> Ctx<'a, '_> {
+impl Ctx<'_, '_> {
     pub fn calibrating(&self) -> bool {
         self.hooks.observer.is_some()
     }
@@ -114,93 +109,71 @@ impl<'a> Ctx<'a, '_> {
         }
     }
 
-    pub fn tap(&mut self, name: &Name, x: &[f32]) {
-        if let Some(t) = self.hooks.tap.as_mut() {
-            t.tap(name.as_str(), x);
+    /// The observer sees `x` under the scale tensor `leaf` of attention `a`.
+    fn observe_scale(&mut self, a: &Attention<'_>, leaf: Leaf, x: &[f32]) {
+        if let Some(o) = self.hooks.observer.as_mut() {
+            // Bound names are short: their text always fits.
+            if let Some(name) = a.name.leaf(leaf).text() {
+                o.observe(&name, x);
+            }
         }
     }
 
-    fn tensor(&self, name: &Name) -> Result<stgt_weights::TensorView<'a>, Error> {
-        self.model
-            .tensor(name.as_str())
-            .ok_or(Error::MissingTensor(TensorName::new(name.as_str())))
+    /// The tap, if any, sees the output `x` of block `name`.
+    pub fn tap(&mut self, name: TensorName, x: &[f32]) {
+        if let Some(t) = self.hooks.tap.as_mut()
+            && let Some(name) = name.text()
+        {
+            t.tap(&name, x);
+        }
     }
 
-    /// An F32 tensor's values (validated by `Dims::new`).
-    pub fn f32s(&self, name: &Name) -> Result<F32Le<'a>, Error> {
-        self.tensor(name)?
-            .f32s()
-            .ok_or(Error::TensorDType(TensorName::new(name.as_str())))
-    }
-
-    /// A one-element F32 tensor (an attention scale).
-    pub fn scalar(&self, name: &Name) -> Result<f32, Error> {
-        self.f32s(name)?
-            .get(0)
-            .ok_or(Error::MissingTensor(TensorName::new(name.as_str())))
-    }
-
-    /// `out[t] = W x[t] + b` for `tokens` rows of `x`, with `W = <prefix>.weight` (`I8 [out, in]`)
-    /// and the optional `b = <prefix>.bias`. Quantized: `x` is quantised with the weight's
-    /// `input_scale`, multiplied in i32, then the bias is added (the same single rounding the
-    /// kernel epilogue would do). Calibrating: the observer sees `x`, and the product is f32 over
-    /// the dequantised weights, summed in index order.
+    /// `out[t] = W x[t] + b` for `tokens` rows of `x`. Quantized: `x` is quantised with the
+    /// weight's `input_scale`, multiplied in i32, then the bias is added (the same single rounding
+    /// the kernel epilogue would do). Calibrating: the observer sees `x`, and the product is f32
+    /// over the dequantised weights, summed in index order.
     pub fn linear(
         &mut self,
-        prefix: &Name,
+        l: &Linear<'_>,
         x: &[f32],
         tokens: usize,
         out: &mut [f32],
     ) -> Result<(), Error> {
-        self.linear_with(prefix, x, tokens, out, false)
+        self.linear_with(l, x, tokens, out, false)
     }
 
     /// [`Ctx::linear`] for a layer at the joint-coordinate interface (input embedding, heads): a
     /// second int8 pass over the input's rounding residual (see [`refine_product`]).
     pub fn linear_refined(
         &mut self,
-        prefix: &Name,
+        l: &Linear<'_>,
         x: &[f32],
         tokens: usize,
         out: &mut [f32],
     ) -> Result<(), Error> {
-        self.linear_with(prefix, x, tokens, out, true)
+        self.linear_with(l, x, tokens, out, true)
     }
 
     fn linear_with(
         &mut self,
-        prefix: &Name,
+        l: &Linear<'_>,
         x: &[f32],
         tokens: usize,
         out: &mut [f32],
         refine: bool,
     ) -> Result<(), Error> {
-        let wname = prefix.with(".weight");
-        let model = self.model;
-        let w = model
-            .tensor(wname.as_str())
-            .ok_or(Error::MissingTensor(TensorName::new(wname.as_str())))?;
-        if w.dtype() != DType::I8 {
-            return Err(Error::TensorDType(TensorName::new(wname.as_str())));
-        }
-        let dim = |i: usize| {
-            w.shape()
-                .get(i)
-                .map_or(0, |&v| usize::try_from(v).unwrap_or(0))
-        };
-        let (rows, cols) = (dim(0), dim(1));
+        let m = &l.w;
+        let (rows, cols) = (m.rows(), m.cols());
         let x = sub(x, 0, mul(tokens, cols)?)?;
         let out = sub_mut(out, 0, mul(tokens, rows)?)?;
-        let m = QMatrix::new(w.data(), Scales::PerChannelLe(w.scales()), rows, cols)?;
         if self.calibrating() {
-            self.observe(wname.as_str(), x);
-            let scales = w.scales();
+            self.observe(l.name, x);
             for (xt, yt) in x
                 .chunks_exact(cols.max(1))
                 .zip(out.chunks_exact_mut(rows.max(1)))
             {
                 for (o, y) in yt.iter_mut().enumerate() {
-                    let s = scales.get(o).unwrap_or(0.0);
+                    let s = m.scale(o);
                     let mut acc = 0.0f32;
                     for (&q, &v) in m.row(o).iter().zip(xt) {
                         acc += f32::from(q.cast_signed()) * s * v;
@@ -209,16 +182,15 @@ impl<'a> Ctx<'a, '_> {
                 }
             }
         } else {
-            let xs = w.input_scale();
+            let xs = l.input_scale;
             let xq = sub_mut(self.s8.x, 0, x.len())?;
             quantize(x, xs, xq)?;
-            matmul(&m, xq, tokens, xs, None, out)?;
+            matmul(m, xq, tokens, xs, None, out)?;
             if refine {
-                refine_product(&m, x, xs, tokens, xq, out)?;
+                refine_product(m, x, xs, tokens, xq, out)?;
             }
         }
-        let bname = prefix.with(".bias");
-        if let Some(b) = model.tensor(bname.as_str()).and_then(|t| t.f32s()) {
+        if let Some(b) = l.bias {
             for yt in out.chunks_exact_mut(rows.max(1)) {
                 for (y, bv) in yt.iter_mut().zip(b.iter()) {
                     *y += bv;
@@ -228,23 +200,20 @@ impl<'a> Ctx<'a, '_> {
         Ok(())
     }
 
-    /// `x ← LN(x + f)` per token (post-LN), with `<prefix>.weight` / `.bias`; `f` is overwritten
-    /// by the sum.
+    /// `x ← LN(x + f)` per token (post-LN) with `norm`; `f` is overwritten by the sum.
     pub fn add_norm(
         &mut self,
-        prefix: &Name,
+        norm: &Norm<'_>,
         x: &mut [f32],
         f: &mut [f32],
         d: usize,
         eps: f32,
     ) -> Result<(), Error> {
-        let g = self.f32s(&prefix.with(".weight"))?;
-        let b = self.f32s(&prefix.with(".bias"))?;
         let (gamma, beta) = sub_mut(self.ln, 0, 2 * d)?.split_at_mut(d);
         for ((o, p), (gv, bv)) in gamma
             .iter_mut()
             .zip(beta.iter_mut())
-            .zip(g.iter().zip(b.iter()))
+            .zip(norm.gamma.iter().zip(norm.beta.iter()))
         {
             *o = gv;
             *p = bv;
@@ -291,26 +260,6 @@ pub(crate) enum Bank<'a> {
     F32 { k: &'a mut [f32], v: &'a mut [f32] },
 }
 
-/// Static scales of one attention (`<prefix>.{q,k,v,p}_scale`).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct AttnScales {
-    pub q: f32,
-    pub k: f32,
-    pub v: f32,
-    pub p: f32,
-}
-
-impl AttnScales {
-    pub fn read(ctx: &Ctx<'_, '_>, prefix: &Name) -> Result<Self, Error> {
-        Ok(AttnScales {
-            q: ctx.scalar(&prefix.with(".q_scale"))?,
-            k: ctx.scalar(&prefix.with(".k_scale"))?,
-            v: ctx.scalar(&prefix.with(".v_scale"))?,
-            p: ctx.scalar(&prefix.with(".p_scale"))?,
-        })
-    }
-}
-
 /// Geometry of a bank: heads, head width, rows per head.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Geom {
@@ -334,27 +283,26 @@ impl Bank<'_> {
         })
     }
 
-    /// Stores key `k` and value `v` (each `heads · d_k`, head-major as PyTorch splits) at `slot`.
-    /// Calibrating, the observer sees both first.
-    #[allow(clippy::too_many_arguments)]
+    /// Stores key `k` and value `v` of attention `a` (each `heads · d_k`, head-major as PyTorch
+    /// splits) at `slot`. Calibrating, the observer sees both first.
     pub fn store(
         &mut self,
         ctx: &mut Ctx<'_, '_>,
-        prefix: &Name,
+        a: &Attention<'_>,
         g: Geom,
         slot: usize,
         k: &[f32],
         v: &[f32],
-        sc: AttnScales,
     ) -> Result<(), Error> {
+        let sc = a.scales;
         let d = mul(g.heads, g.dk)?;
         let k = sub(k, 0, d)?;
         let v = sub(v, 0, d)?;
         if slot >= g.cap {
             return Err(short(slot + 1, g.cap));
         }
-        ctx.observe(prefix.with(".k_scale").as_str(), k);
-        ctx.observe(prefix.with(".v_scale").as_str(), v);
+        ctx.observe_scale(a, Leaf::KScale, k);
+        ctx.observe_scale(a, Leaf::VScale, v);
         let block = mul(g.cap, g.dk)?;
         for h in 0..g.heads {
             let kh = sub(k, h * g.dk, g.dk)?;
@@ -386,22 +334,22 @@ impl Bank<'_> {
         Ok(())
     }
 
-    /// Multi-head attention of one query `q` (already scaled by `1/√d_k`) over keys `0..n`:
+    /// Multi-head attention `a` of one query `q` (already scaled by `1/√d_k`) over keys `0..n`:
     /// `out_h = softmax(q_h · K_hᵀ + add(h, s)) · V_h`, written head-major into `out` (`heads · d_k`).
     /// `logits` needs `cap` values.
     #[allow(clippy::too_many_arguments)]
     pub fn attend(
         &self,
         ctx: &mut Ctx<'_, '_>,
-        prefix: &Name,
+        a: &Attention<'_>,
         g: Geom,
         n: usize,
         q: &[f32],
         add: &dyn Fn(usize, usize) -> f32,
-        sc: AttnScales,
         logits: &mut [f32],
         out: &mut [f32],
     ) -> Result<(), Error> {
+        let sc = a.scales;
         let d = mul(g.heads, g.dk)?;
         let q = sub(q, 0, d)?;
         let out = sub_mut(out, 0, d)?;
@@ -409,8 +357,7 @@ impl Bank<'_> {
             return Err(short(n, g.cap));
         }
         let logits = sub_mut(logits, 0, g.cap)?;
-        ctx.observe(prefix.with(".q_scale").as_str(), q);
-        let pname = prefix.with(".p_scale");
+        ctx.observe_scale(a, Leaf::QScale, q);
         let block = mul(g.cap, g.dk)?;
         for h in 0..g.heads {
             let qh = sub(q, h * g.dk, g.dk)?;
@@ -460,7 +407,7 @@ impl Bank<'_> {
                     matvec(&vm, pq, sc.p, None, oh)?;
                 }
                 Bank::F32 { v, .. } => {
-                    ctx.observe(pname.as_str(), sub(full, 0, n)?);
+                    ctx.observe_scale(a, Leaf::PScale, sub(full, 0, n)?);
                     let vt = sub(v, h * block, block)?;
                     for (o, vr) in oh.iter_mut().zip(vt.chunks_exact(g.cap.max(1))) {
                         let mut acc = 0.0f32;

@@ -134,7 +134,7 @@ impl<'a, W: Int8> QMatrix<'a, W> {
 
     /// Scale of row `o`.
     #[inline]
-    pub(super) fn scale(&self, o: usize) -> f32 {
+    pub(crate) fn scale(&self, o: usize) -> f32 {
         self.scales.get(o)
     }
 }

@@ -1,0 +1,502 @@
+//! The model's tensors resolved once, when a decoder starts (or its memory is planned): every
+//! Linear, LayerNorm, attention and buffer a decoding step reads is looked up by name here, its
+//! dtype and shape checked against the config ([`Dims`]), and kept as a borrowed view of the file.
+//! After binding nothing looks a tensor up: decoding steps index these views, and no per-frame
+//! path can find a tensor missing or mis-shaped.
+//!
+//! Storage is fixed: the decoder layers go into a [`heapless::Vec`] of [`MAX_DECODER_LAYERS`]
+//! (a model with more is an [`Error::CapacityExceeded`] before anything runs). Encoder layers run
+//! only while the decoder starts; they are checked with the rest and bound again one at a time as
+//! they run, so they take no storage.
+
+use stgt_weights::{DType, F32Le, ModelView, TensorView, heapless};
+
+use super::Dims;
+use super::name::{Leaf, Part, Scope, TensorName};
+use crate::Error;
+use crate::graph::JOINTS;
+use crate::quant::{QMatrix, Scales};
+
+/// Most decoder layers a decoder binds (the paper's configuration has 4).
+pub const MAX_DECODER_LAYERS: usize = 8;
+
+/// The tensor `name`, with its dtype and shape checked.
+fn tensor<'m>(
+    m: &ModelView<'m>,
+    name: TensorName,
+    dtype: DType,
+    shape: &[usize],
+) -> Result<TensorView<'m>, Error> {
+    let t = name
+        .text()
+        .and_then(|text| m.tensor(&text))
+        .ok_or(Error::MissingTensor(name))?;
+    if t.dtype() != dtype {
+        return Err(Error::TensorDType(name));
+    }
+    if t.shape().len() != shape.len() {
+        return Err(Error::TensorRank {
+            name,
+            expected: rank(shape.len()),
+            actual: rank(t.shape().len()),
+        });
+    }
+    for (dim, (&a, &e)) in (0u8..).zip(t.shape().iter().zip(shape)) {
+        let a = usize::try_from(a).unwrap_or(usize::MAX);
+        if a != e {
+            return Err(Error::TensorShape {
+                name,
+                dim,
+                expected: e,
+                actual: a,
+            });
+        }
+    }
+    Ok(t)
+}
+
+/// A rank as the error reports it (the file's ranks are 1 to 4).
+fn rank(n: usize) -> u8 {
+    u8::try_from(n).unwrap_or(u8::MAX)
+}
+
+/// An F32 tensor's values.
+fn f32s<'m>(m: &ModelView<'m>, name: TensorName, shape: &[usize]) -> Result<F32Le<'m>, Error> {
+    tensor(m, name, DType::F32, shape)?
+        .f32s()
+        .ok_or(Error::TensorDType(name))
+}
+
+/// `u8` layer index of a scope (layer counts are far below 256: `MAX_LAYERS` of the file).
+fn layer_index(i: usize) -> Result<u8, Error> {
+    u8::try_from(i).map_err(|_| Error::CapacityExceeded {
+        needed: i,
+        max: usize::from(u8::MAX),
+    })
+}
+
+/// A Linear `y = W x + b`: the int8 weight `[out × in]` with its per-channel scales and the static
+/// scale of its input, and the bias if the layer has one.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Linear<'m> {
+    /// The weight tensor's name: the observer's key for this product's input.
+    pub name: &'m str,
+    pub w: QMatrix<'m, u8>,
+    pub input_scale: f32,
+    pub bias: Option<F32Le<'m>>,
+}
+
+impl<'m> Linear<'m> {
+    /// `<module>.weight` as `I8 [out, inp]` and, if `bias`, `<module>.bias` as `F32 [out]`.
+    fn bind(
+        m: &ModelView<'m>,
+        module: TensorName,
+        out: usize,
+        inp: usize,
+        bias: bool,
+    ) -> Result<Self, Error> {
+        let w = tensor(m, module.leaf(Leaf::Weight), DType::I8, &[out, inp])?;
+        let bias = if bias {
+            Some(f32s(m, module.leaf(Leaf::Bias), &[out])?)
+        } else {
+            None
+        };
+        Ok(Linear {
+            name: w.name(),
+            w: QMatrix::new(w.data(), Scales::PerChannelLe(w.scales()), out, inp)?,
+            input_scale: w.input_scale(),
+            bias,
+        })
+    }
+}
+
+/// A LayerNorm's `γ` (`.weight`) and `β` (`.bias`), `d` each.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Norm<'m> {
+    pub gamma: F32Le<'m>,
+    pub beta: F32Le<'m>,
+}
+
+impl<'m> Norm<'m> {
+    fn bind(m: &ModelView<'m>, module: TensorName, d: usize) -> Result<Self, Error> {
+        Ok(Norm {
+            gamma: f32s(m, module.leaf(Leaf::Weight), &[d])?,
+            beta: f32s(m, module.leaf(Leaf::Bias), &[d])?,
+        })
+    }
+}
+
+/// Static activation scales of one attention (`<module>.{q,k,v,p}_scale`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct AttnScales {
+    pub q: f32,
+    pub k: f32,
+    pub v: f32,
+    pub p: f32,
+}
+
+/// Multi-head attention `<module>.{q,k,v,o}` with its four activation scales.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Attention<'m> {
+    pub q: Linear<'m>,
+    pub k: Linear<'m>,
+    pub v: Linear<'m>,
+    pub o: Linear<'m>,
+    pub scales: AttnScales,
+    /// The module, whose scale tensors name the observer's keys for keys, values, queries and
+    /// probabilities.
+    pub name: TensorName,
+}
+
+impl<'m> Attention<'m> {
+    fn bind(m: &ModelView<'m>, module: TensorName, d: usize) -> Result<Self, Error> {
+        let lin = |p| Linear::bind(m, module.part(p), d, d, true);
+        let (q, k, v, o) = (lin(Part::Q)?, lin(Part::K)?, lin(Part::V)?, lin(Part::O)?);
+        // Shape `[1]` is checked, so the value is there.
+        let scale = |l| f32s(m, module.leaf(l), &[1]).map(|s| s.get(0).unwrap_or(0.0));
+        Ok(Attention {
+            q,
+            k,
+            v,
+            o,
+            scales: AttnScales {
+                q: scale(Leaf::QScale)?,
+                k: scale(Leaf::KScale)?,
+                v: scale(Leaf::VScale)?,
+                p: scale(Leaf::PScale)?,
+            },
+            name: module,
+        })
+    }
+}
+
+/// The gated fusion of eq. 9–10: `<module>.w1` (with bias), `.w2`, `.w3` (without).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Gate<'m> {
+    pub w1: Linear<'m>,
+    pub w2: Linear<'m>,
+    pub w3: Linear<'m>,
+}
+
+/// One spatial or temporal sub-layer of a joint-token block: graph self-attention ‖ GCN, fused
+/// by a gate when both branches exist, then residual + LayerNorm. At least one branch exists.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SubLayer<'m> {
+    pub attn: Option<Attention<'m>>,
+    /// The attention's learnable logit bias: `[heads, G, G]` spatial, `[heads, max_offset]`
+    /// temporal; empty without attention.
+    pub bias: F32Le<'m>,
+    pub gcn: Option<Linear<'m>>,
+    pub gate: Option<Gate<'m>>,
+    pub norm: Norm<'m>,
+    /// The sub-layer's block output, for taps.
+    pub name: TensorName,
+}
+
+/// Cross-attention over the encoder memory and the FFN, each followed by residual + LayerNorm:
+/// the end of every decoder block.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CrossFfn<'m> {
+    pub cross: Attention<'m>,
+    pub norm_cross: Norm<'m>,
+    pub fc1: Linear<'m>,
+    pub fc2: Linear<'m>,
+    pub norm_ffn: Norm<'m>,
+    /// Block outputs for taps: the cross-attention sub-layer's and the whole layer's.
+    pub cross_out: TensorName,
+    pub layer: TensorName,
+}
+
+impl<'m> CrossFfn<'m> {
+    fn bind(
+        m: &ModelView<'m>,
+        dims: &Dims,
+        at: Scope,
+        norms: [&'static str; 2],
+    ) -> Result<Self, Error> {
+        let d = dims.d;
+        Ok(CrossFfn {
+            cross: Attention::bind(m, TensorName::in_layer(at, ".cross_attn"), d)?,
+            norm_cross: Norm::bind(m, TensorName::in_layer(at, norms[0]), d)?,
+            fc1: Linear::bind(m, TensorName::in_layer(at, ".ffn.fc1"), dims.ffn, d, true)?,
+            fc2: Linear::bind(m, TensorName::in_layer(at, ".ffn.fc2"), d, dims.ffn, true)?,
+            norm_ffn: Norm::bind(m, TensorName::in_layer(at, norms[1]), d)?,
+            cross_out: TensorName::in_layer(at, ".cross"),
+            layer: TensorName::in_layer(at, ""),
+        })
+    }
+}
+
+/// One encoder block: self-attention and FFN, post-LN.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct EncoderLayer<'m> {
+    pub attn: Attention<'m>,
+    pub norm1: Norm<'m>,
+    pub fc1: Linear<'m>,
+    pub fc2: Linear<'m>,
+    pub norm2: Norm<'m>,
+    /// The block output, for taps.
+    pub name: TensorName,
+}
+
+impl<'m> EncoderLayer<'m> {
+    /// Encoder block `i`.
+    pub fn bind(m: &ModelView<'m>, dims: &Dims, i: usize) -> Result<Self, Error> {
+        let at = Scope::Encoder(layer_index(i)?);
+        let n = |module| TensorName::in_layer(at, module);
+        let d = dims.d;
+        Ok(EncoderLayer {
+            attn: Attention::bind(m, n(".self_attn"), d)?,
+            norm1: Norm::bind(m, n(".norm1"), d)?,
+            fc1: Linear::bind(m, n(".ffn.fc1"), dims.ffn, d, true)?,
+            fc2: Linear::bind(m, n(".ffn.fc2"), d, dims.ffn, true)?,
+            norm2: Norm::bind(m, n(".norm2"), d)?,
+            name: n(""),
+        })
+    }
+}
+
+/// One block of the frame-token `pt` decoder: causal self-attention, then cross-attention and FFN.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FrameLayer<'m> {
+    pub attn: Attention<'m>,
+    pub norm1: Norm<'m>,
+    pub rest: CrossFfn<'m>,
+}
+
+/// One block of a joint-token decoder: spatial, temporal, then cross-attention and FFN.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct JointLayer<'m> {
+    pub spatial: SubLayer<'m>,
+    pub temporal: SubLayer<'m>,
+    pub rest: CrossFfn<'m>,
+}
+
+/// The gloss embedding table `[vocab, d]`: f32, or int8 with one scale per gloss.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Embed<'m> {
+    F32(F32Le<'m>),
+    I8 { data: &'m [u8], scales: F32Le<'m> },
+}
+
+/// The tensors of the joint-token decoder beyond its blocks.
+#[derive(Debug)]
+pub(crate) struct JointWeights<'m> {
+    /// `decoder.joint_in`: one joint's `(x, y, z)` → `d`.
+    pub joint_in: Linear<'m>,
+    /// `decoder.pe_proj`: the Laplacian PE of a joint → `d`, no bias.
+    pub pe_proj: Linear<'m>,
+    /// The model's spatial Laplacian PE, `G × pe_k`.
+    pub laplacian_pe: F32Le<'m>,
+    /// `buffers.lsym`, `G × G` (empty without a spatial GCN).
+    pub lsym: F32Le<'m>,
+    /// Length of the temporal offset bias (`max_offset`); 0 without T-GSA.
+    pub offsets: usize,
+    pub layers: heapless::Vec<JointLayer<'m>, MAX_DECODER_LAYERS>,
+}
+
+/// The decoder's blocks, by variant.
+#[derive(Debug)]
+// One per decoder, held in place; without a heap the smaller variant cannot be boxed.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Blocks<'m> {
+    /// `pt`: `decoder.frame_in` (`3·G → d`) and the frame-token blocks.
+    Frame {
+        frame_in: Linear<'m>,
+        layers: heapless::Vec<FrameLayer<'m>, MAX_DECODER_LAYERS>,
+    },
+    /// Every joint-token variant.
+    Joint(JointWeights<'m>),
+}
+
+/// Every tensor a decoding reads after the encoder has run, bound and checked.
+#[derive(Debug)]
+pub(crate) struct Weights<'m> {
+    pub embed: Embed<'m>,
+    /// `buffers.rest_frame`, `G × 3`.
+    pub rest_frame: F32Le<'m>,
+    /// `buffers.joint_observed`, `G` (absent: every joint observed).
+    pub observed: Option<F32Le<'m>>,
+    pub joint_out: Linear<'m>,
+    pub counter_out: Linear<'m>,
+    pub blocks: Blocks<'m>,
+}
+
+impl<'m> Weights<'m> {
+    /// Binds every tensor the variant uses (names, dtypes, shapes), the encoder's included.
+    pub fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
+        let (d, g) = (dims.d, JOINTS);
+        let embed_name = TensorName::top("encoder.embed").leaf(Leaf::Weight);
+        let embed = match tensor(m, embed_name, DType::F32, &[dims.vocab, d]) {
+            Ok(t) => Embed::F32(t.f32s().ok_or(Error::TensorDType(embed_name))?),
+            Err(_) => {
+                let t = tensor(m, embed_name, DType::I8, &[dims.vocab, d])?;
+                Embed::I8 {
+                    data: t.data(),
+                    scales: t.scales(),
+                }
+            }
+        };
+        for i in 0..dims.enc_layers {
+            EncoderLayer::bind(m, dims, i)?;
+        }
+        let rest_frame = f32s(m, TensorName::top("buffers.rest_frame"), &[g, 3])?;
+        let observed_name = TensorName::top("buffers.joint_observed");
+        let observed = match observed_name.text().and_then(|t| m.tensor(&t)) {
+            Some(_) => Some(f32s(m, observed_name, &[g])?),
+            None => None,
+        };
+        let n_out = if dims.joint { 3 } else { 3 * g };
+        let top = TensorName::top;
+        let joint_out = Linear::bind(m, top("decoder.joint_out"), n_out, d, true)?;
+        let counter_out = Linear::bind(m, top("decoder.counter_out"), 1, d, true)?;
+        if dims.dec_layers > MAX_DECODER_LAYERS {
+            return Err(Error::CapacityExceeded {
+                needed: dims.dec_layers,
+                max: MAX_DECODER_LAYERS,
+            });
+        }
+        let blocks = if dims.joint {
+            Blocks::Joint(JointWeights::bind(m, dims)?)
+        } else {
+            let mut layers = heapless::Vec::new();
+            for i in 0..dims.dec_layers {
+                let at = Scope::Decoder(layer_index(i)?);
+                let layer = FrameLayer {
+                    attn: Attention::bind(m, TensorName::in_layer(at, ".self_attn"), d)?,
+                    norm1: Norm::bind(m, TensorName::in_layer(at, ".norm1"), d)?,
+                    rest: CrossFfn::bind(m, dims, at, [".norm2", ".norm3"])?,
+                };
+                layers.push(layer).map_err(|_| Error::CapacityExceeded {
+                    needed: dims.dec_layers,
+                    max: MAX_DECODER_LAYERS,
+                })?;
+            }
+            Blocks::Frame {
+                frame_in: Linear::bind(m, top("decoder.frame_in"), d, 3 * g, true)?,
+                layers,
+            }
+        };
+        Ok(Weights {
+            embed,
+            rest_frame,
+            observed,
+            joint_out,
+            counter_out,
+            blocks,
+        })
+    }
+}
+
+impl<'m> JointWeights<'m> {
+    fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
+        let (d, g) = (dims.d, JOINTS);
+        let top = TensorName::top;
+        let joint_in = Linear::bind(m, top("decoder.joint_in"), d, 3, true)?;
+        let pe_proj = Linear::bind(m, top("decoder.pe_proj"), d, dims.pe_k, false)?;
+        let lsym = if dims.s_gcn {
+            f32s(m, top("buffers.lsym"), &[g, g])?
+        } else {
+            F32Le::default()
+        };
+        // The offset-bias length (`max_offset`) is read from layer 0 and must agree everywhere.
+        let mut offsets = 0;
+        if dims.t_attn && dims.dec_layers > 0 {
+            let name = TensorName::in_layer(Scope::Decoder(0), ".temporal.bias");
+            let t = name
+                .text()
+                .and_then(|text| m.tensor(&text))
+                .ok_or(Error::MissingTensor(name))?;
+            offsets = match t.shape() {
+                [_, w] => usize::try_from(*w).unwrap_or(0),
+                s => {
+                    return Err(Error::TensorRank {
+                        name,
+                        expected: 2,
+                        actual: rank(s.len()),
+                    });
+                }
+            };
+        }
+        let mut layers = heapless::Vec::new();
+        for i in 0..dims.dec_layers {
+            let at = Scope::Decoder(layer_index(i)?);
+            let n = |module| TensorName::in_layer(at, module);
+            // `s`: the sub-layer (its block output), attention, bias, GCN, gate and LayerNorm.
+            let sub = |attn: bool, gcn: bool, s: [&'static str; 6], bias: &[usize]| {
+                Ok::<_, Error>(SubLayer {
+                    attn: if attn {
+                        Some(Attention::bind(m, n(s[1]), d)?)
+                    } else {
+                        None
+                    },
+                    bias: if attn {
+                        f32s(m, n(s[2]), bias)?
+                    } else {
+                        F32Le::default()
+                    },
+                    gcn: if gcn {
+                        Some(Linear::bind(m, n(s[3]), d, d, true)?)
+                    } else {
+                        None
+                    },
+                    gate: if attn && gcn {
+                        let gate = n(s[4]);
+                        Some(Gate {
+                            w1: Linear::bind(m, gate.part(Part::W1), d, d, true)?,
+                            w2: Linear::bind(m, gate.part(Part::W2), d, d, false)?,
+                            w3: Linear::bind(m, gate.part(Part::W3), d, d, false)?,
+                        })
+                    } else {
+                        None
+                    },
+                    norm: Norm::bind(m, n(s[5]), d)?,
+                    name: n(s[0]),
+                })
+            };
+            let spatial = sub(
+                dims.s_attn,
+                dims.s_gcn,
+                [
+                    ".spatial",
+                    ".spatial.attn",
+                    ".spatial.bias",
+                    ".spatial.gcn",
+                    ".spatial.gate",
+                    ".norm_s",
+                ],
+                &[dims.heads, g, g],
+            )?;
+            let temporal = sub(
+                dims.t_attn,
+                dims.t_gcn,
+                [
+                    ".temporal",
+                    ".temporal.attn",
+                    ".temporal.bias",
+                    ".temporal.gcn",
+                    ".temporal.gate",
+                    ".norm_t",
+                ],
+                &[dims.heads, offsets],
+            )?;
+            let layer = JointLayer {
+                spatial,
+                temporal,
+                rest: CrossFfn::bind(m, dims, at, [".norm_c", ".norm_f"])?,
+            };
+            layers.push(layer).map_err(|_| Error::CapacityExceeded {
+                needed: dims.dec_layers,
+                max: MAX_DECODER_LAYERS,
+            })?;
+        }
+        Ok(JointWeights {
+            joint_in,
+            pe_proj,
+            laplacian_pe: m.laplacian_pe(),
+            lsym,
+            offsets,
+            layers,
+        })
+    }
+}
