@@ -19,6 +19,7 @@
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
+#![deny(clippy::undocumented_unsafe_blocks)]
 #![cfg_attr(
     not(test),
     deny(

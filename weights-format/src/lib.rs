@@ -8,6 +8,7 @@
 //! - [`avatar`]: the avatar file ([`avatar::AvatarView`] to read, [`avatar::write`] to write).
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
 #![deny(missing_docs)]
+#![deny(clippy::undocumented_unsafe_blocks)]
 #![cfg_attr(
     not(test),
     deny(

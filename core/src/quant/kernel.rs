@@ -54,7 +54,8 @@ impl Kernel {
 ///
 /// `x` holds `w.cols()` int8 values with real value `x · x_scale`; `bias` (if any) and `out` hold
 /// `w.rows()` values; `out[o] = acc_o · (w_scale[o] · x_scale) + bias[o]` with `acc_o` the exact i32
-/// dot product. Errors: [`Error::LengthMismatch`] on any length that does not match the shape.
+/// dot product. Errors: [`Error::LengthMismatch`] on any length that does not match the shape,
+/// [`Error::SizeOverflow`] if the shape's element count overflows.
 pub fn matvec<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],

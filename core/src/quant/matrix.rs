@@ -81,9 +81,9 @@ pub struct QMatrix<'a, W: Int8 = i8> {
 impl<'a, W: Int8> QMatrix<'a, W> {
     /// Views `data` as `rows × cols` int8 weights with `scales`.
     ///
-    /// Errors: [`Error::CapacityExceeded`] if `cols > MAX_IN`; [`Error::LengthMismatch`] if
-    /// `data.len() != rows · cols` (or the product overflows) or a per-channel scale list does not
-    /// hold exactly `rows` values. Scale values are not inspected (the model file validates them as
+    /// Errors: [`Error::CapacityExceeded`] if `cols > MAX_IN`; [`Error::SizeOverflow`] if
+    /// `rows · cols` overflows; [`Error::LengthMismatch`] if `data.len() != rows · cols` or a
+    /// per-channel scale list does not hold exactly `rows` values. Scale values are not inspected (the model file validates them as
     /// finite and positive); a NaN scale gives NaN outputs for its row, never a panic.
     pub fn new(data: &'a [W], scales: Scales<'a>, rows: usize, cols: usize) -> Result<Self, Error> {
         if cols > MAX_IN {
@@ -92,10 +92,7 @@ impl<'a, W: Int8> QMatrix<'a, W> {
                 max: MAX_IN,
             });
         }
-        let elements = rows.checked_mul(cols).ok_or(Error::LengthMismatch {
-            expected: usize::MAX,
-            actual: data.len(),
-        })?;
+        let elements = rows.checked_mul(cols).ok_or(Error::SizeOverflow)?;
         check_len(elements, data.len())?;
         if let Some(n) = scales.len() {
             check_len(rows, n)?;
@@ -166,7 +163,7 @@ mod tests {
         );
         assert!(matches!(
             QMatrix::new(&d, Scales::PerTensor(1.0), usize::MAX, 2),
-            Err(Error::LengthMismatch { .. })
+            Err(Error::SizeOverflow)
         ));
         let empty: [i8; 0] = [];
         assert_eq!(

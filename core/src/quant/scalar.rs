@@ -25,15 +25,9 @@ pub(super) fn check_args<W: Int8>(
     bias: Option<&[f32]>,
     out: &[f32],
 ) -> Result<(), Error> {
-    let x_len = tokens.checked_mul(w.cols()).ok_or(Error::LengthMismatch {
-        expected: usize::MAX,
-        actual: x.len(),
-    })?;
+    let x_len = tokens.checked_mul(w.cols()).ok_or(Error::SizeOverflow)?;
     check_len(x_len, x.len())?;
-    let out_len = tokens.checked_mul(w.rows()).ok_or(Error::LengthMismatch {
-        expected: usize::MAX,
-        actual: out.len(),
-    })?;
+    let out_len = tokens.checked_mul(w.rows()).ok_or(Error::SizeOverflow)?;
     check_len(out_len, out.len())?;
     if let Some(b) = bias {
         check_len(w.rows(), b.len())?;

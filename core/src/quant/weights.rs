@@ -12,7 +12,8 @@ use crate::Error;
 
 /// Quantises `w` (`rows × cols`, row-major) into `q` (same length) and `scales` (`rows` values).
 ///
-/// Errors: [`Error::LengthMismatch`] if `w.len() != rows · cols`, `q.len() != w.len()` or
+/// Errors: [`Error::SizeOverflow`] if `rows · cols` overflows; [`Error::LengthMismatch`] if
+/// `w.len() != rows · cols`, `q.len() != w.len()` or
 /// `scales.len() != rows`; [`Error::NonFinite`] with the flat index of the first NaN or ±∞ weight
 /// (outputs are then partly written).
 pub fn quantize_per_channel(
@@ -22,10 +23,7 @@ pub fn quantize_per_channel(
     q: &mut [i8],
     scales: &mut [f32],
 ) -> Result<(), Error> {
-    let elements = rows.checked_mul(cols).ok_or(Error::LengthMismatch {
-        expected: usize::MAX,
-        actual: w.len(),
-    })?;
+    let elements = rows.checked_mul(cols).ok_or(Error::SizeOverflow)?;
     check_len(elements, w.len())?;
     check_len(w.len(), q.len())?;
     check_len(rows, scales.len())?;

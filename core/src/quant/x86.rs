@@ -27,7 +27,6 @@ use core::arch::x86_64::{
     _mm512_dpbusd_epi32, _mm512_extracti64x4_epi64, _mm512_loadu_si512, _mm512_maskz_loadu_epi8,
     _mm512_set1_epi8, _mm512_setzero_si512, _mm512_xor_si512, _xgetbv,
 };
-use core::array;
 use core::sync::atomic::{AtomicU8, Ordering};
 
 use super::kernel::Tiler;
@@ -116,9 +115,8 @@ impl Tiler for Avx2 {
         w: [&[W]; R],
         x: [&[i8]; T],
     ) -> [[i32; T]; R] {
-        let n = common_len(&w, &x);
         // SAFETY: the token proves AVX2 is supported and enabled (only `avx2()` makes one).
-        unsafe { tile_avx2(w, x, n) }
+        unsafe { tile_avx2(w, x) }
     }
 }
 
@@ -128,18 +126,22 @@ impl Tiler for Avx512Vnni {
         w: [&[W]; R],
         x: [&[i8]; T],
     ) -> [[i32; T]; R] {
-        let n = common_len(&w, &x);
         // SAFETY: the token proves AVX-512 F/BW/VNNI are supported and enabled.
-        unsafe { tile_vnni(w, x, n) }
+        unsafe { tile_vnni(w, x) }
     }
 }
 
-/// 16 int8 at `p + off` sign-extended to 16 × i16.
+/// The 16 int8 of `s` from `off`, sign-extended to 16 × i16.
+///
+/// # Safety
+///
+/// `off + 16 ≤ s.len()`: all 16 bytes read must lie inside `s`. (AVX2 must be available, as for
+/// every `avx2` function.)
 #[target_feature(enable = "avx2")]
 #[inline]
-fn load16<W: Int8>(s: &[W], off: usize) -> __m256i {
-    // SAFETY: callers pass `off + 16 ≤ n ≤ s.len()`, so the 16 bytes read lie inside `s`; `W` is a
-    // one-byte integer (sealed `Int8`), and `loadu` has no alignment requirement.
+unsafe fn load16<W: Int8>(s: &[W], off: usize) -> __m256i {
+    // SAFETY: the caller guarantees `off + 16 ≤ s.len()`, so the 16 bytes read lie inside `s`; `W`
+    // is a one-byte integer (sealed `Int8`), and `loadu` has no alignment requirement.
     let v = unsafe { _mm_loadu_si128(s.as_ptr().add(off).cast()) };
     _mm256_cvtepi8_epi16(v)
 }
@@ -173,20 +175,22 @@ fn hsum_all_256(v: &[__m256i], out: &mut [i32]) {
     }
 }
 
-/// AVX2 tile over the first `n` elements; every slice must hold at least `n`.
+/// AVX2 tile over the common length `n` of all slices.
 #[target_feature(enable = "avx2")]
 fn tile_avx2<W: Int8, const R: usize, const T: usize>(
     w: [&[W]; R],
     x: [&[i8]; T],
-    n: usize,
 ) -> [[i32; T]; R] {
+    let n = common_len(&w, &x);
     let mut acc = [[_mm256_setzero_si256(); T]; R];
     let body = n - n % 16;
     let mut off = 0;
     while off < body {
-        let xv: [__m256i; T] = array::from_fn(|t| load16(x.get(t).copied().unwrap_or(&[]), off));
+        // SAFETY: `off + 16 ≤ body ≤ n`, and every slice of the tile holds at least `n`.
+        let xv: [__m256i; T] = x.map(|xt| unsafe { load16(xt, off) });
         for (acc_r, wr) in acc.iter_mut().zip(&w) {
-            let wv = load16(wr, off);
+            // SAFETY: as above.
+            let wv = unsafe { load16(wr, off) };
             for (a, &xt) in acc_r.iter_mut().zip(&xv) {
                 *a = _mm256_add_epi32(*a, _mm256_madd_epi16(wv, xt));
             }
@@ -205,30 +209,36 @@ fn tile_avx2<W: Int8, const R: usize, const T: usize>(
     out
 }
 
-/// `count ≤ 64` bytes of `s` from `off` in the low lanes, the other lanes zero (never read).
+/// The `count` bytes of `s` from `off` in the low lanes, the other lanes zero (never read).
+///
+/// # Safety
+///
+/// `1 ≤ count ≤ 64` and `off + count ≤ s.len()`: every byte read must lie inside `s`. (AVX-512 F
+/// and BW must be available, as for every function with those features.)
 #[target_feature(enable = "avx512f,avx512bw")]
 #[inline]
-fn load64<W: Int8>(s: &[W], off: usize, count: usize) -> __m512i {
+unsafe fn load64<W: Int8>(s: &[W], off: usize, count: usize) -> __m512i {
     let p = s.as_ptr().wrapping_add(off).cast::<i8>();
     if count == 64 {
-        // SAFETY: `off + 64 ≤ s.len()` (callers), so all 64 bytes lie in `s`; one-byte `W`; unaligned ok.
+        // SAFETY: the caller guarantees `off + 64 ≤ s.len()`, so all 64 bytes lie in `s`; `W` is
+        // one byte; `loadu` has no alignment requirement.
         unsafe { _mm512_loadu_si512(p.cast()) }
     } else {
         let mask = (1u64 << count) - 1;
-        // SAFETY: only the `count` low lanes are enabled and `off + count ≤ s.len()`; masked-off
-        // lanes are not accessed (a zero-masked `vmovdqu8` suppresses their faults), so no byte
-        // outside `s` is read.
+        // SAFETY: only the `count` low lanes are enabled and the caller guarantees
+        // `off + count ≤ s.len()`; masked-off lanes are not accessed (a zero-masked `vmovdqu8`
+        // suppresses their faults), so no byte outside `s` is read.
         unsafe { _mm512_maskz_loadu_epi8(mask, p) }
     }
 }
 
-/// AVX-512 VNNI tile over the first `n` elements; every slice must hold at least `n`.
+/// AVX-512 VNNI tile over the common length `n` of all slices.
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
 fn tile_vnni<W: Int8, const R: usize, const T: usize>(
     w: [&[W]; R],
     x: [&[i8]; T],
-    n: usize,
 ) -> [[i32; T]; R] {
+    let n = common_len(&w, &x);
     let flip = _mm512_set1_epi8(i8::MIN);
     let ones = _mm512_set1_epi8(1);
     let mut acc = [[_mm512_setzero_si512(); T]; R];
@@ -236,13 +246,14 @@ fn tile_vnni<W: Int8, const R: usize, const T: usize>(
     let mut off = 0;
     while off < n {
         let count = (n - off).min(64);
-        let xv: [__m512i; T] =
-            array::from_fn(|t| load64(x.get(t).copied().unwrap_or(&[]), off, count));
+        // SAFETY: `1 ≤ count ≤ 64` and `off + count ≤ n`, which every slice of the tile holds.
+        let xv: [__m512i; T] = x.map(|xt| unsafe { load64(xt, off, count) });
         for (s, &xt) in xsum.iter_mut().zip(&xv) {
             *s = _mm512_dpbusd_epi32(*s, ones, xt);
         }
         for (acc_r, wr) in acc.iter_mut().zip(&w) {
-            let u = _mm512_xor_si512(load64(wr, off, count), flip);
+            // SAFETY: as above.
+            let u = _mm512_xor_si512(unsafe { load64(wr, off, count) }, flip);
             for (a, &xt) in acc_r.iter_mut().zip(&xv) {
                 *a = _mm512_dpbusd_epi32(*a, u, xt);
             }
