@@ -1,21 +1,24 @@
 //! `host-tools bench`: timings of the device loops on one host core.
 //!
-//! `bench skin`: skinning (LBS into caller buffers) and rasterisation (clear + z-buffered Lambert
-//! triangles into an RGB888 framebuffer) per frame, for the full mesh and every level of detail.
-//! Poses are prepared before timing; each frame is timed with `Instant` around the two calls only,
-//! after a warm-up, and the median and 95th percentile over the timed frames are reported. The
-//! process is single-threaded, so this is one core.
+//! `bench skin`: the stages of core's avatar-frame pipeline (`stgt_core::avatar::Pipeline`) per
+//! frame, for the full mesh and every level of detail: the pose stage (IK, forward kinematics,
+//! skinning matrices), skinning (LBS into caller buffers) and rasterisation (clear + z-buffered
+//! Lambert triangles into an RGB565 or RGB888 framebuffer). The camera is fitted over the clip
+//! before timing, as `render` fits it; each stage is timed with `Instant`, after a warm-up, and the
+//! median and 95th percentile over the timed frames are reported. The total is skinning + raster,
+//! as docs/PERFORMANCE.md has always reported it; the pose stage is its own column. The process is
+//! single-threaded, so this is one core.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use stgt_core::raster::{Camera, Color, Target};
+use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
+use stgt_core::raster::{Camera, Color, DrawStats, Target};
 use stgt_core::skin::Mat3x4;
 
-use crate::render::avatar::AvatarClip;
-use crate::render::scene::{self, SkinnedMesh, Work};
+use crate::render::scene::{self, AvatarBuffers, SkinnedMesh, Work};
 use crate::render::{Clip, Lift, lift_clip, synthetic};
 use stgt_weights::avatar::AvatarView;
 
@@ -50,7 +53,7 @@ pub struct SkinArgs {
         default_value = "tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"
     )]
     pub pose: PathBuf,
-    /// Timed frames per level of detail.
+    /// Timed frames per level of detail (at least 1).
     #[arg(long, default_value_t = 400)]
     pub frames: usize,
     /// Untimed warm-up frames per level of detail.
@@ -91,11 +94,14 @@ pub struct LodTiming {
     pub lod: usize,
     /// Triangles in the level.
     pub triangles: usize,
+    /// Median time of the pose stage (IK, forward kinematics, skinning matrices); `None` for the
+    /// procedural arm, whose matrices are made up before timing.
+    pub ik_us_median: Option<f64>,
     /// Median skinning time.
     pub skin_us_median: f64,
     /// Median raster time (clear + draw).
     pub raster_us_median: f64,
-    /// Median of the per-frame sum.
+    /// Median of the per-frame sum of skinning and raster.
     pub total_us_median: f64,
     /// 95th percentile of the per-frame sum.
     pub total_us_p95: f64,
@@ -136,6 +142,7 @@ pub fn run(command: Command) -> Result<()> {
         Command::Decode(a) => decode::run(a),
         Command::Train(a) => train::run(&a),
         Command::Skin(a) => {
+            anyhow::ensure!(a.frames >= 1, "--frames must be at least 1");
             let report = if a.synthetic {
                 let mesh = synthetic::arm(104, 128);
                 let poses: Vec<Vec<Mat3x4>> = (0..120)
@@ -146,13 +153,7 @@ pub fn run(command: Command) -> Result<()> {
                             .to_vec()
                     })
                     .collect();
-                bench_skin(
-                    "procedural test arm (not the avatar)",
-                    &mesh,
-                    &poses,
-                    None,
-                    &a,
-                )?
+                bench_mesh("procedural test arm (not the avatar)", &mesh, &poses, &a)?
             } else {
                 let bytes = std::fs::read(&a.avatar)
                     .with_context(|| format!("reading avatar {}", a.avatar.display()))?;
@@ -160,8 +161,12 @@ pub fn run(command: Command) -> Result<()> {
                     anyhow::anyhow!("{}: not a valid avatar file: {e}", a.avatar.display())
                 })?;
                 let clip = Clip::read(&a.pose)?;
+                anyhow::ensure!(
+                    !clip.frames.is_empty(),
+                    "{}: the clip has no frames",
+                    a.pose.display()
+                );
                 let (targets, lifted) = lift_clip(&view, &clip.frames, a.lift_planar);
-                let prepared = AvatarClip::prepare(&view, &targets, a.width, a.height)?;
                 let label = format!(
                     "{} ({}) driven by {}{}",
                     a.avatar.display(),
@@ -173,13 +178,7 @@ pub fn run(command: Command) -> Result<()> {
                         ""
                     }
                 );
-                bench_skin(
-                    &label,
-                    &prepared.mesh,
-                    &prepared.matrices,
-                    Some(prepared.camera),
-                    &a,
-                )?
+                bench_avatar(&label, &view, &targets, &a)?
             };
             print_report(&report, a.json)
         }
@@ -196,13 +195,17 @@ fn print_report(r: &SkinReport, json: bool) -> Result<()> {
         r.mesh, r.vertices, r.width, r.height, r.format, r.frames
     );
     println!(
-        "lod  triangles  skin_us  raster_us  total_us  p95_us  min_us  drawn  culled  skipped  pixels"
+        "lod  triangles  ik_us  skin_us  raster_us  total_us  p95_us  min_us  drawn  culled  skipped  pixels"
     );
     for l in &r.lods {
+        let ik = l
+            .ik_us_median
+            .map_or_else(|| "-".to_string(), |v| format!("{v:.0}"));
         println!(
-            "{:>3}  {:>9}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
+            "{:>3}  {:>9}  {:>5}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
             l.lod,
             l.triangles,
+            ik,
             l.skin_us_median,
             l.raster_us_median,
             l.total_us_median,
@@ -217,33 +220,137 @@ fn print_report(r: &SkinReport, json: bool) -> Result<()> {
     Ok(())
 }
 
-/// Times skinning + raster of `mesh` over `poses` (cycled) for each level of detail.
-pub fn bench_skin(
+/// One frame of one level, as timed.
+#[derive(Debug, Clone, Copy)]
+struct Timed {
+    ik: Option<f64>,
+    skin: f64,
+    raster: f64,
+    stats: DrawStats,
+}
+
+fn us(d: std::time::Duration) -> f64 {
+    d.as_secs_f64() * 1e6
+}
+
+/// Times core's pipeline over `targets` (avatar axes, already lifted; cycled from a fresh IK
+/// state each pass, so every pass poses the same) for each level of detail of `view`, with the
+/// camera `render` fits over the clip.
+pub fn bench_avatar(
+    label: &str,
+    view: &AvatarView<'_>,
+    targets: &[[[f32; 3]; stgt_core::graph::JOINTS]],
+    a: &SkinArgs,
+) -> Result<SkinReport> {
+    anyhow::ensure!(!targets.is_empty(), "no poses to benchmark");
+    let mut stores = (0..view.lod_count())
+        .map(|lod| {
+            let plan = FramePlan::for_avatar(view, lod, a.width, a.height)
+                .with_context(|| format!("level of detail {lod} at {}x{}", a.width, a.height))?;
+            Ok(AvatarBuffers::new(&plan))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut pipes = stores
+        .iter_mut()
+        .enumerate()
+        .map(|(lod, s)| Pipeline::start(view, lod, s.buffers()).context("avatar buffers"))
+        .collect::<Result<Vec<_>>>()?;
+    let camera = {
+        let mut fit = Fit::new(view, Framing::CLIP);
+        let p = pipes
+            .first_mut()
+            .context("the avatar has no levels of detail")?;
+        for (f, t) in targets.iter().enumerate() {
+            p.pose(t).with_context(|| format!("frame {f}"))?;
+            p.fit(&mut fit);
+        }
+        p.reset();
+        fit.camera(a.width, a.height)
+    };
+    let triangles: Vec<usize> = pipes.iter().map(Pipeline::triangles).collect();
+    let vertices = pipes.first().map_or(0, Pipeline::vertices);
+    bench_loop(label, vertices, &triangles, a, &mut |i, lod, target| {
+        let p = pipes.get_mut(lod).context("level of detail")?;
+        let f = i % targets.len();
+        if f == 0 {
+            p.reset();
+        }
+        let t0 = Instant::now();
+        p.solve(&targets[f])?;
+        let t1 = Instant::now();
+        p.skin()?;
+        let t2 = Instant::now();
+        let stats = p.draw(&camera, target)?;
+        let t3 = Instant::now();
+        Ok(Timed {
+            ik: Some(us(t1 - t0)),
+            skin: us(t2 - t1),
+            raster: us(t3 - t2),
+            stats,
+        })
+    })
+}
+
+/// Times skinning + raster of a mesh that is not an avatar file over `poses` (cycled) for each
+/// level of detail, with a camera fitted to the mesh over every pose.
+pub fn bench_mesh(
     label: &str,
     mesh: &SkinnedMesh,
     poses: &[Vec<Mat3x4>],
-    camera: Option<Camera>,
     a: &SkinArgs,
 ) -> Result<SkinReport> {
     anyhow::ensure!(!poses.is_empty(), "no poses to benchmark");
     let view = mesh.view()?;
     let mut work = Work::new(mesh.rest.len());
-    // One camera for the whole run, fitted to the mesh over every pose (not timed).
     let mut bounds = stgt_core::raster::Bounds::EMPTY;
     for m in poses {
         scene::skin(&view, m, &mut work)?;
         bounds = bounds.union(&stgt_core::raster::Bounds::of(&work.posed));
     }
-    let camera = camera.unwrap_or(Camera::frame(&bounds, &bounds, a.width, a.height, 0.05));
+    let camera = Camera::frame(&bounds, &bounds, a.width, a.height, 0.05);
+    let smooth = view.has_normals();
+    let triangles: Vec<usize> = mesh.lods.iter().map(Vec::len).collect();
+    bench_loop(
+        label,
+        mesh.rest.len(),
+        &triangles,
+        a,
+        &mut |i, lod, target| {
+            let m = &poses[i % poses.len()];
+            let tris = mesh.triangles(lod)?;
+            let t0 = Instant::now();
+            scene::skin(&view, m, &mut work)?;
+            let t1 = Instant::now();
+            let stats = scene::draw_avatar(target, &camera, tris, smooth, &mesh.colors, &mut work)?;
+            let t2 = Instant::now();
+            Ok(Timed {
+                ik: None,
+                skin: us(t1 - t0),
+                raster: us(t2 - t1),
+                stats,
+            })
+        },
+    )
+}
+
+/// Runs `frame(i, lod, target)` for every warm-up and timed frame `i` and every level, levels
+/// interleaved frame by frame, so load from other processes on a shared machine falls on every
+/// level alike instead of on whichever ran during a busy second.
+fn bench_loop(
+    label: &str,
+    vertices: usize,
+    triangles: &[usize],
+    a: &SkinArgs,
+    frame: &mut dyn FnMut(usize, usize, &mut Target<'_>) -> Result<Timed>,
+) -> Result<SkinReport> {
     let pixels_n = a.width * a.height;
     let mut rgb565 = vec![0u16; pixels_n];
     let mut rgb888 = vec![0u8; 3 * pixels_n];
     let mut zbuf = vec![0u16; pixels_n];
-    let smooth = view.has_normals();
-    let mut lods = Vec::new();
-    let bar = indicatif::ProgressBar::new((mesh.lods.len() * (a.frames + a.warmup)) as u64);
+    let bar = indicatif::ProgressBar::new((triangles.len() * (a.frames + a.warmup)) as u64);
     #[derive(Default)]
     struct Samples {
+        ik: Vec<f64>,
         skin: Vec<f64>,
         raster: Vec<f64>,
         total: Vec<f64>,
@@ -252,45 +359,40 @@ pub fn bench_skin(
         culled: usize,
         skipped: usize,
     }
-    let mut samples: Vec<Samples> = (0..mesh.lods.len()).map(|_| Samples::default()).collect();
-    // Levels are interleaved frame by frame, so load from other processes on a shared machine
-    // falls on every level alike instead of on whichever ran during a busy second.
+    let mut samples: Vec<Samples> = triangles.iter().map(|_| Samples::default()).collect();
     for i in 0..a.warmup + a.frames {
-        let m = &poses[i % poses.len()];
         for (lod, acc) in samples.iter_mut().enumerate() {
-            let tris = mesh.triangles(lod)?;
             let color = match a.format {
                 Format::Rgb565 => Color::Rgb565(&mut rgb565),
                 Format::Rgb888 => Color::Rgb888(&mut rgb888),
             };
             let mut target =
                 Target::new(a.width, a.height, color, &mut zbuf).context("framebuffer")?;
-            let t0 = Instant::now();
-            scene::skin(&view, m, &mut work)?;
-            let t1 = Instant::now();
-            let stats =
-                scene::draw_avatar(&mut target, &camera, tris, smooth, &mesh.colors, &mut work)?;
-            let t2 = Instant::now();
+            let t = frame(i, lod, &mut target)?;
             std::hint::black_box((&rgb565, &rgb888));
             bar.inc(1);
             if i < a.warmup {
                 continue;
             }
-            let us = |d: std::time::Duration| d.as_secs_f64() * 1e6;
-            acc.skin.push(us(t1 - t0));
-            acc.raster.push(us(t2 - t1));
-            acc.total.push(us(t2 - t0));
-            acc.pixels += stats.pixels;
-            acc.drawn += stats.drawn;
-            acc.culled += stats.culled;
-            acc.skipped += stats.skipped;
+            acc.ik.extend(t.ik);
+            acc.skin.push(t.skin);
+            acc.raster.push(t.raster);
+            acc.total.push(t.skin + t.raster);
+            acc.pixels += t.stats.pixels;
+            acc.drawn += t.stats.drawn;
+            acc.culled += t.stats.culled;
+            acc.skipped += t.stats.skipped;
         }
     }
     let n = a.frames.max(1) as f64;
-    for (lod, mut acc) in samples.into_iter().enumerate() {
-        lods.push(LodTiming {
+    let lods = samples
+        .into_iter()
+        .zip(triangles)
+        .enumerate()
+        .map(|(lod, (mut acc, &triangles))| LodTiming {
             lod,
-            triangles: mesh.triangles(lod)?.len(),
+            triangles,
+            ik_us_median: (!acc.ik.is_empty()).then(|| quantile(&mut acc.ik, 0.5)),
             skin_us_median: quantile(&mut acc.skin, 0.5),
             raster_us_median: quantile(&mut acc.raster, 0.5),
             total_us_median: quantile(&mut acc.total, 0.5),
@@ -300,12 +402,12 @@ pub fn bench_skin(
             drawn_mean: acc.drawn as f64 / n,
             culled_mean: acc.culled as f64 / n,
             skipped_mean: acc.skipped as f64 / n,
-        });
-    }
+        })
+        .collect();
     bar.finish_and_clear();
     Ok(SkinReport {
         mesh: label.to_string(),
-        vertices: mesh.rest.len(),
+        vertices,
         width: a.width,
         height: a.height,
         format: a.format,

@@ -729,8 +729,7 @@ mod tests {
         let view = AvatarView::parse(&bytes).unwrap();
         let clip = Clip::read(&dir.join("out.pose")).unwrap();
         let (targets, _) = crate::render::lift_clip(&view, &clip.frames, Lift::Auto);
-        let mesh = crate::render::avatar::mesh_from_avatar(&view).unwrap();
-        let cam = pipeline::camera_for(&view, &mesh, &targets, 320, 240).unwrap();
+        let cam = pipeline::camera_for(&view, &targets, 320, 240).unwrap();
         let mut poser = crate::render::avatar::Poser::new(&view);
         let mut m = Vec::new();
         let mut spans: Vec<f32> = targets

@@ -306,3 +306,20 @@ fn convert_weights_eval_check_and_graph() {
     fails(&d, &["graph", "--pe", "0"], &["0 is outside 1..=49"]);
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `bench skin` over no timed frames has no median to report: refused up front, not a table of
+/// NaN (the avatar and clip are real, so nothing else can be what fails).
+#[test]
+fn bench_skin() {
+    let d = scratch("bench");
+    let avatar = root().join("assets/avatar.stga");
+    let (avatar, clip) = (avatar.to_str().unwrap(), "clip.pose");
+    fails(
+        &d,
+        &[
+            "bench", "skin", "--avatar", avatar, "--pose", clip, "--frames", "0", "--warmup", "0",
+        ],
+        &["--frames must be at least 1"],
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -303,6 +303,11 @@ impl<'a> Pipeline<'a> {
         self.poser.reset();
     }
 
+    /// The avatar.
+    pub fn view(&self) -> &'a AvatarView<'a> {
+        self.view
+    }
+
     /// The pose stage (IK state, matrices, anchors).
     pub fn poser(&self) -> &Poser {
         self.poser

@@ -1,12 +1,11 @@
-//! The avatar panel's inputs: an avatar file turned into a [`SkinnedMesh`], and a [`Poser`] that
-//! runs `stgt_core::ik` (joints → local rotations, forward kinematics) and turns the posed bones
-//! into skinning matrices with `stgt_core::skin::rigid`.
+//! The avatar on the host: an avatar file turned into a [`SkinnedMesh`] (what the glTF export
+//! writes), and a [`Poser`] over core's pose stage (`stgt_core::avatar::Poser`: IK, forward
+//! kinematics, skinning matrices) for callers that want the bones without drawing.
 
 use anyhow::{Context, Result};
 use stgt_core::graph::JOINTS;
-use stgt_core::ik::{self, IkState};
-use stgt_core::math::{QUAT_IDENTITY, Quat, Vec3};
-use stgt_core::skin::{Mat3x4, rigid};
+use stgt_core::math::Quat;
+use stgt_core::skin::Mat3x4;
 use stgt_weights::avatar::AvatarView;
 
 use super::scene::SkinnedMesh;
@@ -39,181 +38,42 @@ pub fn mesh_from_avatar(view: &AvatarView<'_>) -> Result<SkinnedMesh> {
     })
 }
 
-/// IK state and bone buffers for one clip.
+/// Core's pose stage for one clip of `view`, from the rest pose.
 #[derive(Debug)]
 pub struct Poser<'v, 'a> {
     view: &'v AvatarView<'a>,
-    state: IkState,
-    local: Vec<Quat>,
-    global: Vec<Quat>,
-    head: Vec<Vec3>,
+    poser: Box<stgt_core::avatar::Poser>,
 }
 
 impl<'v, 'a> Poser<'v, 'a> {
     /// Starts at the rest pose.
     pub fn new(view: &'v AvatarView<'a>) -> Self {
-        let n = view.bones().len();
         Poser {
             view,
-            state: IkState::new(),
-            local: vec![QUAT_IDENTITY; n],
-            global: vec![QUAT_IDENTITY; n],
-            head: vec![[0.0; 3]; n],
+            poser: Box::default(),
         }
     }
 
     /// Solves one frame (avatar axes; NaN joints are missing) and writes one skinning matrix per
     /// bone into `out`.
     pub fn pose(&mut self, joints: &[[f32; 3]; JOINTS], out: &mut Vec<Mat3x4>) -> Result<()> {
-        ik::solve(self.view, joints, &mut self.state, &mut self.local).context("IK")?;
-        ik::forward(self.view, &self.local, &mut self.global, &mut self.head)
-            .context("forward kinematics")?;
+        self.poser
+            .solve(self.view, joints)
+            .context("IK and forward kinematics")?;
         out.clear();
-        out.extend(
-            self.view
-                .bones()
-                .iter()
-                .zip(self.global.iter().zip(&self.head))
-                .map(|(b, (g, h))| rigid(*g, b.head, *h)),
-        );
+        out.extend_from_slice(self.poser.matrices());
         Ok(())
     }
 
     /// Each bone's local rotation `[x, y, z, w]` from the last [`Poser::pose`] (what `--gltf`
     /// keys; forward kinematics normalises it).
     pub fn local(&self) -> &[Quat] {
-        &self.local
+        self.poser.local()
     }
 
     /// The 50 joints' anchors on the avatar as posed by the last [`Poser::pose`].
     pub fn joints(&self) -> Result<[[f32; 3]; JOINTS]> {
-        let mut out = [[0.0; 3]; JOINTS];
-        ik::joint_positions(self.view, &self.global, &self.head, &mut out)
-            .context("posed joint anchors")?;
-        Ok(out)
-    }
-}
-
-/// Everything the avatar panel needs for a whole clip, prepared before drawing: the mesh, one set
-/// of skinning matrices and posed joint anchors per frame, and a camera that holds still over the
-/// clip (upper-body framing of the posed anchors plus the top of the head; depth over the posed mesh).
-#[derive(Debug)]
-pub struct AvatarClip {
-    /// The mesh.
-    pub mesh: SkinnedMesh,
-    /// Skinning matrices per frame.
-    pub matrices: Vec<Vec<Mat3x4>>,
-    /// Posed joint anchors per frame (for the overlay).
-    pub anchors: Vec<[[f32; 3]; JOINTS]>,
-    /// The panel camera.
-    pub camera: stgt_core::raster::Camera,
-}
-
-impl AvatarClip {
-    /// Solves IK for every frame of `frames` and fits the camera to a `width × height` panel.
-    pub fn prepare(
-        view: &AvatarView<'_>,
-        frames: &[[[f32; 3]; JOINTS]],
-        width: usize,
-        height: usize,
-    ) -> Result<AvatarClip> {
-        let mesh = mesh_from_avatar(view)?;
-        let skin = mesh.view()?;
-        let mut work = super::scene::Work::new(mesh.rest.len());
-        let mut poser = Poser::new(view);
-        let mut fit = Framing::new(view, &mesh);
-        let (mut matrices, mut anchors) = (Vec::new(), Vec::new());
-        for (f, joints) in frames.iter().enumerate() {
-            let mut m = Vec::new();
-            poser
-                .pose(joints, &mut m)
-                .with_context(|| format!("frame {f}"))?;
-            super::scene::skin(&skin, &m, &mut work)?;
-            let a = poser.joints()?;
-            fit.add(&a, &work.posed);
-            anchors.push(a);
-            matrices.push(m);
-        }
-        let camera = fit.camera(width, height);
-        Ok(AvatarClip {
-            mesh,
-            matrices,
-            anchors,
-            camera,
-        })
-    }
-}
-
-/// The upper-body framing of a clip, accumulated frame by frame so that nothing per frame is
-/// kept: the posed head, shoulders, wrists and hands (the hands only while above the chest line,
-/// so a lowered arm does not pull the frame down to the knees), up to the crown; depth over the
-/// posed mesh. The panel shows the signer from the crown to the chest, where the hands are large
-/// (the signing hand spans about 47 px at 320×240, median over BERLIN's frames).
-#[derive(Debug, Clone)]
-pub struct Framing {
-    frame: stgt_core::raster::Bounds,
-    depth: stgt_core::raster::Bounds,
-    crown: f32,
-    chest: Option<f32>,
-    first_nose: Option<[f32; 3]>,
-}
-
-/// Framing margin, a fraction of each side.
-pub const MARGIN: f32 = 0.04;
-
-impl Framing {
-    /// Empty framing for `view`: the head of its `spine_03` (the chest, below the breastbone's
-    /// middle) is the lowest line the panel must show, if the rig has that bone.
-    pub fn new(view: &AvatarView<'_>, mesh: &SkinnedMesh) -> Framing {
-        use stgt_core::raster::Bounds;
-        let chest = view
-            .bones()
-            .iter()
-            .find(|b| b.name == "spine_03")
-            .map(|b| b.head[1]);
-        Framing {
-            frame: Bounds::EMPTY,
-            depth: Bounds::EMPTY,
-            crown: Bounds::of(&mesh.rest).max[1],
-            chest,
-            first_nose: None,
-        }
-    }
-
-    /// Adds one posed frame: its joint anchors and skinned vertices.
-    pub fn add(&mut self, anchors: &[[f32; 3]; JOINTS], posed: &[[f32; 3]]) {
-        use stgt_core::graph::{L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE, R_SHOULDER, R_WRIST};
-        for (j, p) in anchors.iter().enumerate() {
-            let body = [NOSE, NECK, R_SHOULDER, L_SHOULDER].contains(&j);
-            let hand = j >= L_HAND || [R_WRIST, L_WRIST].contains(&j);
-            if body || (hand && self.chest.is_none_or(|w| p[1] >= w)) {
-                self.frame.include(*p);
-            }
-        }
-        if self.first_nose.is_none() {
-            self.first_nose = Some(anchors[NOSE]);
-        }
-        self.depth = self.depth.union(&stgt_core::raster::Bounds::of(posed));
-    }
-
-    /// The camera for a `width × height` panel.
-    pub fn camera(&self, width: usize, height: usize) -> stgt_core::raster::Camera {
-        let mut frame = self.frame;
-        // The nose anchor is mid-face: reach up to the crown, the top of the rest mesh, so the
-        // head is not cut off; and down to the chest line.
-        if let Some(nose) = self.first_nose {
-            frame.include([nose[0], self.crown, nose[2]]);
-            if let Some(w) = self.chest {
-                frame.include([nose[0], w, nose[2]]);
-            }
-            // Symmetric about the face, so the signer stands in the middle of the panel.
-            if frame.min[0] <= frame.max[0] {
-                let half = (nose[0] - frame.min[0]).max(frame.max[0] - nose[0]);
-                frame.include([nose[0] - half, nose[1], nose[2]]);
-                frame.include([nose[0] + half, nose[1], nose[2]]);
-            }
-        }
-        stgt_core::raster::Camera::frame(&frame, &self.depth, width, height, MARGIN)
+        Ok(*self.poser.anchors())
     }
 }
 

@@ -1,8 +1,8 @@
 //! `host-tools render`: a `.pose` clip as skeleton and skinned avatar side by side, as an animated
 //! GIF at the clip's frame rate (and optionally one PNG per frame).
 //!
-//! Every pixel comes from `stgt_core::ik`, `stgt_core::skin` and `stgt_core::raster`, the code a
-//! device runs, through [`pipeline`], which `sign` draws with too; this module reads files.
+//! Every avatar pixel comes from `stgt_core::avatar`, the avatar-frame pipeline a device runs,
+//! through [`pipeline`], which `sign` draws with too; this module reads files.
 
 pub mod avatar;
 pub mod glb;
@@ -271,16 +271,14 @@ impl Clip {
     }
 }
 
-/// Bounds of the head, shoulders, wrists and hands over all frames: the upper-body framing. Elbows
-/// are left out so that a clip with the arms low still shows the hands large; lines to joints
-/// outside the panel are clipped, not dropped.
+/// Bounds of the joints the upper-body framing keeps in view (`stgt_core::avatar::framed`: head,
+/// shoulders, wrists and hands) over all frames, for the skeleton panel; lines to joints outside
+/// the panel are clipped, not dropped.
 pub fn framing_bounds<'a>(frames: impl Iterator<Item = &'a [[f32; 3]; JOINTS]>) -> Bounds {
-    use stgt_core::graph::{L_SHOULDER, L_WRIST, NECK, NOSE, R_SHOULDER, R_WRIST};
     let mut b = Bounds::EMPTY;
     for f in frames {
         for (j, p) in f.iter().enumerate() {
-            let body = [NOSE, NECK, R_SHOULDER, L_SHOULDER, R_WRIST, L_WRIST].contains(&j);
-            if body || j >= stgt_core::graph::L_HAND {
+            if stgt_core::avatar::framed(j) {
                 b.include(*p);
             }
         }
@@ -388,32 +386,24 @@ mod tests {
         let (w, h) = (320usize, 240usize);
         let (targets, lifted) = lift_clip(&view, &clip.frames, Lift::Auto);
         assert!(lifted);
-        let a = avatar::AvatarClip::prepare(&view, &targets, w, h).unwrap();
-        let sv = a.mesh.view().unwrap();
-        let mut work = Work::new(a.mesh.rest.len());
+        let plan = stgt_core::avatar::FramePlan::for_avatar(&view, 0, w, h).unwrap();
+        let mut buffers = AvatarBuffers::new(&plan);
+        let mut avatar = stgt_core::avatar::Pipeline::start(&view, 0, buffers.buffers()).unwrap();
+        let camera = pipeline::fit_clip(&mut avatar, &targets, w, h).unwrap();
         let f = 12;
-        skin(&sv, &a.matrices[f], &mut work).unwrap();
+        for t in &targets[..=f] {
+            avatar.pose(t).unwrap();
+        }
         let mut panel = Panel::new(w, h);
-        let stats = {
-            let mut t = panel.target().unwrap();
-            draw_avatar(
-                &mut t,
-                &a.camera,
-                &a.mesh.lods[0],
-                true,
-                &a.mesh.colors,
-                &mut work,
-            )
-            .unwrap()
-        };
+        let stats = avatar.draw(&camera, &mut panel.target().unwrap()).unwrap();
         assert!(stats.pixels > 10_000, "{stats:?}");
         let at = |p: [f32; 3]| {
-            let ([x, y], _) = a.camera.project(p);
+            let ([x, y], _) = camera.project(p);
             let (x, y) = (x as usize, y as usize);
             let px = &panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3];
             (y, px != BACKGROUND)
         };
-        let anchors = &a.anchors[f];
+        let anchors = avatar.anchors();
         let (shoulder_y, _) = at(anchors[stgt_core::graph::R_SHOULDER]);
         // Index, middle, ring and pinky PIP joints of the signer's right hand: each lies on drawn
         // avatar skin, above the shoulder line (the fingers point up).

@@ -1,24 +1,24 @@
-//! The one avatar-frame pipeline of the host tools: `render` and `sign` both draw every frame
-//! here, so the same `.pose` gives the same pixels whichever command draws it.
+//! How the host tools draw a clip: `render` and `sign` both draw every frame here, so the same
+//! `.pose` gives the same pixels whichever command draws it.
 //!
-//! Per frame it runs the device code — `stgt_core::ik` (solve, forward kinematics),
-//! `stgt_core::skin` (rigid bone matrices, linear blend skinning) and `stgt_core::raster`
-//! (fixed-point triangles, z-buffer, per-vertex colours) — and hands the finished image to a sink
-//! (a streaming GIF encoder, PNG files). A clip is walked twice: once to fit a camera that holds
-//! still over the whole clip, once to draw; nothing per frame is kept between the two, so memory
-//! does not grow with the clip beyond its joints (600 bytes a frame).
+//! The avatar panel is core's avatar-frame pipeline (`stgt_core::avatar::Pipeline`: IK, forward
+//! kinematics, skinning matrices, skinning, framing, raster — the code a device runs) in host
+//! memory; beside it the skeleton panel, and the finished image goes to a sink (a streaming GIF
+//! encoder, PNG files). A clip is walked twice: once to fit a camera that holds still over the
+//! whole clip (`Framing::CLIP`), once to draw; nothing per frame is kept between the two, so
+//! memory does not grow with the clip beyond its joints (600 bytes a frame).
 
 use std::path::Path;
 
 use anyhow::{Context, Result};
 use image::RgbImage;
+use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
 use stgt_core::raster::Camera;
 use stgt_weights::avatar::AvatarView;
 
 use crate::output::{GifSink, PngSink};
 
-use super::avatar::{Framing, Poser, mesh_from_avatar};
-use super::scene::{self, Panel, Skeleton, Work, draw_avatar, draw_skeleton};
+use super::scene::{self, AvatarBuffers, Panel, Skeleton, draw_skeleton};
 use super::{Clip, Lift, compose, framing_bounds, lift_clip, skeleton_groups};
 
 /// Which panels each image holds, left to right.
@@ -117,32 +117,27 @@ pub fn draw(
 
     let (targets, lifted) = lift_clip(view, &clip.frames, opts.lift);
     drawn.lifted = lifted;
-    let mesh = mesh_from_avatar(view)?;
-    let tris = mesh.triangles(opts.lod)?;
-    let skin = mesh.view()?;
-    let mut work = Work::new(mesh.rest.len());
-    let mut matrices = Vec::new();
-    let camera = camera_for(view, &mesh, &targets, w, h)?;
+    anyhow::ensure!(
+        opts.lod < view.lod_count(),
+        "level of detail {} requested, the avatar has {}",
+        opts.lod,
+        view.lod_count()
+    );
+    let plan = FramePlan::for_avatar(view, opts.lod, w, h).context("avatar buffers")?;
+    let mut buffers = AvatarBuffers::new(&plan);
+    let mut avatar = Pipeline::start(view, opts.lod, buffers.buffers()).context("avatar")?;
+    let camera = fit_clip(&mut avatar, &targets, w, h)?;
     // Pass 2: the same poses from a fresh IK state (deterministic), drawn.
-    let mut poser = Poser::new(view);
     let mut right = Panel::new(w, h);
     for (f, (joints, target)) in clip.frames.iter().zip(&targets).enumerate() {
-        poser
-            .pose(target, &mut matrices)
-            .with_context(|| format!("frame {f}"))?;
-        scene::skin(&skin, &matrices, &mut work)?;
+        avatar.pose(target).with_context(|| format!("frame {f}"))?;
         {
             let mut t = right.target()?;
-            draw_avatar(
-                &mut t,
-                &camera,
-                tris,
-                skin.has_normals(),
-                &mesh.colors,
-                &mut work,
-            )?;
+            avatar
+                .draw(&camera, &mut t)
+                .context("rasterising the avatar")?;
             if opts.overlay {
-                draw_skeleton(&mut t, &camera, &poser.joints()?, &skeleton)?;
+                draw_skeleton(&mut t, &camera, avatar.anchors(), &skeleton)?;
             }
         }
         if with_skeleton {
@@ -157,28 +152,35 @@ pub fn draw(
     Ok(drawn)
 }
 
-/// Pass 1 of [`draw`]: poses every frame of `targets` (avatar axes, already lifted) and fits the
-/// upper-body camera ([`Framing`]) over them, keeping nothing per frame.
-pub fn camera_for(
-    view: &AvatarView<'_>,
-    mesh: &scene::SkinnedMesh,
+/// Pass 1 of [`draw`]: poses every frame of `targets` (avatar axes, already lifted) with
+/// `avatar` and fits the clip's upper-body camera (`Framing::CLIP`) over them, keeping nothing
+/// per frame; then resets `avatar` to the rest pose.
+pub fn fit_clip(
+    avatar: &mut Pipeline<'_>,
     targets: &[[[f32; 3]; stgt_core::graph::JOINTS]],
     width: usize,
     height: usize,
 ) -> Result<Camera> {
-    let skin = mesh.view()?;
-    let mut work = Work::new(mesh.rest.len());
-    let mut matrices = Vec::new();
-    let mut fit = Framing::new(view, mesh);
-    let mut poser = Poser::new(view);
+    let mut fit = Fit::new(avatar.view(), Framing::CLIP);
     for (f, joints) in targets.iter().enumerate() {
-        poser
-            .pose(joints, &mut matrices)
-            .with_context(|| format!("frame {f}"))?;
-        scene::skin(&skin, &matrices, &mut work)?;
-        fit.add(&poser.joints()?, &work.posed);
+        avatar.pose(joints).with_context(|| format!("frame {f}"))?;
+        avatar.fit(&mut fit);
     }
+    avatar.reset();
     Ok(fit.camera(width, height))
+}
+
+/// The camera [`draw`] fits to `targets` on `view` (see [`fit_clip`]).
+pub fn camera_for(
+    view: &AvatarView<'_>,
+    targets: &[[[f32; 3]; stgt_core::graph::JOINTS]],
+    width: usize,
+    height: usize,
+) -> Result<Camera> {
+    let plan = FramePlan::for_avatar(view, 0, width, height).context("avatar buffers")?;
+    let mut buffers = AvatarBuffers::new(&plan);
+    let mut avatar = Pipeline::start(view, 0, buffers.buffers()).context("avatar")?;
+    fit_clip(&mut avatar, targets, width, height)
 }
 
 fn skeleton_panel(

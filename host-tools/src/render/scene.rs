@@ -1,29 +1,61 @@
-//! What a frame is made of: the skinned mesh panel and the skeleton panel, drawn with
-//! `stgt_core::skin` and `stgt_core::raster` exactly as a device would, into RGB888 buffers.
+//! What a frame is made of: the avatar panel (host memory for core's avatar-frame pipeline,
+//! `stgt_core::avatar`, and the raster stage for meshes that are not avatar files) and the
+//! skeleton panel, drawn exactly as a device would, into RGB888 buffers.
 
 use anyhow::{Context, Result};
+use stgt_core::avatar::{Buffers, FramePlan, Poser, draw_posed};
 use stgt_core::raster::{
-    Bounds, Camera, Color, Cull, DrawStats, ScreenVertex, Shading, Target, draw_lines,
-    draw_mesh_painted, draw_points,
+    Bounds, Camera, Color, DrawStats, ScreenVertex, Target, draw_lines, draw_points,
 };
 use stgt_core::skin::{Mat3x4, Mesh, RestPositions};
 
-/// Panel background.
-pub const BACKGROUND: [u8; 3] = [24, 26, 32];
-/// Avatar surface colour.
-pub const SKIN: [u8; 3] = [222, 178, 148];
+pub use stgt_core::avatar::{BACKGROUND, SHADING, SKIN};
 
-/// Lighting of the avatar panel: a key light from the upper front left of the viewer, ambient fill.
-pub const SHADING: Shading = Shading {
-    color: SKIN,
-    light: [-0.35, 0.45, 1.0],
-    ambient: 0.22,
-    diffuse: 0.78,
-    cull: Cull::Back,
-};
+/// Host memory for one `stgt_core::avatar::Pipeline`, sized by its plan: what a firmware puts in
+/// `static`s (`stgt_core::avatar::Storage`).
+#[derive(Debug)]
+pub struct AvatarBuffers {
+    rest: Vec<[i16; 3]>,
+    rest_normals: Vec<[f32; 3]>,
+    triangles: Vec<[u16; 3]>,
+    posed: Vec<[f32; 3]>,
+    posed_normals: Vec<[f32; 3]>,
+    scratch: Vec<ScreenVertex>,
+    poser: Box<Poser>,
+}
+
+impl AvatarBuffers {
+    /// Buffers of exactly the plan's sizes.
+    pub fn new(plan: &FramePlan) -> AvatarBuffers {
+        let v = plan.vertices;
+        AvatarBuffers {
+            rest: vec![[0; 3]; v],
+            rest_normals: vec![[0.0; 3]; v],
+            triangles: vec![[0; 3]; plan.triangles],
+            posed: vec![[0.0; 3]; v],
+            posed_normals: vec![[0.0; 3]; v],
+            scratch: vec![ScreenVertex::default(); v],
+            poser: Box::default(),
+        }
+    }
+
+    /// The core's view of these buffers.
+    pub fn buffers(&mut self) -> Buffers<'_> {
+        Buffers {
+            rest: &mut self.rest,
+            rest_normals: &mut self.rest_normals,
+            triangles: &mut self.triangles,
+            posed: &mut self.posed,
+            posed_normals: &mut self.posed_normals,
+            scratch: &mut self.scratch,
+            poser: &mut self.poser,
+        }
+    }
+}
 
 /// A skinned mesh held by the host: dequantised rest positions, rest normals, influences and one
-/// triangle list per level of detail (0 = full mesh).
+/// triangle list per level of detail (0 = full mesh). What the glTF export writes, and the shape of
+/// the procedural test arm; avatar files are drawn by `stgt_core::avatar::Pipeline`.
 #[derive(Debug, Clone, Default)]
 pub struct SkinnedMesh {
     /// Rest positions.
@@ -64,7 +96,7 @@ impl SkinnedMesh {
     }
 }
 
-/// Per-frame working memory, sized once for a mesh (what a firmware would put in statics).
+/// Per-frame working memory of a [`SkinnedMesh`], sized once.
 #[derive(Debug, Clone)]
 pub struct Work {
     /// Posed positions.
@@ -130,7 +162,7 @@ pub fn skin(mesh: &Mesh<'_>, matrices: &[Mat3x4], work: &mut Work) -> Result<()>
 }
 
 /// Clears `target` and draws the posed mesh of `work` (smooth-shaded when the mesh has normals),
-/// in the per-vertex `colors` when there are any.
+/// in the per-vertex `colors` when there are any: core's raster stage (`avatar::draw_posed`).
 pub fn draw_avatar(
     target: &mut Target<'_>,
     camera: &Camera,
@@ -139,16 +171,14 @@ pub fn draw_avatar(
     colors: &[[u8; 3]],
     work: &mut Work,
 ) -> Result<DrawStats> {
-    target.clear(BACKGROUND);
     let normals = smooth.then_some(&work.posed_normals[..]);
-    draw_mesh_painted(
+    draw_posed(
         target,
         camera,
         &work.posed,
         normals,
         (!colors.is_empty()).then_some(colors),
         triangles,
-        &SHADING,
         &mut work.scratch,
     )
     .context("rasterising the avatar")
