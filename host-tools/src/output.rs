@@ -43,14 +43,19 @@ pub fn remove_partials_on_signal() -> Result<()> {
     .context("installing the SIGINT/SIGTERM handler")
 }
 
-/// The folder `path` will live in (`.` for a bare file name), created if missing.
-fn parent_dir(path: &Path) -> Result<PathBuf> {
-    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+/// The folder `path` will live in (`.` for a bare file name).
+fn parent_dir(path: &Path) -> PathBuf {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
         Some(d) => d.to_path_buf(),
         None => PathBuf::from("."),
-    };
-    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    Ok(dir)
+    }
+}
+
+/// Creates the folder `path` will live in, for outputs whose folder is theirs to make (drawn
+/// frames, exports); a data file into a missing folder is an error instead.
+pub fn create_parent(path: &Path) -> Result<()> {
+    let dir = parent_dir(path);
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))
 }
 
 /// `.NAME.` for the temporaries of `path`.
@@ -71,9 +76,9 @@ pub struct AtomicFile {
 }
 
 impl AtomicFile {
-    /// Starts writing `path` (creating its folder).
+    /// Starts writing `path`; its folder must exist.
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        let dir = parent_dir(path)?;
+        let dir = parent_dir(path);
         if path.is_dir() {
             anyhow::bail!("{} is a directory, not a file", path.display());
         }
@@ -139,7 +144,7 @@ impl Write for AtomicFile {
     }
 }
 
-/// Writes `bytes` to `path` atomically (creating its folder).
+/// Writes `bytes` to `path` atomically; its folder must exist.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut f = AtomicFile::create(path)?;
     f.write_all(bytes)
@@ -221,6 +226,7 @@ impl GifSink {
             "{}: frame rate {fps} is not positive",
             path.display()
         );
+        create_parent(path)?;
         let file = Arc::new(Mutex::new(AtomicFile::create(path)?));
         let latch = ErrorLatch {
             inner: Arc::clone(&file),
@@ -285,7 +291,7 @@ pub struct PngSink {
 impl PngSink {
     /// Creates `dir` if missing (so an unusable folder fails before any drawing).
     pub fn create(dir: &Path) -> Result<PngSink> {
-        let parent = parent_dir(dir)?;
+        let parent = parent_dir(dir);
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         let mut live = live();
         let staging = tempfile::Builder::new()

@@ -138,7 +138,7 @@ fn pose_info_and_convert() {
             "--out",
             "missing/dir/x.pose",
         ],
-        &["missing/dir/.x.pose.tmp"],
+        &["missing/dir/x.pose"],
     );
     fails(
         &d,

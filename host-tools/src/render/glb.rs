@@ -55,6 +55,7 @@ pub fn write(
     let (bytes, mut info) =
         export(view, clip, lod, lift).with_context(|| format!("exporting {}", path.display()))?;
     info.bytes = bytes.len();
+    crate::output::create_parent(path)?;
     crate::output::write_atomic(path, &bytes)?;
     Ok(info)
 }
