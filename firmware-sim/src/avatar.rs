@@ -115,7 +115,7 @@ pub fn draw_lod(
     let posed = p.pose(&lifted);
     core::mem::swap(p.poser_mut().state_mut(), state);
     posed?;
-    let mut fit = Fit::new(avatar, Framing::DEVICE);
+    let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
     p.fit(&mut fit);
     let stats = p.draw(&fit.camera(WIDTH, HEIGHT), &mut target)?;
 

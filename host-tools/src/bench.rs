@@ -256,10 +256,10 @@ pub fn bench_avatar(
         .map(|(lod, s)| Pipeline::start(view, lod, s.buffers()).context("avatar buffers"))
         .collect::<Result<Vec<_>>>()?;
     let camera = {
-        let mut fit = Fit::new(view, Framing::CLIP);
         let p = pipes
             .first_mut()
             .context("the avatar has no levels of detail")?;
+        let mut fit = Fit::new(p.landmarks(), Framing::CLIP);
         for (f, t) in targets.iter().enumerate() {
             p.pose(t).with_context(|| format!("frame {f}"))?;
             p.fit(&mut fit);

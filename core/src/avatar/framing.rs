@@ -1,7 +1,7 @@
 //! The framing stage: an orthographic camera fitted to the posed upper body, over one frame or a
 //! whole clip.
 
-use stgt_weights::avatar::AvatarView;
+use stgt_weights::avatar::{AvatarView, POSITION_BYTES};
 
 use crate::graph::{JOINTS, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE, R_SHOULDER, R_WRIST};
 use crate::math::Vec3;
@@ -59,6 +59,44 @@ impl Framing {
     };
 }
 
+/// What framing needs from the avatar, resolved once at start-up (no scan of the mesh and no
+/// bone name compared per frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landmarks {
+    /// Top of the rest mesh (largest y), where the head ends; −∞ for a mesh without vertices.
+    pub crown: f32,
+    /// The head height of the rig's `spine_03`, if it has that bone: the chest line of
+    /// [`Framing::chest_line`].
+    pub chest: Option<f32>,
+}
+
+impl Landmarks {
+    /// Reads them from `view`. The crown is found on the quantised y values: dequantisation
+    /// `offset + scale · q` is monotonic in `q`, so the extreme `q` gives exactly the largest
+    /// dequantised y.
+    pub fn of(view: &AvatarView<'_>) -> Landmarks {
+        let repr = view.repr();
+        let (mut lo, mut hi) = (None::<i16>, None::<i16>);
+        for c in repr.positions.chunks_exact(POSITION_BYTES) {
+            if let (Some(&a), Some(&b)) = (c.get(2), c.get(3)) {
+                let y = i16::from_le_bytes([a, b]);
+                lo = Some(lo.map_or(y, |v| v.min(y)));
+                hi = Some(hi.map_or(y, |v| v.max(y)));
+            }
+        }
+        let (s, o) = (repr.position_scale[1], repr.position_offset[1]);
+        let top = if s >= 0.0 { hi } else { lo };
+        Landmarks {
+            crown: top.map_or(f32::NEG_INFINITY, |q| o + s * f32::from(q)),
+            chest: view
+                .bones()
+                .iter()
+                .find(|b| b.name == CHEST_BONE)
+                .map(|b| b.head[1]),
+        }
+    }
+}
+
 /// A camera fit accumulated frame by frame, so nothing per frame is kept: add every posed frame of
 /// a clip (or just one), then ask for the [`Camera`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,25 +110,14 @@ pub struct Fit {
 }
 
 impl Fit {
-    /// An empty fit for `view`'s rest mesh (the crown) and rig (the chest line), resolved here
-    /// once.
-    pub fn new(view: &AvatarView<'_>, framing: Framing) -> Fit {
-        let mut rest = Bounds::EMPTY;
-        view.positions().for_each(|p| rest.include(p));
-        let chest = if framing.chest_line {
-            view.bones()
-                .iter()
-                .find(|b| b.name == CHEST_BONE)
-                .map(|b| b.head[1])
-        } else {
-            None
-        };
+    /// An empty fit over an avatar's `landmarks` (`Pipeline::landmarks`).
+    pub fn new(landmarks: &Landmarks, framing: Framing) -> Fit {
         Fit {
             framing,
             frame: Bounds::EMPTY,
             depth: Bounds::EMPTY,
-            crown: rest.max[1],
-            chest,
+            crown: landmarks.crown,
+            chest: landmarks.chest.filter(|_| framing.chest_line),
             nose: None,
         }
     }

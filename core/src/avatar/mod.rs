@@ -5,7 +5,7 @@
 //! Stages, each usable on its own: [`Poser`] (`ik::solve` → `ik::forward` → `skin::rigid` per
 //! bone, and the posed joint anchors), skinning (`skin::Mesh` over the file's quantised positions
 //! and influence bytes, zero-copy), [`Fit`] (the upper-body camera, per frame or over a clip, in a
-//! [`Framing`]) and [`draw_posed`] (clear to [`BACKGROUND`], `raster::draw_mesh_painted` in
+//! [`Framing`], from the avatar's [`Landmarks`]) and [`draw_posed`] (clear to [`BACKGROUND`], `raster::draw_mesh_painted` in
 //! [`SHADING`] with the file's per-vertex colours).
 //!
 //! Contract:
@@ -29,7 +29,7 @@ mod framing;
 mod pose;
 mod storage;
 
-pub use framing::{Fit, Framing, framed};
+pub use framing::{Fit, Framing, Landmarks, framed};
 pub use pose::Poser;
 pub use storage::Storage;
 
@@ -164,6 +164,7 @@ fn part<T>(buf: &mut [T], n: usize) -> Result<&mut [T], Error> {
 #[derive(Debug)]
 pub struct Pipeline<'a> {
     view: &'a AvatarView<'a>,
+    landmarks: Landmarks,
     poser: &'a mut Poser,
     mesh: Mesh<'a>,
     triangles: &'a [[u16; 3]],
@@ -249,6 +250,7 @@ impl<'a> Pipeline<'a> {
         poser.reset();
         Ok(Pipeline {
             view,
+            landmarks: Landmarks::of(view),
             poser,
             mesh,
             triangles: tri_buf.get(..level).unwrap_or_default(),
@@ -306,6 +308,11 @@ impl<'a> Pipeline<'a> {
     /// The avatar.
     pub fn view(&self) -> &'a AvatarView<'a> {
         self.view
+    }
+
+    /// What framing needs from the avatar ([`Fit::new`]), resolved at start.
+    pub fn landmarks(&self) -> &Landmarks {
+        &self.landmarks
     }
 
     /// The pose stage (IK state, matrices, anchors).

@@ -131,7 +131,7 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
     let mut b = Owned::new(&plan, None);
     let mut p = Pipeline::start(&view, 1, b.buffers()).unwrap();
     p.pose(&joints).unwrap();
-    let mut fit = Fit::new(&view, Framing::DEVICE);
+    let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
     p.fit(&mut fit);
     let camera = fit.camera(W, H);
     let (mut color, mut depth) = (vec![0u16; W * H], vec![0u16; W * H]);
@@ -179,6 +179,7 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
         }
     }
     let crown = rest.iter().map(|q| q[1]).fold(f32::NEG_INFINITY, f32::max);
+    assert_eq!(p.landmarks().crown, crown);
     frame.include([a[0][0], crown, a[0][2]]);
     let want = Camera::frame(&frame, &Bounds::of(&pos), W, H, 0.06);
     assert_eq!(camera, want);
@@ -214,7 +215,7 @@ fn the_clip_framing_reaches_the_chest_and_centres_the_face() {
     let mut b = Owned::new(&plan, None);
     let mut p = Pipeline::start(&view, 2, b.buffers()).unwrap();
     p.pose(&lifted()).unwrap();
-    let mut clip = Fit::new(&view, Framing::CLIP);
+    let mut clip = Fit::new(p.landmarks(), Framing::CLIP);
     p.fit(&mut clip);
     let cam = clip.camera(W, H);
     let nose = p.anchors()[crate::graph::NOSE];

@@ -161,7 +161,7 @@ pub fn fit_clip(
     width: usize,
     height: usize,
 ) -> Result<Camera> {
-    let mut fit = Fit::new(avatar.view(), Framing::CLIP);
+    let mut fit = Fit::new(avatar.landmarks(), Framing::CLIP);
     for (f, joints) in targets.iter().enumerate() {
         avatar.pose(joints).with_context(|| format!("frame {f}"))?;
         avatar.fit(&mut fit);
