@@ -5,8 +5,8 @@
 //! Stages, each usable on its own: [`Poser`] (`ik::solve` → `ik::forward` → `skin::rigid` per
 //! bone, and the posed joint anchors), skinning (`skin::Mesh` over the file's quantised positions
 //! and influence bytes, zero-copy), [`Fit`] (the upper-body camera, per frame or over a clip, in a
-//! [`Framing`], from the avatar's [`Landmarks`]) and [`draw_posed`] (clear to [`BACKGROUND`], `raster::draw_mesh_painted` in
-//! [`SHADING`] with the file's per-vertex colours).
+//! [`Framing`], from the avatar's [`Landmarks`]) and [`draw_posed`] (clear to [`BACKGROUND`],
+//! `raster::draw_mesh_painted` in [`SHADING`] with the file's per-vertex colours).
 //!
 //! Contract:
 //! - No heap. [`FramePlan::for_avatar`] gives the length of every buffer for an avatar, a level of
