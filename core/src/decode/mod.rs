@@ -55,22 +55,19 @@ impl MemoryPlan {
     /// [`Error::CapacityExceeded`] if `max_glosses` exceeds the config's `max_glosses` or the model
     /// has more than [`MAX_DECODER_LAYERS`](crate::model::MAX_DECODER_LAYERS) decoder layers.
     pub fn for_model(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
-        let (dims, _) = bind(model, max_glosses)?;
-        Sizes::new(&dims, false)?.plan()
+        Sizes::new(&checked_dims(model, max_glosses)?, false)?.plan()
     }
 
     /// Buffers for [`Decoder::start_calibrating`]: as [`for_model`](Self::for_model) plus the
     /// attention caches in f32.
     pub fn for_calibration(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
-        let (dims, _) = bind(model, max_glosses)?;
-        Sizes::new(&dims, true)?.plan()
+        Sizes::new(&checked_dims(model, max_glosses)?, true)?.plan()
     }
 }
 
-/// The model's sizes for `glosses` glosses and its tensors, checked and bound.
-fn bind<'m>(model: &ModelView<'m>, glosses: usize) -> Result<(Dims, Weights<'m>), Error> {
+/// The model's sizes for buffers of `glosses` glosses.
+fn dims_for(model: &ModelView<'_>, glosses: usize) -> Result<Dims, Error> {
     let mut dims = Dims::new(model)?;
-    let weights = Weights::bind(model, &dims)?;
     if glosses > dims.smax {
         return Err(Error::CapacityExceeded {
             needed: glosses,
@@ -78,7 +75,15 @@ fn bind<'m>(model: &ModelView<'m>, glosses: usize) -> Result<(Dims, Weights<'m>)
         });
     }
     dims.smax = glosses.max(1);
-    Ok((dims, weights))
+    Ok(dims)
+}
+
+/// [`dims_for`], with every tensor checked as the decoder would bind it.
+fn checked_dims(model: &ModelView<'_>, glosses: usize) -> Result<Dims, Error> {
+    let dims = Dims::new(model)?;
+    Weights::bind(model, &dims)?;
+    Blocks::check(model, &dims)?;
+    dims_for(model, glosses)
 }
 
 fn cap(a: usize, b: usize) -> Result<usize, Error> {
@@ -277,6 +282,7 @@ pub type Frame = [[f32; 3]; JOINTS];
 pub struct Decoder<'m, 'b> {
     dims: Dims,
     weights: Weights<'m>,
+    blocks: Blocks<'m>,
     sizes: Sizes,
     hooks: Hooks<'b>,
     f32_buf: &'b mut [f32],
@@ -338,7 +344,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
         tap: Option<&'b mut dyn Tap>,
     ) -> Result<Self, Error> {
         let calib = observer.is_some();
-        let (dims, weights) = bind(model, glosses.len())?;
+        let dims = dims_for(model, glosses.len())?;
         if glosses.is_empty() {
             return Err(Error::NoGlosses);
         }
@@ -357,7 +363,8 @@ impl<'m, 'b> Decoder<'m, 'b> {
         let sizes = Sizes::new(&dims, calib)?;
         let mut dec = Decoder {
             dims,
-            weights,
+            weights: Weights::bind(model, &dims)?,
+            blocks: Blocks::inputs(model, &dims)?,
             sizes,
             hooks: Hooks { observer, tap },
             f32_buf,
@@ -381,6 +388,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
             }
         }
         dec.prev = dec.rest;
+        dec.blocks.bind_layers(model, &dims)?;
         dec.encode(model, glosses)?;
         Ok(dec)
     }
@@ -429,17 +437,17 @@ impl<'m, 'b> Decoder<'m, 'b> {
             let mut bank = cross.part(cap(layer, stride)?, sd)?;
             cross_kv(&mut ctx, &dims, a, s, b.x, b.k, b.v, &mut bank)
         };
-        match &w.blocks {
+        match &self.blocks {
             Blocks::Frame { layers, .. } => {
                 for (i, l) in layers.iter().enumerate() {
                     project(i, &l.rest.cross)?;
                 }
             }
-            Blocks::Joint(jw) => {
-                for (i, l) in jw.layers.iter().enumerate() {
+            Blocks::Joint { input, layers } => {
+                for (i, l) in layers.iter().enumerate() {
                     project(i, &l.rest.cross)?;
                 }
-                crate::model::joint_pe(&mut ctx, &dims, jw, step.inp, pe_g)?;
+                crate::model::joint_pe(&mut ctx, &dims, input, step.inp, pe_g)?;
             }
         }
         Ok(())
@@ -476,8 +484,8 @@ impl<'m, 'b> Decoder<'m, 'b> {
             *o = *v;
         }
         let mut joints = [0f32; 3 * JOINTS];
-        let counter = match &w.blocks {
-            Blocks::Joint(jw) => {
+        let counter = match &self.blocks {
+            Blocks::Joint { input, layers } => {
                 let mut st = crate::model::JointState {
                     pe_g,
                     prev_y,
@@ -488,7 +496,8 @@ impl<'m, 'b> Decoder<'m, 'b> {
                 crate::model::joint_step(
                     &mut ctx,
                     &dims,
-                    jw,
+                    input,
+                    layers,
                     heads,
                     self.t,
                     self.glosses,

@@ -279,37 +279,7 @@ pub(crate) enum Embed<'m> {
     I8 { data: &'m [u8], scales: F32Le<'m> },
 }
 
-/// The tensors of the joint-token decoder beyond its blocks.
-#[derive(Debug)]
-pub(crate) struct JointWeights<'m> {
-    /// `decoder.joint_in`: one joint's `(x, y, z)` → `d`.
-    pub joint_in: Linear<'m>,
-    /// `decoder.pe_proj`: the Laplacian PE of a joint → `d`, no bias.
-    pub pe_proj: Linear<'m>,
-    /// The model's spatial Laplacian PE, `G × pe_k`.
-    pub laplacian_pe: F32Le<'m>,
-    /// `buffers.lsym`, `G × G` (empty without a spatial GCN).
-    pub lsym: F32Le<'m>,
-    /// Length of the temporal offset bias (`max_offset`); 0 without T-GSA.
-    pub offsets: usize,
-    pub layers: heapless::Vec<JointLayer<'m>, MAX_DECODER_LAYERS>,
-}
-
-/// The decoder's blocks, by variant.
-#[derive(Debug)]
-// One per decoder, held in place; without a heap the smaller variant cannot be boxed.
-#[allow(clippy::large_enum_variant)]
-pub(crate) enum Blocks<'m> {
-    /// `pt`: `decoder.frame_in` (`3·G → d`) and the frame-token blocks.
-    Frame {
-        frame_in: Linear<'m>,
-        layers: heapless::Vec<FrameLayer<'m>, MAX_DECODER_LAYERS>,
-    },
-    /// Every joint-token variant.
-    Joint(JointWeights<'m>),
-}
-
-/// Every tensor a decoding reads after the encoder has run, bound and checked.
+/// The tensors around the decoder's blocks: the gloss embedding, the rest frame and the heads.
 #[derive(Debug)]
 pub(crate) struct Weights<'m> {
     pub embed: Embed<'m>,
@@ -319,11 +289,10 @@ pub(crate) struct Weights<'m> {
     pub observed: Option<F32Le<'m>>,
     pub joint_out: Linear<'m>,
     pub counter_out: Linear<'m>,
-    pub blocks: Blocks<'m>,
 }
 
 impl<'m> Weights<'m> {
-    /// Binds every tensor the variant uses (names, dtypes, shapes), the encoder's included.
+    /// Binds these tensors and checks the encoder's (names, dtypes, shapes).
     pub fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
         let (d, g) = (dims.d, JOINTS);
         let embed_name = TensorName::top("encoder.embed").leaf(Leaf::Weight);
@@ -350,45 +319,32 @@ impl<'m> Weights<'m> {
         let top = TensorName::top;
         let joint_out = Linear::bind(m, top("decoder.joint_out"), n_out, d, true)?;
         let counter_out = Linear::bind(m, top("decoder.counter_out"), 1, d, true)?;
-        if dims.dec_layers > MAX_DECODER_LAYERS {
-            return Err(Error::CapacityExceeded {
-                needed: dims.dec_layers,
-                max: MAX_DECODER_LAYERS,
-            });
-        }
-        let blocks = if dims.joint {
-            Blocks::Joint(JointWeights::bind(m, dims)?)
-        } else {
-            let mut layers = heapless::Vec::new();
-            for i in 0..dims.dec_layers {
-                let at = Scope::Decoder(layer_index(i)?);
-                let layer = FrameLayer {
-                    attn: Attention::bind(m, TensorName::in_layer(at, ".self_attn"), d)?,
-                    norm1: Norm::bind(m, TensorName::in_layer(at, ".norm1"), d)?,
-                    rest: CrossFfn::bind(m, dims, at, [".norm2", ".norm3"])?,
-                };
-                layers.push(layer).map_err(|_| Error::CapacityExceeded {
-                    needed: dims.dec_layers,
-                    max: MAX_DECODER_LAYERS,
-                })?;
-            }
-            Blocks::Frame {
-                frame_in: Linear::bind(m, top("decoder.frame_in"), d, 3 * g, true)?,
-                layers,
-            }
-        };
         Ok(Weights {
             embed,
             rest_frame,
             observed,
             joint_out,
             counter_out,
-            blocks,
         })
     }
 }
 
-impl<'m> JointWeights<'m> {
+/// The joint-token decoder's input side: token embedding, spatial PE and graph buffers.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct JointInput<'m> {
+    /// `decoder.joint_in`: one joint's `(x, y, z)` → `d`.
+    pub joint_in: Linear<'m>,
+    /// `decoder.pe_proj`: the Laplacian PE of a joint → `d`, no bias.
+    pub pe_proj: Linear<'m>,
+    /// The model's spatial Laplacian PE, `G × pe_k`.
+    pub laplacian_pe: F32Le<'m>,
+    /// `buffers.lsym`, `G × G` (empty without a spatial GCN).
+    pub lsym: F32Le<'m>,
+    /// Length of the temporal offset bias (`max_offset`); 0 without T-GSA.
+    pub offsets: usize,
+}
+
+impl<'m> JointInput<'m> {
     fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
         let (d, g) = (dims.d, JOINTS);
         let top = TensorName::top;
@@ -418,43 +374,68 @@ impl<'m> JointWeights<'m> {
                 }
             };
         }
-        let mut layers = heapless::Vec::new();
-        for i in 0..dims.dec_layers {
-            let at = Scope::Decoder(layer_index(i)?);
-            let n = |module| TensorName::in_layer(at, module);
-            // `s`: the sub-layer (its block output), attention, bias, GCN, gate and LayerNorm.
-            let sub = |attn: bool, gcn: bool, s: [&'static str; 6], bias: &[usize]| {
-                Ok::<_, Error>(SubLayer {
-                    attn: if attn {
-                        Some(Attention::bind(m, n(s[1]), d)?)
-                    } else {
-                        None
-                    },
-                    bias: if attn {
-                        f32s(m, n(s[2]), bias)?
-                    } else {
-                        F32Le::default()
-                    },
-                    gcn: if gcn {
-                        Some(Linear::bind(m, n(s[3]), d, d, true)?)
-                    } else {
-                        None
-                    },
-                    gate: if attn && gcn {
-                        let gate = n(s[4]);
-                        Some(Gate {
-                            w1: Linear::bind(m, gate.part(Part::W1), d, d, true)?,
-                            w2: Linear::bind(m, gate.part(Part::W2), d, d, false)?,
-                            w3: Linear::bind(m, gate.part(Part::W3), d, d, false)?,
-                        })
-                    } else {
-                        None
-                    },
-                    norm: Norm::bind(m, n(s[5]), d)?,
-                    name: n(s[0]),
-                })
-            };
-            let spatial = sub(
+        Ok(JointInput {
+            joint_in,
+            pe_proj,
+            laplacian_pe: m.laplacian_pe(),
+            lsym,
+            offsets,
+        })
+    }
+}
+
+impl<'m> FrameLayer<'m> {
+    /// Decoder block `i` of `pt`.
+    fn bind(m: &ModelView<'m>, dims: &Dims, i: usize) -> Result<Self, Error> {
+        let at = Scope::Decoder(layer_index(i)?);
+        Ok(FrameLayer {
+            attn: Attention::bind(m, TensorName::in_layer(at, ".self_attn"), dims.d)?,
+            norm1: Norm::bind(m, TensorName::in_layer(at, ".norm1"), dims.d)?,
+            rest: CrossFfn::bind(m, dims, at, [".norm2", ".norm3"])?,
+        })
+    }
+}
+
+impl<'m> JointLayer<'m> {
+    /// Decoder block `i` of a joint-token variant; `offsets` is the temporal bias length.
+    fn bind(m: &ModelView<'m>, dims: &Dims, offsets: usize, i: usize) -> Result<Self, Error> {
+        let (d, g) = (dims.d, JOINTS);
+        let at = Scope::Decoder(layer_index(i)?);
+        let n = |module| TensorName::in_layer(at, module);
+        // `s`: the sub-layer (its block output), attention, bias, GCN, gate and LayerNorm.
+        let sub = |attn: bool, gcn: bool, s: [&'static str; 6], bias: &[usize]| {
+            Ok::<_, Error>(SubLayer {
+                attn: if attn {
+                    Some(Attention::bind(m, n(s[1]), d)?)
+                } else {
+                    None
+                },
+                bias: if attn {
+                    f32s(m, n(s[2]), bias)?
+                } else {
+                    F32Le::default()
+                },
+                gcn: if gcn {
+                    Some(Linear::bind(m, n(s[3]), d, d, true)?)
+                } else {
+                    None
+                },
+                gate: if attn && gcn {
+                    let gate = n(s[4]);
+                    Some(Gate {
+                        w1: Linear::bind(m, gate.part(Part::W1), d, d, true)?,
+                        w2: Linear::bind(m, gate.part(Part::W2), d, d, false)?,
+                        w3: Linear::bind(m, gate.part(Part::W3), d, d, false)?,
+                    })
+                } else {
+                    None
+                },
+                norm: Norm::bind(m, n(s[5]), d)?,
+                name: n(s[0]),
+            })
+        };
+        Ok(JointLayer {
+            spatial: sub(
                 dims.s_attn,
                 dims.s_gcn,
                 [
@@ -466,8 +447,8 @@ impl<'m> JointWeights<'m> {
                     ".norm_s",
                 ],
                 &[dims.heads, g, g],
-            )?;
-            let temporal = sub(
+            )?,
+            temporal: sub(
                 dims.t_attn,
                 dims.t_gcn,
                 [
@@ -479,24 +460,100 @@ impl<'m> JointWeights<'m> {
                     ".norm_t",
                 ],
                 &[dims.heads, offsets],
-            )?;
-            let layer = JointLayer {
-                spatial,
-                temporal,
-                rest: CrossFfn::bind(m, dims, at, [".norm_c", ".norm_f"])?,
-            };
-            layers.push(layer).map_err(|_| Error::CapacityExceeded {
-                needed: dims.dec_layers,
-                max: MAX_DECODER_LAYERS,
-            })?;
-        }
-        Ok(JointWeights {
-            joint_in,
-            pe_proj,
-            laplacian_pe: m.laplacian_pe(),
-            lsym,
-            offsets,
-            layers,
+            )?,
+            rest: CrossFfn::bind(m, dims, at, [".norm_c", ".norm_f"])?,
         })
+    }
+}
+
+/// The decoder's blocks, by variant, with the layers that feed them.
+#[derive(Debug)]
+// One per decoder, held in place; without a heap the smaller variant cannot be boxed.
+#[allow(clippy::large_enum_variant)]
+pub(crate) enum Blocks<'m> {
+    /// `pt`: `decoder.frame_in` (`3·G → d`) and the frame-token blocks.
+    Frame {
+        frame_in: Linear<'m>,
+        layers: heapless::Vec<FrameLayer<'m>, MAX_DECODER_LAYERS>,
+    },
+    /// Every joint-token variant.
+    Joint {
+        input: JointInput<'m>,
+        layers: heapless::Vec<JointLayer<'m>, MAX_DECODER_LAYERS>,
+    },
+}
+
+/// [`Error::CapacityExceeded`] for a model with more decoder layers than a decoder binds.
+fn check_layer_count(dims: &Dims) -> Result<(), Error> {
+    if dims.dec_layers > MAX_DECODER_LAYERS {
+        return Err(Error::CapacityExceeded {
+            needed: dims.dec_layers,
+            max: MAX_DECODER_LAYERS,
+        });
+    }
+    Ok(())
+}
+
+impl<'m> Blocks<'m> {
+    /// The variant's input layers, bound; no blocks yet ([`Blocks::bind_layers`] adds them).
+    pub fn inputs(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
+        check_layer_count(dims)?;
+        Ok(if dims.joint {
+            Blocks::Joint {
+                input: JointInput::bind(m, dims)?,
+                layers: heapless::Vec::new(),
+            }
+        } else {
+            let frame_in = TensorName::top("decoder.frame_in");
+            Blocks::Frame {
+                frame_in: Linear::bind(m, frame_in, dims.d, 3 * JOINTS, true)?,
+                layers: heapless::Vec::new(),
+            }
+        })
+    }
+
+    /// Binds every decoder block, one at a time into the storage already in place (a decoder's
+    /// blocks are the largest thing it holds; they are never moved as a whole).
+    pub fn bind_layers(&mut self, m: &ModelView<'m>, dims: &Dims) -> Result<(), Error> {
+        let full = || Error::CapacityExceeded {
+            needed: dims.dec_layers,
+            max: MAX_DECODER_LAYERS,
+        };
+        match self {
+            Blocks::Frame { layers, .. } => {
+                layers.clear();
+                for i in 0..dims.dec_layers {
+                    layers
+                        .push(FrameLayer::bind(m, dims, i)?)
+                        .map_err(|_| full())?;
+                }
+            }
+            Blocks::Joint { input, layers } => {
+                layers.clear();
+                for i in 0..dims.dec_layers {
+                    let layer = JointLayer::bind(m, dims, input.offsets, i)?;
+                    layers.push(layer).map_err(|_| full())?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks what [`Blocks::inputs`] and [`Blocks::bind_layers`] would bind, keeping nothing.
+    pub fn check(m: &ModelView<'m>, dims: &Dims) -> Result<(), Error> {
+        check_layer_count(dims)?;
+        if dims.joint {
+            let input = JointInput::bind(m, dims)?;
+            for i in 0..dims.dec_layers {
+                JointLayer::bind(m, dims, input.offsets, i)?;
+            }
+        } else {
+            let frame_in = TensorName::top("decoder.frame_in");
+            Linear::bind(m, frame_in, dims.d, 3 * JOINTS, true)?;
+            for i in 0..dims.dec_layers {
+                FrameLayer::bind(m, dims, i)?;
+            }
+        }
+        Ok(())
     }
 }

@@ -2,14 +2,13 @@
 //! `model/pt.rs` `FrameDecoder::step`): one token per frame, `frame_in(y_{t−1}) + PE(t)`, post-LN
 //! blocks of causal self-attention (int8 KV ring of `W` frames), cross-attention and FFN.
 
-use super::bind::{FrameLayer, Linear, MAX_DECODER_LAYERS};
+use super::bind::{FrameLayer, Linear};
 use super::joint::{counter, cross_ffn};
 use super::name::TensorName;
 use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
 use super::{Ctx, Dims};
 use crate::Error;
 use crate::graph::JOINTS;
-use stgt_weights::heapless;
 
 /// Decoder state that lives across frames.
 #[derive(Debug)]
@@ -26,7 +25,7 @@ pub(crate) fn frame_step(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
     frame_in: &Linear<'_>,
-    layers: &heapless::Vec<FrameLayer<'_>, MAX_DECODER_LAYERS>,
+    layers: &[FrameLayer<'_>],
     heads: [&Linear<'_>; 2],
     t: usize,
     s_len: usize,

@@ -7,7 +7,7 @@
 //! `max_offset − 1`) and the previous frame's sub-layer input for the temporal GCN
 //! (`1·y_t − 0.5·y_{t−1}`, `y_{−1} = 0`).
 
-use super::bind::{CrossFfn, Gate, JointWeights, Linear, SubLayer};
+use super::bind::{CrossFfn, Gate, JointInput, JointLayer, Linear, SubLayer};
 use super::name::TensorName;
 use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
 use super::{Ctx, Dims};
@@ -35,7 +35,7 @@ pub(crate) struct JointState<'a> {
 pub(crate) fn joint_pe(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
-    w: &JointWeights<'_>,
+    w: &JointInput<'_>,
     inp: &mut [f32],
     pe_g: &mut [f32],
 ) -> Result<(), Error> {
@@ -84,7 +84,8 @@ fn gate(
 pub(crate) fn joint_step(
     ctx: &mut Ctx<'_, '_>,
     dims: &Dims,
-    w: &JointWeights<'_>,
+    w: &JointInput<'_>,
+    layers: &[JointLayer<'_>],
     heads: [&Linear<'_>; 2],
     t: usize,
     s_len: usize,
@@ -121,7 +122,7 @@ pub(crate) fn joint_step(
     let ring = mul(dims.window, d)?;
     let slot = t % dims.window.max(1);
     let n_keys = (t + 1).min(dims.window);
-    for (layer, l) in w.layers.iter().enumerate() {
+    for (layer, l) in layers.iter().enumerate() {
         // Spatial sub-layer: S-GSA over the G joints of this frame ‖ σ(gcn(L_sym · Y_t)).
         let sp = &l.spatial;
         if let Some(a) = &sp.attn {
