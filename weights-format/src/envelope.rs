@@ -10,8 +10,7 @@
 //!
 //! [`open`] never panics and never allocates: any byte string gives either the payload slice or a
 //! typed [`Error`]. The file must end exactly at the payload's end, so a flipped length bit cannot
-//! silently hide bytes. The CRC is the reflected IEEE 802.3 polynomial (zlib's `crc32`), computed
-//! with a table built at compile time.
+//! silently hide bytes. The CRC is the reflected IEEE 802.3 polynomial (zlib's `crc32`).
 
 use crate::Error;
 
@@ -35,42 +34,13 @@ const _: () = assert!(HEADER_LEN == 14, "SPEC.md documents a 14-byte header");
 const _: () = assert!(size_of::<u16>() == VERSION_LEN && size_of::<u32>() == LENGTH_LEN);
 const _: () = assert!(size_of::<u32>() == CRC_LEN);
 
-/// Reflected form of the IEEE 802.3 polynomial 0x04C11DB7.
-const POLY: u32 = 0xEDB8_8320;
-
-// Only ever evaluated at compile time (it initialises a `static`): an out-of-bounds index here would be
-// a build error, never a run-time panic.
-#[allow(clippy::indexing_slicing)]
-const fn crc_table() -> [u32; 256] {
-    let mut table = [0u32; 256];
-    let mut i = 0;
-    while i < 256 {
-        let mut c = i as u32;
-        let mut bit = 0;
-        while bit < 8 {
-            c = if c & 1 != 0 { POLY ^ (c >> 1) } else { c >> 1 };
-            bit += 1;
-        }
-        table[i] = c;
-        i += 1;
-    }
-    table
-}
-
-static CRC_TABLE: [u32; 256] = crc_table();
+/// CRC-32/ISO-HDLC, the one zlib's `crc32` computes; the `crc` crate's 256-entry table lives in
+/// flash and is built at compile time.
+const CRC32: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISO_HDLC);
 
 /// CRC32 (IEEE 802.3, reflected, init and final XOR `0xFFFF_FFFF`): `crc32(b"123456789") == 0xCBF4_3926`.
 pub fn crc32(bytes: &[u8]) -> u32 {
-    let mut c = u32::MAX;
-    for &b in bytes {
-        // `(c ^ b) & 0xFF` is < 256, so the lookup is in bounds; `get` keeps the no-indexing lint honest.
-        let entry = CRC_TABLE
-            .get(((c ^ u32::from(b)) & 0xFF) as usize)
-            .copied()
-            .unwrap_or(0);
-        c = entry ^ (c >> 8);
-    }
-    !c
+    CRC32.checksum(bytes)
 }
 
 /// Reads `N` bytes at `at`, or says which field is missing.
