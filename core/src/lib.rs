@@ -17,6 +17,7 @@
 //!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 //! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
+//! - [`hash`]: FNV-1a and SplitMix64, the bit mixers every crate's checksums and seeds share.
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
 #![deny(clippy::undocumented_unsafe_blocks)]
@@ -30,10 +31,16 @@
     )
 )]
 
+// The golden helper (`tests/golden/mod.rs`) is shared with the integration tests, which name
+// this crate `stgt_core`; in the crate's own tests that path must resolve too.
+#[cfg(test)]
+extern crate self as stgt_core;
+
 pub mod avatar;
 pub mod decode;
 pub mod error;
 pub mod graph;
+pub mod hash;
 pub mod ik;
 pub mod math;
 pub mod model;

@@ -12,6 +12,7 @@
 use stgt_core::Error;
 use stgt_core::avatar::{self as pipeline, Fit, Framing, Pipeline};
 use stgt_core::graph::JOINTS;
+use stgt_core::hash::Fnv1a32;
 use stgt_core::ik::{self, IkState};
 use stgt_core::math::Vec3;
 use stgt_core::raster::{self, Color, DrawStats, Target};
@@ -25,7 +26,7 @@ pub static AVATAR: &[u8] = include_bytes!("../../assets/avatar.stga");
 /// The embedded pose: frame 12 of the German fingerspelled B in avatar axes (NaN: not tracked).
 pub static FRAME: [Vec3; JOINTS] = include!("../frame_gsg_b.rs");
 
-/// Framebuffer size: the 320×240 of issue 5's budget.
+/// Framebuffer size: the 320×240 signage panel of the device budget (DESIGN, docs/BUDGETS.md).
 pub const WIDTH: usize = 320;
 /// See [`WIDTH`].
 pub const HEIGHT: usize = 240;
@@ -121,11 +122,9 @@ pub fn draw_lod(
 
     let bg = raster::pack_rgb565(BACKGROUND);
     let color = b.color.get(..WIDTH * HEIGHT).unwrap_or_default();
-    let mut checksum: u32 = 0x811c_9dc5;
+    let mut checksum = Fnv1a32::new();
     for &px in color {
-        for byte in px.to_le_bytes() {
-            checksum = (checksum ^ u32::from(byte)).wrapping_mul(0x0100_0193);
-        }
+        checksum.bytes(&px.to_le_bytes());
     }
     Ok(Frame {
         bones: p.poser().bones(),
@@ -133,7 +132,7 @@ pub fn draw_lod(
         triangles: p.triangles(),
         stats,
         covered: color.iter().filter(|&&px| px != bg).count(),
-        checksum,
+        checksum: checksum.finish(),
     })
 }
 

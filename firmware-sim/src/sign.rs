@@ -10,6 +10,7 @@
 use stgt_core::Error;
 use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_core::graph::JOINTS;
+use stgt_core::hash::Fnv1a32;
 use stgt_core::math;
 use stgt_weights::ModelView;
 
@@ -173,17 +174,14 @@ pub fn sign_in(
         ended: false,
         counter: 0.0,
         wrist_travel: 0.0,
-        checksum: 0x811c_9dc5,
+        checksum: 0,
     };
+    let mut checksum = Fnv1a32::new();
     while out.frames < MAX_FRAMES {
         let Some(counter) = dec.next_frame(&mut frame)? else {
             break;
         };
-        for v in frame.iter().flatten().chain([&counter]) {
-            for b in v.to_bits().to_le_bytes() {
-                out.checksum = (out.checksum ^ u32::from(b)).wrapping_mul(0x0100_0193);
-            }
-        }
+        checksum.f32s(frame.iter().flatten().chain([&counter]).copied());
         let w = stgt_core::graph::R_WRIST;
         if let (Some(&p), Some(&r)) = (frame.get(w), rest.get(w)) {
             out.wrist_travel += math::norm(math::sub(p, r));
@@ -192,6 +190,7 @@ pub fn sign_in(
         out.frames += 1;
         mark(out.frames);
     }
+    out.checksum = checksum.finish();
     out.ended = dec.finished();
     if out.frames > 0 {
         out.wrist_travel /= out.frames as f32;

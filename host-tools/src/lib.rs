@@ -15,5 +15,6 @@ pub mod model;
 pub mod output;
 pub mod pose;
 pub mod render;
+pub mod rng;
 pub mod sign;
 pub mod train;

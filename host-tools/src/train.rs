@@ -25,7 +25,8 @@ use stgt_core::graph::JOINTS;
 use crate::dataset::{Dataset, Sample};
 use crate::model::adam::AdamW;
 use crate::model::checkpoint::{self, Meta};
-use crate::model::{Buffers, Config, PAD, Rng, Stgt};
+use crate::model::{Buffers, Config, PAD, Stgt};
+use crate::rng::Rng;
 
 /// Train a model on a data set directory.
 #[derive(Debug, clap::Args)]

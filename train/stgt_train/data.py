@@ -80,7 +80,8 @@ def load(dir: Path) -> Dataset:
 
 
 class SplitMix64:
-    """`host_tools::model::Rng`, bit for bit, so batches follow the candle trainer's order."""
+    """`host_tools::rng::Rng` (over `stgt_core::hash::SplitMix64`), bit for bit, so batches
+    follow the candle trainer's order."""
 
     MASK = (1 << 64) - 1
 

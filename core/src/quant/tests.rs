@@ -7,16 +7,12 @@ use super::*;
 /// Reduction lengths that hit every edge of the SIMD bodies: below, at and around 16 and 64.
 const ODD_COLS: [usize; 9] = [0, 1, 3, 17, 63, 64, 65, 511, 1000];
 
-/// SplitMix64: a fixed-seed generator so failures reproduce.
-struct Rng(u64);
+/// Fixed-seed test inputs (over [`crate::hash::SplitMix64`]) so failures reproduce.
+struct Rng(crate::hash::SplitMix64);
 
 impl Rng {
     fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
     fn i8(&mut self) -> i8 {
         self.next() as i8
@@ -62,7 +58,7 @@ fn hand_computed_matvec() {
 #[test]
 fn simd_matches_scalar_bit_for_bit() {
     let kernels = available_simd();
-    let mut rng = Rng(0x5167_0001);
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0001));
     for &cols in &ODD_COLS {
         for _ in 0..6 {
             let rows = 1 + rng.below(13);
@@ -182,7 +178,7 @@ const MATVEC_BOUND_SLACK: f32 = 1e-4;
 
 #[test]
 fn w8a8_matches_f32_twin() {
-    let mut rng = Rng(0x5167_0002);
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0002));
     for &(rows, cols) in &[
         (1, 1),
         (7, 3),
@@ -243,7 +239,7 @@ const GLUE_ABS_TOL: f32 = 2e-6;
 
 #[test]
 fn glue_matches_f64_twins() {
-    let mut rng = Rng(0x5167_0003);
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0003));
     for &n in &[1usize, 3, 17, 64, 511] {
         let x: Vec<f32> = (0..n).map(|_| rng.normal() * 3.0 + 0.5).collect();
         let g: Vec<f32> = (0..n).map(|_| 1.0 + 0.1 * rng.normal()).collect();
@@ -289,7 +285,7 @@ fn glue_matches_f64_twins() {
 #[test]
 fn quantize_dequantize_round_trip_error() {
     // |x − deq(q(x))| ≤ scale / 2 inside the range, and saturates outside it.
-    let mut rng = Rng(0x5167_0004);
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0004));
     let x: Vec<f32> = (0..1000).map(|_| rng.normal() * 2.0).collect();
     let scale = 4.0 / 127.0;
     let mut q = vec![0i8; x.len()];
@@ -313,7 +309,7 @@ mod golden;
 fn pipeline_golden_is_stable() {
     // One decoder-like step: LayerNorm → quantise → 64×64 W8A8 over 50 tokens → ReLU → gate → softmax.
     let (d, tokens) = (64, 50);
-    let mut rng = Rng(0x5167_0006);
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0006));
     let x: Vec<f32> = (0..tokens * d).map(|_| rng.normal() * 2.0 + 0.3).collect();
     let wf: Vec<f32> = (0..d * d).map(|_| rng.normal() * 0.125).collect();
     let bias: Vec<f32> = (0..d).map(|_| rng.normal() * 0.1).collect();

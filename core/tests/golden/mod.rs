@@ -8,35 +8,7 @@
 use std::path::PathBuf;
 
 /// 64-bit FNV-1a, fed with bytes or with the little-endian bits of f32 values.
-#[derive(Debug, Clone, Copy)]
-pub struct Fnv1a(u64);
-
-impl Default for Fnv1a {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv1a {
-    /// Mixes `bytes` in.
-    pub fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-
-    /// Mixes in the bits of every value, in order.
-    pub fn f32s(&mut self, values: impl IntoIterator<Item = f32>) {
-        for v in values {
-            self.bytes(&v.to_bits().to_le_bytes());
-        }
-    }
-
-    /// The hash so far.
-    pub fn finish(&self) -> u64 {
-        self.0
-    }
-}
+pub use stgt_core::hash::Fnv1a64 as Fnv1a;
 
 /// The hash of the bits of `values`.
 #[allow(dead_code)] // not every test that includes this module needs it

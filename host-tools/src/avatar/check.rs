@@ -1,5 +1,5 @@
 //! Measurements of the imported avatar: what keeping four skin influences costs, and how well IK +
-//! forward kinematics reproduce target bone directions (issue 5 item 5).
+//! forward kinematics reproduce target bone directions.
 
 use anyhow::{Context, Result, bail};
 use std::fmt;
@@ -12,9 +12,10 @@ use stgt_weights::avatar::{AvatarView, Drive, MAX_BONES};
 
 use super::convert::Imported;
 
-/// Issue 5's bar on the mean angle, degrees.
+/// The bar on the mean angle between target and avatar bone directions, degrees: the avatar must
+/// point its bones where the pose does, well inside what a viewer reads as the same hand shape.
 pub const BAR_MEAN_DEG: f64 = 3.0;
-/// Issue 5's bar on the 95th percentile, degrees.
+/// The bar on the 95th percentile of that angle, degrees.
 pub const BAR_P95_DEG: f64 = 10.0;
 
 /// One pose frame in avatar axes; a missing joint is NaN.
@@ -165,7 +166,7 @@ impl Alignment {
         summary(&self.single_child)
     }
 
-    /// The issue's bar.
+    /// Whether both bars ([`BAR_MEAN_DEG`], [`BAR_P95_DEG`]) are met.
     pub fn passes(&self) -> bool {
         let (mean, p95, _) = self.stats();
         !self.single_child.is_empty() && mean <= BAR_MEAN_DEG && p95 <= BAR_P95_DEG
@@ -299,16 +300,6 @@ pub fn ik_alignment(view: &AvatarView<'_>, frames: &[Frame]) -> Result<Alignment
     Ok(out)
 }
 
-/// SplitMix64: a tiny seeded generator so synthetic checks are reproducible.
-fn splitmix(s: &mut u64) -> f32 {
-    *s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *s;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 40) as f32 / (1u64 << 24) as f32
-}
-
 /// Random poses of the avatar's own skeleton: every driven bone turned up to 0.8 rad about a random
 /// axis, posed by forward kinematics; the joints are the posed anchors.
 pub fn synthetic_frames(view: &AvatarView<'_>, count: usize, seed: u64) -> Result<Vec<Frame>> {
@@ -316,15 +307,15 @@ pub fn synthetic_frames(view: &AvatarView<'_>, count: usize, seed: u64) -> Resul
     if n > MAX_BONES {
         bail!("avatar has {n} bones, more than {MAX_BONES}");
     }
-    let mut s = seed;
+    let mut rng = crate::rng::Rng::from_state(seed);
     let mut frames = Vec::with_capacity(count);
     for _ in 0..count {
         let local: Vec<Quat> = view
             .bones()
             .iter()
             .map(|b| {
-                let r: Vec3 = [0, 1, 2].map(|_| splitmix(&mut s) * 2.0 - 1.0);
-                let a = splitmix(&mut s) * 0.8;
+                let r: Vec3 = [0, 1, 2].map(|_| rng.uniform() * 2.0 - 1.0);
+                let a = rng.uniform() * 0.8;
                 if b.drive.is_some() {
                     math::from_axis_angle(math::normalize_or(r, [1.0, 0.0, 0.0]), a)
                 } else {

@@ -15,9 +15,9 @@
 
 use super::lexicon::{self, Lexicon};
 use super::motion::{self, Motion, Transform};
-use super::rng::Rng;
 use crate::dataset::{Dataset, SPLITS, Sample};
 use crate::pose::{Pose, layout::Mapping};
+use crate::rng::Rng;
 use anyhow::{Context, Result, bail, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -228,7 +228,7 @@ pub fn build(
         words_path.display()
     );
     words.sort();
-    Rng::new(args.seed).shuffle(&mut words);
+    Rng::from_state(args.seed).shuffle(&mut words);
     if let Some(n) = args.limit {
         words.truncate(n);
     }

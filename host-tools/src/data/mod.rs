@@ -7,7 +7,6 @@ pub mod fetch;
 pub mod lexicon;
 pub mod motion;
 pub mod pt;
-pub mod rng;
 
 use anyhow::Result;
 use std::path::PathBuf;

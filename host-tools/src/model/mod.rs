@@ -32,7 +32,7 @@ use candle_core::{DType, Device, Tensor};
 use stgt_core::graph::JOINTS;
 
 pub use config::{BiasInit, Config, GraphKind, ModelConfig, TrainConfig, Variant};
-pub use params::{Rng, Store};
+pub use params::Store;
 
 use attention::MASKED;
 

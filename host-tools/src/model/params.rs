@@ -1,7 +1,7 @@
 //! Named parameters with a seeded initialisation.
 //!
-//! candle cannot seed its CPU generator, so every parameter is drawn here from a fixed-seed SplitMix64
-//! stream in construction order: the same config and seed give bit-identical initial weights. Names are
+//! candle cannot seed its CPU generator, so every parameter is drawn here from a fixed-seed
+//! [`Rng`] stream in construction order: the same config and seed give bit-identical initial weights. Names are
 //! PyTorch-style dotted paths (`decoder.layers.0.spatial.attn.q.weight`), listed in docs/TENSORS.md.
 
 use std::cell::RefCell;
@@ -10,50 +10,7 @@ use std::rc::Rc;
 
 use candle_core::{Device, Tensor, Var};
 
-/// SplitMix64: tiny, seedable, good enough for initialisation, batching and noise.
-#[derive(Debug, Clone)]
-pub struct Rng(u64);
-
-impl Rng {
-    /// A generator from a seed.
-    pub fn new(seed: u64) -> Self {
-        Rng(seed ^ 0x5DEE_CE66_D1CE_4E5B)
-    }
-
-    /// Next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    pub fn uniform(&mut self) -> f32 {
-        // 24 bits: every value exactly representable in f32.
-        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
-    }
-
-    /// Uniform integer in 0..n (n > 0).
-    pub fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-
-    /// Standard normal (Box–Muller).
-    pub fn normal(&mut self) -> f32 {
-        let u1 = 1.0 - self.uniform(); // (0, 1]: ln is finite
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
-    }
-
-    /// Fisher–Yates shuffle.
-    pub fn shuffle<T>(&mut self, items: &mut [T]) {
-        for i in (1..items.len()).rev() {
-            items.swap(i, self.below(i + 1));
-        }
-    }
-}
+use crate::rng::Rng;
 
 #[derive(Debug)]
 struct Inner {

@@ -4,6 +4,7 @@ use candle_core::{D, DType, Device, IndexOp, Tensor};
 use stgt_core::graph::JOINTS;
 
 use super::*;
+use crate::rng::Rng;
 
 /// Largest |step − forward| accepted: both are f32 sums of the same terms in different orders.
 const STEP_TOLERANCE: f32 = 1e-5;
