@@ -14,7 +14,7 @@ use std::fmt::Write as _;
 
 use stgt_core::Error;
 use stgt_core::decode::{Decoder, MemoryPlan, Observer, Tap};
-use stgt_core::graph::{EdgeSet, JOINTS, spatial_lsym};
+use stgt_core::graph::{JOINTS, spatial_lsym};
 use stgt_core::quant::quantize_per_channel;
 use stgt_weights::{
     DecoderVariant, GraphKind, ModelConfig, ModelFile, ModelView, NormPlacement, TensorData,
@@ -233,7 +233,7 @@ fn floats(s: &Spec, seed: u64) -> Vec<Float> {
         (0..s.vocab * d).map(|_| r.uniform(0.25)).collect(),
         Kind::Plain,
     );
-    let lsym: Vec<f32> = spatial_lsym(EdgeSet::ConnectivityMotion)
+    let lsym: Vec<f32> = spatial_lsym(GraphKind::CM)
         .iter()
         .flatten()
         .copied()

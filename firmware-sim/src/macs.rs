@@ -19,6 +19,7 @@ use std::cell::Cell;
 use stgt_core::Error;
 use stgt_core::decode::{Decoder, MemoryPlan, Observer};
 use stgt_core::graph::JOINTS;
+use stgt_core::model::Leaf;
 use stgt_weights::ModelView;
 
 use crate::sign;
@@ -70,7 +71,7 @@ impl Counter<'_, '_> {
 impl Observer for Counter<'_, '_> {
     fn observe(&mut self, tensor: &str, input: &[f32]) {
         let len = input.len() as u64;
-        if let Some(prefix) = tensor.strip_suffix(".weight") {
+        if let Some(prefix) = tensor.strip_suffix(Leaf::Weight.suffix()) {
             let Some(w) = self.model.tensor(tensor) else {
                 return;
             };
@@ -80,7 +81,7 @@ impl Observer for Counter<'_, '_> {
             };
             let passes = if REFINED.contains(&prefix) { 2 } else { 1 };
             self.add(passes * (len / cols.max(1)) * rows * cols);
-        } else if let Some(attn) = tensor.strip_suffix(".p_scale") {
+        } else if let Some(attn) = tensor.strip_suffix(Leaf::PScale.suffix()) {
             let cached = attn.starts_with("decoder.")
                 && (attn.ends_with(".self_attn") || attn.ends_with(".temporal.attn"));
             let cap = if cached { self.window } else { len };

@@ -7,7 +7,7 @@
 //! Bound: a few KiB per input (`-rss_limit_mb=512 -malloc_limit_mb=64`).
 #![no_main]
 
-use host_tools::graph_stats::laplacian_pe_of;
+use host_tools::spectral::laplacian_pe_of;
 use libfuzzer_sys::fuzz_target;
 use stgt_core::graph::{JOINTS, normalized_laplacian, temporal_lsym};
 

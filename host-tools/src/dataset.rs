@@ -314,12 +314,6 @@ impl Dataset {
         }
         Ok(ds)
     }
-
-    /// Load Progressive Transformers data (`dir/{train,dev,test}.{skels,gloss,files}`) unchanged;
-    /// see [`crate::data::pt`].
-    pub fn load_pt(dir: &Path) -> Result<Dataset> {
-        crate::data::pt::load(dir)
-    }
 }
 
 #[cfg(test)]

@@ -353,8 +353,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The data-set loader is `host_tools::dataset::Dataset::load(dir)`, written by the data helper; until
-/// it is on `main` this is the one line to switch over (`Dataset::load(dir)`).
 /// Scores a float checkpoint with honest decoding ([`crate::infer::decode`]).
 fn checkpoint_row(
     data: &Dataset,

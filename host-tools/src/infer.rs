@@ -180,11 +180,11 @@ fn to_frame(t: &Tensor) -> anyhow::Result<[[f32; 3]; JOINTS]> {
 mod tests {
     use super::*;
     use crate::model::{Buffers, PAD};
-    use crate::model::{Variant, tests::tiny};
+    use crate::model::{DecoderVariant, tests::tiny};
 
     fn model() -> Stgt {
         let dev = Device::Cpu;
-        let cfg = tiny(Variant::StGsaGcn);
+        let cfg = tiny(DecoderVariant::StGsaGcn);
         let vocab = [PAD, "A", "B", "Ä", "ß"]
             .iter()
             .map(|s| s.to_string())

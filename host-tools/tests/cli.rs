@@ -1,4 +1,4 @@
-//! The hostile-user matrix of issue 15 over the commands that read files: a missing file, a wrong
+//! The hostile-user matrix over the commands that read files: a missing file, a wrong
 //! format, a truncated file, an unknown gloss, an output that is a directory or cannot be created,
 //! an output that is an input, arguments that mean nothing. Each must exit non-zero with one line
 //! that names the file and the problem, and leave nothing behind.

@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 
 use candle_core::Device;
 use host_tools::dataset::Dataset;
-use host_tools::graph_stats::laplacian_pe_of;
 use host_tools::model::checkpoint;
 use host_tools::pose::{Pose, layout};
+use host_tools::spectral::laplacian_pe_of;
 use stgt_core::graph::{JOINTS, normalized_laplacian};
 
 fn corpus(target: &str) -> Vec<(PathBuf, Vec<u8>)> {

@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 use candle_core::{Device, Tensor};
 use host_tools::convert::{self, Limits, calibrate::InputScale};
 use host_tools::model::checkpoint::{self, Meta};
-use host_tools::model::{BiasInit, Buffers, GraphKind, ModelConfig, Variant};
+use host_tools::model::{BiasInit, Buffers, DecoderVariant, GraphKind, ModelConfig};
 use host_tools::rng::Rng;
 use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_core::graph::JOINTS;
@@ -30,7 +30,7 @@ const MAX_FRAMES: u16 = 12;
 
 /// The default config's shape (configs/default.json at the time of writing), fixed here so that
 /// tuning the default model does not move the goldens.
-fn config(variant: Variant) -> ModelConfig {
+fn config(variant: DecoderVariant) -> ModelConfig {
     ModelConfig {
         variant,
         graph: GraphKind::CM,
@@ -48,7 +48,7 @@ fn config(variant: Variant) -> ModelConfig {
 /// A model file with SplitMix64 weights: linear weights uniform in ±1/√in, LayerNorm γ near 1,
 /// biases and graph biases small; real graph buffers; scales fixed (4/127 for activations, 1/127
 /// for attention probabilities) so that calibration code cannot move the goldens.
-fn model_file(variant: Variant) -> Vec<u8> {
+fn model_file(variant: DecoderVariant) -> Vec<u8> {
     let cfg = config(variant);
     let mut vocab = vec!["<pad>".to_string()];
     vocab.extend(('A'..='Z').map(String::from));
@@ -159,7 +159,7 @@ fn decoded_frames_match_the_committed_hashes() {
 
 fn goldens() {
     let mut actual = String::new();
-    for v in Variant::ALL {
+    for v in DecoderVariant::ALL {
         let bytes = model_file(v);
         let mut fh = golden::Fnv1a::default();
         fh.bytes(&bytes);
@@ -171,7 +171,7 @@ fn goldens() {
             (frames, h),
             "{v:?}: second run differs"
         );
-        let name = serde_json_name(v);
+        let name = v.name();
         writeln!(
             actual,
             "{name} file {fh:016x} frames {frames} output {h:016x}"
@@ -179,14 +179,4 @@ fn goldens() {
         .unwrap();
     }
     golden::check("decode.txt", &actual);
-}
-
-fn serde_json_name(v: Variant) -> &'static str {
-    match v {
-        Variant::Pt => "pt",
-        Variant::SGsaGcn => "s-gsa+gcn",
-        Variant::GcnTGsa => "gcn+t-gsa",
-        Variant::StGsa => "st-gsa",
-        Variant::StGsaGcn => "st-gsa+gcn",
-    }
 }

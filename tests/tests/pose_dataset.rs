@@ -162,7 +162,7 @@ fn progressive_transformers_split_loads_unchanged() {
     std::fs::write(dir.join("dev.skels"), format!("{}\n", pt_line(1))).unwrap();
     std::fs::write(dir.join("dev.gloss"), "WETTER\n").unwrap();
     std::fs::write(dir.join("dev.files"), "dev/c\n").unwrap();
-    let ds = Dataset::load_pt(&dir).unwrap();
+    let ds = host_tools::data::pt::load(&dir).unwrap();
     assert_eq!(ds.fps, 25.0);
     // The empty middle line is skipped, as PT's own loader does.
     assert_eq!((ds.train.len(), ds.dev.len(), ds.test.len()), (2, 1, 0));
@@ -196,7 +196,7 @@ fn progressive_transformers_split_loads_unchanged() {
         format!("{} 0.5\n\n{}\n", pt_line(1), pt_line(1)),
     )
     .unwrap();
-    let e = format!("{:#}", Dataset::load_pt(&dir).unwrap_err());
+    let e = format!("{:#}", host_tools::data::pt::load(&dir).unwrap_err());
     assert!(e.contains("train.skels line 1: 152 values"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -28,8 +28,8 @@ pub use error::{Decode, Error};
 /// The `heapless` the schemas' bounded sequences use, so writers build them with the same version.
 pub use heapless;
 pub use model::{
-    DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelView, NormPlacement,
-    TensorView,
+    Branches, DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelView,
+    NormPlacement, TensorView,
 };
 #[cfg(any(test, feature = "std"))]
 pub use model::{ModelFile, TensorData};

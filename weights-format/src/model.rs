@@ -72,20 +72,40 @@ const _: () = assert!(size_of::<f32>() == 4 && size_of::<i32>() == 4 && size_of:
 const _: () = assert!(size_of::<usize>() >= 4);
 
 /// Decoder variant (DESIGN §4; paper Table 2).
+///
+/// The one definition for every crate: in the model file it is the `u8` discriminant (serde's
+/// declaration index, pinned by `repr`); in JSON configs (host-tools, the PyTorch trainer) it is
+/// the [`name`](Self::name), which the serde renames spell the same.
 #[repr(u8)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum DecoderVariant {
     /// Frame-level tokens: the Progressive Transformers baseline ("Transformer" in Table 2).
+    #[serde(rename = "pt")]
     Pt = 0,
-    /// Spatial graph self-attention with the spatial GCN branch; plain temporal attention.
+    /// Spatial graph self-attention, temporal GCN.
+    #[serde(rename = "s-gsa+gcn")]
     SGsaGcn = 1,
     /// Spatial GCN and temporal graph self-attention.
+    #[serde(rename = "gcn+t-gsa")]
     GcnTGsa = 2,
     /// Spatial and temporal graph self-attention, no GCN branches.
+    #[serde(rename = "st-gsa")]
     StGsa = 3,
     /// The full STGT: S-GSA ‖ GCN and T-GSA ‖ GCN with gated fusion.
+    #[serde(rename = "st-gsa+gcn")]
     StGsaGcn = 4,
+}
+
+/// The branches one sub-layer (spatial or temporal) of a joint-token decoder block has: graph
+/// self-attention, GCN, or both (then gated, eq. 10).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct Branches {
+    /// S-GSA or T-GSA.
+    pub attention: bool,
+    /// The spatial or temporal GCN.
+    pub gcn: bool,
 }
 
 impl DecoderVariant {
@@ -113,16 +133,48 @@ impl DecoderVariant {
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|v| v.name() == name)
     }
+
+    /// Whether the decoder's tokens are joints (every variant but `pt`, whose tokens are frames).
+    pub const fn joint_tokens(self) -> bool {
+        !matches!(self, Self::Pt)
+    }
+
+    /// The branches of the spatial sub-layer (Table 2's first column); `None` for `pt`.
+    pub const fn spatial(self) -> Option<Branches> {
+        let (attention, gcn) = match self {
+            Self::Pt => return None,
+            Self::SGsaGcn | Self::StGsa => (true, false),
+            Self::GcnTGsa => (false, true),
+            Self::StGsaGcn => (true, true),
+        };
+        Some(Branches { attention, gcn })
+    }
+
+    /// The branches of the temporal sub-layer (Table 2's second column); `None` for `pt`.
+    pub const fn temporal(self) -> Option<Branches> {
+        let (attention, gcn) = match self {
+            Self::Pt => return None,
+            Self::SGsaGcn => (false, true),
+            Self::GcnTGsa | Self::StGsa => (true, false),
+            Self::StGsaGcn => (true, true),
+        };
+        Some(Branches { attention, gcn })
+    }
 }
 
 /// Which spatial edge set the graph terms use (DESIGN §3; paper eq. 1).
+///
+/// As [`DecoderVariant`]: the discriminant on disk, the [`name`](Self::name) in JSON configs.
+/// The edges themselves are `stgt_core::graph::edges`.
 #[repr(u8)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum GraphKind {
-    /// Connectivity edges only.
+    /// Connectivity edges only (C).
+    #[serde(rename = "c")]
     C = 0,
-    /// Connectivity and motion edges.
+    /// Connectivity and motion edges (C&M).
+    #[serde(rename = "c+m")]
     CM = 1,
 }
 

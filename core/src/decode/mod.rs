@@ -384,7 +384,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
         }
         if let Some(obs) = dec.weights.observed {
             for (j, o) in dec.observed.iter_mut().enumerate() {
-                *o = obs.get(j).unwrap_or(1.0) > 0.5;
+                *o = crate::model::joint_observed(obs.get(j).unwrap_or(1.0));
             }
         }
         dec.prev = dec.rest;

@@ -24,34 +24,15 @@ use super::joints::{HAND_POINTS, JOINTS, L_HAND, R_HAND};
 /// An undirected edge between two joints.
 pub type Edge = (u8, u8);
 
-/// Which spatial edges make up the graph (paper Table 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub enum EdgeSet {
-    /// Bones only (C).
-    Connectivity,
-    /// Bones plus the motion edges across fingers (C&M).
-    ConnectivityMotion,
-}
+/// Which spatial edges make up the graph (paper Table 1): C or C&M. The model file's tag
+/// (`stgt-weights`), so the file, the configs and the graph code name the same two sets.
+pub use stgt_weights::GraphKind;
 
-impl EdgeSet {
-    /// Both sets, in the paper's order.
-    pub const ALL: [EdgeSet; 2] = [EdgeSet::Connectivity, EdgeSet::ConnectivityMotion];
-
-    /// The edges of this set.
-    pub const fn edges(self) -> &'static [Edge] {
-        match self {
-            EdgeSet::Connectivity => &CONNECTIVITY,
-            EdgeSet::ConnectivityMotion => &CONNECTIVITY_MOTION,
-        }
-    }
-
-    /// Short name as used in configs (`c`, `c+m`).
-    pub const fn name(self) -> &'static str {
-        match self {
-            EdgeSet::Connectivity => "c",
-            EdgeSet::ConnectivityMotion => "c+m",
-        }
+/// The edges of `kind`.
+pub const fn edges_of(kind: GraphKind) -> &'static [Edge] {
+    match kind {
+        GraphKind::C => &CONNECTIVITY,
+        GraphKind::CM => &CONNECTIVITY_MOTION,
     }
 }
 
@@ -195,9 +176,9 @@ mod tests {
 
     #[test]
     fn counts() {
-        assert_eq!(EdgeSet::Connectivity.edges().len(), 49);
+        assert_eq!(edges_of(GraphKind::C).len(), 49);
         assert_eq!(MOTION.len(), 18);
-        assert_eq!(EdgeSet::ConnectivityMotion.edges().len(), 67);
+        assert_eq!(edges_of(GraphKind::CM).len(), 67);
         assert_eq!(&CONNECTIVITY_MOTION[..C_EDGES], &CONNECTIVITY[..]);
     }
 

@@ -11,7 +11,7 @@
 
 use libm::sqrtf;
 
-use super::edges::EdgeSet;
+use super::edges::{GraphKind, edges_of};
 use super::joints::JOINTS;
 use super::partition::{Part, multiplicity};
 
@@ -38,13 +38,13 @@ fn adjacency_of<const N: usize>(
 }
 
 /// Whole-graph adjacency of `set`, without self loops (eq. 1).
-pub fn adjacency(set: EdgeSet) -> JointMatrix {
-    adjacency_of(set.edges(), |_| true)
+pub fn adjacency(set: GraphKind) -> JointMatrix {
+    adjacency_of(edges_of(set), |_| true)
 }
 
 /// Adjacency of one part's sub-graph, embedded in the joint matrix (zero outside the part).
-pub fn part_adjacency(set: EdgeSet, part: Part) -> JointMatrix {
-    adjacency_of(set.edges(), |e| part.contains_edge(e))
+pub fn part_adjacency(set: GraphKind, part: Part) -> JointMatrix {
+    adjacency_of(edges_of(set), |e| part.contains_edge(e))
 }
 
 /// Degrees `dᵢ = Σⱼ Aᵢⱼ` (the diagonal of `D`).
@@ -77,14 +77,14 @@ pub fn normalized_laplacian<const N: usize>(a: &[[f32; N]; N]) -> [[f32; N]; N] 
 
 /// `L_sym` of the whole graph of `set`, ignoring the partition; the host's Laplacian positional
 /// encoding (DESIGN §3) is computed from this matrix.
-pub fn graph_lsym(set: EdgeSet) -> JointMatrix {
+pub fn graph_lsym(set: GraphKind) -> JointMatrix {
     normalized_laplacian(&adjacency(set))
 }
 
 /// `L_sym` of one part (`L^l`, `L^r` or `L^u` of eq. 3), embedded in the joint matrix: the part's
 /// rows and columns hold its Laplacian over its own sub-graph (degrees counted inside the part); every
 /// entry in a row or column of a joint outside the part is zero.
-pub fn part_lsym(set: EdgeSet, part: Part) -> JointMatrix {
+pub fn part_lsym(set: GraphKind, part: Part) -> JointMatrix {
     let mut l = normalized_laplacian(&part_adjacency(set, part));
     for (i, row) in l.iter_mut().enumerate() {
         for (j, x) in row.iter_mut().enumerate() {
@@ -115,7 +115,7 @@ pub fn part_lsym(set: EdgeSet, part: Part) -> JointMatrix {
 ///
 /// Permuting joints so that each part is contiguous would need a 52×52 matrix to show blocks literally;
 /// the model indexes joints, so the 50×50 form is what it uses.
-pub fn spatial_lsym(set: EdgeSet) -> JointMatrix {
+pub fn spatial_lsym(set: GraphKind) -> JointMatrix {
     let mut l = [[0.0; JOINTS]; JOINTS];
     for part in Part::ALL {
         let lp = part_lsym(set, part);
@@ -208,10 +208,7 @@ mod tests {
 
     #[test]
     fn edge_counts_from_the_matrix() {
-        for (set, want) in [
-            (EdgeSet::Connectivity, C_EDGES),
-            (EdgeSet::ConnectivityMotion, CM_EDGES),
-        ] {
+        for (set, want) in [(GraphKind::C, C_EDGES), (GraphKind::CM, CM_EDGES)] {
             let a = adjacency(set);
             let ones: f32 = a.iter().flatten().sum();
             assert_eq!(ones as usize, 2 * want, "{set:?}");
@@ -224,13 +221,13 @@ mod tests {
 
     #[test]
     fn degrees_of_named_joints() {
-        let d = degree(&adjacency(EdgeSet::Connectivity));
+        let d = degree(&adjacency(GraphKind::C));
         assert_eq!(d[NOSE], 1.0);
         assert_eq!(d[NECK], 3.0);
         assert_eq!(d[R_WRIST], 2.0); // elbow and hand wrist point
         assert_eq!(d[L_HAND], 6.0); // body wrist + five finger bases
         assert_eq!(d[L_HAND + 20], 1.0); // pinky tip
-        let d = degree(&adjacency(EdgeSet::ConnectivityMotion));
+        let d = degree(&adjacency(GraphKind::CM));
         // Middle PIP: its MCP, DIP, index PIP and ring PIP.
         assert_eq!(d[R_HAND + 10], 4.0);
         // Index MCP: wrist, PIP, middle MCP.
@@ -240,7 +237,7 @@ mod tests {
 
     #[test]
     fn part_adjacencies_sum_to_the_whole_graph() {
-        for set in EdgeSet::ALL {
+        for set in GraphKind::ALL {
             let mut sum = [[0.0f32; JOINTS]; JOINTS];
             for part in Part::ALL {
                 let a = part_adjacency(set, part);
@@ -256,7 +253,7 @@ mod tests {
 
     #[test]
     fn matrices_are_symmetric() {
-        for set in EdgeSet::ALL {
+        for set in GraphKind::ALL {
             let mats = [adjacency(set), graph_lsym(set), spatial_lsym(set)];
             for m in &mats {
                 for (i, row) in m.iter().enumerate() {
@@ -271,7 +268,7 @@ mod tests {
     #[test]
     fn part_rows_annihilate_sqrt_degree() {
         // L_p D_p^{1/2} 1 = 0 on each part: the row structure of a normalised Laplacian.
-        for set in EdgeSet::ALL {
+        for set in GraphKind::ALL {
             for part in Part::ALL {
                 let d = degree(&part_adjacency(set, part));
                 let l = part_lsym(set, part);
@@ -291,7 +288,7 @@ mod tests {
     #[test]
     fn spatial_lsym_is_block_structured() {
         let h = core::f32::consts::FRAC_1_SQRT_2;
-        for set in EdgeSet::ALL {
+        for set in GraphKind::ALL {
             let l = spatial_lsym(set);
             let a = adjacency(set);
             for i in 0..JOINTS {
@@ -313,11 +310,7 @@ mod tests {
             // Hand wrist point 29: degree 1 in the upper limb (body wrist 4, degree 2 there) and 5 in the
             // hand (finger bases; the index MCP has degree 2 in C, 3 in C&M).
             assert!((l[R_HAND][R_WRIST] - (-0.5)).abs() < EPS); // −1/√(1·2) · 1/√2
-            let d_mcp = if set == EdgeSet::Connectivity {
-                2.0
-            } else {
-                3.0f32
-            };
+            let d_mcp = if set == GraphKind::C { 2.0 } else { 3.0f32 };
             let want = -h / (5.0 * d_mcp).sqrt();
             assert!((l[R_HAND][R_HAND + 5] - want).abs() < EPS);
             // The whole graph, unpartitioned, differs exactly there.
@@ -338,7 +331,7 @@ mod tests {
 
     #[test]
     fn spectra_lie_in_zero_two() {
-        for set in EdgeSet::ALL {
+        for set in GraphKind::ALL {
             let mut mats = vec![("whole", graph_lsym(set)), ("spatial", spatial_lsym(set))];
             for part in Part::ALL {
                 mats.push((part.name(), part_lsym(set, part)));

@@ -17,7 +17,7 @@ pub mod temporal;
 #[cfg(test)]
 mod test_support;
 
-pub use edges::{CONNECTIVITY, CONNECTIVITY_MOTION, Edge, EdgeSet, MOTION};
+pub use edges::{CONNECTIVITY, CONNECTIVITY_MOTION, Edge, GraphKind, MOTION, edges_of};
 pub use joints::*;
 pub use laplacian::{
     JointMatrix, adjacency, degree, graph_lsym, normalized_laplacian, part_adjacency, part_lsym,

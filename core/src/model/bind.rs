@@ -295,7 +295,7 @@ impl<'m> Weights<'m> {
     /// Binds these tensors and checks the encoder's (names, dtypes, shapes).
     pub fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
         let (d, g) = (dims.d, JOINTS);
-        let embed_name = TensorName::top("encoder.embed").leaf(Leaf::Weight);
+        let embed_name = TensorName::EMBEDDING;
         let embed = match tensor(m, embed_name, DType::F32, &[dims.vocab, d]) {
             Ok(t) => Embed::F32(t.f32s().ok_or(Error::TensorDType(embed_name))?),
             Err(_) => {
@@ -309,8 +309,8 @@ impl<'m> Weights<'m> {
         for i in 0..dims.enc_layers {
             EncoderLayer::bind(m, dims, i)?;
         }
-        let rest_frame = f32s(m, TensorName::top("buffers.rest_frame"), &[g, 3])?;
-        let observed_name = TensorName::top("buffers.joint_observed");
+        let rest_frame = f32s(m, TensorName::REST_FRAME, &[g, 3])?;
+        let observed_name = TensorName::JOINT_OBSERVED;
         let observed = match observed_name.text().and_then(|t| m.tensor(&t)) {
             Some(_) => Some(f32s(m, observed_name, &[g])?),
             None => None,
@@ -351,7 +351,7 @@ impl<'m> JointInput<'m> {
         let joint_in = Linear::bind(m, top("decoder.joint_in"), d, 3, true)?;
         let pe_proj = Linear::bind(m, top("decoder.pe_proj"), d, dims.pe_k, false)?;
         let lsym = if dims.s_gcn {
-            f32s(m, top("buffers.lsym"), &[g, g])?
+            f32s(m, TensorName::LSYM, &[g, g])?
         } else {
             F32Le::default()
         };

@@ -28,10 +28,12 @@ pub(crate) use encoder::{EncBufs, block as encoder_block, cross_kv, embed as enc
 pub(crate) use frame::FrameState;
 pub(crate) use frame::frame_step;
 pub(crate) use joint::{JointState, joint_pe, joint_step};
-pub use name::{Leaf, Part, Scope, TensorName};
+pub use name::{
+    Leaf, Part, Scope, TensorName, is_attention_scale, joint_observed, takes_input_scale,
+};
 pub(crate) use ops::{Bank, Ctx, Hooks, Scratch8, StepBufs};
 
-use stgt_weights::{DType, DecoderVariant, ModelView, NormPlacement};
+use stgt_weights::{Branches, ModelView, NormPlacement};
 
 use crate::Error;
 use crate::graph::JOINTS;
@@ -100,14 +102,13 @@ impl Dims {
         }
         let d = usize::from(c.d_model);
         let heads = usize::from(c.heads);
-        let (s, t) = match c.variant {
-            DecoderVariant::Pt => ((false, false), (false, false)),
-            DecoderVariant::SGsaGcn => ((true, false), (false, true)),
-            DecoderVariant::GcnTGsa => ((false, true), (true, false)),
-            DecoderVariant::StGsa => ((true, false), (true, false)),
-            DecoderVariant::StGsaGcn => ((true, true), (true, true)),
+        let none = Branches {
+            attention: false,
+            gcn: false,
         };
-        let joint = c.variant != DecoderVariant::Pt;
+        let s = c.variant.spatial().unwrap_or(none);
+        let t = c.variant.temporal().unwrap_or(none);
+        let joint = c.variant.joint_tokens();
         let dims = Dims {
             joint,
             d,
@@ -122,10 +123,10 @@ impl Dims {
             max_frames: usize::from(c.max_frames),
             vocab: usize::from(c.vocab_size),
             pe_k: usize::from(c.pe_k),
-            s_attn: s.0,
-            s_gcn: s.1,
-            t_attn: t.0,
-            t_gcn: t.1,
+            s_attn: s.attention,
+            s_gcn: s.gcn,
+            t_attn: t.attention,
+            t_gcn: t.gcn,
             eps: c.layer_norm_eps,
             counter_stop: c.counter_stop,
             smax: usize::from(c.max_glosses),
@@ -149,16 +150,13 @@ impl Dims {
 pub(crate) fn check_scales(m: &ModelView<'_>) -> Result<(), Error> {
     for t in m.tensors() {
         let name = t.name();
-        if t.dtype() == DType::I8 && name.ends_with(".weight") && name != "encoder.embed.weight" {
+        if takes_input_scale(name, t.dtype()) {
             let s = t.input_scale();
             if !(s > 0.0 && s.is_finite()) {
                 return Err(Error::InvalidScale);
             }
         }
-        if Leaf::ATTENTION_SCALES
-            .iter()
-            .any(|l| name.ends_with(l.suffix()))
-        {
+        if is_attention_scale(name) {
             let s = t.f32s().and_then(|v| v.get(0)).unwrap_or(0.0);
             if !(s > 0.0 && s.is_finite()) {
                 return Err(Error::InvalidScale);

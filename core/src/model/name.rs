@@ -1,14 +1,21 @@
-//! [`TensorName`]: the name of a model tensor (docs/TENSORS.md) as the decoder asks for it.
+//! The tensor-name contract (docs/TENSORS.md), defined once for the decoder and the host tools.
 //!
-//! A name is kept in pieces — the layer, a static module path, the part of a composite module and
-//! the leaf tensor — so that it is `Copy`, a few words long and needs no buffer: an [`Error`] can
-//! carry it, and its text is written out only to look the tensor up when the decoder starts
-//! ([`TensorName::text`], at most the model file's `MAX_NAME_LEN` bytes) or to print it.
+//! [`TensorName`] is a name as the decoder asks for it. It is kept in pieces — the layer, a static
+//! module path, the part of a composite module and the leaf tensor — so that it is `Copy`, a few
+//! words long and needs no buffer: an [`Error`] can carry it, and its text is written out only to
+//! look the tensor up when the decoder starts ([`TensorName::text`], at most the model file's
+//! `MAX_NAME_LEN` bytes) or to print it.
+//!
+//! Beside it, the rules on names that the converter (host-tools `convert`) and the decoder must
+//! agree on: the top-level tensors by name ([`TensorName::EMBEDDING`], the `buffers.*`), which
+//! tensors carry a calibrated activation scale ([`takes_input_scale`], [`is_attention_scale`]),
+//! and how `buffers.joint_observed` is read ([`joint_observed`]).
 //!
 //! [`Error`]: crate::Error
 
 use core::fmt::{self, Write as _};
 
+use stgt_weights::DType;
 use stgt_weights::heapless;
 use stgt_weights::model::MAX_NAME_LEN;
 
@@ -111,6 +118,18 @@ pub struct TensorName {
 }
 
 impl TensorName {
+    /// The gloss embedding table `[vocab, d]`: int8 like a Linear weight, but read by lookup, so it
+    /// has no activation scale.
+    pub const EMBEDDING: Self = Self::top("encoder.embed").leaf(Leaf::Weight);
+    /// The partitioned spatial `L_sym` `[50, 50]` (eq. 2–3) of the config's graph.
+    pub const LSYM: Self = Self::top("buffers.lsym");
+    /// The Laplacian positional encoding `[50, pe_k]` (joint-token variants).
+    pub const LAPLACIAN_PE: Self = Self::top("buffers.laplacian_pe");
+    /// The rest frame `[50, 3]`: the decoder's input before frame 0.
+    pub const REST_FRAME: Self = Self::top("buffers.rest_frame");
+    /// One flag per joint `[50]`, 1 where training ever observed the joint ([`joint_observed`]).
+    pub const JOINT_OBSERVED: Self = Self::top("buffers.joint_observed");
+
     /// A top-level tensor or block called `module` (`buffers.rest_frame`, `decoder.embed`).
     pub const fn top(module: &'static str) -> Self {
         Self {
@@ -149,6 +168,32 @@ impl TensorName {
         write!(s, "{self}").ok()?;
         Some(s)
     }
+
+    /// Whether `name` spells this name.
+    pub fn is(&self, name: &str) -> bool {
+        self.text().is_some_and(|t| t.as_str() == name)
+    }
+}
+
+/// Whether the tensor `name` of type `dtype` has a calibrated `input_scale` (the static scale of the
+/// activation it multiplies): every int8 Linear weight, and not [`TensorName::EMBEDDING`].
+pub fn takes_input_scale(name: &str, dtype: DType) -> bool {
+    dtype == DType::I8 && name.ends_with(Leaf::Weight.suffix()) && !TensorName::EMBEDDING.is(name)
+}
+
+/// Whether `name` is one of an attention's activation scale tensors ([`Leaf::ATTENTION_SCALES`]):
+/// one-element f32 tensors beside the block's weights, set by calibration.
+pub fn is_attention_scale(name: &str) -> bool {
+    Leaf::ATTENTION_SCALES
+        .iter()
+        .any(|l| name.ends_with(l.suffix()))
+}
+
+/// Whether a [`TensorName::JOINT_OBSERVED`] entry marks its joint as observed. Training writes 0 or
+/// 1; reading the midpoint keeps any float round trip of the flag from flipping a joint. Joints not
+/// observed are held at the rest frame in the decoder's input.
+pub fn joint_observed(flag: f32) -> bool {
+    flag > 0.5
 }
 
 impl fmt::Display for TensorName {
@@ -219,6 +264,24 @@ mod tests {
             ),
             "\"decoder.joint_out.bias\""
         );
+    }
+
+    #[test]
+    fn the_shared_names_and_rules() {
+        assert_eq!(TensorName::EMBEDDING.to_string(), "encoder.embed.weight");
+        assert_eq!(
+            TensorName::JOINT_OBSERVED.to_string(),
+            "buffers.joint_observed"
+        );
+        assert!(TensorName::LSYM.is("buffers.lsym"));
+        assert!(!TensorName::LSYM.is("buffers.lsym.weight"));
+        assert!(takes_input_scale("decoder.joint_in.weight", DType::I8));
+        assert!(!takes_input_scale("encoder.embed.weight", DType::I8));
+        assert!(!takes_input_scale("decoder.joint_in.weight", DType::F32));
+        assert!(!takes_input_scale("decoder.joint_in.bias", DType::I8));
+        assert!(is_attention_scale("encoder.layers.0.self_attn.p_scale"));
+        assert!(!is_attention_scale("encoder.layers.0.self_attn.q.weight"));
+        assert!(joint_observed(1.0) && !joint_observed(0.0));
     }
 
     #[test]

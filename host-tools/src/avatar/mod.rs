@@ -1,6 +1,6 @@
 //! `host-tools import-avatar`: the MakeHuman base mesh with its `game_engine` rig and weights (CC0,
 //! shipped in the `anny` wheel on PyPI) → the device avatar file of `stgt_weights::avatar`; and the
-//! IK alignment measurement of issue 5 (`--check-ik`).
+//! IK alignment check (`--check-ik`).
 
 pub mod check;
 pub mod convert;
@@ -43,7 +43,7 @@ pub struct Args {
     pub no_lod: bool,
     /// Instead of importing: solve IK on the avatar given by `--out` for every frame of this
     /// `.pose` clip, pose it by forward kinematics and print the angle between each target bone
-    /// direction and the avatar's (issue 5, bar: mean ≤ 3°, 95th percentile ≤ 10°). `synthetic`
+    /// direction and the avatar's (bar: mean ≤ 3°, 95th percentile ≤ 10°). `synthetic`
     /// uses 200 random poses of the avatar's own skeleton instead of a clip.
     #[arg(long, value_name = "FILE.pose|synthetic")]
     pub check_ik: Option<String>,

@@ -33,9 +33,10 @@ use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_weights::model::ModelView;
 
 use crate::convert::calibrate::{self, Calibration, Method};
-use crate::convert::{self, Limits, core_err};
+use crate::convert::{self, Limits};
 use crate::dataset::Sample;
-use crate::model::{Buffers, Config, ModelConfig, Stgt, Variant};
+use crate::device::core_err;
+use crate::model::{Buffers, Config, DecoderVariant, ModelConfig, Stgt};
 
 /// Arguments of `bench decode`.
 #[derive(Debug, clap::Args)]
@@ -362,12 +363,14 @@ pub fn macs_per_frame(c: &ModelConfig, glosses: usize, keys: f64) -> f64 {
     let g = JOINTS as f64;
     let cross = 2.0 * d * d + 2.0 * s * d;
     let ffn = 2.0 * d * f;
-    if c.variant == Variant::Pt {
+    if c.variant == DecoderVariant::Pt {
         let layer = 4.0 * d * d + 2.0 * keys * d + cross + ffn;
         return 3.0 * g * d + c.decoder_layers as f64 * layer + 3.0 * g * d + d;
     }
-    let (sa, sg) = c.variant.spatial().unwrap_or((false, false));
-    let (ta, tg) = c.variant.temporal().unwrap_or((false, false));
+    let branches =
+        |b: Option<stgt_weights::Branches>| b.map_or((false, false), |b| (b.attention, b.gcn));
+    let (sa, sg) = branches(c.variant.spatial());
+    let (ta, tg) = branches(c.variant.temporal());
     let mut token = cross + ffn;
     if sa {
         // q, k, v, o, then scores and p·v over the G joints of the frame.
@@ -401,7 +404,7 @@ mod tests {
     #[test]
     fn macs_of_the_default_config_by_hand() {
         let c = ModelConfig {
-            variant: Variant::StGsaGcn,
+            variant: DecoderVariant::StGsaGcn,
             graph: GraphKind::CM,
             d_model: 64,
             heads: 4,

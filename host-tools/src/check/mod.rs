@@ -12,8 +12,8 @@
 //!
 //! Joint error: Euclidean distance per joint in shoulder widths, averaged over frames and the joints
 //! observed in training (the others are the rest frame in both by construction), pooled over all
-//! sequences. Bars (issue 4): free-running mean ≤ 0.01 shoulder widths; the stop within ±1 frame of
-//! the float model's in ≥ 95% of sequences. A failed bar is an error (exit 1) after the report.
+//! sequences. Bars ([`MAX_FREE_ERROR`], [`MIN_STOP_AGREEMENT`]): free-running mean ≤ 0.01 shoulder
+//! widths; the stop within ±1 frame of the float model's in ≥ 95% of sequences. A failed bar is an error (exit 1) after the report.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -25,8 +25,8 @@ use stgt_core::decode::{Decoder, Frame, MemoryPlan, Observer, Tap};
 use stgt_core::graph::JOINTS;
 use stgt_weights::model::ModelView;
 
-use crate::convert::{core_err, forced_input, observed_joints};
 use crate::dataset::{Dataset, Sample};
+use crate::device::{core_err, forced_input, observed_joints};
 use crate::model::{Stgt, checkpoint};
 
 /// Free-running mean joint error bar, shoulder widths.

@@ -15,17 +15,20 @@
 //!   distribution, clipping error `(|x| − c)²` above `c` plus uniform rounding noise `Δ²/12`,
 //!   `Δ = c/127`, below it.
 //!
-//! The default is `percentile`, by measurement: on 8 dev sequences of the fingerspelling data set
-//! with a 150-step default checkpoint (`host-tools check --split dev --samples 8`), percentile gave
-//! teacher-forced / free-running mean joint errors of 0.0105 / 0.045 shoulder widths and 100 % of
-//! stops within ±1 frame, MSE 0.0141 / 0.078 and 87.5 %, absmax 0.0168 / 0.096 and 100 %
-//! (each calibrated on 8 train sequences). MSE weighs every value alike and clips
-//! ~3·10⁻⁴ of them (up to 2.5·10⁻³ for one input); in attention and residual streams the rare
-//! large values carry signal, and clipping them costs more downstream than a coarser step; absmax
-//! goes the other way and lets single outliers coarsen every step. None meets issue 4's 0.01 bar
-//! on that checkpoint.
+//! The default is `percentile`: in attention and residual streams the rare large values carry
+//! signal, so `mse`, which weighs every value alike and clips them, costs more downstream than a
+//! coarser step; `absmax` lets single outliers coarsen every step. The comparison that chose it is
+//! in docs/CALIBRATION.md.
 
 use std::collections::BTreeMap;
+
+use anyhow::Result;
+use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_core::graph::JOINTS;
+use stgt_weights::model::ModelView;
+
+use crate::dataset::Sample;
+use crate::device::{core_err, forced_input, observed_joints};
 
 /// Bins per histogram.
 pub const BINS: usize = 2048;
@@ -227,6 +230,69 @@ impl Calibration {
     pub fn input_mean(&self, name: &str) -> Option<Vec<f64>> {
         let (sum, rows) = self.sums.get(name)?;
         (*rows > 0).then(|| sum.iter().map(|s| s / *rows as f64).collect())
+    }
+
+    /// Decodes each sample twice in the decoder's float calibration mode, observing every product
+    /// input: teacher-forced on its ground-truth frames (the real pose distribution the model was
+    /// trained on) and free-running from the rest frame until the counter stops it (what the device
+    /// actually sees at run time: its own outputs, drift included, and frames past the true end).
+    /// Samples with a gloss the model does not know are skipped and counted.
+    pub fn decode(view: &ModelView<'_>, samples: &[Sample]) -> Result<(Self, usize, usize)> {
+        let max_glosses = samples.iter().map(|s| s.glosses.len()).max().unwrap_or(1);
+        let max_glosses = max_glosses.min(usize::from(view.config().max_glosses));
+        let plan = MemoryPlan::for_calibration(view, max_glosses).map_err(core_err)?;
+        let mut f32_buf = vec![0f32; plan.f32_words];
+        let mut i8_buf = vec![0i8; plan.i8_bytes];
+        let mut cal = Calibration::default();
+        for t in view.tensors() {
+            if t.dtype() == stgt_weights::DType::I8
+                && t.name().ends_with(".weight")
+                && let Some(&w) = t.shape().get(1)
+            {
+                cal.widths.insert(t.name().to_string(), usize::try_from(w)?);
+            }
+        }
+        let observed = observed_joints(view);
+        let (mut used, mut frames) = (0, 0);
+        let bar = indicatif::ProgressBar::new(samples.len() as u64);
+        bar.set_message("calibrating");
+        let max_frames = usize::from(view.config().max_frames);
+        for s in samples {
+            bar.inc(1);
+            let Some(ids) = s
+                .glosses
+                .iter()
+                .map(|g| view.gloss_id(g))
+                .collect::<Option<Vec<u16>>>()
+            else {
+                continue;
+            };
+            if ids.len() > max_glosses {
+                continue;
+            }
+            used += 1;
+            let mut out = [[0f32; 3]; JOINTS];
+            {
+                let mut dec =
+                    Decoder::start_calibrating(view, &ids, &mut f32_buf, &mut i8_buf, &mut cal)
+                        .map_err(core_err)?;
+                let rest = *dec.rest_frame();
+                let mut prev = rest;
+                for gt in s.frames.iter().take(max_frames) {
+                    dec.next_frame_forced(&prev, &mut out).map_err(core_err)?;
+                    prev = forced_input(gt, &rest, &observed);
+                    frames += 1;
+                }
+            }
+            let mut dec =
+                Decoder::start_calibrating(view, &ids, &mut f32_buf, &mut i8_buf, &mut cal)
+                    .map_err(core_err)?;
+            while dec.next_frame(&mut out).map_err(core_err)?.is_some() {
+                frames += 1;
+            }
+        }
+        bar.finish_and_clear();
+        Ok((cal, used, frames))
     }
 }
 

@@ -14,16 +14,17 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use candle_core::{Device, Tensor};
-use stgt_core::decode::{Decoder, Frame, MemoryPlan};
+use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_core::graph::JOINTS;
+use stgt_core::model::{Leaf, TensorName, is_attention_scale, takes_input_scale};
 use stgt_weights::model::{
-    DecoderVariant, GraphKind as FileGraph, ModelConfig as FileConfig, ModelFile, ModelView,
-    NormPlacement, TensorData,
+    ModelConfig as FileConfig, ModelFile, ModelView, NormPlacement, TensorData,
 };
 
-use crate::dataset::{Dataset, Sample};
+use crate::dataset::Dataset;
+use crate::device::core_err;
 use crate::model::checkpoint::{self, Meta};
-use crate::model::{Config, ModelConfig, Variant};
+use crate::model::{Config, ModelConfig};
 use calibrate::Method;
 use quantize::WeightError;
 
@@ -113,20 +114,11 @@ pub struct Limits {
 }
 
 fn file_config(m: &ModelConfig, meta: &Meta, limits: Limits) -> Result<FileConfig> {
-    let name = serde_json::to_value(m.variant)?;
-    let variant = name
-        .as_str()
-        .and_then(DecoderVariant::from_name)
-        .with_context(|| format!("variant {name} has no model-file encoding"))?;
-    let gname = serde_json::to_value(m.graph)?;
-    let graph = gname
-        .as_str()
-        .and_then(FileGraph::from_name)
-        .with_context(|| format!("graph {gname} has no model-file encoding"))?;
-    let pe_k = if m.variant == Variant::Pt {
-        0
-    } else {
+    // `pt` has frame tokens: no joint positional encoding in the file.
+    let pe_k = if m.variant.joint_tokens() {
         m.laplacian_pe
+    } else {
+        0
     };
     let small = |v: usize, what: &str| -> Result<u8> {
         u8::try_from(v).with_context(|| format!("{what} {v} does not fit the model header"))
@@ -135,8 +127,8 @@ fn file_config(m: &ModelConfig, meta: &Meta, limits: Limits) -> Result<FileConfi
         u16::try_from(v).with_context(|| format!("{what} {v} does not fit the model header"))
     };
     Ok(FileConfig {
-        variant,
-        graph,
+        variant: m.variant,
+        graph: m.graph,
         // The candle model is post-LN (docs/TENSORS.md).
         norm: NormPlacement::Post,
         d_model: wide(m.d_model, "d_model")?,
@@ -170,18 +162,14 @@ pub fn build_from(
     limits: Limits,
 ) -> Result<(ModelFile, Vec<WeightError>)> {
     let config = file_config(model, meta, limits)?;
-    let edges = match model.graph {
-        crate::model::GraphKind::C => stgt_core::graph::EdgeSet::Connectivity,
-        crate::model::GraphKind::CM => stgt_core::graph::EdgeSet::ConnectivityMotion,
-    }
-    .edges()
-    .to_vec();
+    let edges = stgt_core::graph::edges_of(model.graph).to_vec();
     let laplacian_pe: Vec<f32> = if config.pe_k == 0 {
         Vec::new()
     } else {
+        let name = TensorName::LAPLACIAN_PE.to_string();
         tensors_in
-            .get("buffers.laplacian_pe")
-            .context("missing tensor buffers.laplacian_pe")?
+            .get(&name)
+            .with_context(|| format!("missing tensor {name}"))?
             .flatten_all()?
             .to_vec1()?
     };
@@ -202,10 +190,11 @@ pub fn build_from(
             tensors.push(quantize::float(name, t.dims(), &values)?);
         }
         // Attention products multiply two activations: their static scales are one-element F32
-        // tensors beside the block's weights (stgt-core `model`), 0 until calibrated.
+        // tensors beside the block's weights (stgt-core `model::name`), 0 until calibrated.
         if let Some(prefix) = name.strip_suffix(".q.weight") {
-            for s in ATTENTION_SCALES {
-                tensors.push(TensorData::f32(&format!("{prefix}{s}"), &[1], &[0.0]));
+            for leaf in Leaf::ATTENTION_SCALES {
+                let scale = format!("{prefix}{}", leaf.suffix());
+                tensors.push(TensorData::f32(&scale, &[1], &[0.0]));
             }
         }
     }
@@ -227,10 +216,9 @@ pub fn build_from(
 /// the layer's bias removes it on average. `E[x]` is the per-channel input mean from calibration;
 /// layers without a bias or never observed are left alone. Returns how many biases changed.
 ///
-/// Measured (pt checkpoint, 16 dev sequences, `host-tools check`): weight-only error 0.0060 →
-/// 0.0019, free-running 0.0196 → 0.0166, stops within ±1 frame 93.8 % → 100 %. Correcting the
-/// activations' mean rounding error `Ŵ·E[x − x̂]` too (a second calibration pass) made free
-/// running worse (0.0178, 93.8 %): that error is near zero-mean and its estimate mostly noise.
+/// Only the weights' rounding error is corrected: the activations' `Ŵ·E[x − x̂]` is near
+/// zero-mean, so its estimate is mostly noise and correcting it made free running worse
+/// (docs/CALIBRATION.md).
 pub fn correct_biases(
     file: &mut ModelFile,
     tensors_in: &HashMap<String, Tensor>,
@@ -290,9 +278,6 @@ pub fn correct_biases(
     Ok(changed)
 }
 
-/// Suffixes of the attention scale tensors (stgt-core `model`): query, key, value, probabilities.
-pub const ATTENTION_SCALES: [&str; 4] = [".q_scale", ".k_scale", ".v_scale", ".p_scale"];
-
 /// Sets every static activation scale from calibration: the `input_scale` of each int8 weight and
 /// the value of each attention scale tensor. Every one must have been observed except the
 /// embedding's (a lookup, not a product); an observed name with no such tensor is an error too, so
@@ -301,9 +286,8 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
     let by_name: HashMap<&str, f32> = scales.iter().map(|s| (s.name.as_str(), s.scale)).collect();
     let mut used = 0;
     for t in &mut file.tensors {
-        let is_weight =
-            t.dtype == stgt_weights::model::DType::I8 && t.name != "encoder.embed.weight";
-        let is_scale = ATTENTION_SCALES.iter().any(|s| t.name.ends_with(s));
+        let is_weight = takes_input_scale(&t.name, t.dtype);
+        let is_scale = is_attention_scale(&t.name);
         if !(is_weight || is_scale) {
             continue;
         }
@@ -339,99 +323,6 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
         );
     }
     Ok(())
-}
-
-impl calibrate::Calibration {
-    /// Decodes each sample twice in the decoder's float calibration mode, observing every product
-    /// input: teacher-forced on its ground-truth frames (the real pose distribution the model was
-    /// trained on) and free-running from the rest frame until the counter stops it (what the device
-    /// actually sees at run time: its own outputs, drift included, and frames past the true end).
-    /// Samples with a gloss the model does not know are skipped and counted.
-    pub fn decode(view: &ModelView<'_>, samples: &[Sample]) -> Result<(Self, usize, usize)> {
-        let max_glosses = samples.iter().map(|s| s.glosses.len()).max().unwrap_or(1);
-        let max_glosses = max_glosses.min(usize::from(view.config().max_glosses));
-        let plan = MemoryPlan::for_calibration(view, max_glosses).map_err(core_err)?;
-        let mut f32_buf = vec![0f32; plan.f32_words];
-        let mut i8_buf = vec![0i8; plan.i8_bytes];
-        let mut cal = calibrate::Calibration::default();
-        for t in view.tensors() {
-            if t.dtype() == stgt_weights::DType::I8
-                && t.name().ends_with(".weight")
-                && let Some(&w) = t.shape().get(1)
-            {
-                cal.widths.insert(t.name().to_string(), usize::try_from(w)?);
-            }
-        }
-        let observed = observed_joints(view);
-        let (mut used, mut frames) = (0, 0);
-        let bar = indicatif::ProgressBar::new(samples.len() as u64);
-        bar.set_message("calibrating");
-        let max_frames = usize::from(view.config().max_frames);
-        for s in samples {
-            bar.inc(1);
-            let Some(ids) = s
-                .glosses
-                .iter()
-                .map(|g| view.gloss_id(g))
-                .collect::<Option<Vec<u16>>>()
-            else {
-                continue;
-            };
-            if ids.len() > max_glosses {
-                continue;
-            }
-            used += 1;
-            let mut out = [[0f32; 3]; JOINTS];
-            {
-                let mut dec =
-                    Decoder::start_calibrating(view, &ids, &mut f32_buf, &mut i8_buf, &mut cal)
-                        .map_err(core_err)?;
-                let rest = *dec.rest_frame();
-                let mut prev = rest;
-                for gt in s.frames.iter().take(max_frames) {
-                    dec.next_frame_forced(&prev, &mut out).map_err(core_err)?;
-                    prev = forced_input(gt, &rest, &observed);
-                    frames += 1;
-                }
-            }
-            let mut dec =
-                Decoder::start_calibrating(view, &ids, &mut f32_buf, &mut i8_buf, &mut cal)
-                    .map_err(core_err)?;
-            while dec.next_frame(&mut out).map_err(core_err)?.is_some() {
-                frames += 1;
-            }
-        }
-        bar.finish_and_clear();
-        Ok((cal, used, frames))
-    }
-}
-
-/// Joints observed in training (`buffers.joint_observed` > 0.5; all when the tensor is absent).
-pub fn observed_joints(view: &ModelView<'_>) -> [bool; JOINTS] {
-    let mut obs = [true; JOINTS];
-    if let Some(v) = view.tensor("buffers.joint_observed").and_then(|t| t.f32s()) {
-        for (j, o) in obs.iter_mut().enumerate() {
-            *o = v.get(j).unwrap_or(1.0) > 0.5;
-        }
-    }
-    obs
-}
-
-/// A ground-truth frame as the model is fed it: joints never observed in training at rest (as in
-/// training inputs and in `infer::decode`).
-pub fn forced_input(gt: &Frame, rest: &Frame, observed: &[bool; JOINTS]) -> Frame {
-    let mut f = *gt;
-    for ((x, r), &o) in f.iter_mut().zip(rest).zip(observed) {
-        if !o {
-            *x = *r;
-        }
-    }
-    f
-}
-
-/// An stgt-core error as an anyhow error.
-pub fn core_err(e: stgt_core::Error) -> anyhow::Error {
-    anyhow::anyhow!("device decoder: {e}")
 }
 
 /// What `convert-weights` prints.
@@ -552,12 +443,12 @@ pub fn run(args: Args) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{BiasInit, GraphKind};
+    use crate::model::{BiasInit, DecoderVariant, GraphKind};
     use candle_core::DType as CDType;
 
     fn parts() -> (ModelConfig, Meta, HashMap<String, Tensor>) {
         let cfg = ModelConfig {
-            variant: Variant::StGsa,
+            variant: DecoderVariant::StGsa,
             graph: GraphKind::C,
             d_model: 8,
             heads: 2,
@@ -693,10 +584,7 @@ mod tests {
         let wanted: Vec<String> = file
             .tensors
             .iter()
-            .filter(|t| {
-                (t.dtype == stgt_weights::model::DType::I8 && t.name != "encoder.embed.weight")
-                    || t.name.ends_with("_scale")
-            })
+            .filter(|t| takes_input_scale(&t.name, t.dtype) || is_attention_scale(&t.name))
             .map(|t| t.name.clone())
             .collect();
         let all: Vec<_> = wanted.iter().map(|n| scale(n, 0.5)).collect();

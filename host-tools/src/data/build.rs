@@ -361,7 +361,7 @@ fn clear_previous(out: &Path) -> Result<()> {
 /// Run `data build`.
 pub fn run(args: &Args) -> Result<()> {
     let (ds, meta, recipe, stats) = if let Some(pt) = &args.pt {
-        let ds = Dataset::load_pt(pt)?;
+        let ds = super::pt::load(pt)?;
         let stats = Stats {
             splits: SPLITS
                 .iter()

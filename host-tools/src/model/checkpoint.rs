@@ -17,6 +17,7 @@ use std::path::Path;
 use anyhow::Context;
 use candle_core::{DType, Device, Tensor};
 use serde::{Deserialize, Serialize};
+use stgt_core::model::TensorName;
 
 use super::{Buffers, Config, ModelConfig, PAD, Stgt};
 
@@ -128,17 +129,17 @@ pub fn assign(
 }
 
 fn buffers_from(tensors: &HashMap<String, Tensor>, origin: &Path) -> anyhow::Result<Buffers> {
-    let get = |n: &str| {
+    let get = |n: TensorName| {
         tensors
-            .get(n)
+            .get(&n.to_string())
             .cloned()
             .with_context(|| format!("{}: missing buffer {n}", origin.display()))
     };
     Ok(Buffers {
-        lsym: get("buffers.lsym")?,
-        laplacian_pe: get("buffers.laplacian_pe")?,
-        rest_frame: get("buffers.rest_frame")?,
-        joint_observed: get("buffers.joint_observed")?,
+        lsym: get(TensorName::LSYM)?,
+        laplacian_pe: get(TensorName::LAPLACIAN_PE)?,
+        rest_frame: get(TensorName::REST_FRAME)?,
+        joint_observed: get(TensorName::JOINT_OBSERVED)?,
     })
 }
 
@@ -308,11 +309,11 @@ pub fn load(dir: &Path, weights: &str, device: &Device) -> anyhow::Result<(Stgt,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{BiasInit, GraphKind, Variant};
+    use crate::model::{BiasInit, DecoderVariant, GraphKind};
 
     fn tiny() -> ModelConfig {
         ModelConfig {
-            variant: Variant::StGsaGcn,
+            variant: DecoderVariant::StGsaGcn,
             graph: GraphKind::CM,
             d_model: 8,
             heads: 2,
@@ -569,7 +570,7 @@ mod tests {
             let dir = std::env::temp_dir().join(format!("stgt-ckpt-seed-{}", std::process::id()));
             let dev = Device::Cpu;
             let mut cfg = tiny();
-            cfg.variant = Variant::Pt;
+            cfg.variant = DecoderVariant::Pt;
             cfg.encoder_layers = 1;
             cfg.decoder_layers = 1;
             let config = Config {

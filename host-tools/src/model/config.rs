@@ -10,67 +10,9 @@ use std::path::Path;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
-/// Decoder configuration of Table 2 of the paper.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum Variant {
-    /// Frame-level tokens: the Progressive Transformers decoder (Table 2 "Transformer").
-    #[serde(rename = "pt")]
-    Pt,
-    /// S-GSA over joints, temporal GCN over frames.
-    #[serde(rename = "s-gsa+gcn")]
-    SGsaGcn,
-    /// Spatial GCN over joints, T-GSA over frames.
-    #[serde(rename = "gcn+t-gsa")]
-    GcnTGsa,
-    /// S-GSA and T-GSA, no GCN.
-    #[serde(rename = "st-gsa")]
-    StGsa,
-    /// S-GSA ‖ spatial GCN and T-GSA ‖ temporal GCN, each pair gated (STGT).
-    #[serde(rename = "st-gsa+gcn")]
-    StGsaGcn,
-}
-
-impl Variant {
-    /// Every variant, in Table 2 order.
-    pub const ALL: [Variant; 5] = [
-        Variant::Pt,
-        Variant::SGsaGcn,
-        Variant::GcnTGsa,
-        Variant::StGsa,
-        Variant::StGsaGcn,
-    ];
-
-    /// Which branches the spatial sub-layer has: (attention, GCN). `None` for `pt`.
-    pub fn spatial(self) -> Option<(bool, bool)> {
-        match self {
-            Variant::Pt => None,
-            Variant::SGsaGcn | Variant::StGsa => Some((true, false)),
-            Variant::GcnTGsa => Some((false, true)),
-            Variant::StGsaGcn => Some((true, true)),
-        }
-    }
-
-    /// Which branches the temporal sub-layer has: (attention, GCN). `None` for `pt`.
-    pub fn temporal(self) -> Option<(bool, bool)> {
-        match self {
-            Variant::Pt => None,
-            Variant::SGsaGcn => Some((false, true)),
-            Variant::GcnTGsa | Variant::StGsa => Some((true, false)),
-            Variant::StGsaGcn => Some((true, true)),
-        }
-    }
-}
-
-/// Spatial edge set (paper Table 1).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub enum GraphKind {
-    /// Connectivity only.
-    #[serde(rename = "c")]
-    C,
-    /// Connectivity and the finger motion chains of eq. 1.
-    #[serde(rename = "c+m")]
-    CM,
-}
+/// The decoder variant (Table 2) and the spatial edge set (Table 1) are the model file's own types:
+/// the JSON spells them as [`DecoderVariant::name`] and [`GraphKind::name`] (`"st-gsa+gcn"`, `"c+m"`).
+pub use stgt_weights::{DecoderVariant, GraphKind};
 
 /// How the learnable attention biases start (DESIGN §4 on the sign of `L_sym`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -91,7 +33,7 @@ pub enum BiasInit {
 #[serde(deny_unknown_fields)]
 pub struct ModelConfig {
     /// Decoder configuration.
-    pub variant: Variant,
+    pub variant: DecoderVariant,
     /// Spatial graph.
     pub graph: GraphKind,
     /// Width of every token.
@@ -267,5 +209,36 @@ impl Config {
             path.display()
         );
         Ok(config)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn configs_spell_variants_and_graphs_as_the_model_file_names_them() {
+        for v in DecoderVariant::ALL {
+            assert_eq!(serde_json::to_value(v).unwrap(), v.name());
+            let back: DecoderVariant = serde_json::from_value(v.name().into()).unwrap();
+            assert_eq!(back, v);
+        }
+        for g in GraphKind::ALL {
+            assert_eq!(serde_json::to_value(g).unwrap(), g.name());
+        }
+    }
+
+    #[test]
+    fn every_bundled_config_still_parses() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let mut n = 0;
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let path = e.unwrap().path();
+            if path.extension().is_some_and(|x| x == "json") {
+                Config::load(&path).unwrap();
+                n += 1;
+            }
+        }
+        assert!(n >= 5, "{n} configs in {}", dir.display());
     }
 }

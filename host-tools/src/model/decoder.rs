@@ -62,7 +62,7 @@ impl JointDecoder {
     ) -> Result<Self> {
         let d = cfg.d_model;
         let (spatial, temporal) = match (cfg.variant.spatial(), cfg.variant.temporal()) {
-            (Some(s), Some(t)) => (s, t),
+            (Some(s), Some(t)) => ((s.attention, s.gcn), (t.attention, t.gcn)),
             _ => candle_core::bail!("variant {:?} has no joint-token decoder", cfg.variant),
         };
         let k = laplacian_pe.dim(1)?;

@@ -1,31 +1,22 @@
 //! The graph matrices the model is built from, each behind one function (DESIGN §3).
 //!
-//! Each forwards to the shared definition (`stgt_core::graph`, `crate::graph_stats`), so the host
+//! Each forwards to the shared definition (`stgt_core::graph`, `crate::spectral`), so the host
 //! model, the converter and the device use the same matrices.
 
-use stgt_core::graph::{EdgeSet, JOINTS, spatial_lsym, temporal_offset_bias};
-
-use super::config::GraphKind;
+use stgt_core::graph::{GraphKind, JOINTS, spatial_lsym, temporal_offset_bias};
 
 /// A dense `JOINTS × JOINTS` matrix, row-major.
 pub type Matrix = Vec<[f32; JOINTS]>;
 
-fn edge_set(kind: GraphKind) -> EdgeSet {
-    match kind {
-        GraphKind::C => EdgeSet::Connectivity,
-        GraphKind::CM => EdgeSet::ConnectivityMotion,
-    }
-}
-
 /// Partitioned `L_sym = I − D^-1/2 A D^-1/2` of eq. 2–3.
 pub fn lsym(kind: GraphKind) -> Matrix {
-    spatial_lsym(edge_set(kind)).to_vec()
+    spatial_lsym(kind).to_vec()
 }
 
 /// The Laplacian positional encoding: `k` eigenvectors over the joints
-/// (`host_tools::graph_stats::laplacian_pe`, deterministic signs); stored in the checkpoint.
+/// ([`crate::spectral::laplacian_pe`], deterministic signs); stored in the checkpoint.
 pub fn laplacian_pe(kind: GraphKind, k: usize) -> anyhow::Result<Vec<[f32; JOINTS]>> {
-    crate::graph_stats::laplacian_pe(edge_set(kind), k)
+    crate::spectral::laplacian_pe(kind, k)
 }
 
 /// Row of the temporal chain Laplacian by offset `0..n` (its Toeplitz interior: 1, −1/2, 0, …), so

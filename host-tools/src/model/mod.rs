@@ -30,8 +30,9 @@ pub mod temporal;
 use anyhow::Context;
 use candle_core::{DType, Device, Tensor};
 use stgt_core::graph::JOINTS;
+use stgt_core::model::TensorName;
 
-pub use config::{BiasInit, Config, GraphKind, ModelConfig, TrainConfig, Variant};
+pub use config::{BiasInit, Config, DecoderVariant, GraphKind, ModelConfig, TrainConfig};
 pub use params::Store;
 
 use attention::MASKED;
@@ -70,13 +71,13 @@ impl Buffers {
         })
     }
 
-    /// Buffers by their file names.
-    pub fn named(&self) -> Vec<(&'static str, &Tensor)> {
+    /// Buffers by their names in checkpoint and model file (the decoder's, `stgt_core::model`).
+    pub fn named(&self) -> Vec<(TensorName, &Tensor)> {
         vec![
-            ("buffers.lsym", &self.lsym),
-            ("buffers.laplacian_pe", &self.laplacian_pe),
-            ("buffers.rest_frame", &self.rest_frame),
-            ("buffers.joint_observed", &self.joint_observed),
+            (TensorName::LSYM, &self.lsym),
+            (TensorName::LAPLACIAN_PE, &self.laplacian_pe),
+            (TensorName::REST_FRAME, &self.rest_frame),
+            (TensorName::JOINT_OBSERVED, &self.joint_observed),
         ]
     }
 }
@@ -157,7 +158,7 @@ impl Stgt {
             config.encoder_layers,
         )?;
         let decoder = match config.variant {
-            Variant::Pt => {
+            DecoderVariant::Pt => {
                 Decoder::Frame(pt::FrameDecoder::new(&root.pp("decoder"), config, JOINTS)?)
             }
             _ => {

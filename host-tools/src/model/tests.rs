@@ -9,7 +9,7 @@ use crate::rng::Rng;
 /// Largest |step − forward| accepted: both are f32 sums of the same terms in different orders.
 const STEP_TOLERANCE: f32 = 1e-5;
 
-pub(crate) fn tiny(variant: Variant) -> ModelConfig {
+pub(crate) fn tiny(variant: DecoderVariant) -> ModelConfig {
     ModelConfig {
         variant,
         graph: GraphKind::CM,
@@ -28,7 +28,7 @@ fn vocab() -> Vec<String> {
     [PAD, "A", "B", "C"].iter().map(|s| s.to_string()).collect()
 }
 
-fn model(variant: Variant) -> Stgt {
+fn model(variant: DecoderVariant) -> Stgt {
     let dev = Device::Cpu;
     let cfg = tiny(variant);
     Stgt::new(
@@ -72,7 +72,7 @@ fn max_abs_diff(a: &Tensor, b: &Tensor) -> f32 {
 
 #[test]
 fn every_variant_has_the_documented_shapes() {
-    for v in Variant::ALL {
+    for v in DecoderVariant::ALL {
         let m = model(v);
         let (joints, counter) = m.forward(&encoded(&m), &inputs(2, 5, 1)).unwrap();
         assert_eq!(joints.dims(), &[2, 5, JOINTS, 3], "{v:?}");
@@ -82,7 +82,7 @@ fn every_variant_has_the_documented_shapes() {
 
 #[test]
 fn outputs_never_depend_on_later_frames() {
-    for v in Variant::ALL {
+    for v in DecoderVariant::ALL {
         let m = model(v);
         let enc = encoded(&m);
         let a = inputs(2, 6, 1);
@@ -110,7 +110,7 @@ fn outputs_never_depend_on_later_frames() {
 
 #[test]
 fn padding_glosses_are_ignored() {
-    let m = model(Variant::StGsaGcn);
+    let m = model(DecoderVariant::StGsaGcn);
     let dev = Device::Cpu;
     let x = inputs(1, 3, 2);
     let short = m.encode_one(&[3, 1]).unwrap();
@@ -128,7 +128,7 @@ fn padding_glosses_are_ignored() {
 #[test]
 fn step_decoding_matches_teacher_forcing() {
     // 10 frames exceed max_offset = 8, so the clamped offsets are exercised too.
-    for v in Variant::ALL {
+    for v in DecoderVariant::ALL {
         let m = model(v);
         let enc = encoded(&m);
         let x = inputs(2, 10, 3);
@@ -149,7 +149,7 @@ fn step_decoding_matches_teacher_forcing() {
 
 #[test]
 fn bias_starts_from_lsym_and_gcn_uses_it() {
-    let m = model(Variant::StGsaGcn);
+    let m = model(DecoderVariant::StGsaGcn);
     let vars: std::collections::HashMap<_, _> = m.store().vars().into_iter().collect();
     let bias = vars["decoder.layers.0.spatial.bias"].as_tensor();
     assert_eq!(bias.dims(), &[2, JOINTS, JOINTS]);
@@ -166,8 +166,8 @@ fn bias_starts_from_lsym_and_gcn_uses_it() {
 
 #[test]
 fn same_seed_same_weights() {
-    let a = checkpoint::named_tensors(&model(Variant::StGsa));
-    let b = checkpoint::named_tensors(&model(Variant::StGsa));
+    let a = checkpoint::named_tensors(&model(DecoderVariant::StGsa));
+    let b = checkpoint::named_tensors(&model(DecoderVariant::StGsa));
     assert_eq!(a.len(), b.len());
     for ((na, ta), (nb, tb)) in a.iter().zip(&b) {
         assert_eq!(na, nb);
@@ -178,7 +178,7 @@ fn same_seed_same_weights() {
 #[test]
 fn checkpoint_round_trips_exactly() {
     let dir = std::env::temp_dir().join(format!("stgt-ckpt-{}", std::process::id()));
-    let m = model(Variant::StGsaGcn);
+    let m = model(DecoderVariant::StGsaGcn);
     let config = Config {
         model: m.config.clone(),
         train: crate::train::tests::tiny_train(),
@@ -211,7 +211,7 @@ fn checkpoint_round_trips_exactly() {
 
 #[test]
 fn unknown_gloss_lists_the_vocabulary() {
-    let m = model(Variant::Pt);
+    let m = model(DecoderVariant::Pt);
     let err = m.tokens(&["A".into(), "Q".into()]).unwrap_err().to_string();
     assert_eq!(err, "unknown gloss \"Q\"; the model knows: A B C");
     assert_eq!(m.tokens(&["C".into(), "A".into()]).unwrap(), vec![3, 1]);
@@ -219,7 +219,7 @@ fn unknown_gloss_lists_the_vocabulary() {
 
 #[test]
 fn counter_is_one_value_per_frame() {
-    let m = model(Variant::StGsaGcn);
+    let m = model(DecoderVariant::StGsaGcn);
     let (_, c) = m.forward(&encoded(&m), &inputs(2, 4, 5)).unwrap();
     assert_eq!(c.dtype(), DType::F32);
     assert_eq!(c.sum(D::Minus1).unwrap().dims(), &[2]);

@@ -14,14 +14,15 @@
 //! both tools); normalisation is the data builder's job.
 //!
 //! Left/right: MediaPipe's `LEFT_*` body landmarks and `LEFT_HAND_LANDMARKS` are the signer's own left,
-//! as OpenPose's `L*` are. Measured on a real clip (test `pose_left_right.rs`): the left hand's wrist
+//! as OpenPose's `L*` are. Measured on a real clip (`tests/tests/pose_convert.rs`,
+//! `left_hand_landmarks_are_the_signers_left_hand`): the left hand's wrist
 //! lies within a few pixels of the body's left wrist and far from the right one in every frame.
 
 use super::format::{Component, Header, Pose};
 use anyhow::{Context, Result, bail, ensure};
 use stgt_core::graph::{
-    EdgeSet, HAND_POINTS, JOINT_NAMES, JOINTS, L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE,
-    R_ELBOW, R_HAND, R_SHOULDER, R_WRIST,
+    GraphKind, HAND_POINTS, JOINT_NAMES, JOINTS, L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE,
+    R_ELBOW, R_HAND, R_SHOULDER, R_WRIST, edges_of,
 };
 
 /// Name of the single component of converted files.
@@ -46,8 +47,7 @@ pub struct Mapping {
 /// Edges drawn as limbs in converted files: the graph's connectivity and motion edges (C&M of
 /// `stgt_core::graph`, paper eq. 1), so a viewer shows exactly the skeleton the model uses.
 pub fn limbs() -> Vec<(u16, u16)> {
-    EdgeSet::ConnectivityMotion
-        .edges()
+    edges_of(GraphKind::CM)
         .iter()
         .map(|&(a, b)| (u16::from(a), u16::from(b)))
         .collect()
@@ -228,7 +228,7 @@ mod tests {
     #[test]
     fn limbs_are_the_graphs_c_and_m_edges_and_reach_every_joint() {
         let l = limbs();
-        assert_eq!(l.len(), EdgeSet::ConnectivityMotion.edges().len());
+        assert_eq!(l.len(), edges_of(GraphKind::CM).len());
         let mut touched = [false; JOINTS];
         for &(a, b) in &l {
             touched[usize::from(a)] = true;

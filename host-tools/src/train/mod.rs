@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::Context;
-use candle_core::{DType, Device, Tensor};
+use candle_core::{Device, Tensor};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 use stgt_core::graph::JOINTS;
@@ -27,6 +27,13 @@ use crate::model::adam::AdamW;
 use crate::model::checkpoint::{self, Meta};
 use crate::model::{Buffers, Config, PAD, Stgt};
 use crate::rng::Rng;
+
+mod loss;
+pub mod plot;
+mod schedule;
+
+pub use loss::{Batch, LossWeights, guide, loss, make_batch, self_feed};
+pub use schedule::{batch_indices, learning_rate, self_feed_share};
 
 /// Train a model on a data set directory.
 #[derive(Debug, clap::Args)]
@@ -137,7 +144,7 @@ pub fn load_dataset(dir: &Path) -> anyhow::Result<Dataset> {
     if dir.join("manifest.json").exists() || !dir.join("train.skels").exists() {
         Dataset::load(dir)
     } else {
-        Dataset::load_pt(dir)
+        crate::data::pt::load(dir)
     }
 }
 
@@ -183,266 +190,6 @@ pub fn rest_statistics(samples: &[Sample]) -> ([[f32; 3]; JOINTS], [bool; JOINTS
     (rest, observed)
 }
 
-/// Learning rate before step `step` (0-based) of `total`: linear warm-up, then cosine decay.
-pub fn learning_rate(step: usize, total: usize, lr_max: f64, lr_min: f64, warmup: usize) -> f64 {
-    if step < warmup {
-        return lr_max * (step + 1) as f64 / warmup as f64;
-    }
-    let span = total.saturating_sub(warmup).max(1) as f64;
-    let progress = ((step - warmup) as f64 / span).min(1.0);
-    lr_min + 0.5 * (lr_max - lr_min) * (1.0 + (std::f64::consts::PI * progress).cos())
-}
-
-/// One padded batch on the device.
-#[derive(Debug)]
-pub struct Batch {
-    tokens: Tensor,
-    gloss_mask: Tensor,
-    inputs: Tensor,
-    targets: Tensor,
-    weights: Tensor,
-    frame_mask: Tensor,
-    counter: Tensor,
-    /// Per sequence: its full frame count and its gloss count (the guided-attention diagonal).
-    lengths: Vec<(usize, usize)>,
-}
-
-/// Builds a batch; `noise` (std, rng) perturbs the teacher-forced inputs.
-pub fn make_batch(
-    model: &Stgt,
-    samples: &[&Sample],
-    max_frames: usize,
-    noise: Option<(f32, &mut Rng)>,
-) -> anyhow::Result<Batch> {
-    let dev = model.device();
-    let rest: Vec<f32> = model.buffers.rest_frame.flatten_all()?.to_vec1()?;
-    let b = samples.len();
-    let s_max = samples
-        .iter()
-        .map(|s| s.glosses.len())
-        .max()
-        .unwrap_or(0)
-        .max(1);
-    let t_max = samples
-        .iter()
-        .map(|s| s.frames.len().min(max_frames))
-        .max()
-        .unwrap_or(0)
-        .max(1);
-    let fv = JOINTS * 3;
-    let mut tokens = vec![0u32; b * s_max];
-    let mut gmask = vec![0f32; b * s_max];
-    let mut inputs = vec![0f32; b * t_max * fv];
-    let mut targets = vec![0f32; b * t_max * fv];
-    let mut weights = vec![0f32; b * t_max * JOINTS];
-    let mut fmask = vec![0f32; b * t_max];
-    let mut counter = vec![0f32; b * t_max];
-    let mut lengths = Vec::with_capacity(b);
-    for (i, s) in samples.iter().enumerate() {
-        anyhow::ensure!(
-            s.frames.len() == s.confidence.len(),
-            "sample {}: frames and confidence differ in length",
-            s.id
-        );
-        let ids = model
-            .tokens(&s.glosses)
-            .with_context(|| format!("sample {}", s.id))?;
-        for (k, id) in ids.into_iter().enumerate() {
-            tokens[i * s_max + k] = id;
-            gmask[i * s_max + k] = 1.0;
-        }
-        let len = s.frames.len();
-        let t_len = len.min(max_frames);
-        lengths.push((len, s.glosses.len()));
-        for t in 0..t_max {
-            let base = (i * t_max + t) * fv;
-            // Input t: frame t−1 with unknown joints at rest; the rest frame before frame 0.
-            for j in 0..JOINTS {
-                for k in 0..3 {
-                    let r = rest[j * 3 + k];
-                    inputs[base + j * 3 + k] = if t == 0 || t > t_len {
-                        r
-                    } else {
-                        let c = s.confidence[t - 1][j].clamp(0.0, 1.0);
-                        c * s.frames[t - 1][j][k] + (1.0 - c) * r
-                    };
-                }
-            }
-            if t < t_len {
-                for j in 0..JOINTS {
-                    weights[(i * t_max + t) * JOINTS + j] = s.confidence[t][j].clamp(0.0, 1.0);
-                    for k in 0..3 {
-                        targets[base + j * 3 + k] = s.frames[t][j][k];
-                    }
-                }
-                fmask[i * t_max + t] = 1.0;
-                counter[i * t_max + t] = if len > 1 {
-                    t as f32 / (len - 1) as f32
-                } else {
-                    1.0
-                };
-            }
-        }
-    }
-    if let Some((std, rng)) = noise {
-        for x in &mut inputs {
-            *x += std * rng.normal();
-        }
-    }
-    Ok(Batch {
-        tokens: Tensor::from_vec(tokens, (b, s_max), dev)?,
-        gloss_mask: Tensor::from_vec(gmask, (b, s_max), dev)?,
-        inputs: Tensor::from_vec(inputs, (b, t_max, JOINTS, 3), dev)?,
-        targets: Tensor::from_vec(targets, (b, t_max, JOINTS, 3), dev)?,
-        weights: Tensor::from_vec(weights, (b, t_max, JOINTS, 1), dev)?,
-        frame_mask: Tensor::from_vec(fmask, (b, t_max), dev)?,
-        counter: Tensor::from_vec(counter, (b, t_max), dev)?,
-        lengths,
-    })
-}
-
-/// Scheduled sampling (Bengio et al. 2015, in the multi-pass form for transformers of Mihaylova &
-/// Martins 2019): teacher-forced passes predict every frame, and with probability `share` the input
-/// of frame t becomes the (detached) prediction of frame t−1 instead of the noisy ground truth, so
-/// the model learns to continue from its own frames as it must when decoding freely. Each of
-/// `passes` rounds feeds on the previous round's mixed inputs, so drift can build up over several
-/// steps as it does in free decoding. Joints never observed keep their rest input, as in
-/// [`crate::infer::decode`].
-pub fn self_feed(
-    model: &Stgt,
-    mut batch: Batch,
-    share: f32,
-    passes: usize,
-    rng: &mut Rng,
-) -> anyhow::Result<Batch> {
-    let (b, t, _, _) = batch.inputs.dims4()?;
-    if share <= 0.0 || t < 2 {
-        return Ok(batch);
-    }
-    let picked: Vec<f32> = (0..b * t)
-        .map(|i| f32::from(u8::from(i % t > 0 && rng.uniform() < share)))
-        .collect();
-    let picked = Tensor::from_vec(picked, (b, t, 1, 1), model.device())?
-        .broadcast_mul(&model.buffers.joint_observed.reshape((1, 1, JOINTS, 1))?)?;
-    let kept = picked.affine(-1.0, 1.0)?;
-    let truth = batch.inputs.clone();
-    let enc = model.encode(&batch.tokens, &batch.gloss_mask)?;
-    for _ in 0..passes.max(1) {
-        let (pred, _) = model.forward(&enc, &batch.inputs)?;
-        let shifted = Tensor::cat(
-            &[truth.narrow(1, 0, 1)?, pred.detach().narrow(1, 0, t - 1)?],
-            1,
-        )?;
-        batch.inputs = (shifted.broadcast_mul(&picked)? + truth.broadcast_mul(&kept)?)?;
-    }
-    Ok(batch)
-}
-
-/// The terms of the training loss and their weights.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LossWeights {
-    /// Of the counter MSE.
-    pub counter: f32,
-    /// Of the guided-attention penalty (0: not computed).
-    pub guided_attention: f32,
-    /// Width of the guided-attention diagonal.
-    pub guided_width: f32,
-}
-
-impl LossWeights {
-    /// The weights a training config asks for.
-    pub fn of(tc: &crate::model::TrainConfig) -> Self {
-        LossWeights {
-            counter: tc.counter_weight,
-            guided_attention: tc.guided_attention,
-            guided_width: tc.guided_width,
-        }
-    }
-
-    /// These weights without the guided-attention term: joints and counter only, what dev
-    /// evaluation compares across runs whatever their guidance.
-    #[must_use]
-    pub fn without_guidance(self) -> Self {
-        LossWeights {
-            guided_attention: 0.0,
-            ..self
-        }
-    }
-}
-
-/// Masked joint MSE + counter MSE + guided-attention penalty, weighted, and the joint MSE alone.
-pub fn loss(model: &Stgt, batch: &Batch, w: LossWeights) -> candle_core::Result<(Tensor, Tensor)> {
-    let enc = model.encode(&batch.tokens, &batch.gloss_mask)?;
-    let mut alignment = Vec::new();
-    let (joints, counter) = model.forward_aligned(&enc, &batch.inputs, &mut alignment)?;
-    let sq = (joints - &batch.targets)?
-        .sqr()?
-        .broadcast_mul(&batch.weights)?;
-    let denom = (batch.weights.sum_all()? * 3.0)?.maximum(1e-6)?;
-    let joint = (sq.sum_all()? / denom)?;
-    let frames = batch.frame_mask.sum_all()?.maximum(1e-6)?;
-    let csq = ((counter - &batch.counter)?.sqr()? * &batch.frame_mask)?.sum_all()?;
-    let cmse = (csq / &frames)?;
-    let mut total = (&joint + (cmse * f64::from(w.counter))?)?;
-    if w.guided_attention > 0.0 && !alignment.is_empty() {
-        let (_, _, t, s) = alignment[0].dims4()?;
-        let guide = guide(&batch.lengths, t, s, w.guided_width, model.device())?;
-        let mut penalty = Tensor::zeros((), DType::F32, model.device())?;
-        for a in &alignment {
-            let rows = a.dim(1)? as f64;
-            let p = (a.broadcast_mul(&guide)?.sum_all()? / &frames)?;
-            penalty = (penalty + (p / rows)?)?;
-        }
-        let scale = f64::from(w.guided_attention) / alignment.len() as f64;
-        total = (total + (penalty * scale)?)?;
-    }
-    Ok((total, joint))
-}
-
-/// The guided-attention penalty `(B, 1, T, S)`: `1 − exp(−((n+½)/N − (t+½)/T)² / 2g²)` for frame t
-/// and gloss n of a sequence of T frames and N glosses, 0 on padding. Attention weights sum to 1
-/// over the glosses, so the mean penalty lies in [0, 1).
-pub fn guide(
-    lengths: &[(usize, usize)],
-    t_max: usize,
-    s_max: usize,
-    width: f32,
-    dev: &Device,
-) -> candle_core::Result<Tensor> {
-    let mut g = vec![0f32; lengths.len() * t_max * s_max];
-    let two_g2 = 2.0 * f64::from(width) * f64::from(width);
-    for (i, &(frames, glosses)) in lengths.iter().enumerate() {
-        for t in 0..t_max.min(frames) {
-            for n in 0..s_max.min(glosses) {
-                let x = (n as f64 + 0.5) / glosses as f64 - (t as f64 + 0.5) / frames as f64;
-                g[(i * t_max + t) * s_max + n] = (1.0 - (-x * x / two_g2).exp()) as f32;
-            }
-        }
-    }
-    Tensor::from_vec(g, (lengths.len(), 1, t_max, s_max), dev)
-}
-
-/// Sample indices of `step`: a fresh permutation per epoch from (seed, epoch), cut into batches of
-/// similar length (to limit padding) whose order is shuffled too.
-pub fn batch_indices(samples: &[Sample], batch: usize, seed: u64, step: usize) -> Vec<usize> {
-    let n = samples.len();
-    let per_epoch = n.div_ceil(batch).max(1);
-    let epoch = step / per_epoch;
-    let mut rng = Rng::new(
-        seed.wrapping_mul(0x9E37_79B9)
-            .wrapping_add(epoch as u64 + 1),
-    );
-    let mut order: Vec<usize> = (0..n).collect();
-    rng.shuffle(&mut order);
-    // Sort within windows of 8 batches by length, then shuffle the batches.
-    for w in order.chunks_mut(batch * 8) {
-        w.sort_by_key(|&i| samples[i].frames.len());
-    }
-    let mut batches: Vec<Vec<usize>> = order.chunks(batch).map(<[usize]>::to_vec).collect();
-    rng.shuffle(&mut batches);
-    batches.swap_remove(step % per_epoch)
-}
-
 fn dev_loss(model: &Stgt, dev: &[&Sample], cfg: &crate::model::TrainConfig) -> anyhow::Result<f32> {
     let mut total = 0f64;
     let mut count = 0usize;
@@ -477,7 +224,7 @@ pub fn train_step(
         tc.max_frames,
         Some((tc.input_noise, &mut noise_rng)),
     )?;
-    let share = tc.self_feed * step as f32 / tc.steps.max(1) as f32;
+    let share = self_feed_share(tc, step);
     let batch = self_feed(model, batch, share, tc.self_feed_passes, &mut noise_rng)?;
     let (l, joint) = loss(model, &batch, LossWeights::of(tc))?;
     let grads = l.backward()?;
@@ -660,159 +407,6 @@ fn save_progress(
     )
 }
 
-/// The loss-curve picture.
-pub mod plot {
-    use image::{ImageFormat, Rgb, RgbImage};
-
-    const W: u32 = 800;
-    const H: u32 = 500;
-    const MARGIN: u32 = 70;
-
-    fn line(img: &mut RgbImage, (x0, y0): (f32, f32), (x1, y1): (f32, f32), c: Rgb<u8>) {
-        let n = ((x1 - x0).abs().max((y1 - y0).abs()).ceil() as usize).max(1);
-        for i in 0..=n {
-            let f = i as f32 / n as f32;
-            let (x, y) = (x0 + (x1 - x0) * f, y0 + (y1 - y0) * f);
-            for (dx, dy) in [(0i32, 0i32), (1, 0), (0, 1)] {
-                let (px, py) = (x.round() as i32 + dx, y.round() as i32 + dy);
-                if px >= 0 && py >= 0 && (px as u32) < W && (py as u32) < H {
-                    img.put_pixel(px as u32, py as u32, c);
-                }
-            }
-        }
-    }
-
-    /// 3×5 glyphs of the few characters the labels use, one row per entry, bit 2 = left column.
-    fn glyph(c: char) -> [u8; 5] {
-        match c {
-            '0' => [7, 5, 5, 5, 7],
-            '1' => [2, 6, 2, 2, 7],
-            '2' => [7, 1, 7, 4, 7],
-            '3' => [7, 1, 7, 1, 7],
-            '4' => [5, 5, 7, 1, 1],
-            '5' => [7, 4, 7, 1, 7],
-            '6' => [7, 4, 7, 5, 7],
-            '7' => [7, 1, 1, 1, 1],
-            '8' => [7, 5, 7, 5, 7],
-            '9' => [7, 5, 7, 1, 7],
-            '-' => [0, 0, 7, 0, 0],
-            'E' => [7, 4, 7, 4, 7],
-            'a' => [0, 3, 5, 5, 3],
-            'd' => [1, 3, 5, 5, 3],
-            'e' => [2, 5, 7, 4, 3],
-            'i' => [2, 0, 2, 2, 2],
-            'n' => [0, 6, 5, 5, 5],
-            'p' => [0, 6, 5, 6, 4],
-            'r' => [0, 6, 5, 4, 4],
-            's' => [3, 4, 2, 1, 6],
-            't' => [2, 7, 2, 2, 3],
-            'v' => [0, 5, 5, 5, 2],
-            _ => [0; 5],
-        }
-    }
-
-    /// Draws `text` with its top-left corner at (x, y), 3 pixels per glyph pixel.
-    fn text(img: &mut RgbImage, x: i32, y: i32, text: &str, c: Rgb<u8>) {
-        const S: i32 = 3;
-        for (n, ch) in text.chars().enumerate() {
-            for (r, bits) in glyph(ch).iter().enumerate() {
-                for col in 0..3 {
-                    if bits >> (2 - col) & 1 == 1 {
-                        for dy in 0..S {
-                            for dx in 0..S {
-                                let px = x + (n as i32 * 4 + col) * S + dx;
-                                let py = y + r as i32 * S + dy;
-                                if px >= 0 && py >= 0 && (px as u32) < W && (py as u32) < H {
-                                    img.put_pixel(px as u32, py as u32, c);
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// PNG of train (blue) and dev (red) loss against step, log-scale y with a grey line and a
-    /// `1E-k` label per decade, the last step under the right end of the x axis, and a legend.
-    pub fn loss_png(train: &[(usize, f32)], dev: &[(usize, f32)]) -> anyhow::Result<Vec<u8>> {
-        let mut img = RgbImage::from_pixel(W, H, Rgb([255, 255, 255]));
-        let all = train
-            .iter()
-            .chain(dev)
-            .filter(|p| p.1.is_finite() && p.1 > 0.0);
-        let (mut lo, mut hi, mut smax) = (f32::INFINITY, f32::NEG_INFINITY, 1usize);
-        for &(s, l) in all {
-            lo = lo.min(l.log10());
-            hi = hi.max(l.log10());
-            smax = smax.max(s);
-        }
-        if !lo.is_finite() {
-            lo = -1.0;
-            hi = 0.0;
-        }
-        let (lo, hi) = (lo.floor(), hi.ceil().max(lo.floor() + 1.0));
-        let (x0, x1, y0, y1) = (
-            MARGIN as f32,
-            (W - MARGIN) as f32,
-            (H - MARGIN) as f32,
-            MARGIN as f32,
-        );
-        let to_px = |s: usize, l: f32| {
-            (
-                x0 + (x1 - x0) * s as f32 / smax as f32,
-                y0 + (y1 - y0) * (l.log10() - lo) / (hi - lo),
-            )
-        };
-        let mut decade = lo;
-        while decade <= hi {
-            let y = y0 + (y1 - y0) * (decade - lo) / (hi - lo);
-            line(&mut img, (x0, y), (x1, y), Rgb([220, 220, 220]));
-            line(&mut img, (x0 - 8.0, y), (x0, y), Rgb([0, 0, 0]));
-            let label = format!("1E{}", decade as i32);
-            text(&mut img, 4, y as i32 - 7, &label, Rgb([0, 0, 0]));
-            decade += 1.0;
-        }
-        line(&mut img, (x0, y0), (x1, y0), Rgb([0, 0, 0]));
-        line(&mut img, (x0, y0), (x0, y1), Rgb([0, 0, 0]));
-        let black = Rgb([0, 0, 0]);
-        text(&mut img, x0 as i32 - 4, y0 as i32 + 10, "0", black);
-        let last = smax.to_string();
-        text(
-            &mut img,
-            x1 as i32 - 12 * last.len() as i32 + 3,
-            y0 as i32 + 10,
-            &last,
-            black,
-        );
-        text(
-            &mut img,
-            ((x0 + x1) / 2.0) as i32 - 24,
-            y0 as i32 + 30,
-            "step",
-            black,
-        );
-        text(&mut img, x1 as i32 - 150, 15, "train", Rgb([30, 90, 220]));
-        text(&mut img, x1 as i32 - 60, 15, "dev", Rgb([220, 40, 40]));
-        for (curve, colour) in [(train, Rgb([30, 90, 220])), (dev, Rgb([220, 40, 40]))] {
-            let pts: Vec<_> = curve
-                .iter()
-                .filter(|p| p.1.is_finite() && p.1 > 0.0)
-                .map(|&(s, l)| to_px(s, l))
-                .collect();
-            for w in pts.windows(2) {
-                line(&mut img, w[0], w[1], colour);
-            }
-            for &p in &pts {
-                line(&mut img, (p.0 - 2.0, p.1), (p.0 + 2.0, p.1), colour);
-            }
-        }
-        let mut bytes = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut bytes, ImageFormat::Png)?;
-        Ok(bytes.into_inner())
-    }
-}
-
 /// A learnable synthetic corpus shaped like the fingerspelling one: `words` words of `letters`
 /// letters (A–J), each letter a fixed pose held for `seconds` s with a smooth transition from the
 /// previous one. Joints 8–15 (part of the left hand) have confidence 0, as in the `gsg` clips.
@@ -887,7 +481,7 @@ pub fn synthetic(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::model::{BiasInit, GraphKind, ModelConfig, TrainConfig, Variant};
+    use crate::model::{BiasInit, DecoderVariant, GraphKind, ModelConfig, TrainConfig};
 
     pub(crate) fn tiny_train() -> TrainConfig {
         TrainConfig {
@@ -912,7 +506,7 @@ pub(crate) mod tests {
     fn tiny_config() -> Config {
         Config {
             model: ModelConfig {
-                variant: Variant::StGsaGcn,
+                variant: DecoderVariant::StGsaGcn,
                 graph: GraphKind::CM,
                 d_model: 16,
                 heads: 2,

@@ -1,0 +1,38 @@
+//! What the host commands that run the int8 device decoder share (`convert-weights`' calibration,
+//! `check`, `bench decode`): the decoder's input as it is fed ground truth, and its errors as
+//! `anyhow` errors.
+
+use stgt_core::decode::Frame;
+use stgt_core::graph::JOINTS;
+use stgt_core::model::{TensorName, joint_observed};
+use stgt_weights::model::ModelView;
+
+/// Joints observed in training, read from `buffers.joint_observed` as the decoder reads it
+/// ([`joint_observed`]); all of them when the file has no such tensor.
+pub fn observed_joints(view: &ModelView<'_>) -> [bool; JOINTS] {
+    let mut obs = [true; JOINTS];
+    let name = TensorName::JOINT_OBSERVED.to_string();
+    if let Some(v) = view.tensor(&name).and_then(|t| t.f32s()) {
+        for (j, o) in obs.iter_mut().enumerate() {
+            *o = joint_observed(v.get(j).unwrap_or(1.0));
+        }
+    }
+    obs
+}
+
+/// A ground-truth frame as the model is fed it: joints never observed in training at rest (as in
+/// training inputs and in `infer::decode`).
+pub fn forced_input(gt: &Frame, rest: &Frame, observed: &[bool; JOINTS]) -> Frame {
+    let mut f = *gt;
+    for ((x, r), &o) in f.iter_mut().zip(rest).zip(observed) {
+        if !o {
+            *x = *r;
+        }
+    }
+    f
+}
+
+/// An stgt-core error as an anyhow error.
+pub fn core_err(e: stgt_core::Error) -> anyhow::Error {
+    anyhow::anyhow!("device decoder: {e}")
+}
