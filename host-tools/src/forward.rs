@@ -36,7 +36,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let device = Device::Cpu;
     let mut inputs = checkpoint::files(&args.checkpoint, &args.weights).to_vec();
     inputs.push(args.batch.clone());
-    crate::pose::format::check_output(&args.out, &inputs)?;
+    crate::output::check_output(&args.out, &inputs)?;
     let (model, _, _) = checkpoint::load(&args.checkpoint, &args.weights, &device)
         .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
     let batch = checkpoint::load_tensors(&args.batch, &device)?;

@@ -70,7 +70,7 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    crate::pose::format::check_output(
+    crate::output::check_output(
         &args.out,
         &checkpoint::files(&args.checkpoint, "model.safetensors"),
     )?;

@@ -144,6 +144,65 @@ impl Write for AtomicFile {
     }
 }
 
+/// Refuses an output path that is a directory or the same file as one of `inputs` (through any
+/// spelling, symbolic or hard link), before anything is read or written: writing it would destroy
+/// the input. An output that does not exist yet cannot be an input.
+pub fn check_output<P: AsRef<Path>>(out: &Path, inputs: &[P]) -> Result<()> {
+    let Ok(o) = std::fs::metadata(out) else {
+        return Ok(());
+    };
+    anyhow::ensure!(
+        !o.is_dir(),
+        "{} is a directory, not an output file",
+        out.display()
+    );
+    for input in inputs {
+        let input = input.as_ref();
+        if std::fs::metadata(input).is_ok_and(|i| same_file(&o, &i, out, input)) {
+            anyhow::bail!(
+                "refusing to write {}: it is the input {}",
+                out.display(),
+                input.display()
+            );
+        }
+    }
+    Ok(())
+}
+
+#[cfg(unix)]
+fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata, _: &Path, _: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    (a.dev(), a.ino()) == (b.dev(), b.ino())
+}
+
+#[cfg(not(unix))]
+fn same_file(_: &std::fs::Metadata, _: &std::fs::Metadata, a: &Path, b: &Path) -> bool {
+    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
+}
+
+/// [`check_output`] for each of `outputs`, and refuses two outputs that are one path (the second
+/// write would replace the first).
+pub fn check_outputs<P: AsRef<Path>, Q: AsRef<Path>>(outputs: &[Q], inputs: &[P]) -> Result<()> {
+    for (k, out) in outputs.iter().enumerate() {
+        let out = out.as_ref();
+        check_output(out, inputs)?;
+        for other in &outputs[..k] {
+            let other = other.as_ref();
+            let same = other == out
+                || matches!(
+                    (std::fs::metadata(other), std::fs::metadata(out)),
+                    (Ok(a), Ok(b)) if same_file(&a, &b, other, out)
+                );
+            anyhow::ensure!(
+                !same,
+                "refusing to write {} twice: it is given for two outputs",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Writes `bytes` to `path` atomically; its folder must exist.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let mut f = AtomicFile::create(path)?;

@@ -23,7 +23,7 @@
 //! and `H = round(hold · fps_m)`, the output has `max(1, round((N + L·H) · F / (fps_m · X)))`
 //! frames.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
@@ -408,6 +408,13 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         panels: pipeline::Panels::Avatar,
     };
     opts.check().context("--size")?;
+    let inputs = [args.model.as_path(), args.avatar.as_path()];
+    let outputs: Vec<&Path> = [&args.pose, &args.out, &args.gltf]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
+    crate::output::check_outputs(&outputs, &inputs)?;
     let model_bytes = std::fs::read(&args.model)
         .with_context(|| format!("reading model {}", args.model.display()))?;
     let view = ModelView::parse(&model_bytes)

@@ -323,3 +323,71 @@ fn bench_skin() {
     );
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// `render` and `sign`: an output that is an input, or one path given for two outputs, is refused
+/// before anything is read or written (the input stays as it was).
+#[test]
+fn render_and_sign_outputs() {
+    let d = scratch("draw");
+    let model = root().join("models/default.stgt");
+    let avatar = root().join("assets/avatar.stga");
+    let (model, avatar) = (model.to_str().unwrap(), avatar.to_str().unwrap());
+    std::fs::copy(avatar, d.join("avatar.stga")).unwrap();
+    fails(
+        &d,
+        &["render", "--pose", "clip.pose", "--out", "clip.pose"],
+        &["refusing to write clip.pose: it is the input clip.pose"],
+    );
+    fails(
+        &d,
+        &[
+            "render",
+            "--pose",
+            "clip.pose",
+            "--avatar",
+            "avatar.stga",
+            "--gltf",
+            "avatar.stga",
+        ],
+        &["refusing to write avatar.stga"],
+    );
+    fails(
+        &d,
+        &[
+            "render",
+            "--pose",
+            "clip.pose",
+            "--avatar",
+            "avatar.stga",
+            "--out",
+            "x",
+            "--gltf",
+            "x",
+        ],
+        &["refusing to write x twice"],
+    );
+    fails(
+        &d,
+        &[
+            "sign",
+            "--text",
+            "AB",
+            "--model",
+            model,
+            "--avatar",
+            "avatar.stga",
+            "--out",
+            "avatar.stga",
+        ],
+        &["refusing to write avatar.stga: it is the input"],
+    );
+    fails(
+        &d,
+        &[
+            "sign", "--text", "AB", "--model", model, "--avatar", avatar, "--pose", "a.gif",
+            "--out", "a.gif",
+        ],
+        &["refusing to write a.gif twice"],
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -351,7 +351,7 @@ pub fn run(args: Args) -> Result<()> {
     anyhow::ensure!(args.samples > 0, "--samples must be positive");
     let mut inputs = checkpoint::files(&args.checkpoint, "model.safetensors").to_vec();
     inputs.push(args.calibration.join("manifest.json"));
-    crate::pose::format::check_output(&args.out, &inputs)?;
+    crate::output::check_output(&args.out, &inputs)?;
     let ckpt = Checkpoint::load(&args.checkpoint)?;
     let limits = Limits {
         max_glosses: args.max_glosses,

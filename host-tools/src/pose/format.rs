@@ -312,42 +312,6 @@ impl Pose {
     }
 }
 
-/// Refuses an output path that is a directory or the same file as one of `inputs` (through any
-/// spelling, symbolic or hard link), before anything is read or written: writing it would destroy
-/// the input. An output that does not exist yet cannot be an input.
-pub fn check_output<P: AsRef<Path>>(out: &Path, inputs: &[P]) -> Result<()> {
-    let Ok(o) = std::fs::metadata(out) else {
-        return Ok(());
-    };
-    ensure!(
-        !o.is_dir(),
-        "{} is a directory, not an output file",
-        out.display()
-    );
-    for input in inputs {
-        let input = input.as_ref();
-        if std::fs::metadata(input).is_ok_and(|i| same_file(&o, &i, out, input)) {
-            bail!(
-                "refusing to write {}: it is the input {}",
-                out.display(),
-                input.display()
-            );
-        }
-    }
-    Ok(())
-}
-
-#[cfg(unix)]
-fn same_file(a: &std::fs::Metadata, b: &std::fs::Metadata, _: &Path, _: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    (a.dev(), a.ino()) == (b.dev(), b.ino())
-}
-
-#[cfg(not(unix))]
-fn same_file(_: &std::fs::Metadata, _: &std::fs::Metadata, a: &Path, b: &Path) -> bool {
-    matches!((a.canonicalize(), b.canonicalize()), (Ok(x), Ok(y)) if x == y)
-}
-
 /// Values and confidences of a body of `frames × people × points × dims`, each count checked
 /// against its limit and the products against [`MAX_VALUES`] without overflow.
 fn body_len(frames: usize, people: usize, points: usize, dims: usize) -> Result<(usize, usize)> {

@@ -41,7 +41,7 @@ pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Info { file, dump_json } => {
             if let Some(out) = dump_json.as_deref().filter(|o| o.as_os_str() != "-") {
-                format::check_output(out, &[&file])?;
+                crate::output::check_output(out, &[&file])?;
             }
             let pose = Pose::read(&file)?;
             print!("{}", describe(&pose)?);
@@ -56,7 +56,7 @@ pub fn run(command: Command) -> Result<()> {
             Ok(())
         }
         Command::Convert { input, out } => {
-            format::check_output(&out, &[&input])?;
+            crate::output::check_output(&out, &[&input])?;
             let pose = Pose::read(&input)?;
             let mapping = layout::Mapping::for_header(&pose.header)
                 .with_context(|| format!("converting {}", input.display()))?;

@@ -152,6 +152,15 @@ pub fn run(args: Args) -> Result<()> {
         panels: args.panels,
     };
     opts.check().context("--width/--height")?;
+    let inputs: Vec<&Path> = std::iter::once(args.pose.as_path())
+        .chain(args.avatar.as_deref())
+        .collect();
+    let outputs: Vec<&Path> = [&args.out, &args.gltf]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
+    crate::output::check_outputs(&outputs, &inputs)?;
     let clip = Clip::read(&args.pose)?;
     anyhow::ensure!(
         !clip.frames.is_empty(),
