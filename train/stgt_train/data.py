@@ -1,5 +1,6 @@
 """The corpus directory `host-tools data build` writes (manifest.json + {train,dev,test}/*.pose), read
-with pose-format, and the batches of `host-tools/src/train.rs` (`make_batch`, `batch_indices`)."""
+with pose-format, and the batches of `host-tools/src/train/` (`loss.rs` `make_batch`,
+`schedule.rs` `batch_indices`)."""
 
 from __future__ import annotations
 

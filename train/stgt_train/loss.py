@@ -1,5 +1,5 @@
-"""The training objective of `host-tools/src/train.rs`: masked joint MSE + counter MSE + the optional
-guided-attention penalty, and the learning-rate schedule."""
+"""The training objective of `host-tools/src/train/loss.rs`: masked joint MSE + counter MSE + the
+optional guided-attention penalty, and the learning-rate schedule (`train/schedule.rs`)."""
 
 from __future__ import annotations
 
