@@ -58,6 +58,22 @@ pub fn create_parent(path: &Path) -> Result<()> {
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))
 }
 
+/// A builder for the temporaries of `path` (`.NAME.XXXXXX.partial`) with the permissions a plain
+/// `File::create` or `create_dir` gives (`mode` less the umask), not tempfile's owner-only
+/// default: outputs are meant to be read by others, as they were before the rename.
+fn temporary<'a>(prefix: &'a str, mode: u32) -> tempfile::Builder<'a, 'static> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(prefix).suffix(".partial");
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(std::fs::Permissions::from_mode(mode));
+    }
+    #[cfg(not(unix))]
+    let _ = mode;
+    b
+}
+
 /// `.NAME.` for the temporaries of `path`.
 fn hidden_prefix(path: &Path) -> Result<String> {
     let name = path
@@ -83,10 +99,9 @@ impl AtomicFile {
             anyhow::bail!("{} is a directory, not a file", path.display());
         }
         // Registered while the lock is held, so a signal cannot land between create and register.
+        let prefix = hidden_prefix(path)?;
         let mut live = live();
-        let tmp = tempfile::Builder::new()
-            .prefix(&hidden_prefix(path)?)
-            .suffix(".partial")
+        let tmp = temporary(&prefix, 0o666)
             .tempfile_in(&dir)
             .with_context(|| format!("creating a temporary file for {}", path.display()))?;
         live.push(tmp.path().to_path_buf());
@@ -111,13 +126,13 @@ impl AtomicFile {
     pub fn commit(mut self) -> Result<()> {
         let path = std::mem::take(&mut self.path);
         let tmp = self.tmp.take().context("the temporary file is gone")?;
-        tmp.as_file()
-            .sync_all()
-            .with_context(|| format!("writing {}", path.display()))?;
+        let synced = tmp.as_file().sync_all();
+        // Held through the rename, so a signal sees the temporary either listed or renamed.
         let mut live = live();
         let tmp_path = tmp.path().to_path_buf();
         live.retain(|p| *p != tmp_path);
-        // On failure the error owns the temporary; dropping it removes the file.
+        // On either failure dropping the temporary (or the error that owns it) removes the file.
+        synced.with_context(|| format!("writing {}", path.display()))?;
         tmp.persist(&path)
             .map(drop)
             .map_err(|e| e.error)
@@ -352,10 +367,9 @@ impl PngSink {
     pub fn create(dir: &Path) -> Result<PngSink> {
         let parent = parent_dir(dir);
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        let prefix = hidden_prefix(dir)?;
         let mut live = live();
-        let staging = tempfile::Builder::new()
-            .prefix(&hidden_prefix(dir)?)
-            .suffix(".partial")
+        let staging = temporary(&prefix, 0o777)
             .tempdir_in(&parent)
             .with_context(|| format!("creating a staging folder for {}", dir.display()))?;
         live.push(staging.path().to_path_buf());
@@ -481,6 +495,18 @@ mod tests {
         let e = f.commit().unwrap_err();
         assert!(format!("{e:#}").contains("renaming"), "{e:#}");
         assert_eq!(entries(&d), ["target"]);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn outputs_get_the_permissions_of_a_plain_create() {
+        use std::os::unix::fs::PermissionsExt;
+        let d = scratch("mode");
+        let plain = d.join("plain");
+        std::fs::write(&plain, b"x").unwrap();
+        write_atomic(&d.join("atomic"), b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&d.join("atomic")), mode(&plain));
     }
 
     #[test]
