@@ -6,11 +6,9 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const BIN: &str = env!("CARGO_BIN_EXE_host-tools");
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+use common::{BIN, listing, root};
 
 fn clip() -> PathBuf {
     root().join("tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose")
@@ -27,23 +25,6 @@ fn scratch(name: &str) -> PathBuf {
     }
     std::fs::copy(clip(), dir.join("clip.pose")).unwrap();
     dir
-}
-
-/// Every file under `dir`, relative, sorted.
-fn listing(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p.clone());
-            }
-            out.push(p.strip_prefix(dir).unwrap().to_path_buf());
-        }
-    }
-    out.sort();
-    out
 }
 
 /// Runs `args` in `dir`; asserts a non-zero exit, an unchanged directory and an error whose first
