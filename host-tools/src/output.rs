@@ -12,6 +12,7 @@
 use anyhow::{Context, Result};
 use image::codecs::gif::{GifEncoder, Repeat};
 use image::{Delay, Frame, RgbImage, RgbaImage};
+use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
@@ -115,6 +116,16 @@ impl AtomicFile {
         self.tmp
             .as_mut()
             .ok_or_else(|| std::io::Error::other("the file was already committed"))
+    }
+
+    /// A second handle to the temporary, for writers that must own theirs.
+    fn handle(&self) -> Result<File> {
+        self.tmp
+            .as_ref()
+            .context("the file was already committed")?
+            .as_file()
+            .try_clone()
+            .with_context(|| format!("writing {}", self.path.display()))
     }
 
     /// The path this file will have once committed.
@@ -226,44 +237,30 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     f.commit()
 }
 
-/// A writer that keeps the first error it meets, for encoders that write their last bytes in
-/// `Drop` (where an error would otherwise vanish).
+/// The first write error of an encoder that writes its last bytes in `Drop`, where the error
+/// would otherwise vanish.
+type FirstError = Arc<Mutex<Option<std::io::Error>>>;
+
+/// A file handle that records its first error in a [`FirstError`].
 #[derive(Debug)]
-struct ErrorLatch<W> {
-    inner: Arc<Mutex<W>>,
-    error: Arc<Mutex<Option<std::io::Error>>>,
+struct ErrorLatch {
+    file: File,
+    error: FirstError,
 }
 
-impl<W> Clone for ErrorLatch<W> {
-    fn clone(&self) -> Self {
-        ErrorLatch {
-            inner: Arc::clone(&self.inner),
-            error: Arc::clone(&self.error),
-        }
-    }
-}
-
-impl<W: Write> Write for ErrorLatch<W> {
+impl Write for ErrorLatch {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let r = self
-            .inner
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .write(buf);
+        let r = self.file.write(buf);
         self.keep(r)
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        let r = self
-            .inner
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .flush();
+        let r = self.file.flush();
         self.keep(r)
     }
 }
 
-impl<W> ErrorLatch<W> {
+impl ErrorLatch {
     fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
         if let Err(e) = &r {
             let mut slot = self.error.lock().unwrap_or_else(PoisonError::into_inner);
@@ -279,16 +276,16 @@ impl<W> ErrorLatch<W> {
 /// frame whatever the clip's length. GIF delays are whole centiseconds: 12.5 and 25 fps are
 /// exact, 30 fps plays at 1/0.03.
 pub struct GifSink {
-    file: Arc<Mutex<AtomicFile>>,
-    latch: ErrorLatch<AtomicFile>,
-    enc: GifEncoder<BufWriter<ErrorLatch<AtomicFile>>>,
+    /// Owns the temporary; the encoder writes through a second handle to it.
+    file: AtomicFile,
+    error: FirstError,
+    enc: GifEncoder<BufWriter<ErrorLatch>>,
     delay: Delay,
 }
 
 impl std::fmt::Debug for GifSink {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let file = self.file.lock().unwrap_or_else(PoisonError::into_inner);
-        write!(f, "GifSink({})", file.path().display())
+        write!(f, "GifSink({})", self.file.path().display())
     }
 }
 
@@ -301,19 +298,20 @@ impl GifSink {
             path.display()
         );
         create_parent(path)?;
-        let file = Arc::new(Mutex::new(AtomicFile::create(path)?));
+        let file = AtomicFile::create(path)?;
+        let error = FirstError::default();
         let latch = ErrorLatch {
-            inner: Arc::clone(&file),
-            error: Arc::default(),
+            file: file.handle()?,
+            error: Arc::clone(&error),
         };
         // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth.
-        let mut enc = GifEncoder::new_with_speed(BufWriter::new(latch.clone()), 10);
+        let mut enc = GifEncoder::new_with_speed(BufWriter::new(latch), 10);
         enc.set_repeat(Repeat::Infinite)
             .with_context(|| format!("writing {}", path.display()))?;
         let micros = (1e6 / fps).round().clamp(1.0, u32::MAX as f32) as u32;
         Ok(GifSink {
             file,
-            latch,
+            error,
             enc,
             delay: Delay::from_numer_denom_ms(micros, 1000),
         })
@@ -324,27 +322,18 @@ impl GifSink {
         let rgba: RgbaImage = image::DynamicImage::ImageRgb8(frame.clone()).to_rgba8();
         self.enc
             .encode_frame(Frame::from_parts(rgba, 0, 0, self.delay))
-            .with_context(|| format!("writing {:?}", self))
+            .with_context(|| format!("writing {}", self.file.path().display()))
     }
 
     /// Writes the trailer and renames the GIF into place.
     pub fn finish(self) -> Result<()> {
         let GifSink {
-            file, latch, enc, ..
+            file, error, enc, ..
         } = self;
         // The encoder writes the trailer and the buffer flushes when dropped; the latch keeps
         // any error they meet.
         drop(enc);
-        let error = latch
-            .error
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .take();
-        drop(latch);
-        let file = Arc::into_inner(file)
-            .context("the GIF encoder still holds its file")?
-            .into_inner()
-            .unwrap_or_else(PoisonError::into_inner);
+        let error = error.lock().unwrap_or_else(PoisonError::into_inner).take();
         if let Some(e) = error {
             return Err(e).with_context(|| format!("writing {}", file.path().display()));
         }
@@ -542,10 +531,9 @@ mod tests {
             entries(&pngs),
             ["frame_0000.png", "frame_0001.png", "frame_0002.png"]
         );
-        let frames = image::codecs::gif::GifDecoder::new(std::io::BufReader::new(
-            std::fs::File::open(&gif).unwrap(),
-        ))
-        .unwrap();
+        let frames =
+            image::codecs::gif::GifDecoder::new(std::io::BufReader::new(File::open(&gif).unwrap()))
+                .unwrap();
         use image::AnimationDecoder;
         assert_eq!(frames.into_frames().count(), 3);
         let png = image::open(pngs.join(frame_name(2))).unwrap().to_rgb8();
