@@ -43,6 +43,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--device", default="auto", choices=["auto", "cpu", "cuda"], help="where to train (auto: GPU if present)")
     p.add_argument("--threads", type=int, help="CPU threads per process (torch.set_num_threads)")
     p.add_argument("--snapshots", action="store_true", help="also keep the weights of every evaluation in --out/snapshots/")
+    p.add_argument("--recogniser", type=Path, metavar="DIR",
+                   help="frozen letter recogniser of the back_translation term (train one with another seed than the judge's)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (one line per evaluation instead)")
     return p
 
@@ -62,6 +64,7 @@ def main(argv=None) -> int:
         state = train(Options(
             data=args.data, config=cfg, out=args.out, resume=args.resume, host_tools=args.host_tools,
             config_path=args.config, device=args.device, snapshots=args.snapshots, progress=not args.no_progress,
+            recogniser=args.recogniser,
         ))
     except (config_mod.ConfigError, DataError, CheckpointError, TrainError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -18,6 +18,8 @@ BRANCHES = {
 }
 GRAPHS = ("c", "c+m")
 BIAS_INITS = ("lsym", "adjacency", "zero")
+#: The optional weights of the training-only hand terms (`auxiliary.py`), all 0 by default.
+AUXILIARY = ("hand_bones", "letter_head", "back_translation")
 
 
 class ConfigError(ValueError):
@@ -79,6 +81,10 @@ class TrainConfig:
     self_feed_passes: int = 1
     guided_attention: float = 0.0
     guided_width: float = 0.2
+    # Training-only terms on the hands (auxiliary.py, issue 9 item 6); 0 leaves them out.
+    hand_bones: float = 0.0
+    letter_head: float = 0.0
+    back_translation: float = 0.0
 
     def validate(self) -> None:
         if self.batch <= 0:
@@ -87,6 +93,10 @@ class TrainConfig:
             raise ConfigError("self_feed must be in 0..=1")
         if not (self.guided_attention >= 0.0 and self.guided_attention != float("inf")):
             raise ConfigError("guided_attention must be a finite weight >= 0")
+        for name in AUXILIARY:
+            w = getattr(self, name)
+            if not (isinstance(w, (int, float)) and 0.0 <= w < float("inf")):
+                raise ConfigError(f"{name} must be a finite weight >= 0")
         if not (0.0 < self.guided_width < float("inf")):
             raise ConfigError("guided_width must be positive")
         if self.max_frames <= 0:
@@ -99,7 +109,13 @@ class Config:
     train: TrainConfig = field()
 
     def to_json(self) -> dict:
-        return {"model": dataclasses.asdict(self.model), "train": dataclasses.asdict(self.train)}
+        train = dataclasses.asdict(self.train)
+        # At 0 the auxiliary weights are left out, so a plain run's config.json is what it was
+        # before they existed and older host-tools still read it.
+        for name in AUXILIARY:
+            if train[name] == 0.0:
+                del train[name]
+        return {"model": dataclasses.asdict(self.model), "train": train}
 
     def with_train(self, **changes) -> "Config":
         return Config(self.model, dataclasses.replace(self.train, **changes))

@@ -1,5 +1,6 @@
 """The training objective of `host-tools/src/train/loss.rs`: masked joint MSE + counter MSE + the
-optional guided-attention penalty, and the learning-rate schedule (`train/schedule.rs`)."""
+optional guided-attention penalty, and the learning-rate schedule (`train/schedule.rs`). The
+training-only hand terms (`auxiliary.py`), which candle does not implement, join through `extra`."""
 
 from __future__ import annotations
 
@@ -37,8 +38,14 @@ def objective(
     guided_attention: float = 0.0,
     guided_width: float = 0.2,
     denominators: tuple[torch.Tensor, torch.Tensor] | None = None,
+    extra=None,
+    samples: list | None = None,
+    letters: float | None = None,
 ):
     """`(total, joint MSE)` of one batch.
+
+    `extra` (an `auxiliary.Auxiliary`) adds the training-only hand terms, over `samples` (the
+    batch's sequences) and `letters` (the global batch's letter count; this batch's if absent).
 
     `denominators` = (3 x sum of joint weights, sum of frame mask) of the whole global batch: with
     data-parallel ranks each holding part of it, every rank divides by the global sums, so the sum
@@ -46,7 +53,8 @@ def objective(
     whole batch, and so are the gradients.
     """
     alignment = [] if guided_attention > 0.0 else None
-    joints, counter = model(batch.tokens, batch.gloss_mask, batch.inputs, alignment)
+    hidden = [] if extra is not None and extra.needs_hidden else None
+    joints, counter = model(batch.tokens, batch.gloss_mask, batch.inputs, alignment, hidden)
     if denominators is None:
         denom = (batch.weights.sum() * 3.0).clamp_min(1e-6)
         frames = batch.frame_mask.sum().clamp_min(1e-6)
@@ -60,4 +68,8 @@ def objective(
         g = guide(batch.lengths, t, s, guided_width).to(joints.device)
         penalty = sum((a * g).sum() / frames / a.shape[1] for a in alignment)
         total = total + penalty * (guided_attention / len(alignment))
+    if extra is not None and extra.active:
+        if letters is None:
+            letters = batch.gloss_mask.sum()
+        total = total + extra.terms(joints, hidden[0] if hidden else None, batch, samples, frames, letters)
     return total, joint

@@ -248,7 +248,7 @@ class JointDecoder(nn.Module):
         self.joint_out = nn.Linear(d, 3)
         self.counter_out = nn.Linear(d, 1)
 
-    def forward(self, memory, key_add, inputs, alignment: list | None):
+    def forward(self, memory, key_add, inputs, alignment: list | None, hidden: list | None = None):
         b, t, g, _ = inputs.shape
         d = self.d
         x = (
@@ -269,6 +269,8 @@ class JointDecoder(nn.Module):
             y = blk.norm_f(y + blk.ffn(y))
             x = y.view(b, g, t, d).transpose(1, 2).reshape(b * t, g, d)
         x = x.view(b, t, g, d)
+        if hidden is not None:
+            hidden.append(x.mean(2))
         return self.joint_out(x), self.counter_out(x.mean(2)).squeeze(-1)
 
 
@@ -296,7 +298,7 @@ class FrameDecoder(nn.Module):
         self.joint_out = nn.Linear(d, JOINTS * 3)
         self.counter_out = nn.Linear(d, 1)
 
-    def forward(self, memory, key_add, inputs, alignment: list | None):
+    def forward(self, memory, key_add, inputs, alignment: list | None, hidden: list | None = None):
         b, t, g, c = inputs.shape
         i = torch.arange(t, device=inputs.device)
         mask = torch.where(i.unsqueeze(0) <= i.unsqueeze(1), 0.0, MASKED)
@@ -308,6 +310,8 @@ class FrameDecoder(nn.Module):
                 alignment.append(w)
             x = blk.norm2(x + cr)
             x = blk.norm3(x + blk.ffn(x))
+        if hidden is not None:
+            hidden.append(x)
         return self.joint_out(x).view(b, t, g, 3), self.counter_out(x).squeeze(-1)
 
 
@@ -328,7 +332,9 @@ class Stgt(nn.Module):
         key_add = ((1.0 - gloss_mask) * MASKED)[:, None, None, :]
         return self.encoder(tokens, key_add), key_add
 
-    def forward(self, tokens, gloss_mask, inputs, alignment: list | None = None):
-        """Teacher-forced joints `(B, T, G, 3)` and counter `(B, T)` from inputs `(B, T, G, 3)`."""
+    def forward(self, tokens, gloss_mask, inputs, alignment: list | None = None, hidden: list | None = None):
+        """Teacher-forced joints `(B, T, G, 3)` and counter `(B, T)` from inputs `(B, T, G, 3)`.
+        A `hidden` list receives the decoder's last hidden state per frame `(B, T, d)` (the mean
+        over joints for the joint-token decoders), for training-only heads."""
         memory, key_add = self.encode(tokens, gloss_mask)
-        return self.decoder(memory, key_add, inputs, alignment)
+        return self.decoder(memory, key_add, inputs, alignment, hidden)

@@ -125,6 +125,17 @@ def features(x: np.ndarray) -> np.ndarray:
     return np.concatenate([f, vel], axis=-1).astype(np.float32)
 
 
+def features_torch(x: torch.Tensor) -> torch.Tensor:
+    """`features` on a batch `(B, T, len(USED), 2)` in torch, differentiable (the back-translation
+    loss, `auxiliary.py`); equal to `features` of each sequence."""
+    hand = x[:, :, _HAND:]
+    shape = (hand[:, :, 1:] - hand[:, :, :1]) * HAND_SCALE
+    pos = torch.cat([hand[:, :, 0] - x[:, :, _NECK], x[:, :, _ELBOW] - x[:, :, _NECK]], dim=-1)
+    f = torch.cat([shape.flatten(2), pos], dim=-1)
+    vel = f - torch.cat([f[:, :1], f[:, :-1]], dim=1)
+    return torch.cat([f, vel], dim=-1)
+
+
 def augment(x: np.ndarray, cfg: Config, rng: np.random.Generator, min_frames: int) -> np.ndarray:
     """One random variant of a (T, len(USED), 2) sequence (module doc)."""
     t = len(x)
@@ -172,7 +183,7 @@ class Recogniser(nn.Module):
 
     def forward(self, feats: torch.Tensor, lengths: torch.Tensor) -> torch.Tensor:
         """(B, T, F) raw features, (B,) lengths → (B, T, classes) log-probabilities."""
-        mask = (torch.arange(feats.shape[1])[None, :] < lengths[:, None]).unsqueeze(-1)
+        mask = (torch.arange(feats.shape[1], device=feats.device)[None, :] < lengths.to(feats.device)[:, None]).unsqueeze(-1)
         h = ((feats - self.feat_mean) / self.feat_std) * mask
         h = self.conv(h.transpose(1, 2)).transpose(1, 2) * mask
         packed = nn.utils.rnn.pack_padded_sequence(h, lengths.cpu(), batch_first=True, enforce_sorted=False)

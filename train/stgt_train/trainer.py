@@ -30,6 +30,7 @@ from tqdm import tqdm
 
 from . import checkpoint as ckpt
 from . import data as data_mod
+from .auxiliary import Auxiliary, letter_spans
 from .config import Config
 from .loss import learning_rate, objective
 from .model import JOINTS, Stgt
@@ -51,6 +52,7 @@ class Options:
     snapshots: bool = False
     progress: bool = True
     stop_after: int | None = None
+    recogniser: Path | None = None  # the frozen recogniser of `back_translation` (not the judge)
 
 
 @dataclass
@@ -142,24 +144,38 @@ def self_feed(model, batch: data_mod.Batch, picked: torch.Tensor, passes: int) -
         batch.inputs = shifted * picked + truth * (1.0 - picked)
 
 
-def train_step(model, net, opt, samples, d: Dist, vocab_index, rest, observed, tc, step: int, device) -> float:
+def train_step(model, net, opt, samples, d: Dist, vocab_index, rest, observed, tc, step: int, device,
+               extra: Auxiliary | None = None) -> float:
     """One optimiser step on the global batch `samples` of `step`; returns the batch's loss.
-    `net` is `model`, or its DDP wrapper when there are several ranks."""
+    `net` is `model`, or its DDP wrapper when there are several ranks; `extra` adds the
+    training-only hand terms and steps the letter head."""
     batch, picked, denominators = rank_batch(samples, d, vocab_index, rest, observed, tc, step)
     batch, picked = batch.to(device), picked.to(device)
+    first, count = share(len(samples), d)
+    mine = samples[first : first + count]
+    letters = torch.tensor(float(sum(len(s.glosses) for s in samples)), device=device)
     autocast = torch.autocast("cuda", dtype=torch.bfloat16) if device.type == "cuda" else nullcontext()
     with autocast:
         self_feed(model, batch, picked, tc.self_feed_passes)
         loss, _ = objective(
             net, batch, tc.counter_weight, tc.guided_attention, tc.guided_width,
-            tuple(x.to(device) for x in denominators),
+            tuple(x.to(device) for x in denominators), extra, mine, letters,
         )
     # DDP averages gradients over ranks; each rank's loss is its share of the global sum.
     (loss * d.world).backward()
+    lr = learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup)
     for group in opt.param_groups:
-        group["lr"] = learning_rate(step, tc.steps, tc.lr_max, tc.lr_min, tc.warmup)
+        group["lr"] = lr
     opt.step()
     opt.zero_grad(set_to_none=True)
+    if extra is not None:
+        if d.world > 1 and extra.head is not None:
+            # The head is outside DDP: average its gradients as DDP does the model's.
+            for p in extra.head.parameters():
+                if p.grad is not None:
+                    dist.all_reduce(p.grad)
+                    p.grad /= d.world
+        extra.step(lr)
     lv = torch.tensor([float(loss.detach())], device=device)
     if d.world > 1:
         dist.all_reduce(lv)
@@ -277,6 +293,14 @@ def train(opts: Options) -> ckpt.State:
 
     run = Run.load(out, cfg, device)
     model, opt, names, meta, buffers, state = run.model, run.opt, run.names, run.meta, run.buffers, run.state
+    extra = Auxiliary(
+        tc, cfg.model.d_model, meta["vocab"], letter_spans(opts.data) if tc.letter_head > 0.0 else None,
+        opts.recogniser, device,
+    )
+    if extra.head is not None and (out / Auxiliary.FILE).exists():
+        extra.load(ckpt.load_tensors(out / Auxiliary.FILE), state.step, out / Auxiliary.FILE)
+    elif extra.head is not None and state.step > 0:
+        raise TrainError(f"--resume: {out} has no {Auxiliary.FILE} with the letter head of step {state.step}")
     ddp = (
         torch.nn.parallel.DistributedDataParallel(model, device_ids=[device.index] if device.type == "cuda" else None)
         if d.world > 1
@@ -293,20 +317,24 @@ def train(opts: Options) -> ckpt.State:
     bar = tqdm(total=tc.steps, initial=state.step, disable=not (opts.progress and d.main), unit="step", dynamic_ncols=True)
     started, seconds_before = time.monotonic(), state.seconds
     window = [0.0, 0]
+    terms: dict[str, float] = {}
     while state.step < end:
         step = state.step
         samples = [train_set[i] for i in data_mod.batch_indices(lengths, tc.batch, tc.seed, step)]
-        lv = train_step(model, ddp, opt, samples, d, vocab_index, rest, observed, tc, step, device)
+        lv = train_step(model, ddp, opt, samples, d, vocab_index, rest, observed, tc, step, device, extra)
         if not np.isfinite(lv):
             raise TrainError(f"training diverged at step {step}: loss {lv}")
         window[0] += lv
         window[1] += 1
+        for k, v in extra.last.items():
+            terms[k] = terms.get(k, 0.0) + v
         state.step += 1
         bar.update(1)
         bar.set_postfix_str(f"loss {lv:.5f}")
         if state.step % max(tc.eval_every, 1) == 0 or state.step == end:
             state.train_curve.append((state.step, window[0] / window[1]))
-            window = [0.0, 0]
+            shown = "".join(f"  {k} {v / window[1]:.5f}" for k, v in terms.items())
+            window, terms = [0.0, 0], {}
             if d.main:
                 model.eval()
                 dv = dev_loss(model, dev, vocab_index, rest, cfg, device) if dev else state.train_curve[-1][1]
@@ -322,9 +350,12 @@ def train(opts: Options) -> ckpt.State:
                 state.seconds = seconds_before + time.monotonic() - started
                 ckpt.save(out, cfg, meta, weights, "last.safetensors")
                 ckpt.save_tensors(out / "optimizer.safetensors", optimizer_state(opt, names))
+                if extra.head is not None:
+                    # Training-only: never in model.safetensors, which host-tools loads strictly.
+                    ckpt.save_tensors(out / Auxiliary.FILE, extra.state())
                 ckpt.write_atomic(out / "state.json", json.dumps(state.to_json(), indent=2).encode())
                 ckpt.loss_png(out / "loss.png", state)
-                line = f"step {state.step}: train {state.train_curve[-1][1]:.5f}  dev {dv:.5f}  ({state.seconds:.0f} s)"
+                line = f"step {state.step}: train {state.train_curve[-1][1]:.5f}  dev {dv:.5f}{shown}  ({state.seconds:.0f} s)"
                 if bar.disable:
                     print(line, flush=True)
                 else:

@@ -90,6 +90,19 @@ pub struct TrainConfig {
     /// Width g of that diagonal as a share of the sequence (DC-TTS's 0.2 if absent).
     #[serde(default = "guided_width")]
     pub guided_width: f32,
+    /// Weight of the hand bone-length and bone-direction loss (issue 9 item 6). Trained only by the
+    /// PyTorch trainer (`train/stgt_train/auxiliary.py`); `host-tools train` refuses a nonzero
+    /// weight. 0 (the default) leaves it out.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub hand_bones: f32,
+    /// Weight of the per-frame letter classification of a training-only head on the decoder's
+    /// hidden state (PyTorch trainer only, as `hand_bones`; the head is never in the checkpoint).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub letter_head: f32,
+    /// Weight of the CTC loss of a frozen letter recogniser reading the teacher-forced joints
+    /// (PyTorch trainer only, as `hand_bones`).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub back_translation: f32,
     /// Weight of the counter MSE next to the joint MSE.
     pub counter_weight: f32,
     /// Dev evaluation and checkpoint every this many steps.
@@ -102,6 +115,24 @@ pub struct TrainConfig {
 
 fn one() -> usize {
     1
+}
+
+// serde's `skip_serializing_if` passes a reference.
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_zero(w: &f32) -> bool {
+    *w == 0.0
+}
+
+impl TrainConfig {
+    /// The training-only terms of the PyTorch trainer (`train/stgt_train/auxiliary.py`), by their
+    /// JSON names, with their weights.
+    pub fn pytorch_only_terms(&self) -> [(&'static str, f32); 3] {
+        [
+            ("hand_bones", self.hand_bones),
+            ("letter_head", self.letter_head),
+            ("back_translation", self.back_translation),
+        ]
+    }
 }
 
 fn guided_width() -> f32 {
@@ -203,6 +234,13 @@ impl Config {
             "{}: guided_width must be positive",
             path.display()
         );
+        for (name, w) in config.train.pytorch_only_terms() {
+            anyhow::ensure!(
+                w >= 0.0 && w.is_finite(),
+                "{}: {name} must be a finite weight ≥ 0",
+                path.display()
+            );
+        }
         anyhow::ensure!(
             config.train.max_frames > 0,
             "{}: max_frames must be positive",
@@ -225,6 +263,33 @@ mod tests {
         }
         for g in GraphKind::ALL {
             assert_eq!(serde_json::to_value(g).unwrap(), g.name());
+        }
+    }
+
+    fn with_train_field(field: &str, value: &str) -> anyhow::Result<Config> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let text = std::fs::read_to_string(dir.join("default.json")).unwrap();
+        let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
+        json["train"][field] = serde_json::from_str(value).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let path = tmp.path().join("c.json");
+        std::fs::write(&path, json.to_string()).unwrap();
+        Config::load(&path)
+    }
+
+    #[test]
+    fn the_pytorch_only_weights_default_to_zero_and_are_checked() {
+        let plain = with_train_field("seed", "1").unwrap();
+        assert_eq!(plain.train.pytorch_only_terms().map(|(_, w)| w), [0.0; 3]);
+        // At 0 they are not written, so a plain run's config.json is unchanged.
+        let written = serde_json::to_string(&plain).unwrap();
+        assert!(!written.contains("hand_bones") && !written.contains("back_translation"));
+        for name in ["hand_bones", "letter_head", "back_translation"] {
+            let c = with_train_field(name, "0.25").unwrap();
+            assert!(c.train.pytorch_only_terms().contains(&(name, 0.25)));
+            assert!(serde_json::to_string(&c).unwrap().contains(name));
+            let err = with_train_field(name, "-1").unwrap_err();
+            assert!(format!("{err:#}").contains(name), "{err:#}");
         }
     }
 

@@ -310,6 +310,14 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         save_progress(out, config, &meta, &model, &adam, &state, true)?;
         return Ok(state);
     }
+    // The step-0 checkpoint above is the start of every PyTorch run, so only training refuses.
+    for (name, w) in tc.pytorch_only_terms() {
+        anyhow::ensure!(
+            w == 0.0,
+            "train.{name} is {w}: this trainer does not implement it; train with the PyTorch \
+             trainer (python -m stgt_train, train/README.md) or set it to 0"
+        );
+    }
     let dev: Vec<&Sample> = data
         .dev
         .iter()
@@ -496,6 +504,9 @@ pub(crate) mod tests {
             self_feed_passes: 2,
             guided_attention: 0.5,
             guided_width: 0.2,
+            hand_bones: 0.0,
+            letter_head: 0.0,
+            back_translation: 0.0,
             counter_weight: 1.0,
             eval_every: 2,
             seed: 3,
@@ -795,6 +806,35 @@ pub(crate) mod tests {
         assert_eq!(resumed.dev_curve, full.dev_curve);
         std::fs::remove_dir_all(&a).unwrap();
         std::fs::remove_dir_all(&b).unwrap();
+    }
+
+    #[test]
+    fn the_pytorch_only_terms_are_refused_but_their_step_0_checkpoint_is_written() {
+        let d = data();
+        for name in ["hand_bones", "letter_head", "back_translation"] {
+            let mut c = tiny_config();
+            match name {
+                "hand_bones" => c.train.hand_bones = 0.5,
+                "letter_head" => c.train.letter_head = 0.5,
+                _ => c.train.back_translation = 0.5,
+            }
+            let out = tmp(&format!("pytorch-only-{name}"));
+            let init = Options {
+                init_only: true,
+                ..Options::default()
+            };
+            assert_eq!(train(&d, &c, &out, init).unwrap().step, 0);
+            let resume = Options {
+                resume: true,
+                ..Options::default()
+            };
+            let err = train(&d, &c, &out, resume).unwrap_err();
+            assert!(
+                format!("{err:#}").contains(&format!("train.{name}")),
+                "{err:#}"
+            );
+            std::fs::remove_dir_all(&out).unwrap();
+        }
     }
 
     #[test]
