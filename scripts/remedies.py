@@ -14,7 +14,9 @@ Per run (outputs under runs/remedy/<name>/, one at a time, `nice -n 10`, one thr
 - dev DTW-MJE: `host-tools eval --data data/gsg-12.5 --checkpoint DIR --split dev`;
 - dev back-translation: `host-tools infer --checkpoint DIR --glosses "<the entry's letters>"` for each
   dev word into DIR/dev-poses/<the entry's file name>, then
-  `python -m stgt_train.recognise score --split dev --poses DIR/dev-poses --json` with each judge.
+  `python -m stgt_train.recognise score --split dev --poses DIR/dev-poses --json` with each judge;
+- the right hand alone, from the same dev poses (`hand_scores`): its shape's DTW error and how
+  much its shape varies against the recordings (an averaged hand varies less).
 
 The judges are `runs/recogniser` (seed 0, the committed one every RESULTS table uses) and
 `runs/remedy/recogniser-seed2`; the back-translation loss uses `runs/remedy/recogniser-seed1`, so
@@ -69,6 +71,56 @@ def recogniser(path: Path, seed: int) -> None:
         "--seed", seed, "--threads", 1], cwd=ROOT / "train")
 
 
+def hand_scores(poses: Path, entries: list) -> dict:
+    """Two measures of the right hand alone (the hand the gsg lexicon tracks), over the dev words:
+
+    - `hand_dtw`: the hand shape's error, its 20 points relative to the wrist point, mean Euclidean
+      distance per frame after DTW alignment, normalised by the path length (DTW-MJE's definition,
+      host-tools/src/eval.rs, on these points only; shoulder widths);
+    - `hand_spread`: how far the hand shapes move from their mean, decoded / recorded (the root mean
+      square distance of each frame's hand shape from the mean hand shape of all dev frames of the
+      same source): an average of letters is a hand that changes little, below 1.
+    """
+    sys.path.insert(0, str(ROOT / "train"))
+    import numpy as np
+    from stgt_train.data import _read_sample
+
+    hand = list(range(30, 50))  # R_HAND + 1 ..= R_HAND + 20 (core/src/graph/joints.rs)
+    wrist = 29
+
+    def shape(sample):
+        known = (sample.confidence[:, hand] > 0) & (sample.confidence[:, [wrist]] > 0)
+        return sample.frames[:, hand] - sample.frames[:, [wrist]], known
+
+    errors, got, ref = [], [], []
+    for e in entries:
+        truth, known = shape(_read_sample(DATA / e["file"], e))
+        pred, _ = shape(_read_sample(poses / Path(e["file"]).name, e))
+        # cost[i, j]: mean over the points known in recorded frame j of |pred_i - truth_j|.
+        d = np.linalg.norm(pred[:, None] - truth[None], axis=-1)
+        w = known[None].astype(np.float64)
+        cost = (d * w).sum(-1) / np.maximum(w.sum(-1), 1)
+        n, m = cost.shape
+        acc = np.full((n + 1, m + 1), np.inf)
+        steps = np.zeros((n + 1, m + 1))
+        acc[0, 0] = 0.0
+        for i in range(1, n + 1):
+            for j in range(1, m + 1):
+                k = min((acc[i - 1, j - 1], 0), (acc[i - 1, j], 1), (acc[i, j - 1], 2))[1]
+                pi, pj = [(i - 1, j - 1), (i - 1, j), (i, j - 1)][k]
+                acc[i, j] = acc[pi, pj] + cost[i - 1, j - 1]
+                steps[i, j] = steps[pi, pj] + 1
+        errors.append(acc[n, m] / steps[n, m])
+        got.append(pred.reshape(len(pred), -1))
+        ref.append(truth[known.all(-1)].reshape(-1, len(hand) * 3))
+    got, ref = np.concatenate(got), np.concatenate(ref)
+
+    def spread(x):
+        return float(np.sqrt(((x - x.mean(0)) ** 2).sum(-1).mean()))
+
+    return {"hand_dtw": float(np.mean(errors)), "hand_spread": spread(got) / spread(ref)}
+
+
 def trained(run: Path, config: Path) -> bool:
     steps = json.loads(config.read_text())["train"]["steps"]
     state = run / "state.json"
@@ -112,7 +164,9 @@ def score(name: str) -> dict:
                            "--recogniser", path, "--split", "dev", "--poses", poses, "--json"],
                           cwd=ROOT / "train").stdout)
         ler[judge] = {k: r[k] for k in ("ler", "bleu1", "bleu4", "rouge_l")}
+    hands = hand_scores(poses, entries)
     result = {
+        **hands,
         "run": name, "label": label, "config": f"configs/{config}", "steps": state["step"],
         "train_seconds": state["seconds"], "best_dev_loss": state["best_dev"],
         "dev_dtw_mje": mje[0], "judges": ler, "infer_seconds": infer_s,
@@ -123,18 +177,19 @@ def score(name: str) -> dict:
 
 def table() -> str:
     rows = ["| run (7,500 steps of batch 16, seed 1) | dev loss (best, teacher-forced) | dev DTW-MJE | "
-            "dev LER, judge seed 0 | dev LER, judge seed 2 | training s |",
-            "|---|---|---|---|---|---|"]
+            "dev LER, judge seed 0 | dev LER, judge seed 2 | right-hand shape DTW error | hand-shape spread | "
+            "training s |",
+            "|---|---|---|---|---|---|---|---|"]
     for name in RUNS:
         path = OUT / name / "result.json"
         if not path.exists():
-            rows.append(f"| {RUNS[name][1]} | not run | | | | |")
+            rows.append(f"| {RUNS[name][1]} | not run | | | | | | |")
             continue
         r = json.loads(path.read_text())
         j = r["judges"]
         rows.append(
             f"| {r['label']} | {r['best_dev_loss']:.5f} | {r['dev_dtw_mje']:.4f} | {j['seed 0']['ler']:.3f} | "
-            f"{j['seed 2']['ler']:.3f} | {r['train_seconds']:,.0f} |"
+            f"{j['seed 2']['ler']:.3f} | {r['hand_dtw']:.4f} | {r['hand_spread']:.2f} | {r['train_seconds']:,.0f} |"
         )
     return "\n".join(rows)
 
