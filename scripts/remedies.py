@@ -47,9 +47,13 @@ LOSS_RECOGNISER = OUT / "recogniser-seed1"
 #: name -> (config, what the row says, extra trainer arguments)
 RUNS = {
     "base": ("remedy-base.json", "baseline: MSE + counter (`configs/remedy-base.json`)", []),
-    "bones": ("remedy-bones.json", "+ hand bone length and direction (`hand_bones`)", []),
-    "letters": ("remedy-letters.json", "+ per-frame letter head (`letter_head`)", []),
-    "backtrans": ("remedy-backtrans.json", "+ frozen back-translation CTC (`back_translation`, recogniser seed 1)",
+    "bones": ("remedy-bones.json", "+ hand bone length and direction (`hand_bones` 0.01)", []),
+    "base-seed2": ("remedy-base-seed2.json", "baseline again, seed 2 (run-to-run spread; every other row is seed 1)", []),
+    "bones-low": ("remedy-bones-low.json", "+ hand bones at a tenth of the weight (`hand_bones` 0.001)", []),
+    "letters": ("remedy-letters.json", "+ per-frame letter head (`letter_head` 0.003)", []),
+    "letters-seed2": ("remedy-letters-seed2.json", "+ letter head, seed 2 (`letter_head` 0.003)", []),
+    "letters-high": ("remedy-letters-high.json", "+ letter head at ten times the weight (`letter_head` 0.03)", []),
+    "backtrans": ("remedy-backtrans.json", "+ frozen back-translation CTC (`back_translation` 0.01, recogniser seed 1)",
                   ["--recogniser", str(LOSS_RECOGNISER)]),
 }
 
@@ -176,7 +180,7 @@ def score(name: str) -> dict:
 
 
 def table() -> str:
-    rows = ["| run (7,500 steps of batch 16, seed 1) | dev loss (best, teacher-forced) | dev DTW-MJE | "
+    rows = ["| run (7,500 steps of batch 16) | dev loss (best, teacher-forced) | dev DTW-MJE | "
             "dev LER, judge seed 0 | dev LER, judge seed 2 | right-hand shape DTW error | hand-shape spread | "
             "training s |",
             "|---|---|---|---|---|---|---|---|"]
@@ -188,7 +192,7 @@ def table() -> str:
         r = json.loads(path.read_text())
         j = r["judges"]
         rows.append(
-            f"| {r['label']} | {r['best_dev_loss']:.5f} | {r['dev_dtw_mje']:.4f} | {j['seed 0']['ler']:.3f} | "
+            f"| {RUNS[name][1]} | {r['best_dev_loss']:.5f} | {r['dev_dtw_mje']:.4f} | {j['seed 0']['ler']:.3f} | "
             f"{j['seed 2']['ler']:.3f} | {r['hand_dtw']:.4f} | {r['hand_spread']:.2f} | {r['train_seconds']:,.0f} |"
         )
     return "\n".join(rows)
