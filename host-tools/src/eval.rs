@@ -271,11 +271,17 @@ pub struct Args {
     /// Print the results as one JSON object instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// In a corpus of several languages, score only this one (each language is scored on its
+    /// own words, with baselines fitted on its own training words).
+    #[arg(long)]
+    pub language: Option<String>,
 }
 
 /// One row of the results table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Row {
+    /// Signed language of the scored words ("" for a corpus of one language).
+    pub language: String,
     /// Method name.
     pub method: String,
     /// Mean DTW-MJE, shoulder widths.
@@ -301,11 +307,13 @@ pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
         .context("nearest-word baseline")?;
     Ok(vec![
         Row {
+            language: String::new(),
             method: "mean pose".into(),
             dtw_mje: mean_score,
             n: samples.len(),
         },
         Row {
+            language: String::new(),
             method: "nearest training word".into(),
             dtw_mje: near_score,
             n: samples.len(),
@@ -313,19 +321,82 @@ pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
     ])
 }
 
+/// The language of a sample: its leading language token (`<ase>` → `ase`), if any.
+pub fn language_of(sample: &Sample) -> Option<&str> {
+    let first = sample.glosses.first()?;
+    crate::spell::languages(&[first.as_str()]).first().copied()
+}
+
+/// The corpus by language (training, dev and test samples of each language token), or the whole
+/// corpus under "" when it has no language tokens.
+pub fn by_language(data: &Dataset) -> BTreeMap<String, Dataset> {
+    let mut out: BTreeMap<String, Dataset> = BTreeMap::new();
+    let parts = [(0, &data.train), (1, &data.dev), (2, &data.test)];
+    for (k, samples) in parts {
+        for s in samples.iter() {
+            let d = out
+                .entry(language_of(s).unwrap_or("").to_string())
+                .or_insert_with(|| Dataset {
+                    fps: data.fps,
+                    ..Dataset::default()
+                });
+            [&mut d.train, &mut d.dev, &mut d.test][k].push(s.clone());
+        }
+    }
+    out
+}
+
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let data = Dataset::load(&args.data)?;
-    let mut rows = baseline_rows(&data, args.split)
-        .with_context(|| format!("evaluating {}", args.data.display()))?;
-    if let Some(dir) = &args.checkpoint {
-        rows.push(checkpoint_row(
-            &data,
-            args.split,
-            dir,
-            args.max_frames,
-            args.stop_at,
-        )?);
+    let mut groups = by_language(&data);
+    if let Some(l) = &args.language {
+        let names: Vec<String> = groups.keys().filter(|k| !k.is_empty()).cloned().collect();
+        groups.retain(|k, _| k == l);
+        ensure!(
+            !groups.is_empty(),
+            "--language {l}: {} has {}",
+            args.data.display(),
+            if names.is_empty() {
+                "no language tokens (one language)".to_string()
+            } else {
+                format!("the languages {}", names.join(", "))
+            }
+        );
+    }
+    let model = match &args.checkpoint {
+        Some(dir) => {
+            let (model, _, meta) =
+                crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
+                    .with_context(|| format!("loading checkpoint {}", dir.display()))?;
+            if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, data.fps) {
+                eprintln!("{w}");
+            }
+            Some((dir, model))
+        }
+        None => None,
+    };
+    let mut rows = Vec::new();
+    for (language, sub) in &groups {
+        let context = || {
+            let of = if language.is_empty() {
+                String::new()
+            } else {
+                format!(" ({language})")
+            };
+            format!("evaluating {}{of}", args.data.display())
+        };
+        let mut group = baseline_rows(sub, args.split).with_context(context)?;
+        if let Some((dir, model)) = &model {
+            group.push(
+                checkpoint_row(sub, args.split, dir, model, args.max_frames, args.stop_at)
+                    .with_context(context)?,
+            );
+        }
+        rows.extend(group.into_iter().map(|r| Row {
+            language: language.clone(),
+            ..r
+        }));
     }
     let split = match args.split {
         Split::Dev => "dev",
@@ -334,7 +405,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         let results: Vec<_> = rows
             .iter()
-            .map(|r| serde_json::json!({ "method": r.method, "dtw_mje": r.dtw_mje, "n": r.n }))
+            .map(|r| {
+                let mut v =
+                    serde_json::json!({ "method": r.method, "dtw_mje": r.dtw_mje, "n": r.n });
+                if !r.language.is_empty() {
+                    v["language"] = r.language.clone().into();
+                }
+                v
+            })
             .collect();
         let out = serde_json::json!({
             "data": args.data.display().to_string(),
@@ -345,8 +423,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         println!("split {split} of {}", args.data.display());
-        println!("{:<32} {:>10} {:>6}", "method", "DTW-MJE", "n");
+        let multi = rows.iter().any(|r| !r.language.is_empty());
+        if multi {
+            println!(
+                "{:<9}{:<32} {:>10} {:>6}",
+                "language", "method", "DTW-MJE", "n"
+            );
+        } else {
+            println!("{:<32} {:>10} {:>6}", "method", "DTW-MJE", "n");
+        }
         for r in &rows {
+            if multi {
+                print!("{:<9}", r.language);
+            }
             println!("{:<32} {:>10.4} {:>6}", r.method, r.dtw_mje, r.n);
         }
     }
@@ -358,25 +447,21 @@ fn checkpoint_row(
     data: &Dataset,
     split: Split,
     dir: &Path,
+    model: &crate::model::Stgt,
     max_frames: usize,
     stop_at: f32,
 ) -> anyhow::Result<Row> {
-    let (model, _, meta) =
-        crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
-            .with_context(|| format!("loading checkpoint {}", dir.display()))?;
-    if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, data.fps) {
-        eprintln!("{w}");
-    }
     let samples = match split {
         Split::Dev => &data.dev,
         Split::Test => &data.test,
     };
     let score = evaluate_split(samples, &mut |g| {
-        Ok(crate::infer::decode(&model, g, max_frames, stop_at)?.0)
+        Ok(crate::infer::decode(model, g, max_frames, stop_at)?.0)
     })
     .with_context(|| format!("checkpoint {}", dir.display()))?;
     let variant = serde_json::to_value(model.config.variant)?;
     Ok(Row {
+        language: String::new(),
         method: format!("float checkpoint ({})", variant.as_str().unwrap_or("?")),
         dtw_mje: score,
         n: samples.len(),
@@ -576,6 +661,38 @@ mod tests {
         let err = evaluate_split(&split, &mut empty).unwrap_err().to_string();
         assert!(err.contains("\"X\""), "{err}");
         assert!(evaluate_split(&[], &mut zero).is_err());
+    }
+
+    #[test]
+    fn a_corpus_of_several_languages_is_scored_per_language() {
+        let data = Dataset {
+            fps: 25.0,
+            train: vec![
+                sample("ase:AB", "<ase> ase:A ase:B", vec![scalar(1.0); 4]),
+                sample("gsg:AB", "<gsg> gsg:A gsg:B", vec![scalar(3.0); 4]),
+            ],
+            dev: vec![],
+            test: vec![
+                sample("ase:BA", "<ase> ase:B ase:A", vec![scalar(1.0); 4]),
+                sample("gsg:BA", "<gsg> gsg:B gsg:A", vec![scalar(3.0); 4]),
+            ],
+        };
+        let groups = by_language(&data);
+        assert_eq!(groups.keys().collect::<Vec<_>>(), ["ase", "gsg"]);
+        for (lang, sub) in &groups {
+            assert_eq!((sub.train.len(), sub.test.len()), (1, 1));
+            // Fitted on its own language only, the mean pose is that language's pose: exact.
+            let rows = baseline_rows(sub, Split::Test).unwrap();
+            assert_eq!(rows[0].dtw_mje, 0.0, "{lang}: {rows:?}");
+        }
+        let one = Dataset {
+            fps: 25.0,
+            train: vec![sample("AB", "A B", vec![scalar(1.0); 4])],
+            dev: vec![],
+            test: vec![],
+        };
+        assert_eq!(by_language(&one).keys().collect::<Vec<_>>(), [""]);
+        assert_eq!(language_of(&one.train[0]), None);
     }
 
     #[test]

@@ -52,9 +52,14 @@ pub struct Args {
     /// Space-separated gloss sequence, e.g. "B E R L I N".
     #[arg(long)]
     pub glosses: Option<String>,
-    /// A word to fingerspell letter by letter, e.g. BERLIN (ä, ö, ü become Ä, Ö, Ü; ß stays ß).
+    /// A word to fingerspell letter by letter in the model's alphabet, e.g. Berlin (letters match
+    /// case-insensitively, longest first: Spanish LL is one letter).
     #[arg(long)]
     pub word: Option<String>,
+    /// The signed language of --word, for a model of several (e.g. ase; the error lists the
+    /// model's).
+    #[arg(long, requires = "word")]
+    pub language: Option<String>,
     /// Output `.pose` file (50-joint layout, pose-format v0.2), written atomically.
     #[arg(long)]
     pub out: PathBuf,
@@ -78,7 +83,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
     let glosses: Vec<String> = match (&args.glosses, &args.word) {
         (Some(g), _) => g.split_whitespace().map(str::to_string).collect(),
-        (None, Some(w)) => spell(w),
+        (None, Some(w)) => {
+            let vocab: Vec<&str> = model.vocab.iter().map(String::as_str).collect();
+            crate::spell::glosses_for(w, &vocab, args.language.as_deref())?
+        }
         (None, None) => anyhow::bail!("give --glosses or --word"),
     };
     anyhow::ensure!(!glosses.is_empty(), "no glosses to decode");
@@ -106,15 +114,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-/// Glosses of a fingerspelled word: one per letter, as `host-tools data build` names them
-/// ([`crate::data::lexicon::gloss`]); whitespace is skipped.
-pub fn spell(word: &str) -> Vec<String> {
-    word.chars()
-        .filter(|c| !c.is_whitespace())
-        .map(|c| crate::data::lexicon::gloss(&c.to_string()))
-        .collect()
 }
 
 fn write_pose(sample: &Sample, fps: f32, path: &Path) -> anyhow::Result<()> {
@@ -199,6 +198,14 @@ mod tests {
 
     #[test]
     fn spelling_follows_the_letter_tokens() {
+        let letters: Vec<String> = ('A'..='Z')
+            .map(String::from)
+            .chain(["Ä", "Ö", "Ü", "ß"].map(String::from))
+            .collect();
+        let vocab: Vec<&str> = std::iter::once("<pad>")
+            .chain(letters.iter().map(String::as_str))
+            .collect();
+        let spell = |w| crate::spell::glosses_for(w, &vocab, None).unwrap();
         assert_eq!(spell("Bad Tölz"), ["B", "A", "D", "T", "Ö", "L", "Z"]);
         assert_eq!(spell("Straße"), ["S", "T", "R", "A", "ß", "E"]);
     }

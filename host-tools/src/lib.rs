@@ -19,4 +19,5 @@ pub mod render;
 pub mod rng;
 pub mod sign;
 pub mod spectral;
+pub mod spell;
 pub mod train;

@@ -34,6 +34,7 @@ use stgt_weights::avatar::AvatarView;
 
 use crate::pose::{Pose, layout};
 use crate::render::{Clip, Lift, pipeline};
+use crate::spell;
 
 /// Letters per decoded piece with `--float` (the float model has no fixed capacity).
 pub const FLOAT_MAX_GLOSSES: usize = 24;
@@ -47,7 +48,8 @@ pub type Joints = [[f32; 3]; JOINTS];
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
     /// The text to sign, e.g. "Gleis 3 Berlin" is refused (3 is not a letter), "Gleis drei
-    /// Berlin" is signed. Letters are upper-cased; ä, ö, ü become Ä, Ö, Ü; ß stays ß.
+    /// Berlin" is signed. Letters match the alphabet case-insensitively, longest first (Spanish
+    /// LL, Swiss SCH are one letter each).
     #[arg(long)]
     pub text: String,
     /// Animated GIF to write (optional with `--gltf`).
@@ -66,6 +68,10 @@ pub struct Args {
     /// Avatar file.
     #[arg(long, default_value = "assets/avatar.stga")]
     pub avatar: PathBuf,
+    /// The signed language, for a model of several (e.g. ase, gsg, ssp; the error lists the
+    /// model's). Leave it out for a model of one language.
+    #[arg(long)]
+    pub language: Option<String>,
     /// Decode with this float checkpoint (candle) instead of the int8 device model, for
     /// comparison.
     #[arg(long, value_name = "CHECKPOINT")]
@@ -157,36 +163,22 @@ pub struct Timeline {
     pub letters: Vec<(String, usize, usize)>,
 }
 
-/// The words of `text` as glosses, or one error naming every character the model cannot sign.
-pub fn words(text: &str, vocab: &[&str]) -> Result<Vec<Vec<String>>> {
-    let words: Vec<Vec<String>> = text.split_whitespace().map(crate::infer::spell).collect();
-    let mut unknown: Vec<String> = Vec::new();
-    for g in words.iter().flatten() {
-        if !vocab.contains(&g.as_str()) && !unknown.contains(g) {
-            unknown.push(g.clone());
-        }
-    }
-    if !unknown.is_empty() {
-        let alphabet: Vec<&str> = vocab
-            .iter()
-            .copied()
-            .filter(|g| !g.starts_with('<'))
-            .collect();
-        bail!(
-            "{:?}: the model cannot sign {} (not in its alphabet: {}); spell numbers as words",
-            text,
-            unknown
-                .iter()
-                .map(|u| format!("{u:?}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            alphabet.join(" ")
-        );
-    }
-    if words.is_empty() {
+/// The words of `text` as glosses ([`spell::glosses_for`]: for a model of several languages the
+/// language token leads each word), or one error naming every character the model cannot sign.
+pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<Vec<String>>> {
+    if text.split_whitespace().next().is_none() {
         bail!("--text {text:?}: nothing to sign (no letters)");
     }
-    Ok(words)
+    // The whole text first, so that one error names every character of every word.
+    spell::glosses_for(text, vocab, language)?;
+    text.split_whitespace()
+        .map(|w| spell::glosses_for(w, vocab, language))
+        .collect()
+}
+
+/// 1 where `glosses` starts with a language token, else 0.
+fn language_head(glosses: &[String]) -> usize {
+    usize::from(glosses.first().is_some_and(|g| g.starts_with('<')))
 }
 
 /// Decodes glosses with the device's int8 decoder; returns the frames and each frame's counter.
@@ -461,16 +453,22 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         }
     };
     let vocab_refs: Vec<&str> = vocab.iter().map(String::as_str).collect();
-    let words = words(&args.text, &vocab_refs)?;
+    let words = words(&args.text, &vocab_refs, args.language.as_deref())?;
     let model = match &float {
         Some((m, _, _)) => Model::Float(m, FLOAT_MAX_FRAMES),
         None => Model::Int8(&view),
     };
 
-    let pieces: Vec<(usize, &[String])> = words
+    // Words longer than the decoder's gloss capacity are decoded in pieces, each led by the
+    // language token where the model has one.
+    let pieces: Vec<(usize, Vec<String>)> = words
         .iter()
         .enumerate()
-        .flat_map(|(w, g)| g.chunks(max_glosses.max(1)).map(move |c| (w, c)))
+        .flat_map(|(w, g)| {
+            let (head, letters) = g.split_at(language_head(g));
+            let room = max_glosses.saturating_sub(head.len()).max(1);
+            letters.chunks(room).map(move |c| (w, [head, c].concat()))
+        })
         .collect();
     let rest_frames = (args.rest * model_fps).round() as usize;
     let mut line = Timeline::default();
@@ -478,8 +476,9 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         let (frames, counters) = model
             .decode(glosses)
             .with_context(|| format!("decoding {}", glosses.concat()))?;
-        let starts = letter_starts(&counters, frames.len(), glosses.len());
-        append(&mut line, &frames, &starts, glosses, *w, &rest, rest_frames);
+        let letters = &glosses[language_head(glosses)..];
+        let starts = letter_starts(&counters, frames.len(), letters.len());
+        append(&mut line, &frames, &starts, letters, *w, &rest, rest_frames);
         progress("decode", done as u64 + 1, pieces.len() as u64);
     }
     let decoded_frames = line.frames.len();
@@ -515,7 +514,15 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
     };
     Ok(Summary {
         text: args.text.clone(),
-        words: words.iter().map(|w| w.concat()).collect(),
+        words: words
+            .iter()
+            .map(|w| {
+                w[language_head(w)..]
+                    .iter()
+                    .map(|g| spell::letter_name(g))
+                    .collect()
+            })
+            .collect(),
         decoder: if float.is_some() { "float" } else { "int8" },
         frames: drawn.frames,
         fps: args.fps,
@@ -526,7 +533,7 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
             .letters
             .iter()
             .map(|(g, w, f)| Letter {
-                letter: g.clone(),
+                letter: spell::letter_name(g).to_string(),
                 word: *w,
                 frame: *f,
                 seconds: *f as f32 / args.fps,
@@ -598,6 +605,7 @@ mod tests {
             lod: 0,
             model: root().join("models/default.stgt"),
             avatar: root().join("assets/avatar.stga"),
+            language: None,
             float: None,
             pose: Some(dir.join("out.pose")),
             png_dir: None,

@@ -128,6 +128,42 @@ fn same_seed_same_corpus_other_seed_other_split() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn several_languages_are_split_each_on_its_own_behind_a_language_token() {
+    let dir = scratch("languages");
+    std::fs::write(dir.join("gsg.txt"), "Abc\nCab\nBaß\nabba\nAcab\n").unwrap();
+    // The fixture lexicon's one cse letter is B.
+    std::fs::write(dir.join("cse.txt"), "BB\nBBB\nBBBB\nBBBBB\n").unwrap();
+    let out = dir.join("set");
+    let mut a = args(&dir.join("{lang}.txt"), &out);
+    a.language = "gsg,cse".into();
+    let (ds, meta, recipe, _) = build::build(&a).unwrap();
+    assert!(recipe["languages"][0] == "gsg" && recipe["languages"][1] == "cse");
+    for (lang, words) in [("gsg", 5), ("cse", 4)] {
+        let of = |v: &[host_tools::dataset::Sample]| {
+            v.iter()
+                .filter(|s| s.glosses[0] == format!("<{lang}>"))
+                .count()
+        };
+        // Each language has its own dev and test words.
+        assert_eq!(of(&ds.train) + of(&ds.dev) + of(&ds.test), words, "{lang}");
+        assert!(of(&ds.dev) >= 1 && of(&ds.test) >= 1, "{lang}");
+    }
+    let all: Vec<_> = ds.train.iter().chain(&ds.dev).chain(&ds.test).collect();
+    let bbb = all.iter().find(|s| s.id == "cse:BBB").unwrap();
+    assert_eq!(bbb.glosses, ["<cse>", "cse:B", "cse:B", "cse:B"]);
+    let bass = all.iter().find(|s| s.id == "gsg:Baß").unwrap();
+    assert_eq!(bass.glosses, ["<gsg>", "gsg:B", "gsg:A", "gsg:ß"]);
+    assert_eq!(meta["cse:BBB"]["language"], "cse");
+    // Several languages need {lang} in the word-list path; an unknown code names the known ones.
+    a.words = Some(dir.join("gsg.txt"));
+    assert!(build::build(&a).unwrap_err().to_string().contains("{lang}"));
+    a.language = "gsg,xyz".into();
+    let err = build::build(&a).unwrap_err().to_string();
+    assert!(err.contains("\"xyz\"") && err.contains("cse, gsg"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// Two PT frames of 151 values: joint j of frame f has (f, j, −j), the neck exactly 0, then the counter.
 fn pt_line(frames: usize) -> String {
     let mut v = Vec::new();

@@ -8,16 +8,23 @@
 //! never observed (the packager zeroed the left hand and left wrist of every gsg/ase/sgg clip) keep
 //! confidence 0 throughout, so training masks them.
 //!
+//! Points the tracker lost (farther from the neck or, for a hand, from its wrist than a body
+//! reaches) are dropped and interpolated like gaps.
+//!
 //! The split is by word: identical spellings are merged first, then the sorted words are shuffled with
 //! the seed and cut by the split fractions, so no test word (or a different-case twin) is in train.
+//! With several languages (`--language gsg,ase` or `all`) each language's word list is spelled,
+//! merged and split on its own, every sequence starts with the language token (`<ase>`) and the
+//! letters are named by language (`ase:A`, see [`crate::spell`]).
 //! Jitter draws come from a generator keyed by seed and word, so a word's sample does not depend on the
 //! rest of the list.
 
-use super::lexicon::{self, Lexicon};
+use super::lexicon::Lexicon;
 use super::motion::{self, Motion, Transform};
 use crate::dataset::{Dataset, SPLITS, Sample};
 use crate::pose::{Pose, layout::Mapping};
 use crate::rng::Rng;
+use crate::spell;
 use anyhow::{Context, Result, bail, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -26,11 +33,14 @@ use std::path::{Path, PathBuf};
 /// `host-tools data build …`
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// Signed-language code as in the lexicon's data.csv (gsg = German Sign Language).
+    /// Signed-language code as in the lexicon's data.csv (gsg = German Sign Language), several
+    /// comma-separated (gsg,ase,ssp), or all. A corpus of several languages leads every sequence with
+    /// a language token (<ase>) and names letters by language (ase:A), each language split on its own.
     #[arg(long, default_value = "gsg")]
     pub language: String,
     /// Word list: one word per line; blank lines and lines starting with `#` are ignored. Words with a
-    /// letter the lexicon lacks are skipped and counted. Shipped: host-tools/words/de_places.txt.
+    /// letter the lexicon lacks are skipped and counted. With several languages the path holds {lang}
+    /// (host-tools/words/{lang}.txt). Shipped: host-tools/words/de_places.txt and <lang>.txt.
     #[arg(long, value_name = "FILE", required_unless_present = "pt")]
     pub words: Option<PathBuf>,
     /// The fingerspelling lexicon folder (holding data.csv), as `data fetch` extracts it.
@@ -63,7 +73,7 @@ pub struct Args {
     /// Length of the cross-fade between consecutive letters, in seconds.
     #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
     pub blend: f32,
-    /// Keep only this many words (the first after the seeded shuffle) before splitting.
+    /// Keep only this many words of each language (the first after the seeded shuffle) before splitting.
     #[arg(long, value_name = "N")]
     pub limit: Option<usize>,
     /// Instead of the lexicon: import Progressive Transformers data from DIR/{train,dev,test}.{skels,
@@ -101,6 +111,13 @@ fn split_sizes(n: usize, f: [f64; 3]) -> (usize, usize) {
     (dev, test)
 }
 
+/// A point this far from the neck (shoulder widths) is a tracking failure, not a pose: arms
+/// stretched overhead reach about 2.5.
+const REACH: f32 = 4.0;
+/// A hand point this far from its wrist (shoulder widths) is a tracking failure: a hand is about
+/// half a shoulder width long, and the lexicon's good clips stay within 1.3.
+const HAND_REACH: f32 = 1.5;
+
 /// One letter clip, prepared once and reused by every word.
 struct Letter {
     motion: Motion,
@@ -126,6 +143,9 @@ fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
     let transform = motion
         .normalise()
         .with_context(|| format!("normalising {}", path.display()))?;
+    if motion.drop_outliers(REACH, HAND_REACH) > 0 {
+        motion.fill_missing();
+    }
     let clip = lex
         .clips
         .get(letter)
@@ -137,6 +157,38 @@ fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
         transform,
         clip,
     })
+}
+
+/// One word of the corpus, spelled, before its motion is built.
+struct Word {
+    language: String,
+    /// `word`, or `language:word` in a corpus of several languages.
+    id: String,
+    /// The lexicon letters.
+    letters: Vec<String>,
+    /// The gloss sequence ([`spell`]: letters, or language token and qualified letters).
+    glosses: Vec<String>,
+    /// 0 train, 1 dev, 2 test.
+    split: u8,
+}
+
+/// `--language`: one code, a comma-separated list or `all`, each a language of the lexicon.
+fn parse_languages(arg: &str, all: &BTreeMap<String, Lexicon>) -> Result<Vec<String>> {
+    if arg == "all" {
+        return Ok(all.keys().cloned().collect());
+    }
+    let mut out: Vec<String> = Vec::new();
+    for l in arg.split(',').map(str::trim) {
+        ensure!(
+            all.contains_key(l),
+            "--language {arg}: {l:?} is not a signed language of the lexicon (it has {}, or all)",
+            all.keys().cloned().collect::<Vec<_>>().join(", ")
+        );
+        if !out.iter().any(|o| o == l) {
+            out.push(l.to_string());
+        }
+    }
+    Ok(out)
 }
 
 /// Split counts and sizes printed at the end.
@@ -198,49 +250,83 @@ pub fn build(
         "--blend must be ≥ 0 seconds"
     );
     let fractions = parse_split(&args.split)?;
-    let words_path = args.words.as_deref().context("--words is required")?;
-    let text = std::fs::read_to_string(words_path)
-        .with_context(|| format!("reading word list {}", words_path.display()))?;
-    let lex = Lexicon::open(&args.lexicon, &args.language)?;
+    let words_arg = args.words.as_deref().context("--words is required")?;
+    let all = Lexicon::open_all(&args.lexicon)?;
+    let languages = parse_languages(&args.language, &all)?;
+    let multi = languages.len() > 1;
+    let template = words_arg.to_string_lossy();
+    ensure!(
+        !multi || template.contains("{lang}"),
+        "--words {template}: with several languages the word list path needs {{lang}}, e.g. host-tools/words/{{lang}}.txt"
+    );
 
-    let mut seen = HashSet::new();
+    // Per language: spell, merge repeated spellings, shuffle with the seed and cut into splits,
+    // so every language has its own dev and test words.
     let (mut skipped, mut duplicates) = (0, 0);
-    let mut words: Vec<(String, Vec<String>)> = Vec::new();
-    for w in text
-        .lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty() && !l.starts_with('#'))
-    {
-        match lex.spell(w) {
-            Ok(letters) if seen.insert(letters.clone()) => words.push((w.to_string(), letters)),
-            Ok(_) => duplicates += 1,
-            Err(ch) => {
-                if skipped < 5 {
-                    eprintln!("skipping {w:?}: no {} clip for {ch:?}", args.language);
+    let mut words: Vec<Word> = Vec::new();
+    let mut letters: BTreeMap<(String, String), Letter> = BTreeMap::new();
+    for language in &languages {
+        let lex = &all[language.as_str()];
+        let path = PathBuf::from(template.replace("{lang}", language));
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("reading word list {}", path.display()))?;
+        let mut seen = HashSet::new();
+        let mut list: Vec<(String, Vec<String>)> = Vec::new();
+        for w in text
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty() && !l.starts_with('#'))
+        {
+            match lex.spell(w) {
+                Ok(ls) if seen.insert(ls.clone()) => list.push((w.to_string(), ls)),
+                Ok(_) => duplicates += 1,
+                Err(ch) => {
+                    if skipped < 5 {
+                        eprintln!("skipping {w:?}: no {language} clip for {ch:?}");
+                    }
+                    skipped += 1;
                 }
-                skipped += 1;
             }
         }
-    }
-    ensure!(
-        !words.is_empty(),
-        "{}: no word can be spelled with the lexicon",
-        words_path.display()
-    );
-    words.sort();
-    Rng::from_state(args.seed).shuffle(&mut words);
-    if let Some(n) = args.limit {
-        words.truncate(n);
-    }
-    let (n_dev, n_test) = split_sizes(words.len(), fractions);
-    let n_train = words.len() - n_dev - n_test;
-
-    let mut letters: BTreeMap<String, Letter> = BTreeMap::new();
-    for (_, ls) in &words {
-        for l in ls {
-            if !letters.contains_key(l) {
-                letters.insert(l.clone(), prepare(&lex, l)?);
+        ensure!(
+            !list.is_empty(),
+            "{}: no word can be spelled with the {language} lexicon",
+            path.display()
+        );
+        list.sort();
+        Rng::from_state(args.seed).shuffle(&mut list);
+        if let Some(n) = args.limit {
+            list.truncate(n);
+        }
+        let (n_dev, n_test) = split_sizes(list.len(), fractions);
+        for (i, (word, ls)) in list.into_iter().enumerate() {
+            for l in &ls {
+                let key = (language.clone(), l.clone());
+                if !letters.contains_key(&key) {
+                    letters.insert(key, prepare(lex, l)?);
+                }
             }
+            let (id, glosses) = if multi {
+                let mut g = vec![spell::language_token(language)];
+                g.extend(ls.iter().map(|l| spell::qualified(language, l)));
+                (format!("{language}:{word}"), g)
+            } else {
+                (word.clone(), ls.iter().map(|l| spell::gloss(l)).collect())
+            };
+            let split = if i < n_test {
+                2
+            } else if i < n_test + n_dev {
+                1
+            } else {
+                0
+            };
+            words.push(Word {
+                language: language.clone(),
+                id,
+                letters: ls,
+                glosses,
+                split,
+            });
         }
     }
 
@@ -256,14 +342,14 @@ pub fn build(
         ..Dataset::default()
     };
     let mut meta = HashMap::new();
-    for (i, (word, ls)) in words.iter().enumerate() {
-        bar.set_message(word.clone());
-        let mut rng = Rng::for_key(args.seed, word);
+    for w in &words {
+        bar.set_message(w.id.clone());
+        let mut rng = Rng::for_key(args.seed, &w.id);
         let limb_scale = rng.around_one(args.scale_jitter);
-        let mut clips = Vec::with_capacity(ls.len());
-        let mut speeds = Vec::with_capacity(ls.len());
-        for l in ls {
-            let letter = &letters[l];
+        let mut clips = Vec::with_capacity(w.letters.len());
+        let mut speeds = Vec::with_capacity(w.letters.len());
+        for l in &w.letters {
+            let letter = &letters[&(w.language.clone(), l.clone())];
             let speed = rng.around_one(args.speed_jitter);
             clips.push(letter.motion.resample(letter.fps, args.fps, speed));
             speeds.push(speed);
@@ -272,12 +358,13 @@ pub fn build(
         if limb_scale != 1.0 {
             m.scale_limbs(limb_scale);
         }
-        let parts: Vec<_> = ls
+        let parts: Vec<_> = w
+            .letters
             .iter()
             .zip(&ranges)
             .zip(&speeds)
             .map(|((l, r), speed)| {
-                let letter = &letters[l];
+                let letter = &letters[&(w.language.clone(), l.clone())];
                 serde_json::json!({
                     "letter": l,
                     "clip": letter.clip,
@@ -288,32 +375,30 @@ pub fn build(
             })
             .collect();
         meta.insert(
-            word.clone(),
-            serde_json::json!({ "letters": parts, "limb_scale": limb_scale }),
+            w.id.clone(),
+            serde_json::json!({ "language": w.language, "letters": parts, "limb_scale": limb_scale }),
         );
         let sample = Sample {
-            id: word.clone(),
-            glosses: ls.iter().map(|l| lexicon::gloss(l)).collect(),
+            id: w.id.clone(),
+            glosses: w.glosses.clone(),
             frames: m.frames,
             confidence: m.conf,
         };
-        if i < n_test {
-            ds.test.push(sample);
-        } else if i < n_test + n_dev {
-            ds.dev.push(sample);
-        } else {
-            ds.train.push(sample);
+        match w.split {
+            0 => ds.train.push(sample),
+            1 => ds.dev.push(sample),
+            _ => ds.test.push(sample),
         }
         bar.inc(1);
     }
     bar.finish_and_clear();
-    debug_assert_eq!(ds.train.len(), n_train);
 
     let recipe = serde_json::json!({
         "source": "spoken-to-signed 0.4.0 fingerspelling lexicon (MIT)",
         "lexicon": args.lexicon,
         "language": args.language,
-        "words": words_path,
+        "languages": languages,
+        "words": words_arg,
         "fps": args.fps,
         "seed": args.seed,
         "speed_jitter": args.speed_jitter,

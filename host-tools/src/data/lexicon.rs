@@ -2,8 +2,9 @@
 //! start, end, words, glosses, priority) beside one `.pose` clip per letter and language.
 //!
 //! Letters are named as the lexicon names them: for German (gsg) `A`–`Z` in upper case and the
-//! umlauts and ß in lower case (`ä`, `ö`, `ü`, `ß`). [`Lexicon::spell`] matches each character of a
-//! word exactly, then upper-cased, then lower-cased, so `Köln`, `KÖLN` and `Gießen` all spell.
+//! umlauts and ß in lower case (`ä`, `ö`, `ü`, `ß`); some alphabets have letters of several
+//! characters (`CH`, `ll`, `لا`). [`Lexicon::spell`] matches them case-insensitively, longest first,
+//! so `Köln`, `KÖLN` and `Gießen` all spell.
 
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
@@ -34,6 +35,19 @@ pub struct Lexicon {
 impl Lexicon {
     /// Read `dir/data.csv` and keep the rows of `language`.
     pub fn open(dir: &Path, language: &str) -> Result<Lexicon> {
+        let mut all = Lexicon::open_all(dir)?;
+        match all.remove(language) {
+            Some(lex) => Ok(lex),
+            None => bail!(
+                "{} has no clips for signed language {language:?} (it has {})",
+                dir.join("data.csv").display(),
+                all.keys().cloned().collect::<Vec<_>>().join(", ")
+            ),
+        }
+    }
+
+    /// Read `dir/data.csv`: every signed language's lexicon, by language code.
+    pub fn open_all(dir: &Path) -> Result<BTreeMap<String, Lexicon>> {
         let csv = dir.join("data.csv");
         let text = std::fs::read_to_string(&csv).with_context(|| {
             format!(
@@ -55,7 +69,7 @@ impl Lexicon {
             col("glosses")?,
             col("priority")?,
         );
-        let mut clips: BTreeMap<String, Clip> = BTreeMap::new();
+        let mut all: BTreeMap<String, Lexicon> = BTreeMap::new();
         for (i, line) in lines.enumerate() {
             if line.trim().is_empty() {
                 continue;
@@ -71,9 +85,15 @@ impl Lexicon {
                     header.len()
                 );
             }
-            if f[c_lang] != language {
-                continue;
-            }
+            let language = f[c_lang];
+            let clips = &mut all
+                .entry(language.to_string())
+                .or_insert_with(|| Lexicon {
+                    dir: dir.to_path_buf(),
+                    language: language.to_string(),
+                    clips: BTreeMap::new(),
+                })
+                .clips;
             let priority = f[c_prio].trim().parse().unwrap_or(0);
             let clip = Clip {
                 letter: f[c_gloss].to_string(),
@@ -87,46 +107,23 @@ impl Lexicon {
                 clips.insert(clip.letter.clone(), clip);
             }
         }
-        if clips.is_empty() {
-            bail!(
-                "{} has no clips for signed language {language:?}",
-                csv.display()
-            );
+        if all.is_empty() {
+            bail!("{} has no clips", csv.display());
         }
-        Ok(Lexicon {
-            dir: dir.to_path_buf(),
-            language: language.to_string(),
-            clips,
-        })
+        Ok(all)
     }
 
-    /// The lexicon letters spelling `word`, or the first character that has no clip.
+    /// The lexicon letters spelling `word` ([`crate::spell::spell_with`]: case-insensitive, longest
+    /// letter first), or the first character that has no clip.
     pub fn spell(&self, word: &str) -> Result<Vec<String>, char> {
-        word.chars()
-            .map(|ch| {
-                let exact = ch.to_string();
-                [exact.clone(), exact.to_uppercase(), exact.to_lowercase()]
-                    .into_iter()
-                    .find(|k| self.clips.contains_key(k))
-                    .ok_or(ch)
-            })
-            .collect()
+        let alphabet: Vec<&str> = self.clips.keys().map(String::as_str).collect();
+        crate::spell::spell_with(word, &alphabet, &self.language)
+            .map(|letters| letters.into_iter().map(str::to_string).collect())
     }
 
     /// Full path of a letter's clip.
     pub fn clip_path(&self, letter: &str) -> Option<PathBuf> {
         self.clips.get(letter).map(|c| self.dir.join(&c.path))
-    }
-}
-
-/// The gloss token of a lexicon letter: upper case where that is one character (`ä` → `Ä`),
-/// the letter itself otherwise (`ß`, whose upper case is `SS`).
-pub fn gloss(letter: &str) -> String {
-    let up = letter.to_uppercase();
-    if up.chars().count() == letter.chars().count() {
-        up
-    } else {
-        letter.to_string()
     }
 }
 
@@ -156,7 +153,5 @@ mod tests {
         assert_eq!(lex.spell("KÖLN").unwrap(), ["K", "ö", "L", "N"]);
         assert_eq!(lex.spell("Gießen").unwrap(), ["G", "I", "E", "ß", "E", "N"]);
         assert_eq!(lex.spell("Bonn"), Err('o'));
-        assert_eq!(gloss("ö"), "Ö");
-        assert_eq!(gloss("ß"), "ß");
     }
 }

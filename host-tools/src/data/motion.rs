@@ -166,6 +166,31 @@ impl Motion {
         Ok(t)
     }
 
+    /// Treat implausible points as tracking failures: confidence 0, so that
+    /// [`Motion::fill_missing`] interpolates them from the frames around. Implausible (after
+    /// [`Motion::normalise`], in shoulder widths): farther than `reach` from the neck, or a hand
+    /// point farther than `hand` from its wrist. Returns how many points were dropped. (Two letters
+    /// of the Greek lexicon, Ο and Φ, have the right hand 4 to 5 widths from the wrist in most
+    /// frames; in every other clip of the lexicon a hand point stays within 1.3 of it.)
+    pub fn drop_outliers(&mut self, reach: f32, hand: f32) -> usize {
+        let mut dropped = 0;
+        for (fr, c) in self.frames.iter().zip(self.conf.iter_mut()) {
+            for j in 0..JOINTS {
+                let wrist = match j {
+                    _ if (L_HAND..L_HAND + HAND_POINTS).contains(&j) => Some(L_WRIST),
+                    _ if (R_HAND..R_HAND + HAND_POINTS).contains(&j) => Some(R_WRIST),
+                    _ => None,
+                };
+                let off_hand = wrist.is_some_and(|w| c[w] > 0.0 && dist(fr[j], fr[w]) > hand);
+                if c[j] > 0.0 && (dist(fr[j], fr[NECK]) > reach || off_hand) {
+                    c[j] = 0.0;
+                    dropped += 1;
+                }
+            }
+        }
+        dropped
+    }
+
     /// Resample from `src_fps` to `dst_fps`, played `speed` times faster, by linear interpolation in
     /// time. Output frame k shows source time `k · speed / dst_fps`; the last source frame bounds it.
     pub fn resample(&self, src_fps: f32, dst_fps: f32, speed: f32) -> Motion {
@@ -284,6 +309,20 @@ mod tests {
         assert_eq!(parent(L_HAND), Some(L_WRIST));
         assert_eq!(parent(L_HAND + 5), Some(L_HAND)); // index MCP hangs off the hand's wrist
         assert_eq!(parent(R_HAND + 8), Some(R_HAND + 7)); // index tip after index DIP
+    }
+
+    #[test]
+    fn far_points_are_dropped_and_filled_from_their_neighbours() {
+        let mut m = constant(5, 0.1);
+        m.frames[2][R_WRIST] = [30.0, 0.0, 0.0];
+        m.frames[3][R_HAND + 5] = [2.1, 0.1, 0.1];
+        assert_eq!(m.drop_outliers(4.0, 1.5), 2);
+        assert_eq!((m.conf[2][R_WRIST], m.conf[3][R_HAND + 5]), (0.0, 0.0));
+        m.fill_missing();
+        assert_eq!(m.frames[2][R_WRIST], m.frames[1][R_WRIST]);
+        assert_eq!(m.frames[3][R_HAND + 5], m.frames[2][R_HAND + 5]);
+        assert_eq!(m.conf[2][R_WRIST], 1.0);
+        assert_eq!(m.drop_outliers(4.0, 1.5), 0);
     }
 
     #[test]

@@ -1,0 +1,288 @@
+//! Fingerspelling: a word as the letters of one signed language's alphabet, and the gloss names of
+//! a corpus or model that signs several languages.
+//!
+//! Letters match case-insensitively and longest first, so the alphabets' multi-character letters
+//! are one letter each (Spanish `LL`, Swiss German `SCH`, Czech `Ch`, Italian `bb`, Arabic `لا`).
+//! A model of one language has the letters as glosses (`A`, `Ö`, `ß`). A model of several has a
+//! language token `<ase>` leading every sequence and letters qualified by language (`ase:A`):
+//! letters of the same name differ between alphabets (the T of ASL and of DGS are different hand
+//! shapes), and the vocabulary then says which letters each language has.
+
+use anyhow::{Result, bail};
+
+/// The gloss token of a lexicon letter: upper case where that is one character per character
+/// (`ä` → `Ä`, `ll` → `LL`), the letter itself otherwise (`ß`, whose upper case is `SS`).
+pub fn gloss(letter: &str) -> String {
+    let up = letter.to_uppercase();
+    if up.chars().count() == letter.chars().count() {
+        up
+    } else {
+        letter.to_string()
+    }
+}
+
+/// The language token leading every sequence of a multi-language corpus, e.g. `<ase>`.
+pub fn language_token(language: &str) -> String {
+    format!("<{language}>")
+}
+
+/// A letter's gloss in a multi-language corpus, e.g. `ase:A`.
+pub fn qualified(language: &str, letter: &str) -> String {
+    format!("{language}:{}", gloss(letter))
+}
+
+/// A gloss as a reader names the letter: `ase:A` → `A`, `B` → `B`.
+pub fn letter_name(gloss: &str) -> &str {
+    gloss.split_once(':').map_or(gloss, |(_, l)| l)
+}
+
+/// The languages a vocabulary has language tokens for (`<pad>` is not one), in vocabulary order.
+pub fn languages<'a>(vocab: &[&'a str]) -> Vec<&'a str> {
+    vocab
+        .iter()
+        .filter_map(|g| g.strip_prefix('<')?.strip_suffix('>'))
+        .filter(|l| *l != "pad")
+        .collect()
+}
+
+/// Folds `word` for comparison, keeping for every folded character the original it came from:
+/// per character lower case, final sigma as sigma, and in Turkish the dotted and dotless i apart
+/// (`İ`/`i` and `I`/`ı` are two letters there).
+fn fold(word: &str, language: &str) -> Vec<(char, char)> {
+    let mut out = Vec::with_capacity(word.len());
+    for c in word.chars() {
+        match (c, language) {
+            ('I', "tsm") => out.push(('ı', c)),
+            ('İ', "tsm") => out.push(('i', c)),
+            ('ς', _) => out.push(('σ', c)),
+            _ => out.extend(c.to_lowercase().map(|l| (l, c))),
+        }
+    }
+    out
+}
+
+fn folded(letter: &str, language: &str) -> String {
+    fold(letter, language).into_iter().map(|(c, _)| c).collect()
+}
+
+/// The letters of `alphabet` spelling `word` (whitespace skipped), longest case-insensitive match
+/// first, or the first character no letter matches.
+pub fn spell_with<'a>(
+    word: &str,
+    alphabet: &[&'a str],
+    language: &str,
+) -> Result<Vec<&'a str>, char> {
+    let keys: Vec<(String, &'a str)> = alphabet
+        .iter()
+        .map(|l| (folded(l, language), *l))
+        .filter(|(k, _)| !k.is_empty())
+        .collect();
+    let longest = keys
+        .iter()
+        .map(|(k, _)| k.chars().count())
+        .max()
+        .unwrap_or(0);
+    let text: Vec<(char, char)> = fold(word, language)
+        .into_iter()
+        .filter(|(_, c)| !c.is_whitespace())
+        .collect();
+    let mut letters = Vec::new();
+    let mut i = 0;
+    while i < text.len() {
+        let found = (1..=longest.min(text.len() - i)).rev().find_map(|n| {
+            let s: String = text[i..i + n].iter().map(|(c, _)| *c).collect();
+            keys.iter().find(|(k, _)| *k == s).map(|(_, l)| (n, *l))
+        });
+        match found {
+            Some((n, l)) => {
+                letters.push(l);
+                i += n;
+            }
+            None => return Err(text[i].1),
+        }
+    }
+    Ok(letters)
+}
+
+/// The glosses a model with vocabulary `vocab` signs `word` with: its letters, and for a model of
+/// several languages the language token and qualified letters of `language`. Errors name the
+/// characters the alphabet lacks, or the languages to choose from.
+pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<String>> {
+    let langs = languages(vocab);
+    let Some(lang) = language else {
+        if !langs.is_empty() {
+            bail!(
+                "the model signs {} languages: choose one with --language ({})",
+                langs.len(),
+                langs.join(", ")
+            );
+        }
+        let alphabet: Vec<&str> = vocab
+            .iter()
+            .copied()
+            .filter(|g| !g.starts_with('<'))
+            .collect();
+        return spell_or_explain(word, &alphabet, "", "")
+            .map(|l| l.into_iter().map(String::from).collect());
+    };
+    if !langs.contains(&lang) {
+        if langs.is_empty() {
+            bail!(
+                "--language {lang}: the model signs one language and has no language tokens; leave --language out"
+            );
+        }
+        bail!("--language {lang}: the model signs {}", langs.join(", "));
+    }
+    let prefix = format!("{lang}:");
+    let alphabet: Vec<&str> = vocab
+        .iter()
+        .filter_map(|g| g.strip_prefix(prefix.as_str()))
+        .collect();
+    let letters = spell_or_explain(word, &alphabet, lang, lang)?;
+    let mut out = vec![language_token(lang)];
+    out.extend(letters.into_iter().map(|l| format!("{prefix}{l}")));
+    Ok(out)
+}
+
+/// [`spell_with`], every character the alphabet lacks named in one error.
+fn spell_or_explain<'a>(
+    word: &str,
+    alphabet: &[&'a str],
+    language: &str,
+    label: &str,
+) -> Result<Vec<&'a str>> {
+    let mut unknown: Vec<char> = Vec::new();
+    let mut rest = word.to_string();
+    loop {
+        match spell_with(&rest, alphabet, language) {
+            Ok(letters) if unknown.is_empty() => return Ok(letters),
+            Ok(_) => break,
+            Err(c) => {
+                if !unknown.contains(&c) {
+                    unknown.push(c);
+                }
+                rest = rest.replace(c, " ");
+            }
+        }
+    }
+    let of = if label.is_empty() {
+        String::new()
+    } else {
+        format!(" {label}")
+    };
+    bail!(
+        "{word:?}: the model cannot sign {} (not in its{of} alphabet: {}); spell numbers as words",
+        unknown
+            .iter()
+            .map(|u| format!("{:?}", u.to_string()))
+            .collect::<Vec<_>>()
+            .join(", "),
+        alphabet.join(" ")
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn single_language_spelling_is_case_insensitive() {
+        let gsg = ["A", "B", "E", "G", "I", "K", "L", "N", "ö", "ß"];
+        assert_eq!(
+            spell_with("Köln", &gsg, "gsg"),
+            Ok(vec!["K", "ö", "L", "N"])
+        );
+        assert_eq!(
+            spell_with("KÖLN", &gsg, "gsg"),
+            Ok(vec!["K", "ö", "L", "N"])
+        );
+        assert_eq!(
+            spell_with("Gießen", &gsg, "gsg"),
+            Ok(vec!["G", "I", "E", "ß", "E", "N"])
+        );
+        assert_eq!(spell_with("Bonn", &gsg, "gsg"), Err('o'));
+        assert_eq!(gloss("ö"), "Ö");
+        assert_eq!(gloss("ß"), "ß");
+        assert_eq!(gloss("ll"), "LL");
+    }
+
+    #[test]
+    fn multi_character_letters_match_longest_first() {
+        let ssp = ["A", "C", "CH", "E", "I", "L", "LL", "R", "RR", "V"];
+        assert_eq!(
+            spell_with("Villarreal", &ssp, "ssp"),
+            Ok(vec!["V", "I", "LL", "A", "RR", "E", "A", "L"])
+        );
+        let sgg = ["A", "C", "CH", "E", "H", "N", "S", "SCH", "W", "Z"];
+        assert_eq!(
+            spell_with("Schwanz", &sgg, "sgg"),
+            Ok(vec!["SCH", "W", "A", "N", "Z"])
+        );
+        let ise = ["A", "B", "bb", "I"];
+        assert_eq!(
+            spell_with("Abbia", &ise, "ise"),
+            Ok(vec!["A", "bb", "I", "A"])
+        );
+    }
+
+    #[test]
+    fn greek_final_sigma_and_turkish_i_fold_to_their_letters() {
+        let gss = ["Α", "Ζ", "Ι", "Ν", "Ο", "Σ", "Τ"];
+        assert_eq!(
+            spell_with("Νιζος", &gss, "gss"),
+            Ok(vec!["Ν", "Ι", "Ζ", "Ο", "Σ"])
+        );
+        let tsm = ["A", "D", "I", "İ", "M", "R", "Y", "Z", "B", "K"];
+        assert_eq!(
+            spell_with("İzmir", &tsm, "tsm"),
+            Ok(vec!["İ", "Z", "M", "İ", "R"])
+        );
+        assert_eq!(
+            spell_with("Diyarbakır", &tsm, "tsm"),
+            Ok(vec!["D", "İ", "Y", "A", "R", "B", "A", "K", "I", "R"])
+        );
+    }
+
+    #[test]
+    fn a_multi_language_vocabulary_needs_a_language_and_spells_its_letters() {
+        let vocab = [
+            "<pad>", "<ase>", "<gsg>", "ase:A", "ase:T", "gsg:A", "gsg:T", "gsg:Ö",
+        ];
+        assert_eq!(languages(&vocab), ["ase", "gsg"]);
+        assert_eq!(
+            glosses_for("tat", &vocab, Some("ase")).unwrap(),
+            ["<ase>", "ase:T", "ase:A", "ase:T"]
+        );
+        assert_eq!(
+            glosses_for("Töt", &vocab, Some("gsg")).unwrap(),
+            ["<gsg>", "gsg:T", "gsg:Ö", "gsg:T"]
+        );
+        let err = glosses_for("tat", &vocab, None).unwrap_err().to_string();
+        assert!(err.contains("--language (ase, gsg)"), "{err}");
+        let err = glosses_for("Töt", &vocab, Some("ase"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("\"ö\"") && err.contains("ase alphabet"),
+            "{err}"
+        );
+        assert!(glosses_for("tat", &vocab, Some("bzs")).is_err());
+    }
+
+    #[test]
+    fn a_single_language_vocabulary_names_every_missing_character() {
+        let vocab = ["<pad>", "A", "B", "E", "R", "L", "I", "N"];
+        assert_eq!(
+            glosses_for("Berlin", &vocab, None).unwrap(),
+            ["B", "E", "R", "L", "I", "N"]
+        );
+        let err = glosses_for("Gleis 3", &vocab, None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("\"G\"") && err.contains("\"3\"") && err.contains("numbers"),
+            "{err}"
+        );
+        assert!(glosses_for("Berlin", &vocab, Some("gsg")).is_err());
+    }
+}
