@@ -47,12 +47,11 @@ LOSS_RECOGNISER = OUT / "recogniser-seed1"
 #: name -> (config, what the row says, extra trainer arguments)
 RUNS = {
     "base": ("remedy-base.json", "baseline: MSE + counter (`configs/remedy-base.json`)", []),
-    "bones": ("remedy-bones.json", "+ hand bone length and direction (`hand_bones` 0.01)", []),
     "base-seed2": ("remedy-base-seed2.json", "baseline again, seed 2 (run-to-run spread; every other row is seed 1)", []),
+    "bones": ("remedy-bones.json", "+ hand bone length and direction (`hand_bones` 0.01)", []),
     "bones-low": ("remedy-bones-low.json", "+ hand bones at a tenth of the weight (`hand_bones` 0.001)", []),
     "letters": ("remedy-letters.json", "+ per-frame letter head (`letter_head` 0.003)", []),
     "letters-seed2": ("remedy-letters-seed2.json", "+ letter head, seed 2 (`letter_head` 0.003)", []),
-    "letters-high": ("remedy-letters-high.json", "+ letter head at ten times the weight (`letter_head` 0.03)", []),
     "backtrans": ("remedy-backtrans.json", "+ frozen back-translation CTC (`back_translation` 0.01, recogniser seed 1)",
                   ["--recogniser", str(LOSS_RECOGNISER)]),
 }
