@@ -376,6 +376,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
         None => None,
     };
+    if let Some((dir, model)) = &model {
+        let known: std::collections::HashSet<&str> =
+            model.vocab.iter().map(String::as_str).collect();
+        for sub in groups.values_mut() {
+            let samples = match args.split {
+                Split::Dev => &mut sub.dev,
+                Split::Test => &mut sub.test,
+            };
+            // A letter no training word has cannot be signed by any model trained on them; such
+            // words are left out of every row alike, and named.
+            samples.retain(|s| {
+                let ok = s.glosses.iter().all(|g| known.contains(g.as_str()));
+                if !ok {
+                    eprintln!(
+                        "{}: left out {:?}: it has a gloss {} never saw in training",
+                        args.data.display(),
+                        s.id,
+                        dir.display()
+                    );
+                }
+                ok
+            });
+        }
+    }
     let mut rows = Vec::new();
     for (language, sub) in &groups {
         let context = || {
