@@ -302,8 +302,8 @@ pub fn build(
         for (i, (word, ls)) in list.into_iter().enumerate() {
             for l in &ls {
                 let key = (language.clone(), l.clone());
-                if !letters.contains_key(&key) {
-                    letters.insert(key, prepare(lex, l)?);
+                if let std::collections::btree_map::Entry::Vacant(slot) = letters.entry(key) {
+                    slot.insert(prepare(lex, l)?);
                 }
             }
             let (id, glosses) = if multi {
