@@ -248,6 +248,31 @@ pub enum Split {
     Test,
 }
 
+impl Split {
+    /// Its name in `manifest.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Split::Dev => "dev",
+            Split::Test => "test",
+        }
+    }
+
+    /// Its samples in `data`.
+    pub fn of(self, data: &Dataset) -> &[Sample] {
+        match self {
+            Split::Dev => &data.dev,
+            Split::Test => &data.test,
+        }
+    }
+
+    fn of_mut(self, data: &mut Dataset) -> &mut Vec<Sample> {
+        match self {
+            Split::Dev => &mut data.dev,
+            Split::Test => &mut data.test,
+        }
+    }
+}
+
 /// Arguments of `host-tools eval`.
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -296,10 +321,7 @@ pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
         !data.train.is_empty(),
         "the training split is empty: no baseline can be fitted"
     );
-    let samples = match split {
-        Split::Dev => &data.dev,
-        Split::Test => &data.test,
-    };
+    let samples = split.of(data);
     let mean = mean_pose_baseline(&data.train);
     let mean_score =
         evaluate_split(samples, &mut |g| Ok(mean.predict(g))).context("mean-pose baseline")?;
@@ -323,24 +345,24 @@ pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
 
 /// The language of a sample: its leading language token (`<ase>` → `ase`), if any.
 pub fn language_of(sample: &Sample) -> Option<&str> {
-    let first = sample.glosses.first()?;
-    crate::spell::languages(&[first.as_str()]).first().copied()
+    crate::spell::token_language(sample.glosses.first()?)
 }
 
 /// The corpus by language (training, dev and test samples of each language token), or the whole
-/// corpus under "" when it has no language tokens.
-pub fn by_language(data: &Dataset) -> BTreeMap<String, Dataset> {
+/// corpus under "" when it has no language tokens. Moves the samples: a corpus of all languages
+/// is hundreds of MB of frames.
+pub fn by_language(data: Dataset) -> BTreeMap<String, Dataset> {
     let mut out: BTreeMap<String, Dataset> = BTreeMap::new();
-    let parts = [(0, &data.train), (1, &data.dev), (2, &data.test)];
-    for (k, samples) in parts {
-        for s in samples.iter() {
+    let fps = data.fps;
+    for (k, samples) in [data.train, data.dev, data.test].into_iter().enumerate() {
+        for s in samples {
             let d = out
-                .entry(language_of(s).unwrap_or("").to_string())
+                .entry(language_of(&s).unwrap_or("").to_string())
                 .or_insert_with(|| Dataset {
-                    fps: data.fps,
+                    fps,
                     ..Dataset::default()
                 });
-            [&mut d.train, &mut d.dev, &mut d.test][k].push(s.clone());
+            [&mut d.train, &mut d.dev, &mut d.test][k].push(s);
         }
     }
     out
@@ -349,7 +371,8 @@ pub fn by_language(data: &Dataset) -> BTreeMap<String, Dataset> {
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let data = Dataset::load(&args.data)?;
-    let mut groups = by_language(&data);
+    let fps = data.fps;
+    let mut groups = by_language(data);
     if let Some(l) = &args.language {
         let names: Vec<String> = groups.keys().filter(|k| !k.is_empty()).cloned().collect();
         groups.retain(|k, _| k == l);
@@ -369,7 +392,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let (model, _, meta) =
                 crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
                     .with_context(|| format!("loading checkpoint {}", dir.display()))?;
-            if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, data.fps) {
+            if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, fps) {
                 eprintln!("{w}");
             }
             Some((dir, model))
@@ -380,10 +403,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let known: std::collections::HashSet<&str> =
             model.vocab.iter().map(String::as_str).collect();
         for sub in groups.values_mut() {
-            let samples = match args.split {
-                Split::Dev => &mut sub.dev,
-                Split::Test => &mut sub.test,
-            };
+            let samples = args.split.of_mut(sub);
             // A letter no training word has cannot be signed by any model trained on them; such
             // words are left out of every row alike, and named.
             samples.retain(|s| {
@@ -422,10 +442,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ..r
         }));
     }
-    let split = match args.split {
-        Split::Dev => "dev",
-        Split::Test => "test",
-    };
+    let split = args.split.name();
     if args.json {
         let results: Vec<_> = rows
             .iter()
@@ -475,10 +492,7 @@ fn checkpoint_row(
     max_frames: usize,
     stop_at: f32,
 ) -> anyhow::Result<Row> {
-    let samples = match split {
-        Split::Dev => &data.dev,
-        Split::Test => &data.test,
-    };
+    let samples = split.of(data);
     let score = evaluate_split(samples, &mut |g| {
         Ok(crate::infer::decode(model, g, max_frames, stop_at)?.0)
     })
@@ -701,7 +715,7 @@ mod tests {
                 sample("gsg:BA", "<gsg> gsg:B gsg:A", vec![scalar(3.0); 4]),
             ],
         };
-        let groups = by_language(&data);
+        let groups = by_language(data);
         assert_eq!(groups.keys().collect::<Vec<_>>(), ["ase", "gsg"]);
         for (lang, sub) in &groups {
             assert_eq!((sub.train.len(), sub.test.len()), (1, 1));
@@ -715,8 +729,8 @@ mod tests {
             dev: vec![],
             test: vec![],
         };
-        assert_eq!(by_language(&one).keys().collect::<Vec<_>>(), [""]);
         assert_eq!(language_of(&one.train[0]), None);
+        assert_eq!(by_language(one).keys().collect::<Vec<_>>(), [""]);
     }
 
     #[test]

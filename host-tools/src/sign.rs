@@ -178,7 +178,12 @@ pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<V
 
 /// 1 where `glosses` starts with a language token, else 0.
 fn language_head(glosses: &[String]) -> usize {
-    usize::from(glosses.first().is_some_and(|g| g.starts_with('<')))
+    usize::from(
+        glosses
+            .first()
+            .and_then(|g| spell::token_language(g))
+            .is_some(),
+    )
 }
 
 /// Decodes glosses with the device's int8 decoder; returns the frames and each frame's counter.

@@ -36,13 +36,17 @@ pub fn letter_name(gloss: &str) -> &str {
     gloss.split_once(':').map_or(gloss, |(_, l)| l)
 }
 
-/// The languages a vocabulary has language tokens for (`<pad>` is not one), in vocabulary order.
-pub fn languages<'a>(vocab: &[&'a str]) -> Vec<&'a str> {
-    vocab
-        .iter()
-        .filter_map(|g| g.strip_prefix('<')?.strip_suffix('>'))
+/// The language of a language token (`<ase>` → `ase`); `None` for a letter or `<pad>`.
+pub fn token_language(gloss: &str) -> Option<&str> {
+    gloss
+        .strip_prefix('<')?
+        .strip_suffix('>')
         .filter(|l| *l != "pad")
-        .collect()
+}
+
+/// The languages a vocabulary has language tokens for, in vocabulary order.
+pub fn languages<'a>(vocab: &[&'a str]) -> Vec<&'a str> {
+    vocab.iter().filter_map(|g| token_language(g)).collect()
 }
 
 /// Folds `word` for comparison, keeping for every folded character the original it came from:
@@ -122,7 +126,7 @@ pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result
             .copied()
             .filter(|g| !g.starts_with('<'))
             .collect();
-        return spell_or_explain(word, &alphabet, "", "")
+        return spell_or_explain(word, &alphabet, "")
             .map(|l| l.into_iter().map(String::from).collect());
     };
     if !langs.contains(&lang) {
@@ -138,19 +142,15 @@ pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result
         .iter()
         .filter_map(|g| g.strip_prefix(prefix.as_str()))
         .collect();
-    let letters = spell_or_explain(word, &alphabet, lang, lang)?;
+    let letters = spell_or_explain(word, &alphabet, lang)?;
     let mut out = vec![language_token(lang)];
-    out.extend(letters.into_iter().map(|l| format!("{prefix}{l}")));
+    out.extend(letters.into_iter().map(|l| qualified(lang, l)));
     Ok(out)
 }
 
-/// [`spell_with`], every character the alphabet lacks named in one error.
-fn spell_or_explain<'a>(
-    word: &str,
-    alphabet: &[&'a str],
-    language: &str,
-    label: &str,
-) -> Result<Vec<&'a str>> {
+/// [`spell_with`], every character the alphabet lacks named in one error (`language` is "" for a
+/// model of one language).
+fn spell_or_explain<'a>(word: &str, alphabet: &[&'a str], language: &str) -> Result<Vec<&'a str>> {
     let mut unknown: Vec<char> = Vec::new();
     let mut rest = word.to_string();
     loop {
@@ -165,10 +165,10 @@ fn spell_or_explain<'a>(
             }
         }
     }
-    let of = if label.is_empty() {
+    let of = if language.is_empty() {
         String::new()
     } else {
-        format!(" {label}")
+        format!(" {language}")
     };
     bail!(
         "{word:?}: the model cannot sign {} (not in its{of} alphabet: {}); spell numbers as words",

@@ -35,9 +35,9 @@ from . import recognise as rec
 from .data import DataError, Sample
 from .model import JOINTS
 
-#: Hand points per hand and the wrist point of each hand (`core/src/graph/joints.rs`).
-HAND_POINTS = 21
-L_HAND, R_HAND = 8, 8 + HAND_POINTS
+#: The first (wrist) point of each hand (`core/src/graph/joints.rs`).
+R_HAND = rec.R_HAND
+L_HAND = R_HAND - rec.HAND_POINTS
 
 
 def hand_tree(base: int) -> list[tuple[int, int]]:

@@ -117,17 +117,13 @@ def clean(frames: np.ndarray, confidence: np.ndarray, fallback: np.ndarray) -> n
 
 def features(x: np.ndarray) -> np.ndarray:
     """(T, len(USED), 2) points → (T, n_features()) per-frame features (module doc)."""
-    hand = x[:, _HAND:]
-    shape = (hand[:, 1:] - hand[:, :1]) * HAND_SCALE
-    pos = np.concatenate([hand[:, 0] - x[:, _NECK], x[:, _ELBOW] - x[:, _NECK]], axis=-1)
-    f = np.concatenate([shape.reshape(len(x), -1), pos], axis=-1)
-    vel = np.diff(f, axis=0, prepend=f[:1])
-    return np.concatenate([f, vel], axis=-1).astype(np.float32)
+    with torch.no_grad():
+        return features_torch(torch.from_numpy(np.asarray(x, np.float32))[None])[0].numpy()
 
 
 def features_torch(x: torch.Tensor) -> torch.Tensor:
-    """`features` on a batch `(B, T, len(USED), 2)` in torch, differentiable (the back-translation
-    loss, `auxiliary.py`); equal to `features` of each sequence."""
+    """`features` of a batch `(B, T, len(USED), 2)`, differentiable (the back-translation loss,
+    `auxiliary.py`, reads model outputs through it)."""
     hand = x[:, :, _HAND:]
     shape = (hand[:, :, 1:] - hand[:, :, :1]) * HAND_SCALE
     pos = torch.cat([hand[:, :, 0] - x[:, :, _NECK], x[:, :, _ELBOW] - x[:, :, _NECK]], dim=-1)

@@ -141,11 +141,26 @@ def test_a_joint_token_decoder_gives_its_hidden_state_too():
 # ---- back-translation -------------------------------------------------------------------------
 
 
-def test_torch_features_equal_the_recognisers_own():
-    x = np.random.default_rng(0).normal(size=(2, 7, len(rec.USED), 2)).astype(np.float32)
-    got = rec.features_torch(torch.from_numpy(x)).numpy()
-    for i in range(2):
-        np.testing.assert_allclose(got[i], rec.features(x[i]), atol=1e-6)
+def test_features_by_hand_and_per_sequence_in_a_batch():
+    # Two frames: the wrist 0.5 right of the neck, the elbow 0.25 below it; in frame 1 hand
+    # point 1 moves 0.1 right and 0.2 down of the wrist (every other hand point on the wrist).
+    x = np.zeros((2, len(rec.USED), 2), np.float32)
+    x[:, rec.USED.index(rec.R_HAND):] = [0.5, 0.0]
+    x[:, rec.USED.index(rec.R_ELBOW)] = [0.0, 0.25]
+    x[1, rec.USED.index(rec.R_HAND) + 1] = [0.6, 0.2]
+    f = rec.features(x)
+    half = f.shape[1] // 2
+    assert f.shape == (2, rec.n_features()) and half == 20 * 2 + 4
+    expected = np.zeros((2, half), np.float32)
+    expected[:, 40:44] = [0.5, 0.0, 0.0, 0.25]  # wrist - neck, elbow - neck
+    expected[1, 0:2] = [0.1 * rec.HAND_SCALE, 0.2 * rec.HAND_SCALE]  # point 1 - wrist, scaled
+    np.testing.assert_allclose(f[:, :half], expected, atol=1e-6)
+    np.testing.assert_allclose(f[:, half:], [np.zeros(half), expected[1] - expected[0]], atol=1e-6)
+    # In a batch, each sequence's features are its own (velocity does not cross sequences).
+    batch = np.stack([x, x[::-1].copy()])
+    got = rec.features_torch(torch.from_numpy(batch)).numpy()
+    np.testing.assert_allclose(got[0], f, atol=1e-6)
+    np.testing.assert_allclose(got[1], rec.features(x[::-1].copy()), atol=1e-6)
 
 
 @pytest.mark.skipif(not (JUDGE / "model.safetensors").exists(), reason="no committed recogniser")

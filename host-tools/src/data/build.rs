@@ -346,10 +346,14 @@ pub fn build(
         bar.set_message(w.id.clone());
         let mut rng = Rng::for_key(args.seed, &w.id);
         let limb_scale = rng.around_one(args.scale_jitter);
+        let prepared: Vec<&Letter> = w
+            .letters
+            .iter()
+            .map(|l| &letters[&(w.language.clone(), l.clone())])
+            .collect();
         let mut clips = Vec::with_capacity(w.letters.len());
         let mut speeds = Vec::with_capacity(w.letters.len());
-        for l in &w.letters {
-            let letter = &letters[&(w.language.clone(), l.clone())];
+        for letter in &prepared {
             let speed = rng.around_one(args.speed_jitter);
             clips.push(letter.motion.resample(letter.fps, args.fps, speed));
             speeds.push(speed);
@@ -361,10 +365,10 @@ pub fn build(
         let parts: Vec<_> = w
             .letters
             .iter()
+            .zip(&prepared)
             .zip(&ranges)
             .zip(&speeds)
-            .map(|((l, r), speed)| {
-                let letter = &letters[&(w.language.clone(), l.clone())];
+            .map(|(((l, letter), r), speed)| {
                 serde_json::json!({
                     "letter": l,
                     "clip": letter.clip,
