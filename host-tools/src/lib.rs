@@ -2,6 +2,7 @@
 //! parses arguments and calls `run`.
 
 pub mod avatar;
+pub mod backtranslate;
 pub mod bench;
 pub mod check;
 pub mod convert;
