@@ -5,7 +5,8 @@
 //!
 //! - `<prefix>.weight` (a Linear): `tokens × rows × cols`, `tokens = input / cols`. The layers at
 //!   the joint-coordinate interface run a second int8 pass over their input's rounding residual
-//!   (ARCHITECTURE.md, `Ctx::linear_refined`), so theirs count twice.
+//!   (ARCHITECTURE.md, `Ctx::linear_refined`), and so does any Linear the file gives a
+//!   `<prefix>.refine_scale` (`convert-weights --refine-all`): theirs count twice.
 //! - `<attention>.p_scale` (one head of one query, its `n` probabilities): `q·Kᵀ` is `n × d_k`;
 //!   `p·V` runs over the bank's whole capacity, because the int8 matvec multiplies the value
 //!   columns past `n` by probability 0 (core `model/ops.rs`, "Bank layout"): the KV window for the
@@ -79,7 +80,12 @@ impl Observer for Counter<'_, '_> {
                 [r, c] => (u64::from(*r), u64::from(*c)),
                 _ => return,
             };
-            let passes = if REFINED.contains(&prefix) { 2 } else { 1 };
+            let refined = REFINED.contains(&prefix)
+                || self
+                    .model
+                    .tensor(&format!("{prefix}{}", Leaf::RefineScale.suffix()))
+                    .is_some();
+            let passes = if refined { 2 } else { 1 };
             self.add(passes * (len / cols.max(1)) * rows * cols);
         } else if let Some(attn) = tensor.strip_suffix(Leaf::PScale.suffix()) {
             let cached = attn.starts_with("decoder.")

@@ -83,6 +83,9 @@ pub(crate) struct Linear<'m> {
     pub name: &'m str,
     pub w: QMatrix<'m, u8>,
     pub input_scale: f32,
+    /// Scale of the second int8 pass over the input's rounding residual, if the file asks for one
+    /// (`<module>.refine_scale`, F32 [1]).
+    pub refine_scale: Option<f32>,
     pub bias: Option<F32Le<'m>>,
 }
 
@@ -101,10 +104,23 @@ impl<'m> Linear<'m> {
         } else {
             None
         };
+        let refine = module.leaf(Leaf::RefineScale);
+        let refine_scale = match refine.text().and_then(|t| m.tensor(&t)) {
+            None => None,
+            Some(_) => {
+                // Shape `[1]` is checked, so the value is there.
+                let s = f32s(m, refine, &[1])?.get(0).unwrap_or(0.0);
+                if !(s.is_finite() && s > 0.0) {
+                    return Err(Error::InvalidScale);
+                }
+                Some(s)
+            }
+        };
         Ok(Linear {
             name: w.name(),
             w: QMatrix::new(w.data(), Scales::PerChannelLe(w.scales()), out, inp)?,
             input_scale: w.input_scale(),
+            refine_scale,
             bias,
         })
     }

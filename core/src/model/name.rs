@@ -71,6 +71,9 @@ pub enum Leaf {
     VScale,
     /// `.p_scale`: the scale of its probabilities.
     PScale,
+    /// `.refine_scale` beside a Linear's `.weight`: the scale of a second int8 pass over its input's
+    /// rounding residual (optional; `convert-weights --refine-all`).
+    RefineScale,
 }
 
 impl Part {
@@ -103,6 +106,7 @@ impl Leaf {
             Leaf::KScale => ".k_scale",
             Leaf::VScale => ".v_scale",
             Leaf::PScale => ".p_scale",
+            Leaf::RefineScale => ".refine_scale",
         }
     }
 }

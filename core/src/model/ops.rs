@@ -58,21 +58,24 @@ pub(crate) fn mul(a: usize, b: usize) -> Result<usize, Error> {
     a.checked_mul(b).ok_or(Error::SizeOverflow)
 }
 
+/// The residual scale of the joint-coordinate interface (its input embedding and its heads), where
+/// every file refines: one int8 step there (a few % of a shoulder width) is coarser than the 1 % the
+/// device promises. The residual lies within `±xs/2` unless `x` was clipped.
+fn interface_refine_scale(xs: f32) -> f32 {
+    xs / 254.0
+}
+
 /// Adds `W · r` to `out` (`tokens` rows), where `r` is the rounding residual of quantising `x` to
-/// `xq` at scale `xs`, itself quantised at `xs / 254` (it lies within `±xs/2` unless `x` was
-/// clipped) into `xq` and multiplied in int8. Used where the decoder meets joint coordinates (its
-/// input embedding and its heads): one int8 step there (a few % of a shoulder width) is coarser
-/// than the 1 % the device promises. Still int8 × int8 with static scales, `rows · cols` more MACs
-/// per token on layers that have few.
+/// `xq` at scale `xs`, itself quantised at `rs` into `xq` and multiplied in int8: about 15 bits of
+/// input precision from the int8 kernel, `rows · cols` more MACs per token.
 fn refine_product<W: Int8>(
     m: &QMatrix<'_, W>,
     x: &[f32],
-    xs: f32,
+    (xs, rs): (f32, f32),
     tokens: usize,
     xq: &mut [i8],
     out: &mut [f32],
 ) -> Result<(), Error> {
-    let rs = xs / 254.0;
     for (q, &v) in xq.iter_mut().zip(x) {
         *q = quantize_one(v - f32::from(*q) * xs, rs);
     }
@@ -143,7 +146,8 @@ impl Ctx<'_, '_> {
     }
 
     /// [`Ctx::linear`] for a layer at the joint-coordinate interface (input embedding, heads): a
-    /// second int8 pass over the input's rounding residual (see [`refine_product`]).
+    /// second int8 pass over the input's rounding residual (see [`refine_product`]) whether or not
+    /// the file gives the layer a `refine_scale`. Any other Linear refines when it has one.
     pub fn linear_refined(
         &mut self,
         l: &Linear<'_>,
@@ -160,7 +164,7 @@ impl Ctx<'_, '_> {
         x: &[f32],
         tokens: usize,
         out: &mut [f32],
-        refine: bool,
+        interface: bool,
     ) -> Result<(), Error> {
         let m = &l.w;
         let (rows, cols) = (m.rows(), m.cols());
@@ -186,8 +190,11 @@ impl Ctx<'_, '_> {
             let xq = sub_mut(self.s8.x, 0, x.len())?;
             quantize(x, xs, xq)?;
             matmul(m, xq, tokens, xs, None, out)?;
-            if refine {
-                refine_product(m, x, xs, tokens, xq, out)?;
+            let rs = l
+                .refine_scale
+                .or_else(|| interface.then(|| interface_refine_scale(xs)));
+            if let Some(rs) = rs {
+                refine_product(m, x, (xs, rs), tokens, xq, out)?;
             }
         }
         if let Some(b) = l.bias {

@@ -66,6 +66,20 @@ pub struct LayerError {
     pub rel_rms: f64,
 }
 
+/// Free-running error of one sequence.
+#[derive(Debug, Clone, Serialize)]
+pub struct SequenceError {
+    /// Sample id.
+    pub id: String,
+    /// Mean joint error over the overlapping frames, shoulder widths.
+    pub error: f64,
+    /// Frames the device / float decoder produced.
+    pub frames: [usize; 2],
+}
+
+/// How many of the worst sequences the report names.
+const WORST: usize = 5;
+
 /// The figures.
 #[derive(Debug, Clone, Serialize)]
 pub struct Report {
@@ -86,6 +100,11 @@ pub struct Report {
     pub free_joint_error: f64,
     /// Largest per-sequence free-running mean joint error.
     pub free_joint_error_max: f64,
+    /// Free-running mean joint error of the device decoder's f32 mode vs float: what weight
+    /// quantisation alone does to a free decode, the floor of any activation scheme.
+    pub free_f32_joint_error: f64,
+    /// The sequences with the largest free-running error, worst first.
+    pub worst: Vec<SequenceError>,
     /// Share of sequences whose stop frames differ by at most 1.
     pub stop_within_1: f64,
     /// Mean |device length − float length|.
@@ -158,6 +177,14 @@ fn joint_error(a: &Frame, b: &Frame, observed: &[bool; JOINTS]) -> (f64, usize) 
     (sum, n)
 }
 
+/// Joint error sums over the frames two decodes share.
+fn frames_error(a: &[Frame], b: &[Frame], observed: &[bool; JOINTS]) -> (f64, usize) {
+    a.iter().zip(b).fold((0.0, 0), |(e, n), (p, q)| {
+        let (se, sn) = joint_error(p, q, observed);
+        (e + se, n + sn)
+    })
+}
+
 fn to_frame(t: &Tensor) -> Result<Frame> {
     let v: Vec<f32> = t.flatten_all()?.to_vec1()?;
     let mut f = [[0f32; 3]; JOINTS];
@@ -185,7 +212,8 @@ struct Sums {
     forced_f32: (f64, usize),
     counter: (f64, usize),
     free: (f64, usize),
-    free_max: f64,
+    free_f32: (f64, usize),
+    sequences: Vec<SequenceError>,
     within: usize,
     stop_diff: f64,
     float_unstopped: usize,
@@ -255,17 +283,34 @@ fn check_one(
         dev_frames.push(out);
     }
     let dev_stopped = dq.finished();
-    let (mut e, mut n) = (0.0, 0);
-    for (a, b) in dev_frames.iter().zip(&float_frames) {
-        let (se, sn) = joint_error(a, b, &observed);
-        e += se;
-        n += sn;
-    }
+    let (e, n) = frames_error(&dev_frames, &float_frames, &observed);
     sums.free.0 += e;
     sums.free.1 += n;
     if n > 0 {
-        sums.free_max = sums.free_max.max(e / n as f64);
+        sums.sequences.push(SequenceError {
+            id: s.id.clone(),
+            error: e / n as f64,
+            frames: [dev_frames.len(), float_frames.len()],
+        });
     }
+    // The same free decode in the device's f32 mode.
+    let mut ignore = Ignore;
+    let mut df = Decoder::start_with(
+        view,
+        ids,
+        &mut bufs.cf,
+        &mut bufs.ci,
+        Some(&mut ignore),
+        None,
+    )
+    .map_err(core_err)?;
+    let mut f32_frames = Vec::new();
+    while df.next_frame(&mut out).map_err(core_err)?.is_some() {
+        f32_frames.push(out);
+    }
+    let (e, n) = frames_error(&f32_frames, &float_frames, &observed);
+    sums.free_f32.0 += e;
+    sums.free_f32.1 += n;
     let diff = dev_frames.len().abs_diff(float_frames.len());
     sums.stop_diff += diff as f64;
     if diff <= 1 {
@@ -342,7 +387,14 @@ pub fn run(a: Args) -> Result<()> {
         forced_f32_joint_error: mean(sums.forced_f32),
         forced_counter_error: mean(sums.counter),
         free_joint_error: free,
-        free_joint_error_max: sums.free_max,
+        free_joint_error_max: sums.sequences.iter().map(|q| q.error).fold(0.0, f64::max),
+        free_f32_joint_error: mean(sums.free_f32),
+        worst: {
+            let mut w = std::mem::take(&mut sums.sequences);
+            w.sort_by(|a, b| b.error.total_cmp(&a.error));
+            w.truncate(WORST);
+            w
+        },
         stop_within_1: within,
         stop_diff_mean: sums.stop_diff / used as f64,
         float_unstopped: sums.float_unstopped,
@@ -381,6 +433,21 @@ pub fn run(a: Args) -> Result<()> {
             "free-running:   mean joint error {:.5} (bar ≤ {MAX_FREE_ERROR}), worst sequence {:.5}",
             r.free_joint_error, r.free_joint_error_max
         );
+        println!(
+            "                device f32 mode vs float: {:.5}",
+            r.free_f32_joint_error
+        );
+        let worst: Vec<String> = r
+            .worst
+            .iter()
+            .map(|q| {
+                format!(
+                    "{} {:.4} ({}/{} frames)",
+                    q.id, q.error, q.frames[0], q.frames[1]
+                )
+            })
+            .collect();
+        println!("                worst: {}", worst.join(", "));
         println!(
             "stop:           within ±1 frame in {:.1}% (bar ≥ {:.0}%), mean |diff| {:.2} frames; never stopped: float {}, device {}",
             100.0 * r.stop_within_1,

@@ -62,6 +62,11 @@ pub struct Args {
     /// Keep the float biases as they are (skip the correction of int8 rounding's mean error).
     #[arg(long)]
     pub no_bias_correction: bool,
+    /// Give every Linear a second int8 pass over its input's rounding residual (a
+    /// `<layer>.refine_scale` tensor each): about 15-bit activations into every product with
+    /// weights, for about twice the Linear MACs. Without it only the joint-coordinate layers refine.
+    #[arg(long)]
+    pub refine_all: bool,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -325,6 +330,27 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
     Ok(())
 }
 
+/// Gives every calibrated Linear a `<layer>.refine_scale` of `input_scale / 254` (the residual of
+/// rounding at `input_scale` lies within half a step), keeping the table in name order. Returns
+/// how many.
+pub fn refine_all(file: &mut ModelFile) -> usize {
+    let added: Vec<TensorData> = file
+        .tensors
+        .iter()
+        .filter(|t| takes_input_scale(&t.name, t.dtype) && t.input_scale > 0.0)
+        .filter_map(|t| {
+            let prefix = t.name.strip_suffix(Leaf::Weight.suffix())?;
+            let name = format!("{prefix}{}", Leaf::RefineScale.suffix());
+            Some(TensorData::f32(&name, &[1], &[t.input_scale / 254.0]))
+        })
+        .collect();
+    let n = added.len();
+    file.tensors.extend(added);
+    file.tensors
+        .sort_by(|a, b| a.name.as_bytes().cmp(b.name.as_bytes()));
+    n
+}
+
 /// What `convert-weights` prints.
 #[derive(Debug, serde::Serialize)]
 pub struct Report {
@@ -340,6 +366,8 @@ pub struct Report {
     pub calibration_frames: usize,
     /// Layer biases changed by [`correct_biases`] (0 with `--no-bias-correction`).
     pub biases_corrected: usize,
+    /// Linears given a `refine_scale` by [`refine_all`] (0 without `--refine-all`).
+    pub refined_layers: usize,
     /// Weight quantisation error per int8 tensor.
     pub weights: Vec<WeightError>,
     /// Scale and clipping per activation input.
@@ -385,6 +413,11 @@ pub fn run(args: Args) -> Result<()> {
     } else {
         correct_biases(&mut file, &ckpt.tensors, &cal)?
     };
+    let refined = if args.refine_all {
+        refine_all(&mut file)
+    } else {
+        0
+    };
     let bytes = file
         .to_bytes()
         .map_err(|e| anyhow::anyhow!("encoding the model file: {e}"))?;
@@ -403,6 +436,7 @@ pub fn run(args: Args) -> Result<()> {
         calibration_sequences: used,
         calibration_frames: frames,
         biases_corrected: corrected,
+        refined_layers: refined,
         weights,
         activations,
     };
@@ -423,6 +457,12 @@ pub fn run(args: Args) -> Result<()> {
         "bias correction: {} layer biases absorb the mean int8 rounding error of their weights",
         report.biases_corrected
     );
+    if report.refined_layers > 0 {
+        println!(
+            "refined activations: {} Linears run a second int8 pass over their input's rounding residual",
+            report.refined_layers
+        );
+    }
     println!("weight relative RMS error (per output channel int8):");
     for w in &report.weights {
         println!(
@@ -611,5 +651,103 @@ mod tests {
         let plan = MemoryPlan::for_model(&view, 2).unwrap();
         let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
         Decoder::start(&view, &[1, 2], &mut f, &mut i).unwrap();
+    }
+
+    /// `--refine-all` on a calibrated file: every calibrated Linear gets `input_scale / 254`, the
+    /// table stays in name order, and the int8 decode moves closer to the f32 mode of the same
+    /// weights (the activations' rounding is what the residual pass removes).
+    #[test]
+    fn refining_every_linear_brings_int8_closer_to_f32_activations() {
+        use crate::dataset::Sample;
+        use stgt_core::decode::{Frame, Observer};
+        let (mut cfg, meta, _) = parts();
+        cfg.variant = DecoderVariant::Pt;
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as f32 / (1u64 << 31) as f32) - 0.5
+        };
+        let tensors: HashMap<String, Tensor> = checkpoint::expected(&cfg, &meta.vocab)
+            .unwrap()
+            .into_iter()
+            .map(|(n, s)| {
+                let len: usize = s.iter().product();
+                let gain = if n.contains("norm") && n.ends_with(".weight") {
+                    0.0
+                } else {
+                    0.6
+                };
+                let v: Vec<f32> = (0..len).map(|_| 1.0 - gain + gain * next()).collect();
+                (n, Tensor::from_vec(v, s.as_slice(), &Device::Cpu).unwrap())
+            })
+            .collect();
+        let frames: Vec<Frame> = (0..6)
+            .map(|t| std::array::from_fn(|j| [(t + j) as f32 * 0.01, j as f32 * 0.02, 0.0]))
+            .collect();
+        let sample = Sample {
+            id: "AB".into(),
+            glosses: vec!["A".into(), "B".into()],
+            confidence: vec![[1.0; JOINTS]; frames.len()],
+            frames: frames.clone(),
+        };
+        let (mut file, _) = build_from(&cfg, &meta, &tensors, LIMITS).unwrap();
+        let bytes = file.to_bytes().unwrap();
+        let view = ModelView::parse(&bytes).unwrap();
+        let (cal, _, _) = calibrate::Calibration::decode(&view, &[sample]).unwrap();
+        apply_scales(&mut file, &calibrate::scales(&cal, Method::Percentile)).unwrap();
+        let mut refined = file.clone();
+        let linears = refined
+            .tensors
+            .iter()
+            .filter(|t| takes_input_scale(&t.name, t.dtype))
+            .count();
+        assert_eq!(refine_all(&mut refined), linears);
+        let names: Vec<&str> = refined.tensors.iter().map(|t| t.name.as_str()).collect();
+        assert!(names.windows(2).all(|w| w[0].as_bytes() < w[1].as_bytes()));
+        let fc1 = |f: &ModelFile, leaf: Leaf| {
+            let name = format!("decoder.layers.0.ffn.fc1{}", leaf.suffix());
+            f.tensors.iter().find(|t| t.name == name).cloned()
+        };
+        let w = fc1(&refined, Leaf::Weight).unwrap();
+        assert_eq!(
+            fc1(&refined, Leaf::RefineScale).unwrap().data,
+            (w.input_scale / 254.0).to_le_bytes()
+        );
+        assert!(fc1(&file, Leaf::RefineScale).is_none());
+
+        struct Ignore;
+        impl Observer for Ignore {
+            fn observe(&mut self, _: &str, _: &[f32]) {}
+        }
+        // Teacher-forced error of the int8 path against the f32 mode, summed over the frames.
+        let error = |f: &ModelFile| {
+            let bytes = f.to_bytes().unwrap();
+            let view = ModelView::parse(&bytes).unwrap();
+            let (plan, cplan) = (
+                MemoryPlan::for_model(&view, 2).unwrap(),
+                MemoryPlan::for_calibration(&view, 2).unwrap(),
+            );
+            let (mut b1, mut i1) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
+            let (mut b2, mut i2) = (vec![0f32; cplan.f32_words], vec![0i8; cplan.i8_bytes]);
+            let mut q = Decoder::start(&view, &[1, 2], &mut b1, &mut i1).unwrap();
+            let mut ignore = Ignore;
+            let mut r =
+                Decoder::start_with(&view, &[1, 2], &mut b2, &mut i2, Some(&mut ignore), None)
+                    .unwrap();
+            let (mut a, mut b) = ([[0f32; 3]; JOINTS], [[0f32; 3]; JOINTS]);
+            let mut sum = 0.0f64;
+            for prev in &frames {
+                q.next_frame_forced(prev, &mut a).unwrap();
+                r.next_frame_forced(prev, &mut b).unwrap();
+                for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
+                    sum += f64::from(x - y).abs();
+                }
+            }
+            sum
+        };
+        let (plain, fine) = (error(&file), error(&refined));
+        assert!(fine < 0.5 * plain, "refined {fine} vs plain {plain}");
     }
 }

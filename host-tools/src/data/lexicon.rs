@@ -5,6 +5,10 @@
 //! umlauts and ß in lower case (`ä`, `ö`, `ü`, `ß`); some alphabets have letters of several
 //! characters (`CH`, `ll`, `لا`). [`Lexicon::spell`] matches them case-insensitively, longest first,
 //! so `Köln`, `KÖLN` and `Gießen` all spell.
+//!
+//! A clip whose recorded span is more than [`MAX_SPAN_RATIO`] times its language's median is not one
+//! letter (the lexicon's Greek `Ο` and `Φ` are 93 s and 42 s recordings among clips of 3.5–5.8 s):
+//! it is left out, listed in [`Lexicon::unusable`], and words needing its letter do not spell.
 
 use anyhow::{Context, Result, bail};
 use std::collections::BTreeMap;
@@ -19,7 +23,12 @@ pub struct Clip {
     pub path: PathBuf,
     /// data.csv priority (lower wins when a letter has several clips).
     pub priority: i64,
+    /// Recorded span, data.csv `end − start` (milliseconds).
+    pub span_ms: i64,
 }
+
+/// A clip longer than this many times its language's median clip is not one letter.
+pub const MAX_SPAN_RATIO: i64 = 3;
 
 /// The clips of one signed language.
 #[derive(Debug, Clone)]
@@ -30,6 +39,8 @@ pub struct Lexicon {
     pub language: String,
     /// Letter → clip.
     pub clips: BTreeMap<String, Clip>,
+    /// Clips left out as not one letter (module doc), with the language's median span.
+    pub unusable: Vec<(Clip, i64)>,
 }
 
 impl Lexicon {
@@ -63,11 +74,13 @@ impl Lexicon {
                 .position(|h| *h == name)
                 .with_context(|| format!("{} has no column {name}", csv.display()))
         };
-        let (c_path, c_lang, c_gloss, c_prio) = (
+        let (c_path, c_lang, c_gloss, c_prio, c_start, c_end) = (
             col("path")?,
             col("signed_language")?,
             col("glosses")?,
             col("priority")?,
+            col("start")?,
+            col("end")?,
         );
         let mut all: BTreeMap<String, Lexicon> = BTreeMap::new();
         for (i, line) in lines.enumerate() {
@@ -92,13 +105,20 @@ impl Lexicon {
                     dir: dir.to_path_buf(),
                     language: language.to_string(),
                     clips: BTreeMap::new(),
+                    unusable: Vec::new(),
                 })
                 .clips;
             let priority = f[c_prio].trim().parse().unwrap_or(0);
+            let ms = |c: usize| {
+                f[c].trim().parse::<i64>().with_context(|| {
+                    format!("{} line {}: {:?} is not a time", csv.display(), i + 2, f[c])
+                })
+            };
             let clip = Clip {
                 letter: f[c_gloss].to_string(),
                 path: PathBuf::from(f[c_path]),
                 priority,
+                span_ms: ms(c_end)? - ms(c_start)?,
             };
             let better = clips
                 .get(&clip.letter)
@@ -110,7 +130,30 @@ impl Lexicon {
         if all.is_empty() {
             bail!("{} has no clips", csv.display());
         }
+        for lex in all.values_mut() {
+            lex.drop_unusable();
+        }
         Ok(all)
+    }
+
+    /// Moves the clips far longer than the language's median to `unusable` (module doc).
+    fn drop_unusable(&mut self) {
+        let mut spans: Vec<i64> = self.clips.values().map(|c| c.span_ms).collect();
+        spans.sort_unstable();
+        let Some(&median) = spans.get(spans.len().saturating_sub(1) / 2) else {
+            return;
+        };
+        let long: Vec<String> = self
+            .clips
+            .values()
+            .filter(|c| c.span_ms > MAX_SPAN_RATIO * median)
+            .map(|c| c.letter.clone())
+            .collect();
+        for letter in long {
+            if let Some(clip) = self.clips.remove(&letter) {
+                self.unusable.push((clip, median));
+            }
+        }
     }
 
     /// The lexicon letters spelling `word` ([`crate::spell::spell_with`]: case-insensitive, longest
@@ -141,6 +184,7 @@ mod tests {
                     letter: l.into(),
                     path: PathBuf::new(),
                     priority: 0,
+                    span_ms: 3000,
                 },
             );
         }
@@ -148,10 +192,40 @@ mod tests {
             dir: PathBuf::new(),
             language: "gsg".into(),
             clips,
+            unusable: Vec::new(),
         };
         assert_eq!(lex.spell("Köln").unwrap(), ["K", "ö", "L", "N"]);
         assert_eq!(lex.spell("KÖLN").unwrap(), ["K", "ö", "L", "N"]);
         assert_eq!(lex.spell("Gießen").unwrap(), ["G", "I", "E", "ß", "E", "N"]);
         assert_eq!(lex.spell("Bonn"), Err('o'));
+    }
+
+    #[test]
+    fn a_clip_far_longer_than_its_languages_others_is_left_out() {
+        let dir = std::env::temp_dir().join(format!("stgt-lexicon-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(
+            dir.join("data.csv"),
+            "path,spoken_language,signed_language,start,end,words,glosses,priority\n\
+             gss/a.pose,el,gss,0,4000,Α,Α,0\n\
+             gss/b.pose,el,gss,0,4400,Β,Β,0\n\
+             gss/o.pose,el,gss,0,93167,Ο,Ο,0\n\
+             gss/g.pose,el,gss,100,13300,Γ,Γ,0\n\
+             ase/a.pose,en,ase,0,13000,A,A,0\n",
+        )
+        .unwrap();
+        let all = Lexicon::open_all(&dir).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let gss = &all["gss"];
+        // Median span 4,400 ms: Γ (13,200 = 3×) stays, Ο (93,167) goes.
+        assert_eq!(gss.clips.keys().collect::<Vec<_>>(), ["Α", "Β", "Γ"]);
+        assert_eq!(gss.unusable.len(), 1);
+        assert_eq!(
+            (gss.unusable[0].0.letter.as_str(), gss.unusable[0].1),
+            ("Ο", 4400)
+        );
+        assert_eq!(gss.spell("ΒΟΑ"), Err('Ο'));
+        // One clip is its own median.
+        assert!(all["ase"].clips.contains_key("A"));
     }
 }
