@@ -1,17 +1,35 @@
-//! `host-tools eval`: DTW-MJE of predictions against held-out recordings, and the two baselines.
+//! `host-tools eval`: predictions scored against held-out recordings, beside references and
+//! baselines.
 //!
-//! Contract: nothing here sees a test sample's frames before scoring it. The baselines are fitted on the
-//! training split only and predict from the gloss sequence alone (the mean-pose length comes from the
-//! number of glosses, never from the test sample); a model plugs in through [`evaluate_split`].
+//! Every row is one method on the same words: DTW-MJE, the length error in frames and, with
+//! `--backtranslate`, what a letter recogniser ([`crate::backtranslate`]) reads from the output
+//! (letter error rate, BLEU-1..4, ROUGE-L). The rows:
+//!
+//! - **ground truth**: the recordings themselves (DTW-MJE 0 by definition), the recogniser's ceiling;
+//! - **clip stitching**: the real letter clips joined with the corpus's cross-fade, no jitter
+//!   ([`ClipStitching`]), what a spoken-to-signed system shows instead of a model;
+//! - **mean pose** and **nearest training word**: the floors;
+//! - every float checkpoint and int8 model file given, each decoded honestly.
+//!
+//! Contract: nothing but the ground-truth row sees a test sample's frames before scoring it. The
+//! baselines are fitted on the training split only and predict from the gloss sequence alone (the
+//! mean-pose length comes from the number of glosses, never from the test sample); models decode
+//! from their rest frame to their own counter stop; a method plugs in through [`score_method`].
+//! The recogniser is refused for a split that holds a word it was trained on.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use stgt_core::graph::JOINTS;
+use stgt_weights::model::ModelView;
 
+use crate::backtranslate::{self, Recogniser, Scores, metrics::edit_distance};
+use crate::data::build::{self, Letter};
+use crate::data::lexicon::Lexicon;
 use crate::dataset::{Dataset, Sample};
+use crate::spell;
 
 /// One frame of joints, in shoulder widths.
 pub type Frame = [[f32; 3]; JOINTS];
@@ -167,76 +185,160 @@ pub fn mean_pose_baseline(train: &[Sample]) -> MeanPose {
     }
 }
 
-/// Levenshtein distance between two token sequences (unit insert, delete and substitute costs).
-pub fn edit_distance(a: &[String], b: &[String]) -> usize {
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, x) in a.iter().enumerate() {
-        let mut diag = row[0];
-        row[0] = i + 1;
-        for (j, y) in b.iter().enumerate() {
-            let sub = diag + usize::from(x != y);
-            diag = row[j + 1];
-            row[j + 1] = sub.min(row[j] + 1).min(diag + 1);
-        }
-    }
-    row[b.len()]
-}
-
-/// The retrieval baseline: the frames of the training sample whose gloss sequence is nearest to
-/// `glosses` by [`edit_distance`] (for fingerspelling: the nearest word by letters); ties go to the
-/// earliest training sample. Empty if `train` is empty.
-pub fn nearest_word_baseline(train: &[Sample], glosses: &[String]) -> Vec<Frame> {
+/// The retrieval baseline's choice: the training sample whose gloss sequence is nearest to
+/// `glosses` by edit distance (for fingerspelling: the nearest word by letters); ties go to the
+/// earliest training sample. `None` if `train` is empty.
+pub fn nearest_word<'a>(train: &'a [Sample], glosses: &[String]) -> Option<&'a Sample> {
     train
         .iter()
         .min_by_key(|s| edit_distance(&s.glosses, glosses))
+}
+
+/// The retrieval baseline: the frames of [`nearest_word`]; empty if `train` is empty.
+pub fn nearest_word_baseline(train: &[Sample], glosses: &[String]) -> Vec<Frame> {
+    nearest_word(train, glosses)
         .map(|s| s.frames.clone())
         .unwrap_or_default()
 }
 
-/// DTW-MJE of `predict` on every sample of `split`, one score per sample in order.
-///
-/// `predict` receives only the gloss sequence. Errors if `split` is empty, if `predict` fails, or if a
-/// score is not finite (empty prediction, NaN output, a sample with no observed frame), naming the
-/// sample.
-pub fn evaluate_split_scores(
+/// What a method made for one word.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Prediction {
+    /// The frames.
+    pub frames: Vec<Frame>,
+    /// Per frame and joint, 0 where the joint is unknown (recordings and clips); `None` when every
+    /// joint is known (a model's or baseline's own output). Only the recogniser reads it.
+    pub confidence: Option<Vec<[f32; JOINTS]>>,
+}
+
+impl Prediction {
+    /// A prediction in which every joint is known.
+    pub fn known(frames: Vec<Frame>) -> Prediction {
+        Prediction {
+            frames,
+            confidence: None,
+        }
+    }
+}
+
+/// The scores of one method on one split.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// Signed language of the scored words ("" for a corpus of one language).
+    pub language: String,
+    /// Method name.
+    pub method: String,
+    /// Mean DTW-MJE, shoulder widths.
+    pub dtw_mje: f32,
+    /// Mean absolute difference of the predicted and the true number of frames (for a model: where
+    /// its own counter stopped it).
+    pub length_error: f64,
+    /// Samples scored.
+    pub n: usize,
+    /// The recogniser's reading of the predictions against the words' letters (`--backtranslate`).
+    pub backtranslation: Option<Reading>,
+}
+
+/// What the recogniser read from one method's output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reading {
+    /// Its scores against the words' letters.
+    pub scores: Scores,
+    /// Per sample in split order: its id and the letters read.
+    pub hypotheses: Vec<(String, Vec<String>)>,
+}
+
+/// Scores `produce`'s output on every sample of `split`: DTW-MJE, length error and, with a
+/// recogniser, the back-translation scores. Errors if `split` is empty, if `produce` fails, or if
+/// a DTW-MJE is not finite (empty prediction, NaN output, a sample with no observed frame), naming
+/// the sample.
+fn score_samples(
     split: &[Sample],
-    predict: &mut dyn FnMut(&[String]) -> anyhow::Result<Vec<Frame>>,
-) -> anyhow::Result<Vec<f32>> {
+    judge: Option<&Recogniser>,
+    method: &str,
+    produce: &mut dyn FnMut(&Sample) -> anyhow::Result<Prediction>,
+) -> anyhow::Result<Row> {
     ensure!(!split.is_empty(), "the split has no samples to evaluate");
     let bar = ProgressBar::new(split.len() as u64).with_style(
         ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} samples, ETA {eta}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    bar.set_message("DTW-MJE");
-    let mut scores = Vec::with_capacity(split.len());
+    bar.set_message(method.to_string());
+    let (mut dtw, mut length) = (0f64, 0f64);
+    let (mut hyps, mut refs) = (Vec::new(), Vec::new());
     for s in split {
-        let pred = predict(&s.glosses).with_context(|| format!("predicting sample {:?}", s.id))?;
-        let score = dtw_mje(&pred, &s.frames, &s.confidence);
+        let pred = produce(s).with_context(|| format!("predicting sample {:?}", s.id))?;
+        let score = dtw_mje(&pred.frames, &s.frames, &s.confidence);
         if !score.is_finite() {
             bail!(
                 "sample {:?}: DTW-MJE is not finite ({} predicted frames, {} truth frames); \
                  expected a non-empty, finite prediction and at least one observed truth frame",
                 s.id,
-                pred.len(),
+                pred.frames.len(),
                 s.frames.len()
             );
         }
-        scores.push(score);
+        dtw += f64::from(score);
+        length += pred.frames.len().abs_diff(s.frames.len()) as f64;
+        if let Some(r) = judge {
+            hyps.push(
+                r.read(&pred.frames, pred.confidence.as_deref())
+                    .with_context(|| format!("reading sample {:?} back", s.id))?,
+            );
+            refs.push(s.glosses.clone());
+        }
         bar.inc(1);
     }
     bar.finish_and_clear();
-    Ok(scores)
+    let n = split.len();
+    let backtranslation = match judge {
+        Some(_) => Some(Reading {
+            scores: backtranslate::metrics::scores(&hyps, &refs)?,
+            hypotheses: split.iter().map(|s| s.id.clone()).zip(hyps).collect(),
+        }),
+        None => None,
+    };
+    Ok(Row {
+        language: String::new(),
+        method: method.to_string(),
+        dtw_mje: (dtw / n as f64) as f32,
+        length_error: length / n as f64,
+        n,
+        backtranslation,
+    })
 }
 
-/// Mean DTW-MJE of `predict` over `split` (see [`evaluate_split_scores`]): the hook through which a
-/// checkpoint's inference is evaluated beside the baselines.
+/// Scores a method that sees only each word's gloss sequence ([`score_samples`]): every baseline
+/// and model row.
+pub fn score_method(
+    split: &[Sample],
+    judge: Option<&Recogniser>,
+    method: &str,
+    predict: &mut dyn FnMut(&[String]) -> anyhow::Result<Prediction>,
+) -> anyhow::Result<Row> {
+    score_samples(split, judge, method, &mut |s| predict(&s.glosses))
+}
+
+/// The recordings scored as if predicted: DTW-MJE and length error 0 by definition, and the
+/// recogniser's reading of the real thing, the ceiling of every other row.
+pub fn ground_truth_row(split: &[Sample], judge: Option<&Recogniser>) -> anyhow::Result<Row> {
+    score_samples(split, judge, "ground truth", &mut |s| {
+        Ok(Prediction {
+            frames: s.frames.clone(),
+            confidence: Some(s.confidence.clone()),
+        })
+    })
+}
+
+/// Mean DTW-MJE of `predict` over `split` (see [`score_method`]).
 pub fn evaluate_split(
     split: &[Sample],
     predict: &mut dyn FnMut(&[String]) -> anyhow::Result<Vec<Frame>>,
 ) -> anyhow::Result<f32> {
-    let scores = evaluate_split_scores(split, predict)?;
-    let sum: f64 = scores.iter().map(|&x| f64::from(x)).sum();
-    Ok((sum / scores.len() as f64) as f32)
+    Ok(score_method(split, None, "DTW-MJE", &mut |g| {
+        Ok(Prediction::known(predict(g)?))
+    })?
+    .dtw_mje)
 }
 
 /// Which split to score.
@@ -283,14 +385,20 @@ pub struct Args {
     #[arg(long, value_enum, default_value = "test")]
     pub split: Split,
     /// Also score this float checkpoint (a `host-tools train` output directory), decoded honestly:
-    /// from its rest frame, stopping on its own counter (never the sample's length or first frame).
-    #[arg(long, value_name = "DIR")]
-    pub checkpoint: Option<PathBuf>,
+    /// from its rest frame, stopping on its own counter (never the sample's length or first
+    /// frame). Repeatable; one row each.
+    #[arg(long = "checkpoint", value_name = "DIR")]
+    pub checkpoints: Vec<PathBuf>,
+    /// Also score this int8 device model file (`convert-weights` output), decoded by the stgt-core
+    /// decoder as a device runs it: from its rest frame to its own counter stop and frame limit
+    /// (the file's; --max-frames and --stop-at do not apply). Repeatable; one row each.
+    #[arg(long = "model", value_name = "FILE.stgt")]
+    pub models: Vec<PathBuf>,
     /// Frame limit for checkpoint decoding when the counter never ends a sequence (1..=1000:
     /// memory grows with every frame).
     #[arg(long, default_value_t = 400, value_parser = crate::infer::frames_arg)]
     pub max_frames: usize,
-    /// Counter value (progress 0→1) that ends a decoded sequence (a finite number).
+    /// Counter value (progress 0→1) that ends a decoded checkpoint sequence (a finite number).
     #[arg(long, default_value_t = 0.97, value_parser = crate::infer::finite_arg)]
     pub stop_at: f32,
     /// Print the results as one JSON object instead of a table.
@@ -300,52 +408,56 @@ pub struct Args {
     /// own words, with baselines fitted on its own training words).
     #[arg(long)]
     pub language: Option<String>,
+    /// Also read every row's output back into letters with a letter recogniser and score the
+    /// reading against the words' letters: letter error rate, BLEU-1..4, ROUGE-L. Refused for a
+    /// split holding any word the recogniser was trained on, or a letter it does not read.
+    #[arg(long)]
+    pub backtranslate: bool,
+    /// The recogniser of --backtranslate: a directory written by `python -m stgt_train.recognise
+    /// train` (config.json, model.safetensors) [default: runs/recogniser].
+    #[arg(long, value_name = "DIR", requires = "backtranslate")]
+    pub recogniser: Option<PathBuf>,
+    /// The fingerspelling lexicon of the clip-stitching row (a folder holding data.csv)
+    /// [default: the one the manifest's recipe names]. Without either, or when the recipe's is
+    /// not on this machine, the row is left out with a note.
+    #[arg(long, value_name = "DIR")]
+    pub lexicon: Option<PathBuf>,
 }
 
-/// One row of the results table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Row {
-    /// Signed language of the scored words ("" for a corpus of one language).
-    pub language: String,
-    /// Method name.
-    pub method: String,
-    /// Mean DTW-MJE, shoulder widths.
-    pub dtw_mje: f32,
-    /// Samples scored.
-    pub n: usize,
-}
+/// The recogniser of --backtranslate when none is named.
+pub const DEFAULT_RECOGNISER: &str = "runs/recogniser";
 
 /// Scores both baselines, fitted on `data.train`, on the chosen split.
-pub fn baseline_rows(data: &Dataset, split: Split) -> anyhow::Result<Vec<Row>> {
+pub fn baseline_rows(
+    data: &Dataset,
+    split: Split,
+    judge: Option<&Recogniser>,
+) -> anyhow::Result<Vec<Row>> {
     ensure!(
         !data.train.is_empty(),
         "the training split is empty: no baseline can be fitted"
     );
     let samples = split.of(data);
     let mean = mean_pose_baseline(&data.train);
-    let mean_score =
-        evaluate_split(samples, &mut |g| Ok(mean.predict(g))).context("mean-pose baseline")?;
-    let near_score = evaluate_split(samples, &mut |g| Ok(nearest_word_baseline(&data.train, g)))
-        .context("nearest-word baseline")?;
-    Ok(vec![
-        Row {
-            language: String::new(),
-            method: "mean pose".into(),
-            dtw_mje: mean_score,
-            n: samples.len(),
-        },
-        Row {
-            language: String::new(),
-            method: "nearest training word".into(),
-            dtw_mje: near_score,
-            n: samples.len(),
-        },
-    ])
+    let mean_row = score_method(samples, judge, "mean pose", &mut |g| {
+        Ok(Prediction::known(mean.predict(g)))
+    })
+    .context("mean-pose baseline")?;
+    let near_row = score_method(samples, judge, "nearest training word", &mut |g| {
+        Ok(nearest_word(&data.train, g)
+            .map(|s| Prediction {
+                frames: s.frames.clone(),
+                confidence: Some(s.confidence.clone()),
+            })
+            .unwrap_or_default())
+    })
+    .context("nearest-word baseline")?;
+    Ok(vec![mean_row, near_row])
 }
 
 /// The language of a sample: its leading language token (`<ase>` → `ase`), if any.
 pub fn language_of(sample: &Sample) -> Option<&str> {
-    crate::spell::token_language(sample.glosses.first()?)
+    spell::token_language(sample.glosses.first()?)
 }
 
 /// The corpus by language (training, dev and test samples of each language token), or the whole
@@ -368,6 +480,208 @@ pub fn by_language(data: Dataset) -> BTreeMap<String, Dataset> {
     out
 }
 
+/// The clip-stitching reference: each word's real letter clips, resampled to the corpus's frame
+/// rate at real speed and joined with the corpus's cross-fade ([`crate::data::build::stitch`]),
+/// with no jitter: what a spoken-to-signed system shows instead of a model. It reads only the
+/// gloss sequence. On a corpus built without jitter it reproduces the recordings exactly.
+#[derive(Debug)]
+pub struct ClipStitching {
+    lexicons: BTreeMap<String, Lexicon>,
+    /// Per language, gloss → the lexicon's letter name (`Ä` → `ä`).
+    letters: BTreeMap<String, HashMap<String, String>>,
+    /// The language of a corpus without language tokens.
+    single: Option<String>,
+    fps: f32,
+    blend: usize,
+    clips: HashMap<(String, String), Letter>,
+}
+
+impl ClipStitching {
+    /// Reads the lexicon at `dir`; `languages` are the corpus's (a corpus of one has no language
+    /// tokens), `fps` its frame rate and `blend` its cross-fade in frames.
+    pub fn open(
+        dir: &Path,
+        languages: &[String],
+        fps: f32,
+        blend: usize,
+    ) -> anyhow::Result<ClipStitching> {
+        ensure!(
+            fps > 0.0 && fps.is_finite(),
+            "clip stitching at {fps} fps: expected a positive frame rate"
+        );
+        let all = Lexicon::open_all(dir)?;
+        let mut lexicons = BTreeMap::new();
+        let mut letters = BTreeMap::new();
+        for l in languages {
+            let lex = all.get(l).with_context(|| {
+                format!(
+                    "{} has no clips for signed language {l:?}",
+                    dir.join("data.csv").display()
+                )
+            })?;
+            letters.insert(
+                l.clone(),
+                lex.clips
+                    .keys()
+                    .map(|k| (spell::gloss(k), k.clone()))
+                    .collect(),
+            );
+            lexicons.insert(l.clone(), lex.clone());
+        }
+        ensure!(
+            !lexicons.is_empty(),
+            "clip stitching: the corpus names no language"
+        );
+        Ok(ClipStitching {
+            single: (languages.len() == 1).then(|| languages[0].clone()),
+            lexicons,
+            letters,
+            fps,
+            blend,
+            clips: HashMap::new(),
+        })
+    }
+
+    /// The stitched word of a gloss sequence (letters, or a language token and qualified
+    /// letters), with the clips' confidence.
+    pub fn predict(&mut self, glosses: &[String]) -> anyhow::Result<Prediction> {
+        let (language, letters) = match glosses.first().and_then(|g| spell::token_language(g)) {
+            Some(l) => (l.to_string(), &glosses[1..]),
+            None => (
+                self.single
+                    .clone()
+                    .context("a word without a language token in a corpus of several languages")?,
+                glosses,
+            ),
+        };
+        let (Some(lex), Some(names)) = (self.lexicons.get(&language), self.letters.get(&language))
+        else {
+            bail!("no {language} lexicon for clip stitching");
+        };
+        let mut keys = Vec::with_capacity(letters.len());
+        for g in letters {
+            let name = names
+                .get(spell::letter_name(g))
+                .with_context(|| format!("the {language} lexicon has no clip for letter {g}"))?;
+            let key = (language.clone(), name.clone());
+            if !self.clips.contains_key(&key) {
+                self.clips.insert(key.clone(), build::prepare(lex, name)?);
+            }
+            keys.push(key);
+        }
+        let timed: Vec<(&Letter, f32)> = keys.iter().map(|k| (&self.clips[k], 1.0)).collect();
+        let (m, _) = build::stitch(&timed, self.fps, self.blend);
+        Ok(Prediction {
+            frames: m.frames,
+            confidence: Some(m.conf),
+        })
+    }
+}
+
+/// The clip-stitching reference of the corpus at `data_dir` (its manifest's recipe: languages,
+/// cross-fade, lexicon unless `lexicon` names one), or a note saying why there is none.
+fn clip_stitching(
+    data_dir: &Path,
+    fps: f32,
+    lexicon: Option<&Path>,
+) -> anyhow::Result<Result<ClipStitching, String>> {
+    let recipe = Dataset::manifest(data_dir)?.recipe;
+    let recorded = recipe["lexicon"].as_str().map(PathBuf::from);
+    let Some(dir) = lexicon.map(Path::to_path_buf).or(recorded) else {
+        return Ok(Err(format!(
+            "clip stitching left out: the recipe of {} names no lexicon (pass --lexicon DIR)",
+            data_dir.display()
+        )));
+    };
+    if lexicon.is_none() && !dir.join("data.csv").is_file() {
+        return Ok(Err(format!(
+            "clip stitching left out: {} (the lexicon the recipe of {} names) has no data.csv \
+             (pass --lexicon DIR)",
+            dir.display(),
+            data_dir.display()
+        )));
+    }
+    let languages: Vec<String> = match recipe["languages"].as_array() {
+        Some(v) => v
+            .iter()
+            .filter_map(|l| l.as_str().map(String::from))
+            .collect(),
+        None => recipe["language"]
+            .as_str()
+            .map(String::from)
+            .into_iter()
+            .collect(),
+    };
+    let blend = match recipe["blend_frames"].as_u64() {
+        Some(b) => b as usize,
+        None => build::blend_frames(recipe["blend_seconds"].as_f64().unwrap_or(0.2) as f32, fps),
+    };
+    let s = ClipStitching::open(&dir, &languages, fps, blend)
+        .with_context(|| format!("clip stitching from {}", dir.display()))?;
+    Ok(Ok(s))
+}
+
+/// What scores a model row.
+enum Model<'a> {
+    Float(&'a Path, Box<crate::model::Stgt>),
+    Int8(&'a Path, Vec<u8>),
+}
+
+impl Model<'_> {
+    fn knows(&self, gloss: &str) -> anyhow::Result<bool> {
+        Ok(match self {
+            Model::Float(_, m) => m.vocab.iter().any(|g| g == gloss),
+            Model::Int8(_, bytes) => view(bytes)?.gloss_id(gloss).is_some(),
+        })
+    }
+
+    fn path(&self) -> &Path {
+        match self {
+            Model::Float(p, _) | Model::Int8(p, _) => p,
+        }
+    }
+}
+
+/// The model file's view (checked once when it was read, so this cannot fail afterwards in practice).
+fn view(bytes: &[u8]) -> anyhow::Result<ModelView<'_>> {
+    ModelView::parse(bytes).map_err(|e| anyhow::anyhow!("not a valid model file: {e}"))
+}
+
+fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// Refuses a recogniser that would judge words it was trained on or letters it cannot read.
+fn check_judge(judge: &Recogniser, split: &[Sample], split_name: &str) -> anyhow::Result<()> {
+    let seen: Vec<&str> = split
+        .iter()
+        .filter(|s| judge.trained_on(&s.id))
+        .map(|s| s.id.as_str())
+        .collect();
+    ensure!(
+        seen.is_empty(),
+        "the recogniser {} was trained on {} of the {split_name} words (e.g. {:?}): it cannot \
+         judge them (use a recogniser trained on this corpus's training split only)",
+        judge.dir().display(),
+        seen.len(),
+        seen.first().copied().unwrap_or("")
+    );
+    for s in split {
+        if let Some(g) = s.glosses.iter().find(|g| !judge.vocab().contains(g)) {
+            bail!(
+                "the recogniser {} does not read {g:?} of word {:?} (it reads {})",
+                judge.dir().display(),
+                s.id,
+                judge.vocab().join(" ")
+            );
+        }
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let data = Dataset::load(&args.data)?;
@@ -387,39 +701,83 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         );
     }
-    let model = match &args.checkpoint {
-        Some(dir) => {
-            let (model, _, meta) =
-                crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
-                    .with_context(|| format!("loading checkpoint {}", dir.display()))?;
-            if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, fps) {
-                eprintln!("{w}");
-            }
-            Some((dir, model))
+    let mut models = Vec::new();
+    for dir in &args.checkpoints {
+        let (model, _, meta) =
+            crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
+                .with_context(|| format!("loading checkpoint {}", dir.display()))?;
+        if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, fps) {
+            eprintln!("{w}");
         }
-        None => None,
-    };
-    if let Some((dir, model)) = &model {
-        let known: std::collections::HashSet<&str> =
-            model.vocab.iter().map(String::as_str).collect();
-        for sub in groups.values_mut() {
-            let samples = args.split.of_mut(sub);
-            // A letter no training word has cannot be signed by any model trained on them; such
-            // words are left out of every row alike, and named.
-            samples.retain(|s| {
-                let ok = s.glosses.iter().all(|g| known.contains(g.as_str()));
-                if !ok {
+        models.push(Model::Float(dir, Box::new(model)));
+    }
+    for path in &args.models {
+        let bytes =
+            std::fs::read(path).with_context(|| format!("reading model {}", path.display()))?;
+        let model_fps = f32::from(
+            view(&bytes)
+                .with_context(|| path.display().to_string())?
+                .config()
+                .fps,
+        );
+        // The file holds a whole number of frames per second (12.5 is stored as 13).
+        if model_fps != fps.round() {
+            eprintln!(
+                "warning: {} decodes at about {model_fps} fps, the data at {fps} fps: DTW-MJE and \
+                 length error compare motions of different rates",
+                path.display()
+            );
+        }
+        models.push(Model::Int8(path, bytes));
+    }
+    for sub in groups.values_mut() {
+        let samples = args.split.of_mut(sub);
+        // A letter no training word has cannot be signed by any model trained on them; such
+        // words are left out of every row alike, and named.
+        let mut keep = Vec::with_capacity(samples.len());
+        for s in samples.iter() {
+            let mut ok = true;
+            for m in &models {
+                if !s
+                    .glosses
+                    .iter()
+                    .try_fold(true, |a, g| Ok::<_, anyhow::Error>(a && m.knows(g)?))?
+                {
                     eprintln!(
                         "{}: left out {:?}: it has a gloss {} never saw in training",
                         args.data.display(),
                         s.id,
-                        dir.display()
+                        m.path().display()
                     );
+                    ok = false;
+                    break;
                 }
-                ok
-            });
+            }
+            keep.push(ok);
         }
+        let mut k = keep.iter();
+        samples.retain(|_| k.next().copied().unwrap_or(false));
     }
+    let judge = if args.backtranslate {
+        let dir = args
+            .recogniser
+            .clone()
+            .unwrap_or_else(|| PathBuf::from(DEFAULT_RECOGNISER));
+        let r = Recogniser::open(&dir).context("--backtranslate")?;
+        for sub in groups.values() {
+            check_judge(&r, args.split.of(sub), args.split.name())?;
+        }
+        Some(r)
+    } else {
+        None
+    };
+    let mut stitching = match clip_stitching(&args.data, fps, args.lexicon.as_deref())? {
+        Ok(s) => Some(s),
+        Err(note) => {
+            eprintln!("{note}");
+            None
+        }
+    };
     let mut rows = Vec::new();
     for (language, sub) in &groups {
         let context = || {
@@ -430,10 +788,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
             format!("evaluating {}{of}", args.data.display())
         };
-        let mut group = baseline_rows(sub, args.split).with_context(context)?;
-        if let Some((dir, model)) = &model {
+        let samples = args.split.of(sub);
+        let judge = judge.as_ref();
+        let mut group = vec![ground_truth_row(samples, judge).with_context(context)?];
+        if let Some(st) = &mut stitching {
             group.push(
-                checkpoint_row(sub, args.split, dir, model, args.max_frames, args.stop_at)
+                score_method(samples, judge, "clip stitching", &mut |g| st.predict(g))
+                    .with_context(context)?,
+            );
+        }
+        group.extend(baseline_rows(sub, args.split, judge).with_context(context)?);
+        for m in &models {
+            group.push(
+                model_row(samples, judge, m, args.max_frames, args.stop_at)
                     .with_context(context)?,
             );
         }
@@ -444,66 +811,141 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let split = args.split.name();
     if args.json {
-        let results: Vec<_> = rows
-            .iter()
-            .map(|r| {
-                let mut v =
-                    serde_json::json!({ "method": r.method, "dtw_mje": r.dtw_mje, "n": r.n });
-                if !r.language.is_empty() {
-                    v["language"] = r.language.clone().into();
-                }
-                v
-            })
-            .collect();
-        let out = serde_json::json!({
+        let results: Vec<_> = rows.iter().map(row_json).collect();
+        let mut out = serde_json::json!({
             "data": args.data.display().to_string(),
             "split": split,
             "unit": "shoulder widths",
+            "length_unit": "frames",
             "results": results,
         });
+        if let Some(r) = &judge {
+            out["recogniser"] = r.dir().display().to_string().into();
+        }
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        println!("split {split} of {}", args.data.display());
-        let multi = rows.iter().any(|r| !r.language.is_empty());
-        if multi {
-            println!(
-                "{:<9}{:<32} {:>10} {:>6}",
-                "language", "method", "DTW-MJE", "n"
-            );
-        } else {
-            println!("{:<32} {:>10} {:>6}", "method", "DTW-MJE", "n");
-        }
-        for r in &rows {
-            if multi {
-                print!("{:<9}", r.language);
-            }
-            println!("{:<32} {:>10.4} {:>6}", r.method, r.dtw_mje, r.n);
-        }
+        print!("{}", table(&rows, split, &args.data));
     }
     Ok(())
 }
 
-/// Scores a float checkpoint with honest decoding ([`crate::infer::decode`]).
-fn checkpoint_row(
-    data: &Dataset,
-    split: Split,
-    dir: &Path,
-    model: &crate::model::Stgt,
+/// One row as JSON: `method`, `dtw_mje`, `length_error`, `n`, and with back-translation the keys
+/// of `python -m stgt_train.recognise score --json` (`ler`, `bleu1`..`bleu4`, `rouge_l`, and
+/// `hypotheses`: each word's id → the letters read, joined).
+fn row_json(r: &Row) -> serde_json::Value {
+    let mut v = serde_json::json!({
+        "method": r.method,
+        "dtw_mje": r.dtw_mje,
+        "length_error": r.length_error,
+        "n": r.n,
+    });
+    if !r.language.is_empty() {
+        v["language"] = r.language.clone().into();
+    }
+    if let Some(b) = &r.backtranslation {
+        let s = &b.scores;
+        v["ler"] = s.ler.into();
+        for (n, x) in s.bleu.iter().enumerate() {
+            v[format!("bleu{}", n + 1)] = (*x).into();
+        }
+        v["rouge_l"] = s.rouge_l.into();
+        v["hypotheses"] = b
+            .hypotheses
+            .iter()
+            .map(|(id, h)| (id.clone(), serde_json::Value::from(h.concat())))
+            .collect::<serde_json::Map<_, _>>()
+            .into();
+    }
+    v
+}
+
+/// The results as a text table.
+fn table(rows: &[Row], split: &str, data: &Path) -> String {
+    use std::fmt::Write;
+    let multi = rows.iter().any(|r| !r.language.is_empty());
+    let bt = rows.iter().any(|r| r.backtranslation.is_some());
+    let w = rows
+        .iter()
+        .map(|r| r.method.chars().count())
+        .max()
+        .unwrap_or(6)
+        .max(6)
+        + 2;
+    let mut s = String::new();
+    let _ = writeln!(s, "split {split} of {}", data.display());
+    if multi {
+        let _ = write!(s, "{:<9}", "language");
+    }
+    let _ = write!(s, "{:<w$} {:>8} {:>8}", "method", "DTW-MJE", "len err");
+    if bt {
+        let _ = write!(
+            s,
+            " {:>6} {:>6} {:>6} {:>6} {:>6} {:>7}",
+            "LER", "BLEU-1", "BLEU-2", "BLEU-3", "BLEU-4", "ROUGE-L"
+        );
+    }
+    let _ = writeln!(s, " {:>5}", "n");
+    for r in rows {
+        if multi {
+            let _ = write!(s, "{:<9}", r.language);
+        }
+        let _ = write!(
+            s,
+            "{:<w$} {:>8.4} {:>8.2}",
+            r.method, r.dtw_mje, r.length_error
+        );
+        if let Some(Reading { scores: b, .. }) = &r.backtranslation {
+            let _ = write!(
+                s,
+                " {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>6.3} {:>7.3}",
+                b.ler, b.bleu[0], b.bleu[1], b.bleu[2], b.bleu[3], b.rouge_l
+            );
+        }
+        let _ = writeln!(s, " {:>5}", r.n);
+    }
+    if bt {
+        let _ = writeln!(
+            s,
+            "DTW-MJE in shoulder widths; len err: mean |predicted − true| frames; LER, BLEU, \
+             ROUGE-L of the recogniser's reading"
+        );
+    }
+    s
+}
+
+/// Scores a float checkpoint (honest decoding, [`crate::infer::decode`]) or an int8 model file
+/// (the stgt-core decoder, [`crate::sign::decode_int8`], to its own counter stop).
+fn model_row(
+    samples: &[Sample],
+    judge: Option<&Recogniser>,
+    model: &Model<'_>,
     max_frames: usize,
     stop_at: f32,
 ) -> anyhow::Result<Row> {
-    let samples = split.of(data);
-    let score = evaluate_split(samples, &mut |g| {
-        Ok(crate::infer::decode(model, g, max_frames, stop_at)?.0)
-    })
-    .with_context(|| format!("checkpoint {}", dir.display()))?;
-    let variant = serde_json::to_value(model.config.variant)?;
-    Ok(Row {
-        language: String::new(),
-        method: format!("float checkpoint ({})", variant.as_str().unwrap_or("?")),
-        dtw_mje: score,
-        n: samples.len(),
-    })
+    match model {
+        Model::Float(dir, m) => {
+            let variant = m.config.variant.name();
+            let name = format!("float checkpoint ({}, {variant})", file_name(dir));
+            score_method(samples, judge, &name, &mut |g| {
+                Ok(Prediction::known(
+                    crate::infer::decode(m, g, max_frames, stop_at)?.0,
+                ))
+            })
+            .with_context(|| format!("checkpoint {}", dir.display()))
+        }
+        Model::Int8(path, bytes) => {
+            let v = view(bytes)?;
+            let name = format!(
+                "int8 model ({}, {})",
+                file_name(path),
+                v.config().variant.name()
+            );
+            score_method(samples, judge, &name, &mut |g| {
+                Ok(Prediction::known(crate::sign::decode_int8(&v, g)?.0))
+            })
+            .with_context(|| format!("model {}", path.display()))
+        }
+    }
 }
 
 #[cfg(test)]
@@ -638,14 +1080,6 @@ mod tests {
     }
 
     #[test]
-    fn edit_distances() {
-        assert_eq!(edit_distance(&g("B E R L I N"), &g("B E R L I N")), 0);
-        assert_eq!(edit_distance(&g("B O N N"), &g("B E R N")), 2);
-        assert_eq!(edit_distance(&g("K I E L"), &g("K O E L N")), 2);
-        assert_eq!(edit_distance(&[], &g("U L M")), 3);
-    }
-
-    #[test]
     fn mean_pose_uses_training_only_and_gloss_counts() {
         let mut a = sample("AB", "A B", vec![scalar(1.0); 4]);
         a.confidence[0][0] = 0.0; // one masked frame: mean of x over the 3 observed ones of a...
@@ -720,7 +1154,7 @@ mod tests {
         for (lang, sub) in &groups {
             assert_eq!((sub.train.len(), sub.test.len()), (1, 1));
             // Fitted on its own language only, the mean pose is that language's pose: exact.
-            let rows = baseline_rows(sub, Split::Test).unwrap();
+            let rows = baseline_rows(sub, Split::Test, None).unwrap();
             assert_eq!(rows[0].dtw_mje, 0.0, "{lang}: {rows:?}");
         }
         let one = Dataset {
@@ -744,13 +1178,80 @@ mod tests {
             dev: vec![],
             test: vec![sample("AD", "A D", vec![scalar(1.0); 4])],
         };
-        let rows = baseline_rows(&data, Split::Test).unwrap();
+        let rows = baseline_rows(&data, Split::Test, None).unwrap();
         // Mean pose: x = 2 for 4 frames vs x = 1: |Δx| = 1 on one of 50 joints.
         assert_eq!(rows[0].method, "mean pose");
         assert!((rows[0].dtw_mje - 1.0 / 50.0).abs() < TOL, "{rows:?}");
         // Nearest word: "A B" and "C D" are both 1 edit away; the first ("AB", x = 1) is exact.
         assert_eq!(rows[1].dtw_mje, 0.0);
         assert_eq!(rows[1].n, 1);
-        assert!(baseline_rows(&data, Split::Dev).is_err());
+        assert!(baseline_rows(&data, Split::Dev, None).is_err());
+    }
+
+    #[test]
+    fn length_error_and_the_ground_truth_row() {
+        let split = [
+            sample("X", "A", vec![scalar(0.0), scalar(1.0)]),
+            sample("Y", "B", vec![scalar(2.0); 5]),
+        ];
+        // Three frames for each word: |3 − 2| and |3 − 5|, mean 1.5.
+        let row = score_method(&split, None, "three", &mut |_| {
+            Ok(Prediction::known(vec![scalar(0.0); 3]))
+        })
+        .unwrap();
+        assert_eq!((row.length_error, row.n), (1.5, 2));
+        assert_eq!(row.method, "three");
+        assert!(row.backtranslation.is_none());
+        let truth = ground_truth_row(&split, None).unwrap();
+        assert_eq!((truth.dtw_mje, truth.length_error), (0.0, 0.0));
+        assert_eq!(truth.method, "ground truth");
+        // The nearest training word brings its own confidence (unknown joints stay unknown).
+        let mut a = sample("AB", "A B", vec![scalar(1.0); 2]);
+        a.confidence[1][3] = 0.0;
+        let train = [a.clone(), sample("CD", "C D", vec![scalar(3.0); 2])];
+        assert_eq!(nearest_word(&train, &g("A X")), Some(&a));
+        assert_eq!(nearest_word(&[], &g("A")), None);
+    }
+
+    #[test]
+    fn json_rows_carry_the_backtranslation_keys_only_when_scored() {
+        let mut row = Row {
+            language: String::new(),
+            method: "m".into(),
+            dtw_mje: 0.5,
+            length_error: 2.0,
+            n: 3,
+            backtranslation: None,
+        };
+        let v = row_json(&row);
+        assert_eq!(v["length_error"], 2.0);
+        assert!(v.get("ler").is_none() && v.get("language").is_none());
+        assert!(!table(std::slice::from_ref(&row), "test", Path::new("d")).contains("BLEU-4"));
+        row.backtranslation = Some(Reading {
+            scores: Scores {
+                ler: 0.25,
+                bleu: [0.9, 0.8, 0.7, 0.6],
+                rouge_l: 0.75,
+            },
+            hypotheses: vec![("Ulm".into(), g("U L M")), ("Au".into(), vec![])],
+        });
+        row.language = "ase".into();
+        let v = row_json(&row);
+        assert_eq!(
+            (v["ler"].as_f64(), v["bleu1"].as_f64(), v["bleu4"].as_f64()),
+            (Some(0.25), Some(0.9), Some(0.6))
+        );
+        assert_eq!(
+            (v["rouge_l"].as_f64(), &v["language"]),
+            (Some(0.75), &serde_json::json!("ase"))
+        );
+        assert_eq!(v["hypotheses"], serde_json::json!({"Ulm": "ULM", "Au": ""}));
+        let t = table(&[row], "test", Path::new("d"));
+        let line = t.lines().nth(2).unwrap();
+        assert!(line.starts_with("ase      m"), "{t}");
+        assert!(
+            line.contains(" 0.250  0.900  0.800  0.700  0.600   0.750     3"),
+            "{t}"
+        );
     }
 }

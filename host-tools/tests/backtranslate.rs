@@ -1,16 +1,20 @@
 //! The Rust recogniser and metrics against PyTorch's: `tests/fixtures/backtranslate/`, written by
 //! `python -m stgt_train.export_fixture` (a recogniser with small random weights, three input
 //! sequences with masked, NaN and never-known joints, PyTorch's log-probabilities and letters for
-//! each, and `metrics.scores` of a small corpus). Also the recogniser's refusals.
+//! each, and `metrics.scores` of a small corpus). Also the recogniser's refusals, and `host-tools
+//! eval`'s reference rows and `--backtranslate` on the CI smoke corpus of the fixture lexicon.
 
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 use host_tools::backtranslate::{Recogniser, metrics};
+use host_tools::dataset::Dataset;
+use host_tools::eval::ClipStitching;
 use stgt_core::graph::JOINTS;
 
 mod common;
 
-use common::root;
+use common::{BIN, listing, root};
 
 /// Log-probabilities agree with PyTorch's to this (f32 through two convolutions and a GRU).
 const LOG_PROB_TOL: f32 = 1e-4;
@@ -195,4 +199,363 @@ fn a_wrong_directory_or_file_is_refused_naming_it() {
     std::fs::remove_file(d.join("model.safetensors")).unwrap();
     refused(&d, "model.safetensors");
     let _ = std::fs::remove_dir_all(&d);
+}
+
+// ---- host-tools eval: the reference rows and --backtranslate ----------------------------------
+
+/// A fresh directory with the CI smoke corpus built from the fixture lexicon (`.ci/run`), plus
+/// `extra` arguments to `data build`.
+fn smoke_corpus(name: &str, extra: &[&str]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("stgt-bt-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (lex, words) = (lexicon(), root().join("tests/fixtures/smoke-words.txt"));
+    let out = Command::new(BIN)
+        .args(["data", "build", "--lexicon"])
+        .arg(&lex)
+        .arg("--words")
+        .arg(&words)
+        .arg("--out")
+        .arg(dir.join("data"))
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    dir
+}
+
+fn lexicon() -> PathBuf {
+    root().join("tests/fixtures/lexicon")
+}
+
+fn eval(dir: &Path, args: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .arg("eval")
+        .args(args)
+        .current_dir(dir)
+        .env("RAYON_NUM_THREADS", "1")
+        .output()
+        .unwrap()
+}
+
+fn eval_json(dir: &Path, args: &[&str]) -> serde_json::Value {
+    let out = eval(dir, &[args, &["--json"]].concat());
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// `eval` exits non-zero with an error whose first line holds every one of `want`, and writes
+/// nothing.
+fn eval_fails(dir: &Path, args: &[&str], want: &[&str]) {
+    let before = listing(dir);
+    let out = eval(dir, args);
+    assert_eq!(listing(dir), before, "{args:?} wrote or removed files");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    let first = stderr.lines().next().unwrap_or("");
+    for w in want {
+        assert!(first.contains(w), "{args:?}: {first:?} lacks {w:?}");
+    }
+}
+
+#[test]
+fn clip_stitching_reproduces_a_corpus_built_without_jitter() {
+    let dir = smoke_corpus("stitch", &[]);
+    let data = dir.join("data");
+    let ds = Dataset::load(&data).unwrap();
+    let recipe = Dataset::manifest(&data).unwrap().recipe;
+    let blend = recipe["blend_frames"].as_u64().unwrap() as usize;
+    assert!(
+        blend > 0,
+        "the fixture corpus has a cross-fade to reproduce"
+    );
+    let samples: Vec<_> = ds.train.iter().chain(&ds.dev).chain(&ds.test).collect();
+    assert_eq!(samples.len(), 20);
+    let mut st = ClipStitching::open(&lexicon(), &["gsg".to_string()], ds.fps, blend).unwrap();
+    for s in &samples {
+        let p = st.predict(&s.glosses).unwrap();
+        assert!(p.frames == s.frames, "{}: frames differ", s.id);
+        assert!(p.confidence.as_ref() == Some(&s.confidence), "{}", s.id);
+    }
+    // Not true of any stitching: another cross-fade or frame rate makes other words.
+    let mut other =
+        ClipStitching::open(&lexicon(), &["gsg".to_string()], ds.fps, blend + 2).unwrap();
+    let mut slower = ClipStitching::open(&lexicon(), &["gsg".to_string()], 20.0, blend).unwrap();
+    for s in &samples {
+        // Two more blended frames at each of the word's seams.
+        let seams = s.glosses.len() - 1;
+        assert_eq!(
+            other.predict(&s.glosses).unwrap().frames.len(),
+            s.frames.len() - 2 * seams
+        );
+        assert!(
+            slower.predict(&s.glosses).unwrap().frames.len() < s.frames.len(),
+            "{}",
+            s.id
+        );
+    }
+    let e = format!("{:#}", st.predict(&["Z".to_string()]).unwrap_err());
+    assert!(
+        e.contains("the gsg lexicon has no clip for letter Z"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn eval_backtranslates_every_row_and_prints_json() {
+    let dir = smoke_corpus("eval", &[]);
+    let rec_dir = fixture().join("recogniser");
+    let rec_arg = rec_dir.to_str().unwrap();
+    let model = root().join("models/default.stgt");
+    let ckpt = root().join("models/default");
+    let args = [
+        "--data",
+        "data",
+        "--backtranslate",
+        "--recogniser",
+        rec_arg,
+        "--model",
+        model.to_str().unwrap(),
+        "--checkpoint",
+        ckpt.to_str().unwrap(),
+        "--max-frames",
+        "60",
+    ];
+    let v = eval_json(&dir, &args);
+    assert_eq!(v["recogniser"], rec_arg);
+    assert_eq!(v["length_unit"], "frames");
+    let rows = v["results"].as_array().unwrap();
+    let methods: Vec<&str> = rows.iter().map(|r| r["method"].as_str().unwrap()).collect();
+    assert_eq!(
+        methods,
+        [
+            "ground truth",
+            "clip stitching",
+            "mean pose",
+            "nearest training word",
+            "float checkpoint (default, pt)",
+            "int8 model (default.stgt, pt)",
+        ]
+    );
+    // The ground truth row is the recogniser's reading of the recordings, worked out here.
+    let ds = Dataset::load(&dir.join("data")).unwrap();
+    let rec = Recogniser::open(&rec_dir).unwrap();
+    let hyps: Vec<Vec<String>> = ds
+        .test
+        .iter()
+        .map(|s| rec.read(&s.frames, Some(&s.confidence)).unwrap())
+        .collect();
+    let refs: Vec<Vec<String>> = ds.test.iter().map(|s| s.glosses.clone()).collect();
+    let want = metrics::scores(&hyps, &refs).unwrap();
+    let gt = &rows[0];
+    assert_eq!(
+        (gt["dtw_mje"].as_f64(), gt["length_error"].as_f64()),
+        (Some(0.0), Some(0.0))
+    );
+    assert_eq!(gt["ler"].as_f64(), Some(want.ler));
+    assert_eq!(gt["bleu1"].as_f64(), Some(want.bleu[0]));
+    assert_eq!(gt["rouge_l"].as_f64(), Some(want.rouge_l));
+    for (s, h) in ds.test.iter().zip(&hyps) {
+        assert_eq!(gt["hypotheses"][&s.id], h.concat(), "{}", s.id);
+    }
+    // On a corpus without jitter clip stitching is the recording: the same everything.
+    for k in [
+        "dtw_mje",
+        "length_error",
+        "ler",
+        "bleu1",
+        "bleu2",
+        "bleu3",
+        "bleu4",
+        "rouge_l",
+        "hypotheses",
+        "n",
+    ] {
+        assert_eq!(rows[1][k], gt[k], "{k}");
+    }
+    for r in rows {
+        assert_eq!(r["n"], ds.test.len(), "{r}");
+        assert_eq!(r["hypotheses"].as_object().unwrap().len(), ds.test.len());
+        for k in [
+            "ler",
+            "bleu1",
+            "bleu2",
+            "bleu3",
+            "bleu4",
+            "rouge_l",
+            "length_error",
+        ] {
+            assert!(r[k].as_f64().is_some_and(f64::is_finite), "{k}: {r}");
+        }
+    }
+    // The models and the baselines are not the recordings.
+    for r in &rows[2..] {
+        assert!(r["dtw_mje"].as_f64().unwrap() > 0.0, "{r}");
+    }
+    // The table has the same rows and the back-translation columns.
+    let out = eval(&dir, &args);
+    let table = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        table
+            .lines()
+            .nth(1)
+            .unwrap()
+            .contains("LER BLEU-1 BLEU-2 BLEU-3 BLEU-4 ROUGE-L"),
+        "{table}"
+    );
+    assert!(table.contains("int8 model (default.stgt, pt)"), "{table}");
+
+    // Without --backtranslate: the same DTW-MJE, no reading.
+    let plain = eval_json(&dir, &["--data", "data"]);
+    let plain_rows = plain["results"].as_array().unwrap();
+    assert_eq!(plain_rows.len(), 4);
+    assert!(plain_rows.iter().all(|r| r.get("ler").is_none()));
+    assert_eq!(plain_rows[2]["dtw_mje"], rows[2]["dtw_mje"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn clip_stitching_is_no_copy_of_a_jittered_corpus() {
+    let dir = smoke_corpus("jitter", &["--speed-jitter", "0.3"]);
+    let v = eval_json(&dir, &["--data", "data"]);
+    let r = &v["results"][1];
+    assert_eq!(r["method"], "clip stitching");
+    assert!(r["dtw_mje"].as_f64().unwrap() > 0.0, "{r}");
+    assert!(r["length_error"].as_f64().unwrap() > 0.0, "{r}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn eval_refuses_a_recogniser_that_cannot_judge_and_bad_inputs() {
+    let dir = smoke_corpus("refuse", &[]);
+    let ds = Dataset::load(&dir.join("data")).unwrap();
+    let test_word = ds.test[0].id.clone();
+    let rec = dir.join("rec");
+    std::fs::create_dir_all(&rec).unwrap();
+    for f in ["config.json", "model.safetensors"] {
+        std::fs::copy(fixture().join("recogniser").join(f), rec.join(f)).unwrap();
+    }
+    edit_config(&rec, |v| {
+        v["train_ids"] = serde_json::json!(["ABBA", test_word])
+    });
+    eval_fails(
+        &dir,
+        &["--data", "data", "--backtranslate", "--recogniser", "rec"],
+        &[
+            "the recogniser rec was trained on 1 of the test words",
+            &format!("{test_word:?}"),
+        ],
+    );
+    // The dev split holds no word it was trained on.
+    assert!(
+        eval(
+            &dir,
+            &[
+                "--data",
+                "data",
+                "--split",
+                "dev",
+                "--backtranslate",
+                "--recogniser",
+                "rec"
+            ]
+        )
+        .status
+        .success()
+    );
+    edit_config(&rec, |v| {
+        v["train_ids"] = serde_json::json!([]);
+        v["vocab"] = serde_json::json!(["A", "B", "C", "Ä", "X"]);
+    });
+    let no_sz = ds
+        .test
+        .iter()
+        .find(|s| s.glosses.iter().any(|g| g == "ß"))
+        .unwrap();
+    eval_fails(
+        &dir,
+        &["--data", "data", "--backtranslate", "--recogniser", "rec"],
+        &[
+            "the recogniser rec does not read \"ß\"",
+            &format!("{:?}", no_sz.id),
+        ],
+    );
+    eval_fails(
+        &dir,
+        &[
+            "--data",
+            "data",
+            "--backtranslate",
+            "--recogniser",
+            "nowhere",
+        ],
+        &["--backtranslate", "nowhere/config.json"],
+    );
+    let out = eval(&dir, &["--data", "data", "--recogniser", "rec"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--backtranslate"));
+    eval_fails(
+        &dir,
+        &["--data", "data", "--lexicon", "nowhere"],
+        &["nowhere/data.csv"],
+    );
+    eval_fails(
+        &dir,
+        &["--data", "data", "--model", "nowhere.stgt"],
+        &["reading model nowhere.stgt"],
+    );
+    eval_fails(
+        &dir,
+        &["--data", "data", "--model", "data/manifest.json"],
+        &["data/manifest.json", "not a valid model file"],
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The one-off check of the port on the real corpus and recogniser (not part of the suite: it
+/// needs data/gsg-12.5 and runs/recogniser): the letter error rate of the test words' recordings
+/// and of the recogniser's fallback frame held for each word's true length, recognise.py's
+/// `score` and `score --mean-pose`. Run with
+/// `cargo test --release -p host-tools --test backtranslate -- --ignored --nocapture`.
+#[test]
+#[ignore = "needs data/gsg-12.5 and runs/recogniser"]
+fn the_real_recogniser_on_the_real_test_words() {
+    let ds = Dataset::load(&root().join("data/gsg-12.5")).unwrap();
+    let rec = Recogniser::open(&root().join("runs/recogniser")).unwrap();
+    let refs: Vec<Vec<String>> = ds.test.iter().map(|s| s.glosses.clone()).collect();
+    let truth: Vec<Vec<String>> = ds
+        .test
+        .iter()
+        .map(|s| rec.read(&s.frames, Some(&s.confidence)).unwrap())
+        .collect();
+    let mut mean = [[0f32; 3]; JOINTS];
+    for (u, &j) in host_tools::backtranslate::recogniser::USED
+        .iter()
+        .enumerate()
+    {
+        mean[j] = [rec.fallback()[u][0], rec.fallback()[u][1], 0.0];
+    }
+    let floor: Vec<Vec<String>> = ds
+        .test
+        .iter()
+        .map(|s| rec.read(&vec![mean; s.frames.len()], None).unwrap())
+        .collect();
+    let (t, f) = (
+        metrics::scores(&truth, &refs).unwrap(),
+        metrics::scores(&floor, &refs).unwrap(),
+    );
+    println!("ground truth: {t:?}\nmean pose (fallback, true length): {f:?}");
+    for (s, h) in ds.test.iter().zip(&floor) {
+        println!("{}\t{}", s.id, h.concat());
+    }
+    assert!(t.ler <= 0.15 && f.ler >= 0.8, "{t:?} {f:?}");
 }

@@ -257,7 +257,7 @@ mod tests {
         let h = vec!["SCH".to_string(), "A".to_string()];
         let r = vec!["S".to_string(), "A".to_string()];
         assert!(close(
-            letter_error_rate(&[h.clone()], &[r.clone()]).unwrap(),
+            letter_error_rate(std::slice::from_ref(&h), std::slice::from_ref(&r)).unwrap(),
             0.5
         ));
         assert!(close(bleu(&[h], &[r], 1).unwrap(), 0.5));

@@ -158,7 +158,7 @@ impl Config {
         let cfg: Config = serde_json::from_value(raw)
             .with_context(|| format!("{}: not a recogniser config", path.display()))?;
         let bad = |what: String| anyhow::anyhow!("{}: {what}", path.display());
-        if cfg.kernel % 2 == 0 || cfg.width == 0 || cfg.hidden == 0 {
+        if cfg.kernel.is_multiple_of(2) || cfg.width == 0 || cfg.hidden == 0 {
             return Err(bad(format!(
                 "width {}, hidden {}, kernel {}: expected positive sizes and an odd kernel",
                 cfg.width, cfg.hidden, cfg.kernel
@@ -417,8 +417,8 @@ pub fn clean(
         };
         let values: Vec<[f32; 2]> = known.iter().map(|&t| x[t][u]).collect();
         let mut k = 0; // known[k] <= t < known[k + 1] between the ends
-        for t in 0..x.len() {
-            x[t][u] = if t <= first {
+        for (t, p) in x.iter_mut().enumerate() {
+            p[u] = if t <= first {
                 values[0]
             } else if t >= last {
                 values[values.len() - 1]

@@ -118,15 +118,18 @@ const REACH: f32 = 4.0;
 /// half a shoulder width long, and the lexicon's good clips stay within 1.3.
 const HAND_REACH: f32 = 1.5;
 
-/// One letter clip, prepared once and reused by every word.
-struct Letter {
+/// One letter clip, prepared once and reused by every word: mapped to the 50 joints, gaps and
+/// lost points interpolated, normalised on its own.
+#[derive(Debug, Clone)]
+pub struct Letter {
     motion: Motion,
     fps: f32,
     transform: Transform,
     clip: PathBuf,
 }
 
-fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
+/// Reads and prepares the clip of `letter` (a letter as the lexicon names it).
+pub fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
     let path = lex
         .clip_path(letter)
         .with_context(|| format!("no clip for letter {letter}"))?;
@@ -157,6 +160,23 @@ fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
         transform,
         clip,
     })
+}
+
+/// The cross-fade between letters in frames: `seconds` at `fps`, rounded.
+pub fn blend_frames(seconds: f32, fps: f32) -> usize {
+    (seconds * fps).round() as usize
+}
+
+/// A word's motion from its letters' clips, each resampled to `fps` and played at its speed
+/// (1: real speed), joined by [`motion::join`]'s `blend`-frame cosine cross-fade: what `data build`
+/// makes of a word before limb-scale jitter, and the clip-stitching reference of `eval`. Returns
+/// the motion and each letter's frame range.
+pub fn stitch(letters: &[(&Letter, f32)], fps: f32, blend: usize) -> (Motion, Vec<(usize, usize)>) {
+    let clips: Vec<Motion> = letters
+        .iter()
+        .map(|(l, speed)| l.motion.resample(l.fps, fps, *speed))
+        .collect();
+    motion::join(&clips, blend)
 }
 
 /// One word of the corpus, spelled, before its motion is built.
@@ -330,7 +350,7 @@ pub fn build(
         }
     }
 
-    let blend = (args.blend * args.fps).round() as usize;
+    let blend = blend_frames(args.blend, args.fps);
     let bar = ProgressBar::new(words.len() as u64).with_style(
         ProgressStyle::with_template(
             "building {bar:40} {pos}/{len} words {msg} [{elapsed} < {eta}]",
@@ -351,14 +371,16 @@ pub fn build(
             .iter()
             .map(|l| &letters[&(w.language.clone(), l.clone())])
             .collect();
-        let mut clips = Vec::with_capacity(w.letters.len());
-        let mut speeds = Vec::with_capacity(w.letters.len());
-        for letter in &prepared {
-            let speed = rng.around_one(args.speed_jitter);
-            clips.push(letter.motion.resample(letter.fps, args.fps, speed));
-            speeds.push(speed);
-        }
-        let (mut m, ranges) = motion::join(&clips, blend);
+        let speeds: Vec<f32> = prepared
+            .iter()
+            .map(|_| rng.around_one(args.speed_jitter))
+            .collect();
+        let timed: Vec<(&Letter, f32)> = prepared
+            .iter()
+            .copied()
+            .zip(speeds.iter().copied())
+            .collect();
+        let (mut m, ranges) = stitch(&timed, args.fps, blend);
         if limb_scale != 1.0 {
             m.scale_limbs(limb_scale);
         }
