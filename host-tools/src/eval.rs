@@ -17,7 +17,7 @@
 //! from their rest frame to their own counter stop; a method plugs in through [`score_method`].
 //! The recogniser is refused for a split that holds a word it was trained on.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail, ensure};
@@ -377,6 +377,13 @@ impl Split {
 
 /// Arguments of `host-tools eval`.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Rows: ground truth (the recordings: the recogniser's ceiling), clip \
+stitching (the real letter clips with the corpus's cross-fade, no jitter), mean pose and nearest \
+training word (fitted on the training split), then each --checkpoint and --model. Columns: \
+DTW-MJE in shoulder widths, len err = mean |predicted - true| frames, and with --backtranslate \
+the letter error rate, corpus BLEU-1..4 and ROUGE-L of what the recogniser reads."
+)]
 pub struct Args {
     /// Data set directory (manifest.json and {train,dev,test}/*.pose, as written by `data build`).
     #[arg(long, value_name = "DIR")]
@@ -616,28 +623,84 @@ fn clip_stitching(
         Some(b) => b as usize,
         None => build::blend_frames(recipe["blend_seconds"].as_f64().unwrap_or(0.2) as f32, fps),
     };
-    let s = ClipStitching::open(&dir, &languages, fps, blend)
-        .with_context(|| format!("clip stitching from {}", dir.display()))?;
-    Ok(Ok(s))
+    match ClipStitching::open(&dir, &languages, fps, blend) {
+        Ok(s) => Ok(Ok(s)),
+        Err(e) if lexicon.is_none() => Ok(Err(format!(
+            "clip stitching left out: {e:#} (the lexicon the recipe of {} names; pass --lexicon DIR)",
+            data_dir.display()
+        ))),
+        Err(e) => Err(e.context(format!("clip stitching from --lexicon {}", dir.display()))),
+    }
 }
 
 /// What scores a model row.
-enum Model<'a> {
-    Float(&'a Path, Box<crate::model::Stgt>),
-    Int8(&'a Path, Vec<u8>),
+struct Model<'a> {
+    path: &'a Path,
+    /// Its glosses: a word with any other is left out of every row.
+    vocab: HashSet<String>,
+    /// Per joint, 1 where training ever observed it. The model outputs the others at rest, and
+    /// the recogniser takes them as unknown, as in the `.pose` files `infer` writes.
+    observed: [f32; JOINTS],
+    kind: Kind,
 }
 
-impl Model<'_> {
-    fn knows(&self, gloss: &str) -> anyhow::Result<bool> {
-        Ok(match self {
-            Model::Float(_, m) => m.vocab.iter().any(|g| g == gloss),
-            Model::Int8(_, bytes) => view(bytes)?.gloss_id(gloss).is_some(),
+enum Kind {
+    Float(Box<crate::model::Stgt>),
+    /// The file's bytes (parsed again, once, to decode).
+    Int8(Vec<u8>),
+}
+
+impl<'a> Model<'a> {
+    fn float(dir: &'a Path, fps: f32) -> anyhow::Result<Model<'a>> {
+        let (model, _, meta) =
+            crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
+                .with_context(|| format!("loading checkpoint {}", dir.display()))?;
+        if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, fps) {
+            eprintln!("{w}");
+        }
+        let obs: Vec<f32> = model.buffers.joint_observed.to_vec1()?;
+        Ok(Model {
+            path: dir,
+            vocab: model.vocab.iter().cloned().collect(),
+            observed: std::array::from_fn(|j| obs.get(j).copied().unwrap_or(1.0)),
+            kind: Kind::Float(Box::new(model)),
         })
     }
 
-    fn path(&self) -> &Path {
-        match self {
-            Model::Float(p, _) | Model::Int8(p, _) => p,
+    fn int8(path: &'a Path, fps: f32) -> anyhow::Result<Model<'a>> {
+        let bytes =
+            std::fs::read(path).with_context(|| format!("reading model {}", path.display()))?;
+        let (model_fps, vocab, observed) = {
+            let v = view(&bytes).with_context(|| path.display().to_string())?;
+            let vocab: HashSet<String> = v.vocab().iter().map(|g| g.to_string()).collect();
+            let observed = crate::device::observed_joints(&v).map(f32::from);
+            (f32::from(v.config().fps), vocab, observed)
+        };
+        // The file holds a whole number of frames per second (12.5 is stored as 13).
+        if model_fps != fps.round() {
+            eprintln!(
+                "warning: {} decodes at about {model_fps} fps, the data at {fps} fps: DTW-MJE and \
+                 length error compare motions of different rates",
+                path.display()
+            );
+        }
+        Ok(Model {
+            path,
+            vocab,
+            observed,
+            kind: Kind::Int8(bytes),
+        })
+    }
+
+    fn knows_all(&self, glosses: &[String]) -> bool {
+        glosses.iter().all(|g| self.vocab.contains(g))
+    }
+
+    /// Its output, with the joints it never saw marked unknown.
+    fn prediction(&self, frames: Vec<Frame>) -> Prediction {
+        Prediction {
+            confidence: Some(vec![self.observed; frames.len()]),
+            frames,
         }
     }
 }
@@ -703,60 +766,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut models = Vec::new();
     for dir in &args.checkpoints {
-        let (model, _, meta) =
-            crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
-                .with_context(|| format!("loading checkpoint {}", dir.display()))?;
-        if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, fps) {
-            eprintln!("{w}");
-        }
-        models.push(Model::Float(dir, Box::new(model)));
+        models.push(Model::float(dir, fps)?);
     }
     for path in &args.models {
-        let bytes =
-            std::fs::read(path).with_context(|| format!("reading model {}", path.display()))?;
-        let model_fps = f32::from(
-            view(&bytes)
-                .with_context(|| path.display().to_string())?
-                .config()
-                .fps,
-        );
-        // The file holds a whole number of frames per second (12.5 is stored as 13).
-        if model_fps != fps.round() {
-            eprintln!(
-                "warning: {} decodes at about {model_fps} fps, the data at {fps} fps: DTW-MJE and \
-                 length error compare motions of different rates",
-                path.display()
-            );
-        }
-        models.push(Model::Int8(path, bytes));
+        models.push(Model::int8(path, fps)?);
     }
     for sub in groups.values_mut() {
-        let samples = args.split.of_mut(sub);
         // A letter no training word has cannot be signed by any model trained on them; such
         // words are left out of every row alike, and named.
-        let mut keep = Vec::with_capacity(samples.len());
-        for s in samples.iter() {
-            let mut ok = true;
-            for m in &models {
-                if !s
-                    .glosses
-                    .iter()
-                    .try_fold(true, |a, g| Ok::<_, anyhow::Error>(a && m.knows(g)?))?
-                {
-                    eprintln!(
-                        "{}: left out {:?}: it has a gloss {} never saw in training",
-                        args.data.display(),
-                        s.id,
-                        m.path().display()
-                    );
-                    ok = false;
-                    break;
-                }
-            }
-            keep.push(ok);
-        }
-        let mut k = keep.iter();
-        samples.retain(|_| k.next().copied().unwrap_or(false));
+        args.split.of_mut(sub).retain(|s| {
+            let Some(m) = models.iter().find(|m| !m.knows_all(&s.glosses)) else {
+                return true;
+            };
+            eprintln!(
+                "{}: left out {:?}: it has a gloss {} never saw in training",
+                args.data.display(),
+                s.id,
+                m.path.display()
+            );
+            false
+        });
     }
     let judge = if args.backtranslate {
         let dir = args
@@ -922,18 +951,18 @@ fn model_row(
     max_frames: usize,
     stop_at: f32,
 ) -> anyhow::Result<Row> {
-    match model {
-        Model::Float(dir, m) => {
+    let path = model.path;
+    match &model.kind {
+        Kind::Float(m) => {
             let variant = m.config.variant.name();
-            let name = format!("float checkpoint ({}, {variant})", file_name(dir));
+            let name = format!("float checkpoint ({}, {variant})", file_name(path));
             score_method(samples, judge, &name, &mut |g| {
-                Ok(Prediction::known(
-                    crate::infer::decode(m, g, max_frames, stop_at)?.0,
-                ))
+                let frames = crate::infer::decode(m, g, max_frames, stop_at)?.0;
+                Ok(model.prediction(frames))
             })
-            .with_context(|| format!("checkpoint {}", dir.display()))
+            .with_context(|| format!("checkpoint {}", path.display()))
         }
-        Model::Int8(path, bytes) => {
+        Kind::Int8(bytes) => {
             let v = view(bytes)?;
             let name = format!(
                 "int8 model ({}, {})",
@@ -941,7 +970,7 @@ fn model_row(
                 v.config().variant.name()
             );
             score_method(samples, judge, &name, &mut |g| {
-                Ok(Prediction::known(crate::sign::decode_int8(&v, g)?.0))
+                Ok(model.prediction(crate::sign::decode_int8(&v, g)?.0))
             })
             .with_context(|| format!("model {}", path.display()))
         }

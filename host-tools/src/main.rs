@@ -24,7 +24,8 @@ enum Command {
     Train(host_tools::train::Args),
     /// Decode glosses to a 50-joint `.pose` with a float checkpoint.
     Infer(host_tools::infer::Args),
-    /// Evaluate a checkpoint and the baselines (DTW-MJE) on a data split.
+    /// Score checkpoints, int8 models, references and baselines on a data split (DTW-MJE, length
+    /// error; with --backtranslate letter error rate, BLEU, ROUGE-L).
     Eval(host_tools::eval::Args),
     /// Teacher-forced outputs of a float checkpoint on a batch file (compares trainers).
     Forward(host_tools::forward::Args),

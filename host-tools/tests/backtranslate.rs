@@ -435,6 +435,42 @@ fn clip_stitching_is_no_copy_of_a_jittered_corpus() {
 }
 
 #[test]
+fn a_corpus_whose_lexicon_is_elsewhere_is_scored_without_clip_stitching() {
+    let dir = smoke_corpus("moved", &[]);
+    let manifest = dir.join("data/manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    m["recipe"]["lexicon"] = "moved/away".into();
+    std::fs::write(&manifest, m.to_string()).unwrap();
+    let out = eval(&dir, &["--data", "data", "--json"]);
+    assert!(out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("clip stitching left out: moved/away") && stderr.contains("--lexicon"),
+        "{stderr}"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let methods: Vec<&str> = v["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        methods,
+        ["ground truth", "mean pose", "nearest training word"]
+    );
+    // Named on the command line, the lexicon brings the row back, still an exact copy.
+    let v = eval_json(
+        &dir,
+        &["--data", "data", "--lexicon", lexicon().to_str().unwrap()],
+    );
+    assert_eq!(v["results"][1]["method"], "clip stitching");
+    assert_eq!(v["results"][1]["dtw_mje"], 0.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn eval_refuses_a_recogniser_that_cannot_judge_and_bad_inputs() {
     let dir = smoke_corpus("refuse", &[]);
     let ds = Dataset::load(&dir.join("data")).unwrap();
