@@ -435,6 +435,51 @@ fn clip_stitching_is_no_copy_of_a_jittered_corpus() {
 }
 
 #[test]
+fn clip_stitching_in_a_corpus_of_several_languages() {
+    let dir = std::env::temp_dir().join(format!("stgt-bt-multi-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(
+        root().join("tests/fixtures/smoke-words.txt"),
+        dir.join("gsg.txt"),
+    )
+    .unwrap();
+    // The fixture has one cse clip, B.
+    std::fs::write(dir.join("cse.txt"), "B\nBB\nBBB\nBBBB\nBBBBB\n").unwrap();
+    let out = Command::new(BIN)
+        .args([
+            "data",
+            "build",
+            "--language",
+            "gsg,cse",
+            "--words",
+            "{lang}.txt",
+        ])
+        .arg("--lexicon")
+        .arg(lexicon())
+        .args(["--out", "data"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v = eval_json(&dir, &["--data", "data"]);
+    let rows = v["results"].as_array().unwrap();
+    for lang in ["cse", "gsg"] {
+        let r = rows
+            .iter()
+            .find(|r| r["language"] == lang && r["method"] == "clip stitching")
+            .unwrap_or_else(|| panic!("no clip stitching row for {lang}: {v}"));
+        assert_eq!(r["dtw_mje"], 0.0, "{r}");
+        assert_eq!(r["length_error"], 0.0, "{r}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_corpus_whose_lexicon_is_elsewhere_is_scored_without_clip_stitching() {
     let dir = smoke_corpus("moved", &[]);
     let manifest = dir.join("data/manifest.json");
