@@ -206,8 +206,9 @@ pub fn nearest_word_baseline(train: &[Sample], glosses: &[String]) -> Vec<Frame>
 pub struct Prediction {
     /// The frames.
     pub frames: Vec<Frame>,
-    /// Per frame and joint, 0 where the joint is unknown (recordings and clips); `None` when every
-    /// joint is known (a model's or baseline's own output). Only the recogniser reads it.
+    /// Per frame and joint, 0 where the joint is unknown (in recordings and clips, and the joints a
+    /// model never saw in training); `None` when every joint is known (the mean pose). Only the
+    /// recogniser reads it.
     pub confidence: Option<Vec<[f32; JOINTS]>>,
 }
 
