@@ -56,6 +56,10 @@ pub struct DecodeArgs {
     /// Input glosses (random weights: synthetic glosses; checkpoint: its first vocabulary entries).
     #[arg(long, default_value_t = 8)]
     pub glosses: usize,
+    /// Give every Linear of the int8 file the residual pass (`convert-weights --refine-all`) and
+    /// time that. The MAC count stays that of one pass.
+    #[arg(long)]
+    pub refine_all: bool,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -74,6 +78,8 @@ pub struct DecodeReport {
     pub frames: usize,
     /// Untimed frames first.
     pub warmup: usize,
+    /// Whether every Linear of the device file ran the residual pass (`--refine-all`).
+    pub refine_all: bool,
     /// Median device decoder time per frame.
     pub device_us_median: f64,
     /// Median candle time per frame.
@@ -134,7 +140,8 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     anyhow::ensure!(a.frames > 0, "--frames must be positive");
 
     let (candle_t, candle_cpu) = candle_times(&model, &tokens, a.warmup, total)?;
-    let (device_t, device_cpu, kernel) = device_times(&model, &tokens, a.warmup, total)?;
+    let (device_t, device_cpu, kernel) =
+        device_times(&model, &tokens, a.warmup, total, a.refine_all)?;
     let med = |v: &[f64]| {
         let mut v = v[a.warmup..].to_vec();
         median(&mut v)
@@ -148,6 +155,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         glosses: tokens.len(),
         frames: a.frames,
         warmup: a.warmup,
+        refine_all: a.refine_all,
         device_us_median: dev_us,
         candle_us_median: can_us,
         speedup: can_us / dev_us,
@@ -169,7 +177,11 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         );
         for (what, us, c) in [
             (
-                format!("device int8 ({})", r.kernel),
+                format!(
+                    "device int8 ({}{})",
+                    r.kernel,
+                    if r.refine_all { ", refine-all" } else { "" }
+                ),
                 r.device_us_median,
                 r.device_cpu,
             ),
@@ -281,6 +293,7 @@ fn device_times(
     tokens: &[u32],
     warmup: usize,
     total: usize,
+    refine_all: bool,
 ) -> Result<(Vec<f64>, CpuUse, String)> {
     let tensors: std::collections::HashMap<String, Tensor> =
         crate::model::checkpoint::named_tensors(model)
@@ -318,6 +331,9 @@ fn device_times(
     let frames = u16::try_from(total).context("--warmup + --frames must be below 65536")?;
     let (mut file, _) = convert::build_from(&model.config, &meta, &tensors, limits(frames))?;
     convert::apply_scales(&mut file, &calibrate::scales(&cal, Method::Absmax))?;
+    if refine_all {
+        convert::refine_all(&mut file);
+    }
     let bytes = file
         .to_bytes()
         .map_err(|e| anyhow::anyhow!("encoding: {e}"))?;

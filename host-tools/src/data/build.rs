@@ -287,6 +287,15 @@ pub fn build(
     let mut letters: BTreeMap<(String, String), Letter> = BTreeMap::new();
     for language in &languages {
         let lex = &all[language.as_str()];
+        for (clip, median) in &lex.unusable {
+            eprintln!(
+                "leaving out the {language} clip of {:?} ({}): {:.1} s, not one letter (its language's median clip is {:.1} s)",
+                clip.letter,
+                clip.path.display(),
+                clip.span_ms as f64 / 1000.0,
+                *median as f64 / 1000.0
+            );
+        }
         let path = PathBuf::from(template.replace("{lang}", language));
         let text = std::fs::read_to_string(&path)
             .with_context(|| format!("reading word list {}", path.display()))?;
