@@ -9,9 +9,11 @@ and the same step budget, then scored on the unseen test words.
 
 Every run is `configs/ablation.json` with its variant and graph replaced, trained by the PyTorch
 trainer on one thread (`nice -n 10`) into runs/ablation/<variant>[-c]-s<seed>/. The budget is what
-one CPU core allows for 18 runs: d 16, 1,000 steps of batch 8 (the bundled joint-token model is
-d 32 and 7,500 steps of batch 16), so the table compares the variants at an equal, small budget.
-Runs go seed by seed, so a cut-off experiment holds every variant with the seeds done so far.
+one CPU core allows for 18 runs over a few sittings: d 16, 3,000 steps of batch 8 (the bundled
+joint-token model is d 32 and 7,500 steps of batch 16; 1,000 steps of batch 8 left every variant
+worse than the mean pose, LER 0.96-0.98), so the table compares the variants at an equal, small
+budget. Runs go seed by seed, so a cut-off experiment holds every variant with the seeds done so
+far, and a cut-off run resumes where it stopped.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 from pathlib import Path
@@ -41,6 +44,31 @@ VARIANTS = {
     "st-gsa+gcn, graph c": ("st-gsa+gcn", "c"),
 }
 ENV = {**os.environ, "RAYON_NUM_THREADS": "1", "PYTHONPATH": str(ROOT / "train")}
+JITTER = ROOT / "data" / "gsg-12.5-jitter"
+JITTER_ARGS = ["--speed-jitter", "0.2", "--scale-jitter", "0.1"]
+#: The bundled models beside the references (`host-tools eval` rows: float, then int8).
+BUNDLED = ["--checkpoint", ROOT / "models" / "default", "--checkpoint", ROOT / "models" / "stgt",
+           "--model", ROOT / "models" / "default.stgt", "--model", ROOT / "models" / "stgt.stgt"]
+METRICS = ("dtw_mje", "length_error", "ler", "bleu1", "bleu2", "bleu3", "bleu4", "rouge_l")
+#: stgt-paper.md Table 2 (RWTH-PHOENIX-Weather-2014T, back-translated words; BLEU-1..4, ROUGE),
+#: and Table 1's graph rows (measured on the S-GSA & GCN decoder: BLEU-1, ROUGE).
+PAPER = {
+    "pt": (32.25, 20.35, 14.59, 11.38, 33.09),
+    "s-gsa+gcn": (34.35, 23.20, 17.25, 13.87, 36.24),
+    "gcn+t-gsa": (32.92, 21.20, 15.50, 12.21, 33.47),
+    "st-gsa": (35.09, 23.94, 18.07, 14.52, 37.01),
+    "st-gsa+gcn": (36.01, 24.33, 18.69, 15.17, 37.62),
+}
+PAPER_GRAPH = {"c": (33.52, 35.39), "c+m": (34.35, 36.24)}
+#: The paper's orderings (better, worse, what it reports), each checked here on BLEU-1.
+ORDERINGS = [
+    ("s-gsa+gcn", "pt", "S-GSA & GCN over the Transformer: +2.10 BLEU-1"),
+    ("gcn+t-gsa", "pt", "GCN & T-GSA over the Transformer: +0.67 BLEU-1"),
+    ("st-gsa", "pt", "ST-GSA over the Transformer: +2.84 BLEU-1"),
+    ("st-gsa", "s-gsa+gcn", "ST-GSA over S-GSA & GCN: +0.74 BLEU-1"),
+    ("st-gsa+gcn", "st-gsa", "the gated GCN over ST-GSA alone: +0.92 BLEU-1"),
+    ("st-gsa+gcn", "st-gsa+gcn, graph c", "graph C & M over C: +0.83 BLEU-1 (Table 1, on S-GSA & GCN)"),
+]
 
 
 def run_dir(name: str, seed: int) -> Path:
@@ -80,16 +108,146 @@ def train(name: str, seed: int) -> None:
         )
 
 
+def evaluate(data: Path, models: list) -> list:
+    """The rows of `host-tools eval --backtranslate --json` on the test words of `data`."""
+    cmd = ["nice", "-n", "10", HOST, "eval", "--data", data, "--backtranslate", "--json", *models]
+    print("+", " ".join(map(str, cmd[3:])), file=sys.stderr, flush=True)
+    r = subprocess.run(list(map(str, cmd)), env=ENV, text=True, capture_output=True)
+    if r.returncode != 0:
+        sys.exit(f"host-tools eval failed:\n{r.stderr}")
+    return [{k: row[k] for k in ("method", "n", *METRICS)} for row in json.loads(r.stdout)["results"]]
+
+
+def references() -> dict:
+    path = OUT / "references.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    if not (JITTER / "manifest.json").exists():
+        recipe = json.loads((DATA / "manifest.json").read_text())["recipe"]
+        subprocess.run(list(map(str, [HOST, "data", "build", "--language", recipe["language"], "--words",
+                                      ROOT / recipe["words"], "--fps", recipe["fps"], "--seed", recipe["seed"],
+                                      *JITTER_ARGS, "--out", JITTER])), check=True, env=ENV)
+    refs = {"exact": evaluate(DATA, BUNDLED), "jitter": evaluate(JITTER, BUNDLED)}
+    path.write_text(json.dumps(refs, indent=1) + "\n")
+    return refs
+
+
+def score(name: str, seed: int) -> dict | None:
+    run = run_dir(name, seed)
+    path = run / "result.json"
+    if path.exists():
+        return json.loads(path.read_text())
+    if not trained(run):
+        return None
+    rows = evaluate(DATA, ["--checkpoint", run])
+    state = json.loads((run / "state.json").read_text())
+    result = {"run": run.name, "variant": name, "seed": seed, "steps": state["step"],
+              "train_seconds": state["seconds"], **rows[-1]}
+    path.write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def mean_sd(values: list) -> tuple:
+    return statistics.mean(values), (statistics.stdev(values) if len(values) > 1 else float("nan"))
+
+
+def fmt(values: list, digits: int) -> str:
+    m, sd = mean_sd(values)
+    return f"{m:.{digits}f}" if len(values) == 1 else f"{m:.{digits}f} ± {sd:.{digits}f}"
+
+
+def reference_table(refs: dict) -> list:
+    lines = ["| reference or model | corpus | DTW-MJE | length error (frames) | LER | BLEU-1 | BLEU-2 | BLEU-3 | "
+             "BLEU-4 | ROUGE-L |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for corpus, label in (("exact", "gsg-12.5"), ("jitter", "gsg-12.5-jitter")):
+        for r in refs[corpus]:
+            lines.append(f"| {r['method']} | {label} | {r['dtw_mje']:.4f} | {r['length_error']:.2f} | {r['ler']:.3f} | "
+                         + " | ".join(f"{r[k]:.3f}" for k in ("bleu1", "bleu2", "bleu3", "bleu4", "rouge_l")) + " |")
+    return lines
+
+
+def ablation_table(results: dict) -> list:
+    lines = ["| decoder | graph | seeds | DTW-MJE | LER | BLEU-1 | BLEU-2 | BLEU-3 | BLEU-4 | ROUGE-L | "
+             "paper BLEU-1 / BLEU-4 / ROUGE |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for name, (variant, graph) in VARIANTS.items():
+        rs = results[name]
+        if graph == "c":
+            paper = f"({PAPER_GRAPH['c'][0]:.2f} / – / {PAPER_GRAPH['c'][1]:.2f}, S-GSA & GCN)"
+        else:
+            b1, _, _, b4, rouge = PAPER[variant]
+            paper = f"{b1:.2f} / {b4:.2f} / {rouge:.2f}"
+        if not rs:
+            lines.append(f"| {variant} | {graph} | 0 | not run yet | | | | | | | {paper} |")
+            continue
+        cells = [fmt([r["dtw_mje"] for r in rs], 4), fmt([r["ler"] for r in rs], 3)]
+        cells += [fmt([r[k] for r in rs], 3) for k in ("bleu1", "bleu2", "bleu3", "bleu4", "rouge_l")]
+        lines.append(f"| {variant} | {graph} | {len(rs)} | " + " | ".join(cells) + f" | {paper} |")
+    return lines
+
+
+def orderings(results: dict) -> list:
+    """Each of the paper's orderings, on mean BLEU-1 here: whether it holds beyond the seeds' spread."""
+    out = []
+    for better, worse, claim in ORDERINGS:
+        a, b = [r["bleu1"] for r in results[better]], [r["bleu1"] for r in results[worse]]
+        if len(a) < 2 or len(b) < 2:
+            out.append(f"- {claim}: not yet measured (seeds: {len(a)} and {len(b)}; 2 each are needed).")
+            continue
+        (ma, sa), (mb, sb) = mean_sd(a), mean_sd(b)
+        diff, spread = ma - mb, max(sa, sb)
+        verdict = ("holds" if diff > spread else "reversed" if -diff > spread
+                   else "not resolved (the difference is within one seed standard deviation)")
+        out.append(f"- {claim}: here {ma:.3f} vs {mb:.3f} BLEU-1 ({diff:+.3f}, seed s.d. up to {spread:.3f}): {verdict}.")
+    return out
+
+
+def plot(results: dict, path: Path) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [n for n in VARIANTS if results[n]]
+    if not names:
+        return
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+    for ax, key, label in ((axes[0], "bleu1", "BLEU-1 of the recogniser's reading (higher is better)"),
+                           (axes[1], "dtw_mje", "DTW-MJE, shoulder widths (lower is better)")):
+        for i, n in enumerate(names):
+            vals = [r[key] for r in results[n]]
+            ax.scatter([i] * len(vals), vals, color="tab:blue", s=18, zorder=3)
+            ax.hlines(statistics.mean(vals), i - 0.3, i + 0.3, color="black")
+        ax.set_xticks(range(len(names)), [n.replace(", graph ", "\ngraph ") for n in names], fontsize=8, rotation=20)
+        ax.set_title(label, fontsize=9)
+        ax.grid(axis="y", alpha=0.3)
+    steps = json.loads(BASE.read_text())["train"]
+    fig.suptitle(f"Decoder ablation on data/gsg-12.5 test words: d 16, {steps['steps']:,} steps of batch "
+                 f"{steps['batch']}, one dot per seed, bar = mean", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--train", action="store_true", help="only train the runs not yet done")
+    p.add_argument("--table", action="store_true", help="only print the tables of what is scored")
     a = p.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
-    for seed in SEEDS:
-        for name in VARIANTS:
-            train(name, seed)
+    if not a.table:
+        for seed in SEEDS:
+            for name in VARIANTS:
+                train(name, seed)
+                if not a.train:
+                    score(name, seed)
     if a.train:
         return 0
+    refs = references()
+    results = {n: [r for s in SEEDS if (r := score(n, s)) is not None] for n in VARIANTS}
+    text = "\n".join(["### References", "", *reference_table(refs), "", "### Decoder ablation", "",
+                      *ablation_table(results), "", *orderings(results), ""])
+    (OUT / "table.md").write_text(text)
+    plot(results, ROOT / "docs" / "img" / "ablation.png")
+    print(text)
     return 0
 
 
