@@ -749,5 +749,24 @@ mod tests {
         };
         let (plain, fine) = (error(&file), error(&refined));
         assert!(fine < 0.5 * plain, "refined {fine} vs plain {plain}");
+
+        // A residual scale that is not positive is refused before decoding (the format itself
+        // refuses a NaN or an infinity).
+        for bad in [0.0f32, -1.0] {
+            let mut broken = refined.clone();
+            let t = broken
+                .tensors
+                .iter_mut()
+                .find(|t| t.name == "decoder.layers.0.ffn.fc1.refine_scale")
+                .unwrap();
+            t.data = bad.to_le_bytes().to_vec();
+            let bytes = broken.to_bytes().unwrap();
+            let view = ModelView::parse(&bytes).unwrap();
+            assert_eq!(
+                MemoryPlan::for_model(&view, 2).unwrap_err(),
+                stgt_core::Error::InvalidScale,
+                "{bad}"
+            );
+        }
     }
 }
