@@ -498,7 +498,15 @@ mod tests {
         let mut out = vec![0f32; rows];
         matmul(&m, &xq, 1, xs, None, &mut out).unwrap();
         let one_pass = error(&q, &s, &x, &out);
-        refine_product(&m, &x, xs, 1, &mut xq, &mut out).unwrap();
+        refine_product(
+            &m,
+            &x,
+            (xs, interface_refine_scale(xs)),
+            1,
+            &mut xq,
+            &mut out,
+        )
+        .unwrap();
         let two_pass = error(&q, &s, &x, &out);
         assert!(one_pass > 1e-3, "the test input must round: {one_pass}");
         assert!(two_pass < one_pass / 50.0, "{two_pass} vs {one_pass}");
