@@ -4,7 +4,8 @@ variants, and graph `c` against `c+m` for the full model, each trained with 3 se
 and the same step budget, then scored on the unseen test words.
 
     python3 scripts/ablation.py             # train every run not yet done, score, print the table
-    python3 scripts/ablation.py --train     # only train (resumes a run cut off midway)
+    python3 scripts/ablation.py --train     # only train (resumes a run cut off midway; start one
+                                            # copy per free core, they share the runs)
     python3 scripts/ablation.py --table     # only the table, from runs/ablation/*/result.json
 
 Every run is `configs/ablation.json` with its variant and graph replaced, trained by the PyTorch
@@ -94,18 +95,48 @@ def trained(run: Path) -> bool:
     return state.exists() and json.loads(state.read_text())["step"] >= steps
 
 
+def claim(run: Path) -> Path | None:
+    """The run's lock file, created for this process; None while another live process holds it
+    (so several copies of this script, one per core, share the runs)."""
+    lock = OUT / f"{run.name}.lock"
+    try:
+        fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+    except FileExistsError:
+        try:
+            pid = int(lock.read_text())
+            if pid <= 0:
+                raise ValueError(pid)
+            os.kill(pid, 0)
+            return None
+        except (ProcessLookupError, ValueError):
+            lock.unlink(missing_ok=True)  # its process is gone
+            return claim(run)
+    os.write(fd, str(os.getpid()).encode())
+    os.close(fd)
+    return lock
+
+
 def train(name: str, seed: int) -> None:
     run = run_dir(name, seed)
     if trained(run):
         return
-    resume = ["--resume"] if (run / "state.json").exists() else []
-    print(f"+ train {run.name}", file=sys.stderr, flush=True)
-    with open(OUT / f"{run.name}.log", "a") as log:
-        subprocess.run(
-            ["nice", "-n", "10", sys.executable, "-m", "stgt_train", "--data", DATA, "--config", config_for(name),
-             "--out", run, "--host-tools", HOST, "--threads", "1", "--seed", str(seed), "--no-progress", *resume],
-            cwd=ROOT / "train", env=ENV, stdout=log, stderr=subprocess.STDOUT, check=True,
-        )
+    lock = claim(run)
+    if lock is None:
+        return
+    try:
+        if trained(run):  # finished by another copy meanwhile
+            return
+        resume = ["--resume"] if (run / "state.json").exists() else []
+        print(f"+ train {run.name}", file=sys.stderr, flush=True)
+        with open(OUT / f"{run.name}.log", "a") as log:
+            subprocess.run(
+                ["nice", "-n", "10", sys.executable, "-m", "stgt_train", "--data", DATA, "--config",
+                 config_for(name), "--out", run, "--host-tools", HOST, "--threads", "1", "--seed", str(seed),
+                 "--no-progress", *resume],
+                cwd=ROOT / "train", env=ENV, stdout=log, stderr=subprocess.STDOUT, check=True,
+            )
+    finally:
+        lock.unlink(missing_ok=True)
 
 
 def evaluate(data: Path, models: list) -> list:
