@@ -177,6 +177,16 @@ fn joint_error(a: &Frame, b: &Frame, observed: &[bool; JOINTS]) -> (f64, usize) 
     (sum, n)
 }
 
+/// Decodes from the rest frame on the decoder's own outputs until its counter (or `max_frames`)
+/// ends the sequence: the frames, and whether the counter ended it.
+fn decode_free(mut dec: Decoder<'_, '_>) -> Result<(Vec<Frame>, bool)> {
+    let (mut frames, mut out) = (Vec::new(), [[0f32; 3]; JOINTS]);
+    while dec.next_frame(&mut out).map_err(core_err)?.is_some() {
+        frames.push(out);
+    }
+    Ok((frames, dec.finished()))
+}
+
 /// Joint error sums over the frames two decodes share.
 fn frames_error(a: &[Frame], b: &[Frame], observed: &[bool; JOINTS]) -> (f64, usize) {
     a.iter().zip(b).fold((0.0, 0), |(e, n), (p, q)| {
@@ -276,13 +286,8 @@ fn check_one(
     // Free-running.
     let (float_frames, float_stopped) =
         crate::infer::decode(model, &s.glosses, max_frames, cfg.counter_stop)?;
-    let mut dq = Decoder::start(view, ids, &mut bufs.f, &mut bufs.i).map_err(core_err)?;
-    let mut dev_frames = Vec::new();
-    let mut out = [[0f32; 3]; JOINTS];
-    while dq.next_frame(&mut out).map_err(core_err)?.is_some() {
-        dev_frames.push(out);
-    }
-    let dev_stopped = dq.finished();
+    let (dev_frames, dev_stopped) =
+        decode_free(Decoder::start(view, ids, &mut bufs.f, &mut bufs.i).map_err(core_err)?)?;
     let (e, n) = frames_error(&dev_frames, &float_frames, &observed);
     sums.free.0 += e;
     sums.free.1 += n;
@@ -295,19 +300,17 @@ fn check_one(
     }
     // The same free decode in the device's f32 mode.
     let mut ignore = Ignore;
-    let mut df = Decoder::start_with(
-        view,
-        ids,
-        &mut bufs.cf,
-        &mut bufs.ci,
-        Some(&mut ignore),
-        None,
-    )
-    .map_err(core_err)?;
-    let mut f32_frames = Vec::new();
-    while df.next_frame(&mut out).map_err(core_err)?.is_some() {
-        f32_frames.push(out);
-    }
+    let (f32_frames, _) = decode_free(
+        Decoder::start_with(
+            view,
+            ids,
+            &mut bufs.cf,
+            &mut bufs.ci,
+            Some(&mut ignore),
+            None,
+        )
+        .map_err(core_err)?,
+    )?;
     let (e, n) = frames_error(&f32_frames, &float_frames, &observed);
     sums.free_f32.0 += e;
     sums.free_f32.1 += n;
