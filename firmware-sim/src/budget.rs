@@ -76,7 +76,7 @@ pub struct Measured {
     pub lod: usize,
     /// Levels in the avatar file.
     pub lods: usize,
-    /// The word.
+    /// The word, with its language in brackets when one was given.
     pub word: String,
     /// Code and constants, from a built firmware image, if one was found.
     pub code: Option<Code>,
@@ -165,7 +165,12 @@ struct Run {
 ///
 /// Errors: one line naming what failed (a model or avatar rejected, a letter unknown, a level
 /// the avatar lacks).
-pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String> {
+pub fn measure(
+    model: Model,
+    language: Option<&str>,
+    word: &str,
+    lod: usize,
+) -> Result<Measured, String> {
     let view =
         ModelView::parse(model.bytes).map_err(|e| format!("{} rejected: {e}", model.path))?;
     let plan = MemoryPlan::for_model(&view, sign::MAX_GLOSSES).map_err(|e| e.to_string())?;
@@ -207,7 +212,7 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
                 });
                 heap::count(|| {
                     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
-                        sign::sign_in(&view, word, f32s, i8s, &mut |_| {})
+                        sign::sign_in(&view, language, word, f32s, i8s, &mut |_| {})
                     });
                     let (frame, draw_stack) = paint::peak_stack(PAINT, || {
                         avatar::draw_lod(&av, &avatar::FRAME, lod, &mut state, &mut buffers)
@@ -227,7 +232,7 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
         .signed
         .map_err(|e| format!("decoding {word} failed: {e}"))?;
     let frame = run.frame.map_err(|e| format!("avatar frame failed: {e}"))?;
-    let macs = macs::count(&view, word, signed.frames)
+    let macs = macs::count(&view, language, word, signed.frames)
         .map_err(|e| format!("counting MACs failed: {e}"))?;
 
     let others: usize = (0..av.lod_count())
@@ -238,7 +243,10 @@ pub fn measure(model: Model, word: &str, lod: usize) -> Result<Measured, String>
         model,
         lod,
         lods: av.lod_count(),
-        word: word.to_string(),
+        word: match language {
+            Some(l) => format!("{word} ({l})"),
+            None => word.to_string(),
+        },
         code: code_size(),
         avatar_flash: avatar::AVATAR.len().saturating_sub(others),
         plan,

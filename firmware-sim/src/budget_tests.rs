@@ -12,7 +12,7 @@ fn smallest_lod() -> usize {
 
 #[test]
 fn the_device_path_makes_no_heap_allocation_and_the_report_says_what_fits() {
-    let m = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    let m = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
     assert_eq!(m.heap_calls, 0);
     assert!(m.frames >= 1 && m.macs.frames.len() == m.frames);
     assert!(m.macs.max() >= m.macs.mean() && m.macs.mean() > 0);
@@ -39,7 +39,7 @@ fn the_device_path_makes_no_heap_allocation_and_the_report_says_what_fits() {
 
 #[test]
 fn an_allocation_on_the_device_path_fails_the_run() {
-    let mut m = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    let mut m = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
     // What `measure` does around the device path, with a path that allocates on purpose.
     let (_, calls) = heap::count(|| std::hint::black_box(String::from("heap")));
     m.heap_calls = calls;
@@ -50,7 +50,7 @@ fn an_allocation_on_the_device_path_fails_the_run() {
 
 #[test]
 fn a_profile_too_small_names_what_overflows() {
-    let m = budget::measure(MODELS[0], "BERLIN", 0).unwrap();
+    let m = budget::measure(MODELS[0], None, "BERLIN", 0).unwrap();
     let e = Estimate::new(&m, profile::find("stm32f4").unwrap());
     let line = e
         .overflow_line()
@@ -86,11 +86,11 @@ fn a_profile_too_small_names_what_overflows() {
 fn the_joint_token_model_is_measured_outside_the_static_storage() {
     // Its plan (2.6 MB, mostly KV caches) exceeds this build's static decoder storage: the buffers are
     // reserved once at start-up, and the device path still makes no allocation.
-    let m = budget::measure(MODELS[1], "BERLIN", smallest_lod()).unwrap();
+    let m = budget::measure(MODELS[1], None, "BERLIN", smallest_lod()).unwrap();
     assert!(!m.static_decoder);
     assert_eq!(m.heap_calls, 0);
     // 50 tokens per frame against one: far more work per frame than the frame-token decoder.
-    let frame_token = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    let frame_token = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
     assert!(m.macs.mean() > 10 * frame_token.macs.mean());
 }
 
@@ -117,7 +117,7 @@ fn bad_arguments_are_one_line_each() {
 #[test]
 fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
     use crate::budget::Playback;
-    let m = budget::measure(MODELS[0], "BERLIN", smallest_lod()).unwrap();
+    let m = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
     let h7 = profile::find("stm32h7").unwrap();
     assert!(matches!(
         Estimate::new(&m, h7).playback,

@@ -9,6 +9,7 @@ use crate::{profile, qemu, sign};
 struct Report {
     profile: &'static profile::Profile,
     word: String,
+    language: Option<String>,
     model: Model,
     lod: usize,
     json: bool,
@@ -46,6 +47,7 @@ fn parse_report(args: &[String]) -> Result<Report, String> {
     let mut r = Report {
         profile: &profile::PROFILES[1],
         word: sign::WORD.to_string(),
+        language: None,
         model: MODELS[0],
         lod: 0,
         json: false,
@@ -64,6 +66,7 @@ fn parse_report(args: &[String]) -> Result<Report, String> {
             }
             "--text" => r.word = value(&mut it, flag)?.to_uppercase(),
             "--model" => r.model = model(value(&mut it, flag)?)?,
+            "--language" => r.language = Some(value(&mut it, flag)?.to_string()),
             "--lod" => {
                 let v = value(&mut it, flag)?;
                 r.lod = v
@@ -95,7 +98,7 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
     }
     let r = parse_report(args)?;
     let counts = if r.qemu { qemu_counts() } else { Vec::new() };
-    let m = budget::measure(r.model, &r.word, r.lod)?;
+    let m = budget::measure(r.model, r.language.as_deref(), &r.word, r.lod)?;
     let q = qemu::for_model(&counts, m.model.bytes.len());
     if r.qemu && !counts.is_empty() && q.is_none() {
         eprintln!(
@@ -166,7 +169,7 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
     let mut measured = Vec::new();
     for model in MODELS {
         for lod in 0..lods {
-            measured.push(budget::measure(model, &word, lod)?);
+            measured.push(budget::measure(model, None, &word, lod)?);
         }
     }
     let counts = if qemu { qemu_counts() } else { Vec::new() };

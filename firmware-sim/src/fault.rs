@@ -228,3 +228,51 @@ fn the_firmware_word_signs_deterministically_and_bad_words_are_refused() {
         Err(stgt_core::Error::UnknownGloss { .. })
     ));
 }
+
+/// The device speller with a language: the language token first, then the language's letters,
+/// case-insensitively and longest first (Spanish `LL` is one letter, `L` another); a letter or
+/// language the model lacks, or plain spelling of a model whose letters are named by language,
+/// is a typed error.
+#[test]
+fn words_are_spelled_in_a_language_of_a_model_of_several() {
+    static MULTI: &[u8] = include_bytes!("../../models/multi.stgt");
+    let view = ModelView::parse(MULTI).unwrap();
+    let mut ids = [0u16; crate::sign::MAX_GLOSSES];
+    let names =
+        |ids: &[u16]| -> Vec<&str> { ids.iter().map(|&i| view.gloss(i).unwrap()).collect() };
+    let n = crate::sign::glosses(&view, Some("ssp"), "Llanes", &mut ids).unwrap();
+    assert_eq!(
+        names(&ids[..n]),
+        ["<ssp>", "ssp:LL", "ssp:A", "ssp:N", "ssp:E", "ssp:S"]
+    );
+    let n = crate::sign::glosses(&view, Some("gsg"), "köln", &mut ids).unwrap();
+    assert_eq!(
+        names(&ids[..n]),
+        ["<gsg>", "gsg:K", "gsg:Ö", "gsg:L", "gsg:N"]
+    );
+    let n = crate::sign::glosses(&view, Some("gss"), "Λαμια", &mut ids).unwrap();
+    assert_eq!(n, 6);
+    for (language, word) in [
+        (Some("gss"), "Ολυμπος"),
+        (Some("xx"), "Roma"),
+        (None, "ROMA"),
+    ] {
+        assert!(
+            matches!(
+                crate::sign::glosses(&view, language, word, &mut ids),
+                Err(stgt_core::Error::UnknownGloss { .. })
+            ),
+            "{language:?} {word}"
+        );
+    }
+    let long = "A".repeat(crate::sign::MAX_GLOSSES);
+    assert!(matches!(
+        crate::sign::glosses(&view, Some("ase"), &long, &mut ids),
+        Err(stgt_core::Error::CapacityExceeded { .. })
+    ));
+    let mut storage = Box::new(crate::sign::Storage::new());
+    let (f, i) = storage.parts();
+    let signed = crate::sign::sign_in(&view, Some("ase"), "ROMA", f, i, &mut |_| {}).unwrap();
+    assert_eq!(signed.glosses, 5);
+    assert!(signed.ended && signed.frames > 4);
+}

@@ -99,9 +99,14 @@ impl Observer for Counter<'_, '_> {
 /// MACs of decoding `word` for `frames` frames with `model`.
 ///
 /// Errors: the gloss and decoder errors of [`sign::glosses`] and [`Decoder::start_calibrating`].
-pub fn count(model: &ModelView<'_>, word: &str, frames: usize) -> Result<Macs, Error> {
+pub fn count(
+    model: &ModelView<'_>,
+    language: Option<&str>,
+    word: &str,
+    frames: usize,
+) -> Result<Macs, Error> {
     let mut ids = [0u16; sign::MAX_GLOSSES];
-    let n = sign::glosses(model, word, &mut ids)?;
+    let n = sign::glosses(model, language, word, &mut ids)?;
     let glosses = ids.get(..n).unwrap_or(&[]);
     let plan = MemoryPlan::for_calibration(model, n)?;
     let mut f32s = vec![0f32; plan.f32_words];

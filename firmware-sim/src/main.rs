@@ -9,7 +9,8 @@
 //! freestanding proof (`freestanding/`) exists. Fault injection is in [`fault`] (tests only).
 //!
 //! The integrator's questions per device: `firmware-sim --profile NAME [--text WORD] [--model
-//! PATH] [--lod N] [--json]` reports flash, RAM, painted stack, heap calls after start-up (a
+//! PATH] [--language CODE] [--lod N] [--json]` (`--language` for a model of several languages,
+//! e.g. `models/multi.stgt`) reports flash, RAM, painted stack, heap calls after start-up (a
 //! counting global allocator: any is a failure), MACs, vertices and pixels per frame and the time
 //! they take on the profile ([`budget`], [`profile`]); `firmware-sim budget [--markdown]` is the
 //! table over both bundled models, every avatar level of detail and every profile.
@@ -55,7 +56,7 @@ fn load(bytes: &'static [u8]) -> Result<&'static ModelView<'static>, stgt_weight
     Ok(VIEW.get_or_init(|| view))
 }
 
-pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--lod N] [--json] [--qemu]] \
+pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--language CODE] [--lod N] [--json] [--qemu]] \
                      | budget [--markdown] [--text WORD] [--qemu]";
 
 fn main() -> ExitCode {

@@ -102,37 +102,107 @@ impl core::fmt::Display for Signed {
     }
 }
 
+/// Longest gloss name [`glosses`] builds (`<` + language + `>`, or language + `:` + letter).
+const MAX_NAME: usize = 64;
+
 /// Spells `word` into letter glosses of `model`, ids into `ids`; returns how many.
 ///
-/// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters;
-/// [`Error::UnknownGloss`] for a letter the model lacks (its id reported as the vocabulary size).
+/// With `language` (a model of several languages, e.g. the bundled 19-language model): the language
+/// token `<ase>` first, then the letters named `ase:R`, each matched against the model's letters of
+/// that language case-insensitively and longest first, so multi-character letters (Spanish `LL`,
+/// Swiss German `SCH`) are one gloss. Without: one gloss per character, exactly as written (a model
+/// of one language names its letters plainly).
+///
+/// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters (or a
+/// language code too long to name); [`Error::UnknownGloss`] for a letter or language the model
+/// lacks (its id reported as the vocabulary size).
 pub fn glosses(
     model: &ModelView<'_>,
+    language: Option<&str>,
     word: &str,
     ids: &mut [u16; MAX_GLOSSES],
 ) -> Result<usize, Error> {
-    let mut n = 0;
     let vocab = u16::try_from(model.vocab().len()).unwrap_or(u16::MAX);
-    for c in word.chars() {
-        let slot = ids.get_mut(n).ok_or(Error::CapacityExceeded {
-            needed: word.chars().count(),
-            max: MAX_GLOSSES,
-        })?;
-        let mut utf8 = [0u8; 4];
-        *slot = model
-            .gloss_id(c.encode_utf8(&mut utf8))
-            .ok_or(Error::UnknownGloss { id: vocab, vocab })?;
+    let unknown = Error::UnknownGloss { id: vocab, vocab };
+    let too_long = Error::CapacityExceeded {
+        needed: word.chars().count() + usize::from(language.is_some()),
+        max: MAX_GLOSSES,
+    };
+    let mut n = 0;
+    let mut push = |id: u16| -> Result<(), Error> {
+        *ids.get_mut(n).ok_or(too_long)? = id;
         n += 1;
+        Ok(())
+    };
+    let Some(language) = language else {
+        for c in word.chars() {
+            let mut utf8 = [0u8; 4];
+            push(model.gloss_id(c.encode_utf8(&mut utf8)).ok_or(unknown)?)?;
+        }
+        return Ok(n);
+    };
+    let mut name = [0u8; MAX_NAME];
+    let token = concat(&mut name, &["<", language, ">"]).ok_or(too_long)?;
+    push(model.gloss_id(token).ok_or(unknown)?)?;
+    let mut rest = word;
+    while !rest.is_empty() {
+        // The longest letter of this language that `rest` starts with.
+        let mut best: Option<(u16, usize, usize)> = None; // id, letter chars, bytes of `rest`
+        for (id, gloss) in (0u16..).zip(model.vocab()) {
+            let Some(letter) = gloss
+                .strip_prefix(language)
+                .and_then(|g| g.strip_prefix(':'))
+            else {
+                continue;
+            };
+            if let Some(bytes) = prefix_ignoring_case(rest, letter) {
+                let chars = letter.chars().count();
+                if best.is_none_or(|(_, c, _)| chars > c) {
+                    best = Some((id, chars, bytes));
+                }
+            }
+        }
+        let (id, _, bytes) = best.ok_or(unknown)?;
+        push(id)?;
+        rest = rest.get(bytes..).unwrap_or("");
     }
     Ok(n)
 }
 
-/// Spells `word` into letter glosses of `model` and decodes it in `storage`.
+/// `parts` joined into `buf`, or `None` if they do not fit.
+fn concat<'b>(buf: &'b mut [u8; MAX_NAME], parts: &[&str]) -> Option<&'b str> {
+    let mut len = 0;
+    for p in parts {
+        buf.get_mut(len..len + p.len())?
+            .copy_from_slice(p.as_bytes());
+        len += p.len();
+    }
+    core::str::from_utf8(buf.get(..len)?).ok()
+}
+
+/// If `text` starts with `letter` when both are upper-cased character by character, the bytes of
+/// `text` that matched.
+fn prefix_ignoring_case(text: &str, letter: &str) -> Option<usize> {
+    let mut bytes = 0;
+    let mut chars = text.chars();
+    for l in letter.chars() {
+        let t = chars.next()?;
+        if t != l && !t.to_uppercase().eq(l.to_uppercase()) {
+            return None;
+        }
+        bytes += t.len_utf8();
+    }
+    (bytes > 0).then_some(bytes)
+}
+
+/// Spells `word` into letter glosses of `model` (a model of one language) and decodes it in
+/// `storage`.
 ///
 /// Errors: those of [`glosses`] and [`sign_in`].
 pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<Signed, Error> {
     sign_in(
         model,
+        None,
         word,
         &mut storage.f32s,
         &mut storage.i8s,
@@ -140,20 +210,22 @@ pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<
     )
 }
 
-/// [`sign`] in any caller buffers, calling `mark(k)` after the decoder started (`k = 0`) and after
-/// frame `k` (from 1): where a firmware reads its clock to time the start and each frame.
+/// [`sign`] in any caller buffers, in `language` for a model of several ([`glosses`]), calling
+/// `mark(k)` after the decoder started (`k = 0`) and after frame `k` (from 1): where a firmware
+/// reads its clock to time the start and each frame.
 ///
 /// Errors: those of [`glosses`]; [`Error::CapacityExceeded`] for a model whose plan does not fit
 /// the buffers; the decoder's own errors.
 pub fn sign_in(
     model: &ModelView<'_>,
+    language: Option<&str>,
     word: &str,
     f32s: &mut [f32],
     i8s: &mut [i8],
     mark: &mut dyn FnMut(usize),
 ) -> Result<Signed, Error> {
     let mut ids = [0u16; MAX_GLOSSES];
-    let n = glosses(model, word, &mut ids)?;
+    let n = glosses(model, language, word, &mut ids)?;
     let plan = MemoryPlan::for_model(model, MAX_GLOSSES)?;
     for (needed, max) in [(plan.f32_words, f32s.len()), (plan.i8_bytes, i8s.len())] {
         if needed > max {

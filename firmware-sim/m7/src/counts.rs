@@ -128,7 +128,7 @@ fn run(
     let mut marks = [0u32; sign::MAX_FRAMES + 1];
     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
         let mut last = cm::systick();
-        sign::sign_in(&view, sign::WORD, f32s, i8s, &mut |k| {
+        sign::sign_in(&view, None, sign::WORD, f32s, i8s, &mut |k| {
             let now = cm::systick();
             if let Some(m) = marks.get_mut(k) {
                 *m = cm::elapsed(last, now);
