@@ -197,9 +197,14 @@ def reference_table(refs: dict) -> list:
     return lines
 
 
-def ablation_table(results: dict) -> list:
+def ablation_table(results: dict, refs: dict) -> list:
     lines = ["| decoder | graph | seeds | DTW-MJE | LER | BLEU-1 | BLEU-2 | BLEU-3 | BLEU-4 | ROUGE-L | "
              "paper BLEU-1 / BLEU-4 / ROUGE |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in refs["exact"]:
+        if r["method"] in ("ground truth", "clip stitching"):
+            lines.append(f"| *{r['method']}* | | | {r['dtw_mje']:.4f} | {r['ler']:.3f} | "
+                         + " | ".join(f"{r[k]:.3f}" for k in ("bleu1", "bleu2", "bleu3", "bleu4", "rouge_l"))
+                         + " | |")
     for name, (variant, graph) in VARIANTS.items():
         rs = results[name]
         if graph == "c":
@@ -275,7 +280,7 @@ def main() -> int:
     refs = references()
     results = {n: [r for s in SEEDS if (r := score(n, s)) is not None] for n in VARIANTS}
     text = "\n".join(["### References", "", *reference_table(refs), "", "### Decoder ablation", "",
-                      *ablation_table(results), "", *orderings(results), ""])
+                      *ablation_table(results, refs), "", *orderings(results), ""])
     (OUT / "table.md").write_text(text)
     plot(results, ROOT / "docs" / "img" / "ablation.png")
     print(text)
