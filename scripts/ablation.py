@@ -221,19 +221,27 @@ def ablation_table(results: dict, refs: dict) -> list:
     return lines
 
 
+def verdict(better: list, worse: list, higher_is_better: bool) -> str:
+    """Whether `better` beats `worse` on the mean by more than the larger seed standard deviation."""
+    (ma, sa), (mb, sb) = mean_sd(better), mean_sd(worse)
+    gain = (ma - mb) if higher_is_better else (mb - ma)
+    spread = max(sa, sb)
+    word = ("holds" if gain > spread else "reversed" if -gain > spread
+            else "not resolved (within one seed s.d.)")
+    return f"{ma:.3f} vs {mb:.3f}, s.d. up to {spread:.3f}: {word}"
+
+
 def orderings(results: dict) -> list:
-    """Each of the paper's orderings, on mean BLEU-1 here: whether it holds beyond the seeds' spread."""
+    """Each of the paper's orderings, here on mean BLEU-1 (the paper's measure) and DTW-MJE."""
     out = []
     for better, worse, claim in ORDERINGS:
-        a, b = [r["bleu1"] for r in results[better]], [r["bleu1"] for r in results[worse]]
+        a, b = results[better], results[worse]
         if len(a) < 2 or len(b) < 2:
             out.append(f"- {claim}: not yet measured (seeds: {len(a)} and {len(b)}; 2 each are needed).")
             continue
-        (ma, sa), (mb, sb) = mean_sd(a), mean_sd(b)
-        diff, spread = ma - mb, max(sa, sb)
-        verdict = ("holds" if diff > spread else "reversed" if -diff > spread
-                   else "not resolved (the difference is within one seed standard deviation)")
-        out.append(f"- {claim}: here {ma:.3f} vs {mb:.3f} BLEU-1 ({diff:+.3f}, seed s.d. up to {spread:.3f}): {verdict}.")
+        bleu = verdict([r["bleu1"] for r in a], [r["bleu1"] for r in b], True)
+        mje = verdict([r["dtw_mje"] for r in a], [r["dtw_mje"] for r in b], False)
+        out.append(f"- {claim}: BLEU-1 {bleu}; DTW-MJE {mje}.")
     return out
 
 
