@@ -245,7 +245,7 @@ def orderings(results: dict) -> list:
     return out
 
 
-def plot(results: dict, path: Path) -> None:
+def plot(results: dict, refs: dict, path: Path) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -260,6 +260,10 @@ def plot(results: dict, path: Path) -> None:
             vals = [r[key] for r in results[n]]
             ax.scatter([i] * len(vals), vals, color="tab:blue", s=18, zorder=3)
             ax.hlines(statistics.mean(vals), i - 0.3, i + 0.3, color="black")
+        for r, style in zip((r for r in refs["exact"] if r["method"] in ("mean pose", "nearest training word")),
+                            (":", "--")):
+            ax.axhline(r[key], color="gray", linestyle=style, linewidth=1, label=r["method"])
+        ax.legend(fontsize=7, loc="best")
         ax.set_xticks(range(len(names)), [n.replace(", graph ", "\ngraph ") for n in names], fontsize=8, rotation=20)
         ax.set_title(label, fontsize=9)
         ax.grid(axis="y", alpha=0.3)
@@ -290,7 +294,7 @@ def main() -> int:
     text = "\n".join(["### References", "", *reference_table(refs), "", "### Decoder ablation", "",
                       *ablation_table(results, refs), "", *orderings(results), ""])
     (OUT / "table.md").write_text(text)
-    plot(results, ROOT / "docs" / "img" / "ablation.png")
+    plot(results, refs, ROOT / "docs" / "img" / "ablation.png")
     print(text)
     return 0
 
