@@ -203,6 +203,16 @@ fn a_wrong_directory_or_file_is_refused_naming_it() {
 
 // ---- host-tools eval: the reference rows and --backtranslate ----------------------------------
 
+/// `out` of a command that must have succeeded (its stderr otherwise).
+fn succeeded(out: std::process::Output) -> std::process::Output {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// A fresh directory with the CI smoke corpus built from the fixture lexicon (`.ci/run`), plus
 /// `extra` arguments to `data build`.
 fn smoke_corpus(name: &str, extra: &[&str]) -> PathBuf {
@@ -210,20 +220,17 @@ fn smoke_corpus(name: &str, extra: &[&str]) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     let (lex, words) = (lexicon(), root().join("tests/fixtures/smoke-words.txt"));
-    let out = Command::new(BIN)
-        .args(["data", "build", "--lexicon"])
-        .arg(&lex)
-        .arg("--words")
-        .arg(&words)
-        .arg("--out")
-        .arg(dir.join("data"))
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        Command::new(BIN)
+            .args(["data", "build", "--lexicon"])
+            .arg(&lex)
+            .arg("--words")
+            .arg(&words)
+            .arg("--out")
+            .arg(dir.join("data"))
+            .args(extra)
+            .output()
+            .unwrap(),
     );
     dir
 }
@@ -446,25 +453,22 @@ fn clip_stitching_in_a_corpus_of_several_languages() {
     .unwrap();
     // The fixture has one cse clip, B.
     std::fs::write(dir.join("cse.txt"), "B\nBB\nBBB\nBBBB\nBBBBB\n").unwrap();
-    let out = Command::new(BIN)
-        .args([
-            "data",
-            "build",
-            "--language",
-            "gsg,cse",
-            "--words",
-            "{lang}.txt",
-        ])
-        .arg("--lexicon")
-        .arg(lexicon())
-        .args(["--out", "data"])
-        .current_dir(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeeded(
+        Command::new(BIN)
+            .args([
+                "data",
+                "build",
+                "--language",
+                "gsg,cse",
+                "--words",
+                "{lang}.txt",
+            ])
+            .arg("--lexicon")
+            .arg(lexicon())
+            .args(["--out", "data"])
+            .current_dir(&dir)
+            .output()
+            .unwrap(),
     );
     let v = eval_json(&dir, &["--data", "data"]);
     let rows = v["results"].as_array().unwrap();
