@@ -1,8 +1,8 @@
 //! What the host commands that run the int8 device decoder share (`convert-weights`' calibration,
-//! `check`, `bench decode`): the decoder's input as it is fed ground truth, and its errors as
-//! `anyhow` errors.
+//! `check`, `bench decode`, `sign`, `eval`): the decoder's input as it is fed ground truth, a free
+//! decode to the end, and its errors as `anyhow` errors.
 
-use stgt_core::decode::Frame;
+use stgt_core::decode::{Decoder, Frame};
 use stgt_core::graph::JOINTS;
 use stgt_core::model::{TensorName, joint_observed};
 use stgt_weights::model::ModelView;
@@ -30,6 +30,18 @@ pub fn forced_input(gt: &Frame, rest: &Frame, observed: &[bool; JOINTS]) -> Fram
         }
     }
     f
+}
+
+/// Decodes from the rest frame on the decoder's own outputs until its counter (or the model's
+/// frame limit) ends the sequence: each frame, its counter, and whether the counter ended it.
+pub fn decode_to_end(mut dec: Decoder<'_, '_>) -> anyhow::Result<(Vec<Frame>, Vec<f32>, bool)> {
+    let (mut frames, mut counters) = (Vec::new(), Vec::new());
+    let mut frame = [[0f32; 3]; JOINTS];
+    while let Some(c) = dec.next_frame(&mut frame).map_err(core_err)? {
+        frames.push(frame);
+        counters.push(c);
+    }
+    Ok((frames, counters, dec.finished()))
 }
 
 /// An stgt-core error as an anyhow error.

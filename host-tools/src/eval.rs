@@ -220,6 +220,14 @@ impl Prediction {
             confidence: None,
         }
     }
+
+    /// A recording played back as the prediction, its unknown joints unknown.
+    pub fn recorded(s: &Sample) -> Prediction {
+        Prediction {
+            frames: s.frames.clone(),
+            confidence: Some(s.confidence.clone()),
+        }
+    }
 }
 
 /// The scores of one method on one split.
@@ -324,10 +332,7 @@ pub fn score_method(
 /// recogniser's reading of the real thing, the ceiling of every other row.
 pub fn ground_truth_row(split: &[Sample], judge: Option<&Recogniser>) -> anyhow::Result<Row> {
     score_samples(split, judge, "ground truth", &mut |s| {
-        Ok(Prediction {
-            frames: s.frames.clone(),
-            confidence: Some(s.confidence.clone()),
-        })
+        Ok(Prediction::recorded(s))
     })
 }
 
@@ -453,10 +458,7 @@ pub fn baseline_rows(
     .context("mean-pose baseline")?;
     let near_row = score_method(samples, judge, "nearest training word", &mut |g| {
         Ok(nearest_word(&data.train, g)
-            .map(|s| Prediction {
-                frames: s.frames.clone(),
-                confidence: Some(s.confidence.clone()),
-            })
+            .map(Prediction::recorded)
             .unwrap_or_default())
     })
     .context("nearest-word baseline")?;

@@ -199,17 +199,9 @@ pub fn decode_int8(view: &ModelView<'_>, glosses: &[String]) -> Result<(Vec<Join
         .map_err(|e| anyhow::anyhow!("memory plan for {} glosses: {e}", ids.len()))?;
     let mut f32s = vec![0f32; plan.f32_words];
     let mut i8s = vec![0i8; plan.i8_bytes];
-    let mut dec = Decoder::start(view, &ids, &mut f32s, &mut i8s)
+    let dec = Decoder::start(view, &ids, &mut f32s, &mut i8s)
         .map_err(|e| anyhow::anyhow!("starting the decoder: {e}"))?;
-    let (mut frames, mut counters) = (Vec::new(), Vec::new());
-    let mut frame = [[0f32; 3]; JOINTS];
-    while let Some(c) = dec
-        .next_frame(&mut frame)
-        .map_err(|e| anyhow::anyhow!("decoding: {e}"))?
-    {
-        frames.push(frame);
-        counters.push(c);
-    }
+    let (frames, counters, _) = crate::device::decode_to_end(dec)?;
     Ok((frames, counters))
 }
 

@@ -203,6 +203,9 @@ fn a_wrong_directory_or_file_is_refused_naming_it() {
 
 // ---- host-tools eval: the reference rows and --backtranslate ----------------------------------
 
+/// The back-translation keys of every `eval --backtranslate --json` row.
+const SCORES: [&str; 6] = ["ler", "bleu1", "bleu2", "bleu3", "bleu4", "rouge_l"];
+
 /// `out` of a command that must have succeeded (its stderr otherwise).
 fn succeeded(out: std::process::Output) -> std::process::Output {
     assert!(
@@ -375,32 +378,16 @@ fn eval_backtranslates_every_row_and_prints_json() {
         assert_eq!(gt["hypotheses"][&s.id], h.concat(), "{}", s.id);
     }
     // On a corpus without jitter clip stitching is the recording: the same everything.
-    for k in [
-        "dtw_mje",
-        "length_error",
-        "ler",
-        "bleu1",
-        "bleu2",
-        "bleu3",
-        "bleu4",
-        "rouge_l",
-        "hypotheses",
-        "n",
-    ] {
+    for k in SCORES
+        .iter()
+        .chain(&["dtw_mje", "length_error", "hypotheses", "n"])
+    {
         assert_eq!(rows[1][k], gt[k], "{k}");
     }
     for r in rows {
         assert_eq!(r["n"], ds.test.len(), "{r}");
         assert_eq!(r["hypotheses"].as_object().unwrap().len(), ds.test.len());
-        for k in [
-            "ler",
-            "bleu1",
-            "bleu2",
-            "bleu3",
-            "bleu4",
-            "rouge_l",
-            "length_error",
-        ] {
+        for k in SCORES.iter().chain(&["length_error"]) {
             assert!(r[k].as_f64().is_some_and(f64::is_finite), "{k}: {r}");
         }
     }

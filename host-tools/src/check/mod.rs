@@ -26,7 +26,7 @@ use stgt_core::graph::JOINTS;
 use stgt_weights::model::ModelView;
 
 use crate::dataset::{Dataset, Sample};
-use crate::device::{core_err, forced_input, observed_joints};
+use crate::device::{core_err, decode_to_end, forced_input, observed_joints};
 use crate::model::{Stgt, checkpoint};
 
 /// Free-running mean joint error bar, shoulder widths.
@@ -177,16 +177,6 @@ fn joint_error(a: &Frame, b: &Frame, observed: &[bool; JOINTS]) -> (f64, usize) 
     (sum, n)
 }
 
-/// Decodes from the rest frame on the decoder's own outputs until its counter (or `max_frames`)
-/// ends the sequence: the frames, and whether the counter ended it.
-fn decode_free(mut dec: Decoder<'_, '_>) -> Result<(Vec<Frame>, bool)> {
-    let (mut frames, mut out) = (Vec::new(), [[0f32; 3]; JOINTS]);
-    while dec.next_frame(&mut out).map_err(core_err)?.is_some() {
-        frames.push(out);
-    }
-    Ok((frames, dec.finished()))
-}
-
 /// Joint error sums over the frames two decodes share.
 fn frames_error(a: &[Frame], b: &[Frame], observed: &[bool; JOINTS]) -> (f64, usize) {
     a.iter().zip(b).fold((0.0, 0), |(e, n), (p, q)| {
@@ -286,8 +276,8 @@ fn check_one(
     // Free-running.
     let (float_frames, float_stopped) =
         crate::infer::decode(model, &s.glosses, max_frames, cfg.counter_stop)?;
-    let (dev_frames, dev_stopped) =
-        decode_free(Decoder::start(view, ids, &mut bufs.f, &mut bufs.i).map_err(core_err)?)?;
+    let (dev_frames, _, dev_stopped) =
+        decode_to_end(Decoder::start(view, ids, &mut bufs.f, &mut bufs.i).map_err(core_err)?)?;
     let (e, n) = frames_error(&dev_frames, &float_frames, &observed);
     sums.free.0 += e;
     sums.free.1 += n;
@@ -300,7 +290,7 @@ fn check_one(
     }
     // The same free decode in the device's f32 mode.
     let mut ignore = Ignore;
-    let (f32_frames, _) = decode_free(
+    let (f32_frames, _, _) = decode_to_end(
         Decoder::start_with(
             view,
             ids,
