@@ -273,7 +273,7 @@ fn config(s: &Spec) -> ModelConfig {
         max_glosses: s.max_glosses as u16,
         max_frames: s.max_frames as u16,
         window: s.window as u16,
-        fps: 25,
+        fps: 25.0,
         layer_norm_eps: 1e-5,
         counter_stop: 0.97,
     }

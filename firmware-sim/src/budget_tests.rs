@@ -77,7 +77,7 @@ fn a_profile_too_small_names_what_overflows() {
     let e = Estimate::new(&m, &tiny);
     let line = e.overflow_line().unwrap();
     assert!(
-        line.contains("flash needs") && line.contains("model 297983"),
+        line.contains("flash needs") && line.contains("model 297986"),
         "{line}"
     );
 }

@@ -677,12 +677,11 @@ impl<'a> Model<'a> {
             let v = view(&bytes).with_context(|| path.display().to_string())?;
             let vocab: HashSet<String> = v.vocab().iter().map(|g| g.to_string()).collect();
             let observed = crate::device::observed_joints(&v).map(f32::from);
-            (f32::from(v.config().fps), vocab, observed)
+            (v.config().fps, vocab, observed)
         };
-        // The file holds a whole number of frames per second (12.5 is stored as 13).
-        if model_fps != fps.round() {
+        if model_fps != fps {
             eprintln!(
-                "warning: {} decodes at about {model_fps} fps, the data at {fps} fps: DTW-MJE and \
+                "warning: {} decodes at {model_fps} fps, the data at {fps} fps: DTW-MJE and \
                  length error compare motions of different rates",
                 path.display()
             );

@@ -443,7 +443,7 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
                 .rest_frame();
             (
                 view.vocab().iter().map(|s| s.to_string()).collect(),
-                f32::from(c.fps),
+                c.fps,
                 rest,
                 usize::from(c.max_glosses),
             )

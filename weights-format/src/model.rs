@@ -22,7 +22,7 @@ use crate::{Error, envelope};
 /// File kind tag.
 pub const MAGIC: [u8; 4] = envelope::MAGIC_MODEL;
 /// The only model format version this reader accepts (see SPEC.md, "Stability").
-pub const VERSION: u16 = 1;
+pub const VERSION: u16 = 2;
 
 /// Most tensors in one file.
 pub const MAX_TENSORS: usize = 512;
@@ -53,7 +53,7 @@ pub const MAX_FRAMES: u16 = 2048;
 /// Most Laplacian eigenvectors in the spatial PE.
 pub const MAX_PE_K: u8 = 32;
 /// Highest output frame rate.
-pub const MAX_FPS: u8 = 120;
+pub const MAX_FPS: f32 = 120.0;
 
 // The paper's configuration (§IV: d = 512, 8 heads, 4 + 4 layers, FFN 4d) must fit.
 const _: () = assert!(512 <= MAX_D_MODEL && 8 <= MAX_HEADS && 4 <= MAX_LAYERS && 2048 <= MAX_FFN);
@@ -262,8 +262,8 @@ pub struct ModelConfig {
     pub max_frames: u16,
     /// Temporal attention window `W` (ring buffer length); `W >= max_frames` is full causal attention.
     pub window: u16,
-    /// Output frame rate.
-    pub fps: u8,
+    /// Output frame rate in frames per second; not always whole (the bundled models run at 12.5).
+    pub fps: f32,
     /// LayerNorm epsilon.
     pub layer_norm_eps: f32,
     /// The sequence ends at the first frame whose predicted counter reaches this value, in (0, 1].
@@ -310,7 +310,12 @@ impl ModelConfig {
         range("max_glosses", c.max_glosses.into(), 1, MAX_GLOSSES.into())?;
         range("max_frames", c.max_frames.into(), 1, MAX_FRAMES.into())?;
         range("window", c.window.into(), 1, c.max_frames.into())?;
-        range("fps", c.fps.into(), 1, MAX_FPS.into())?;
+        if !(1.0..=MAX_FPS).contains(&c.fps) {
+            return Err(Error::NonFinite {
+                what: "fps (must be in [1, 120])",
+                index: 0,
+            });
+        }
         if !(c.layer_norm_eps.is_finite() && c.layer_norm_eps > 0.0) {
             return Err(Error::NonFinite {
                 what: "layer_norm_eps",
@@ -912,7 +917,7 @@ mod writer {
                     max_glosses: 8,
                     max_frames: 32,
                     window: 16,
-                    fps: 25,
+                    fps: 25.0,
                     layer_norm_eps: 1e-5,
                     counter_stop: 1.0,
                 },
@@ -1109,7 +1114,6 @@ mod tests {
         check(|c| c.pe_k = 5, "pe_k");
         check(|c| c.max_frames = 0, "max_frames");
         check(|c| c.window = 33, "window");
-        check(|c| c.fps = 0, "fps");
         check(|c| c.max_glosses = MAX_GLOSSES + 1, "max_glosses");
         // vocab_size is checked against the table, and its range before that.
         assert!(matches!(
@@ -1134,6 +1138,21 @@ mod tests {
             crafted(|p| p.config.counter_stop = 0.0),
             Err(Error::NonFinite { .. })
         ));
+        for fps in [0.0, 0.5, 120.5, f32::NAN, f32::INFINITY] {
+            assert!(
+                matches!(
+                    crafted(|p| p.config.fps = fps),
+                    Err(Error::NonFinite { what, .. }) if what.starts_with("fps")
+                ),
+                "fps {fps}"
+            );
+        }
+        // A frame rate that is not whole is kept exactly: 12.5 fps is not 13.
+        let bytes = sample_bytes();
+        let mut p = ModelView::parse(&bytes).unwrap().p;
+        p.config.fps = 12.5;
+        let file = envelope::seal(MAGIC, VERSION, &postcard::to_stdvec(&p).unwrap());
+        assert_eq!(ModelView::parse(&file).unwrap().config().fps, 12.5);
     }
 
     #[test]

@@ -96,12 +96,15 @@ fn resealed_corruptions_never_panic() {
 
 #[test]
 fn unknown_version_is_rejected_by_number() {
-    let mut bytes = sample();
-    bytes[4..6].copy_from_slice(&2u16.to_le_bytes());
-    assert_eq!(ModelView::parse(&bytes), Err(Error::UnsupportedVersion(2)));
+    // Version 1 (its fps a whole number) is the layout before this one; 3 is from the future.
+    for v in [1u16, 3] {
+        let mut bytes = sample();
+        bytes[4..6].copy_from_slice(&v.to_le_bytes());
+        assert_eq!(ModelView::parse(&bytes), Err(Error::UnsupportedVersion(v)));
+    }
     assert_eq!(
-        Error::UnsupportedVersion(2).to_string(),
-        "unsupported format version 2: rebuild the file with this tool version"
+        Error::UnsupportedVersion(1).to_string(),
+        "unsupported format version 1: rebuild the file with this tool version"
     );
     // An avatar (or any other) file is not a model.
     let avatar = envelope::seal(envelope::MAGIC_AVATAR, 1, &[]);

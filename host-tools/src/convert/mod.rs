@@ -147,7 +147,7 @@ fn file_config(m: &ModelConfig, meta: &Meta, limits: Limits) -> Result<FileConfi
         max_glosses: limits.max_glosses,
         max_frames: limits.max_frames,
         window: limits.window,
-        fps: small(meta.fps.round() as usize, "fps")?,
+        fps: meta.fps,
         layer_norm_eps: 1e-5,
         counter_stop: limits.counter_stop,
     })
