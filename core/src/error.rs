@@ -88,6 +88,15 @@ pub enum Error {
         /// Vocabulary size.
         vocab: u16,
     },
+    /// A word has a letter the model has no gloss for (found while spelling, before decoding).
+    UnknownLetter {
+        /// The letter as written.
+        letter: char,
+        /// Its position in the word, in characters from 0.
+        at: usize,
+    },
+    /// The model has no token for the language a word is to be signed in.
+    UnknownLanguage,
     /// The gloss sequence is empty: the decoder has nothing to attend to.
     NoGlosses,
     /// The model file describes something this decoder does not implement.
@@ -154,6 +163,11 @@ impl fmt::Display for Error {
             Error::UnknownGloss { id, vocab } => {
                 write!(f, "gloss id {id} is not in the vocabulary of {vocab}")
             }
+            Error::UnknownLetter { letter, at } => write!(
+                f,
+                "letter {letter:?} (character {at} of the word) is not in the model's vocabulary"
+            ),
+            Error::UnknownLanguage => write!(f, "the model has no token for this language"),
             Error::NoGlosses => write!(f, "empty gloss sequence"),
             Error::UnsupportedModel { what } => write!(f, "unsupported model: {what}"),
         }
@@ -205,6 +219,10 @@ mod tests {
             }
             .to_string(),
             "tensor decoder.joint_out.weight: dimension 1 is 32, expected 64"
+        );
+        assert_eq!(
+            Error::UnknownLetter { letter: 'Q', at: 3 }.to_string(),
+            "letter 'Q' (character 3 of the word) is not in the model's vocabulary"
         );
         assert_eq!(
             Error::SizeOverflow.to_string(),

@@ -223,10 +223,10 @@ fn the_firmware_word_signs_deterministically_and_bad_words_are_refused() {
         crate::sign::sign(view, &long, &mut storage),
         Err(stgt_core::Error::CapacityExceeded { .. })
     ));
-    assert!(matches!(
+    assert_eq!(
         crate::sign::sign(view, "B@", &mut storage),
-        Err(stgt_core::Error::UnknownGloss { .. })
-    ));
+        Err(stgt_core::Error::UnknownLetter { letter: '@', at: 1 })
+    );
 }
 
 /// The device speller with a language: the language token first, then the language's letters,
@@ -252,16 +252,19 @@ fn words_are_spelled_in_a_language_of_a_model_of_several() {
     );
     let n = crate::sign::glosses(&view, Some("gss"), "Λαμια", &mut ids).unwrap();
     assert_eq!(n, 6);
-    for (language, word) in [
-        (Some("gss"), "Ολυμπος"),
-        (Some("xx"), "Roma"),
-        (None, "ROMA"),
+    // Greek Ο is not in the lexicon (its recording is not a letter clip); in "ΛΑΜΙΟ" it is the
+    // fifth letter. A language without a token, and plain spelling of letters named by language,
+    // fail as plainly.
+    let unknown = |letter, at| Err(stgt_core::Error::UnknownLetter { letter, at });
+    for (language, word, error) in [
+        (Some("gss"), "Ολυμπος", unknown('Ο', 0)),
+        (Some("gss"), "ΛΑΜΙΟ", unknown('Ο', 4)),
+        (Some("xx"), "Roma", Err(stgt_core::Error::UnknownLanguage)),
+        (None, "ROMA", unknown('R', 0)),
     ] {
-        assert!(
-            matches!(
-                crate::sign::glosses(&view, language, word, &mut ids),
-                Err(stgt_core::Error::UnknownGloss { .. })
-            ),
+        assert_eq!(
+            crate::sign::glosses(&view, language, word, &mut ids),
+            error,
             "{language:?} {word}"
         );
     }

@@ -114,16 +114,14 @@ const MAX_NAME: usize = 64;
 /// of one language names its letters plainly).
 ///
 /// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters (or a
-/// language code too long to name); [`Error::UnknownGloss`] for a letter or language the model
-/// lacks (its id reported as the vocabulary size).
+/// language code too long to name); [`Error::UnknownLetter`] for the first letter the model lacks
+/// (the letter and its position); [`Error::UnknownLanguage`] for a language it lacks.
 pub fn glosses(
     model: &ModelView<'_>,
     language: Option<&str>,
     word: &str,
     ids: &mut [u16; MAX_GLOSSES],
 ) -> Result<usize, Error> {
-    let vocab = u16::try_from(model.vocab().len()).unwrap_or(u16::MAX);
-    let unknown = Error::UnknownGloss { id: vocab, vocab };
     let too_long = Error::CapacityExceeded {
         needed: word.chars().count() + usize::from(language.is_some()),
         max: MAX_GLOSSES,
@@ -135,16 +133,17 @@ pub fn glosses(
         Ok(())
     };
     let Some(language) = language else {
-        for c in word.chars() {
+        for (at, letter) in word.chars().enumerate() {
             let mut utf8 = [0u8; 4];
-            push(model.gloss_id(c.encode_utf8(&mut utf8)).ok_or(unknown)?)?;
+            let id = model.gloss_id(letter.encode_utf8(&mut utf8));
+            push(id.ok_or(Error::UnknownLetter { letter, at })?)?;
         }
         return Ok(n);
     };
     let mut name = [0u8; MAX_NAME];
     let token = concat(&mut name, &["<", language, ">"]).ok_or(too_long)?;
-    push(model.gloss_id(token).ok_or(unknown)?)?;
-    let mut rest = word;
+    push(model.gloss_id(token).ok_or(Error::UnknownLanguage)?)?;
+    let (mut rest, mut at) = (word, 0);
     while !rest.is_empty() {
         // The longest letter of this language that `rest` starts with.
         let mut best: Option<(u16, usize, usize)> = None; // id, letter chars, bytes of `rest`
@@ -162,9 +161,10 @@ pub fn glosses(
                 }
             }
         }
-        let (id, _, bytes) = best.ok_or(unknown)?;
+        let letter = rest.chars().next().unwrap_or(char::REPLACEMENT_CHARACTER);
+        let (id, chars, bytes) = best.ok_or(Error::UnknownLetter { letter, at })?;
         push(id)?;
-        rest = rest.get(bytes..).unwrap_or("");
+        (rest, at) = (rest.get(bytes..).unwrap_or(""), at + chars);
     }
     Ok(n)
 }
