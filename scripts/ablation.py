@@ -6,7 +6,8 @@ and the same step budget, then scored on the unseen test words.
     python3 scripts/ablation.py             # train every run not yet done, score, print the table
     python3 scripts/ablation.py --train     # only train (resumes a run cut off midway; start one
                                             # copy per free core, they share the runs)
-    python3 scripts/ablation.py --table     # only the table, from runs/ablation/*/result.json
+    python3 scripts/ablation.py --table     # only the table, from runs/ablation/*/result.json,
+                                            # into runs/ablation/table.md and docs/RESULTS.md
 
 Every run is `configs/ablation.json` with its variant and graph replaced, trained by the PyTorch
 trainer on one thread (`nice -n 10`) into runs/ablation/<variant>[-c]-s<seed>/. The budget is what
@@ -275,6 +276,23 @@ def plot(results: dict, refs: dict, path: Path) -> None:
     fig.savefig(path, dpi=110)
 
 
+RESULTS = ROOT / "docs" / "RESULTS.md"
+BEGIN = "<!-- ablation.py --table writes from here -->"
+END = "<!-- to here -->"
+
+
+def fill_results(lines: list) -> None:
+    """Replaces what lies between the markers in docs/RESULTS.md with `lines` (the file is left
+    as it was if either marker is missing)."""
+    text = RESULTS.read_text()
+    head, sep, rest = text.partition(BEGIN)
+    _, sep2, tail = rest.partition(END)
+    if not (sep and sep2):
+        print(f"warning: {RESULTS} has no {BEGIN!r} ... {END!r}: not updated", file=sys.stderr)
+        return
+    RESULTS.write_text(head + BEGIN + "\n" + "\n".join(lines) + "\n" + END + tail)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--train", action="store_true", help="only train the runs not yet done")
@@ -294,6 +312,9 @@ def main() -> int:
     text = "\n".join(["### References", "", *reference_table(refs), "", "### Decoder ablation", "",
                       *ablation_table(results, refs), "", *orderings(results), ""])
     (OUT / "table.md").write_text(text)
+    done = sum(len(rs) for rs in results.values())
+    fill_results([f"Runs done: **{done} of {len(VARIANTS) * len(SEEDS)}**.", "",
+                  *ablation_table(results, refs), "", *orderings(results)])
     plot(results, refs, ROOT / "docs" / "img" / "ablation.png")
     print(text)
     return 0
