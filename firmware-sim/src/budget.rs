@@ -22,8 +22,6 @@ use crate::profile::Profile;
 use crate::qemu::Counts;
 use crate::{heap, paint, sign};
 
-/// Frames per second the word plays at.
-pub const FPS: f64 = 25.0;
 /// Bytes painted below the stack pointer of the measuring thread.
 const PAINT: usize = 4 << 20;
 /// The measuring thread's stack: the painted range plus room for the thread's own frames.
@@ -97,6 +95,9 @@ pub struct Measured {
     pub stack_source: &'static str,
     /// Heap calls during the device path.
     pub heap_calls: usize,
+    /// The model's frame rate (its header's `fps`): the word plays at it, each decoded frame drawn
+    /// once, so a frame's period is `1 / fps` (80 ms for the bundled 12.5 fps models).
+    pub fps: f64,
     /// Frames decoded, and whether the counter ended them.
     pub frames: usize,
     /// See [`Measured::frames`].
@@ -256,6 +257,7 @@ pub fn measure(
         stack: run.stack,
         stack_source: HOST_STACK,
         heap_calls,
+        fps: f64::from(view.config().fps),
         frames: signed.frames,
         ended: signed.ended,
         macs,
@@ -268,12 +270,12 @@ pub fn measure(
 /// How the word plays on the profile.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Playback {
-    /// Each frame is decoded and drawn within its 40 ms; playback starts after the first.
+    /// Each frame is decoded and drawn within its period; playback starts after the first.
     RealTime {
         /// Seconds from the request to the first frame on screen.
         first_frame: f64,
     },
-    /// Frames take longer than 40 ms to decode: decoding runs ahead, playback waits.
+    /// Frames take longer than their period to decode: decoding runs ahead, playback waits.
     DecodeAhead {
         /// Seconds from the request until playback can start and never stall.
         latency: f64,
@@ -345,7 +347,7 @@ impl<'a> Estimate<'a> {
         let start_cycles =
             mac_cycles(m.macs.start) + m.decoder_ram() as f64 / c.fill_bytes_per_cycle;
         let start = start_cycles / hz;
-        let period = 1.0 / FPS;
+        let period = 1.0 / m.fps;
         // The decoding core's spare time per period once playback runs: all of it where another
         // core draws, else what drawing leaves. Frame k (from 0) must be decoded by
         // `latency + k·period`; decoding alone before playback, then in the spare time.
@@ -476,20 +478,17 @@ fn stack_text(s: Option<usize>) -> String {
 impl std::fmt::Display for Playback {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match *self {
-            Playback::RealTime { first_frame } => write!(
-                f,
-                "real time at {FPS} fps, first frame after {}",
-                ms(first_frame)
-            ),
+            Playback::RealTime { first_frame } => {
+                write!(f, "real time, first frame after {}", ms(first_frame))
+            }
             Playback::DecodeAhead { latency } => write!(
                 f,
-                "not real time at {FPS} fps: decode ahead, playback starts after {}",
+                "not real time: decode ahead, playback starts after {}",
                 ms(latency)
             ),
-            Playback::TooSlow { fps } => write!(
-                f,
-                "not real time: drawing alone reaches {fps:.1} fps of {FPS}"
-            ),
+            Playback::TooSlow { fps } => {
+                write!(f, "not real time: drawing alone reaches {fps:.1} fps")
+            }
         }
     }
 }
@@ -581,7 +580,7 @@ impl std::fmt::Display for Estimate<'_> {
             ms(self.draw),
             ms(self.word)
         )?;
-        write!(f, "  playback: {}", self.playback)?;
+        write!(f, "  playback at {} fps: {}", m.fps, self.playback)?;
         if let Some(line) = self.overflow_line() {
             write!(f, "\n  DOES NOT FIT: {line}")?;
         }
@@ -637,7 +636,7 @@ impl Estimate<'_> {
              \"flash\":{{\"total\":{},\"code\":{},\"model\":{},\"avatar\":{},\"available\":{}}},\
              \"ram\":{{\"total\":{},\"decoder\":{},\"decoder_static\":{},\"avatar\":{},\"framebuffer\":{},\"available\":{}}},\
              \"stack\":{{\"parse\":{},\"decode\":{},\"draw\":{}}},\"heap_allocations\":{},\
-             \"frames\":{},\"macs\":{{\"start\":{},\"frame_mean\":{},\"frame_max\":{}}},\
+             \"fps\":{},\"frames\":{},\"macs\":{{\"start\":{},\"frame_mean\":{},\"frame_max\":{}}},\
              \"vertices\":{},\"triangles\":{},\"pixels\":{},\
              \"seconds\":{{\"start\":{},\"decode_frame\":{},\"decode_frame_max\":{},\"draw_frame\":{},\"word\":{}}},\
              \"playback\":{{\"kind\":{},\"seconds\":{}}},\"fits\":{},\"overflows\":[{}],\"qemu\":{}}}",
@@ -661,6 +660,7 @@ impl Estimate<'_> {
             json_opt(m.stack[1]),
             json_opt(m.stack[2]),
             m.heap_calls,
+            m.fps,
             m.frames,
             m.macs.start,
             m.macs.mean(),

@@ -123,14 +123,18 @@ fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
         Estimate::new(&m, h7).playback,
         Playback::RealTime { .. }
     ));
-    // Ten frames of 60 ms decoding each on one core: it must run ahead. Playback may start once
-    // the last frame is ready in time: start + 10 · 60 ms − 9 · (40 ms − draw), then one draw.
+    // The period is the model's own: the bundled model is 12.5 fps, 80 ms a frame.
+    assert_eq!(m.fps, 12.5);
+    let period = 0.080;
+    // Ten frames of 1.5 periods' decoding each on one core: it must run ahead. Playback may start
+    // once the last frame is ready in time: start + 10 · 1.5 periods − 9 · (period − draw), then
+    // one draw.
     let mut slow = m.clone();
-    let per_frame = 0.060 * h7.clock_hz as f64 * h7.cost.macs_per_cycle;
+    let per_frame = 1.5 * period * h7.clock_hz as f64 * h7.cost.macs_per_cycle;
     slow.macs.frames = vec![per_frame as u64; 10];
     slow.frames = 10;
     let e = Estimate::new(&slow, h7);
-    let want = e.start + 10.0 * e.decode_max - 9.0 * (0.040 - e.draw) + e.draw;
+    let want = e.start + 10.0 * e.decode_max - 9.0 * (period - e.draw) + e.draw;
     match e.playback {
         Playback::DecodeAhead { latency } => {
             assert!((latency - want).abs() < 1e-6, "{latency} {want}")
@@ -144,7 +148,7 @@ fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
         ..*profile::find("pi-zero-2w").unwrap()
     };
     let e = Estimate::new(&slow, &pi);
-    let want = e.start + 10.0 * e.decode_max - 9.0 * 0.040 + e.draw;
+    let want = e.start + 10.0 * e.decode_max - 9.0 * period + e.draw;
     match e.playback {
         Playback::DecodeAhead { latency } => {
             assert!((latency - want).abs() < 1e-6, "{latency} {want}")
@@ -158,6 +162,19 @@ fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
     };
     assert!(matches!(
         Estimate::new(&m, &crawl).playback,
-        Playback::TooSlow { fps } if fps < 25.0
+        Playback::TooSlow { fps } if fps < 12.5
+    ));
+    // 60 ms a frame plays in real time at the model's 12.5 fps; a model of 25 fps has 40 ms.
+    let mut mid = m.clone();
+    let per_frame = 0.060 * h7.clock_hz as f64 * h7.cost.macs_per_cycle;
+    mid.macs.frames = vec![per_frame as u64; 10];
+    assert!(matches!(
+        Estimate::new(&mid, h7).playback,
+        Playback::RealTime { .. }
+    ));
+    mid.fps = 25.0;
+    assert!(matches!(
+        Estimate::new(&mid, h7).playback,
+        Playback::DecodeAhead { .. }
     ));
 }
