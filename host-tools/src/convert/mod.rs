@@ -131,6 +131,12 @@ fn file_config(m: &ModelConfig, meta: &Meta, limits: Limits) -> Result<FileConfi
     let wide = |v: usize, what: &str| -> Result<u16> {
         u16::try_from(v).with_context(|| format!("{what} {v} does not fit the model header"))
     };
+    anyhow::ensure!(
+        meta.fps <= stgt_weights::model::MAX_FPS,
+        "fps {} does not fit the model header (at most {})",
+        meta.fps,
+        stgt_weights::model::MAX_FPS
+    );
     Ok(FileConfig {
         variant: m.variant,
         graph: m.graph,
@@ -615,6 +621,22 @@ mod tests {
         );
         assert_eq!(file.config.vocab_size, 3);
         assert_eq!(file.laplacian_pe.len(), 50 * 4);
+    }
+
+    /// The checkpoint's frame rate goes into the header exactly; one above the format's limit is
+    /// refused by name rather than by the format's range check.
+    #[test]
+    fn the_frame_rate_is_kept_exactly_and_bounded() {
+        let (cfg, mut meta, tensors) = parts();
+        meta.fps = 12.5;
+        let (file, _) = build_from(&cfg, &meta, &tensors, LIMITS).unwrap();
+        assert_eq!(file.config.fps, 12.5);
+        meta.fps = 200.0;
+        let e = build_from(&cfg, &meta, &tensors, LIMITS).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "fps 200 does not fit the model header (at most 120)"
+        );
     }
 
     #[test]
