@@ -222,14 +222,14 @@ def ablation_table(results: dict, refs: dict) -> list:
     return lines
 
 
-def verdict(better: list, worse: list, higher_is_better: bool) -> str:
+def verdict(better: list, worse: list, higher_is_better: bool, digits: int) -> str:
     """Whether `better` beats `worse` on the mean by more than the larger seed standard deviation."""
     (ma, sa), (mb, sb) = mean_sd(better), mean_sd(worse)
     gain = (ma - mb) if higher_is_better else (mb - ma)
     spread = max(sa, sb)
     word = ("holds" if gain > spread else "reversed" if -gain > spread
             else "not resolved (within one seed s.d.)")
-    return f"{ma:.3f} vs {mb:.3f}, s.d. up to {spread:.3f}: {word}"
+    return f"{ma:.{digits}f} vs {mb:.{digits}f}, s.d. up to {spread:.{digits}f}: {word}"
 
 
 def orderings(results: dict) -> list:
@@ -240,8 +240,8 @@ def orderings(results: dict) -> list:
         if len(a) < 2 or len(b) < 2:
             out.append(f"- {claim}: not yet measured (seeds: {len(a)} and {len(b)}; 2 each are needed).")
             continue
-        bleu = verdict([r["bleu1"] for r in a], [r["bleu1"] for r in b], True)
-        mje = verdict([r["dtw_mje"] for r in a], [r["dtw_mje"] for r in b], False)
+        bleu = verdict([r["bleu1"] for r in a], [r["bleu1"] for r in b], True, 3)
+        mje = verdict([r["dtw_mje"] for r in a], [r["dtw_mje"] for r in b], False, 4)
         out.append(f"- {claim}: BLEU-1 {bleu}; DTW-MJE {mje}.")
     return out
 
