@@ -296,7 +296,7 @@ def fill_results(lines: list) -> None:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--train", action="store_true", help="only train the runs not yet done")
-    p.add_argument("--table", action="store_true", help="only print the tables of what is scored")
+    p.add_argument("--table", action="store_true", help="only score what is trained and write the tables and the plot")
     a = p.parse_args()
     OUT.mkdir(parents=True, exist_ok=True)
     if not a.table:
@@ -309,12 +309,12 @@ def main() -> int:
         return 0
     refs = references()
     results = {n: [r for s in SEEDS if (r := score(n, s)) is not None] for n in VARIANTS}
+    ablation = [*ablation_table(results, refs), "", *orderings(results)]
     text = "\n".join(["### References", "", *reference_table(refs), "", "### Decoder ablation", "",
-                      *ablation_table(results, refs), "", *orderings(results), ""])
+                      *ablation, ""])
     (OUT / "table.md").write_text(text)
     done = sum(len(rs) for rs in results.values())
-    fill_results([f"Runs done: **{done} of {len(VARIANTS) * len(SEEDS)}**.", "",
-                  *ablation_table(results, refs), "", *orderings(results)])
+    fill_results([f"Runs done: **{done} of {len(VARIANTS) * len(SEEDS)}**.", "", *ablation])
     plot(results, refs, ROOT / "docs" / "img" / "ablation.png")
     print(text)
     return 0

@@ -125,7 +125,7 @@ fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
     ));
     // The period is the model's own: the bundled model is 12.5 fps, 80 ms a frame.
     assert_eq!(m.fps, 12.5);
-    let period = 0.080;
+    let period = 1.0 / m.fps;
     // Ten frames of 1.5 periods' decoding each on one core: it must run ahead. Playback may start
     // once the last frame is ready in time: start + 10 · 1.5 periods − 9 · (period − draw), then
     // one draw.

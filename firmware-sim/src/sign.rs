@@ -161,8 +161,10 @@ pub fn glosses(
                 }
             }
         }
-        let letter = rest.chars().next().unwrap_or(char::REPLACEMENT_CHARACTER);
-        let (id, chars, bytes) = best.ok_or(Error::UnknownLetter { letter, at })?;
+        let (id, chars, bytes) = best.ok_or_else(|| Error::UnknownLetter {
+            letter: rest.chars().next().unwrap_or(char::REPLACEMENT_CHARACTER),
+            at,
+        })?;
         push(id)?;
         (rest, at) = (rest.get(bytes..).unwrap_or(""), at + chars);
     }
