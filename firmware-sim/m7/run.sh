@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Builds the Cortex-M7 images (the default model's and the joint-token STGT's) and runs them under
-# QEMU's mps2-an500 (Cortex-M7) with -icount shift=0, printing instruction counts per decoded and per
-# drawn frame. Called by .ci/run; `firmware-sim --qemu` runs the images it built. Exit status 0: counted; 1: the image failed; 77: skipped
+# Builds the Cortex-M7 images (the default model's, the joint-token STGT's, the signature check's)
+# and runs them under QEMU's mps2-an500 (Cortex-M7) with -icount shift=0, printing instruction counts
+# per decoded and per drawn frame and per signature check. Called by .ci/run; `firmware-sim --qemu` runs the images it built. Exit status 0: counted; 1: the image failed; 77: skipped
 # because the target or QEMU is missing (said loudly; nothing depends on it).
 set -euo pipefail
 
@@ -30,3 +30,17 @@ for elf in "$out/stgt-m7" "$out/stgt-m7-joint"; do
     timeout 300 qemu-system-arm -M mps2-an500 -cpu cortex-m7 -nographic -monitor none -serial none \
         -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" 2>&1
 done
+
+# The signature check before a model is parsed (src/verify.rs): the sealed default model loads, a
+# changed, foreign or older one is refused (the image exits 1 otherwise), each counted; the code
+# size of the image minus its baseline's (the same without the check) is the verifier's flash.
+for elf in "$out/stgt-m7-verify" "$out/stgt-m7-verify-baseline"; do
+    echo "== $elf"
+    timeout 300 qemu-system-arm -M mps2-an500 -cpu cortex-m7 -nographic -monitor none -serial none \
+        -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" 2>&1
+done
+if command -v size >/dev/null; then
+    with="$(size "$out/stgt-m7-verify" | awk 'NR == 2 { print $1 }')"
+    without="$(size "$out/stgt-m7-verify-baseline" | awk 'NR == 2 { print $1 }')"
+    echo "stgt-m7-verify: verifier flash $((with - without)) bytes (text $with with, $without without)"
+fi

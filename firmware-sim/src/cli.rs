@@ -1,9 +1,11 @@
-//! The two commands beside the bare bring-up: the profile report and the budget table.
+//! The commands beside the bare bring-up: the profile report, the budget table, and the A/B
+//! update and boot of a simulated flash image.
 
 use std::process::ExitCode;
 
 use crate::budget::{self, Estimate, MODELS, Measured, Model};
-use crate::{profile, qemu, sign};
+use crate::update::{self, Flash, Layout, SimFlash};
+use crate::{profile, qemu, sign, trust};
 
 /// Options of `--profile`.
 struct Report {
@@ -93,10 +95,26 @@ pub fn run(args: &[String]) -> Result<ExitCode, String> {
         println!("{}\nprofiles: {}", crate::USAGE, profile::names());
         return Ok(ExitCode::SUCCESS);
     }
-    if args.first().map(String::as_str) == Some("budget") {
-        return budget_table(args.get(1..).unwrap_or(&[]));
+    let rest = args.get(1..).unwrap_or(&[]);
+    match args.first().map(String::as_str) {
+        Some("budget") => return budget_table(rest),
+        Some("update") => return update_command(rest),
+        Some("boot") => return boot_command(rest),
+        _ => {}
     }
     let r = parse_report(args)?;
+    let verified =
+        stgt_weights::signed::verify(r.model.bytes, &stgt_weights::model::FORMAT, &trust::TRUST)
+            .map_err(|e| format!("model {}: {e}", r.model.path))?;
+    if r.json {
+        eprintln!("firmware-sim: {}", trust::describe());
+    } else {
+        println!(
+            "{}; model {}",
+            trust::describe(),
+            describe_verified(&verified)
+        );
+    }
     let counts = if r.qemu { qemu_counts() } else { Vec::new() };
     let m = budget::measure(r.model, r.language.as_deref(), &r.word, r.lod)?;
     let q = qemu::for_model(&counts, m.model.bytes.len());
@@ -198,4 +216,139 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
         ));
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The flash of the simulated kiosk: a model region of 768 KiB and an avatar region of 1 MiB per
+/// slot (the bundled files are 298 KB and 558 KB), two record sectors in front.
+fn kiosk_layout() -> Layout {
+    Layout::new(768 << 10, 1 << 20)
+}
+
+fn describe_verified(v: &stgt_weights::signed::Verified) -> String {
+    match v {
+        stgt_weights::signed::Verified::Signed {
+            key_id,
+            content_version,
+        } => format!("signed by key {key_id}, content version {content_version}"),
+        stgt_weights::signed::Verified::Unverified => "not verified".to_string(),
+    }
+}
+
+/// Reads the flash image at `path`, or an erased one if there is none yet.
+fn read_flash(path: &str, layout: &Layout) -> Result<SimFlash, String> {
+    let mut flash = SimFlash::new(layout.len());
+    match std::fs::read(path) {
+        Ok(bytes) if bytes.len() == layout.len() => flash.mem = bytes,
+        Ok(bytes) => {
+            return Err(format!(
+                "{path} is {} bytes, not a flash image of this layout ({} bytes)",
+                bytes.len(),
+                layout.len()
+            ));
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(format!("cannot read flash image {path}: {e}")),
+    }
+    Ok(flash)
+}
+
+/// Writes the image through a temporary beside it, so an interrupted write keeps the old one.
+fn write_flash(path: &str, flash: &SimFlash) -> Result<(), String> {
+    let tmp = format!("{path}.partial");
+    std::fs::write(&tmp, flash.bytes())
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .map_err(|e| format!("cannot write flash image {path}: {e}"))
+}
+
+fn read_file(what: &str, path: &str) -> Result<Vec<u8>, String> {
+    std::fs::read(path).map_err(|e| format!("cannot read {what} {path}: {e}"))
+}
+
+/// Prints what `flash` boots; failure if nothing does.
+fn report_boot(flash: &SimFlash, layout: &Layout) -> Result<ExitCode, String> {
+    let b = update::boot(flash, layout, &trust::TRUST).map_err(|e| format!("boot: {e}"))?;
+    println!(
+        "boot: slot {} (record sequence {}): model {} ({} bytes), avatar {} ({} bytes)",
+        b.record.slot,
+        b.record.sequence,
+        describe_verified(&b.verified[0]),
+        b.model.len(),
+        describe_verified(&b.verified[1]),
+        b.avatar.len(),
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+const UPDATE_USAGE: &str = "usage: firmware-sim update --flash IMAGE --model FILE.stgt --avatar FILE.stga [--cut-after BYTES]\n\
+     \x20      firmware-sim boot --flash IMAGE\n\
+     Installs a model and avatar into the inactive A/B slot of a simulated flash image (created \
+     erased if missing), verifies them there under this build's trust and commits the switch; \
+     --cut-after cuts the power after that many bytes erased or programmed. `boot` says what the \
+     image boots. Build with STGT_TRUSTED_KEY=<64 hex digits of the .pub file> to accept only \
+     files sealed by that key (host-tools seal).";
+
+/// `update --flash IMAGE --model M --avatar A [--cut-after BYTES]`.
+fn update_command(args: &[String]) -> Result<ExitCode, String> {
+    let (mut image, mut model, mut avatar, mut cut) = (None, None, None, None);
+    let mut it = args.iter();
+    while let Some(flag) = it.next() {
+        match flag.as_str() {
+            "--help" | "-h" => {
+                println!("{UPDATE_USAGE}");
+                return Ok(ExitCode::SUCCESS);
+            }
+            "--flash" => image = Some(value(&mut it, flag)?),
+            "--model" => model = Some(value(&mut it, flag)?),
+            "--avatar" => avatar = Some(value(&mut it, flag)?),
+            "--cut-after" => {
+                let v = value(&mut it, flag)?;
+                cut = Some(
+                    v.parse::<usize>()
+                        .map_err(|_| format!("--cut-after takes a byte count, not {v}"))?,
+                );
+            }
+            other => return Err(format!("unknown argument {other}\n{UPDATE_USAGE}")),
+        }
+    }
+    let missing = |f: &str| format!("update needs {f}\n{UPDATE_USAGE}");
+    let image = image.ok_or_else(|| missing("--flash IMAGE"))?;
+    let model = read_file("model", model.ok_or_else(|| missing("--model FILE"))?)?;
+    let avatar = read_file("avatar", avatar.ok_or_else(|| missing("--avatar FILE"))?)?;
+    let layout = kiosk_layout();
+    let mut flash = read_flash(image, &layout)?;
+    flash.budget = cut;
+    println!("firmware-sim: {}", trust::describe());
+    let result = update::install(&mut flash, &layout, &trust::TRUST, &model, &avatar);
+    write_flash(image, &flash)?;
+    match result {
+        Ok(r) => println!(
+            "update: committed slot {} (record sequence {}), model version {}, avatar version {}",
+            r.slot, r.sequence, r.model_version, r.avatar_version
+        ),
+        Err(e) => println!("update: not installed: {e}"),
+    }
+    let booted = report_boot(&flash, &layout);
+    match (result, booted) {
+        (Ok(_), b) => b,
+        (Err(e), Ok(_)) => Err(format!(
+            "update not committed ({e}); the device runs what it ran before"
+        )),
+        (Err(e), Err(b)) => Err(format!("update not committed ({e}), and {b}")),
+    }
+}
+
+/// `boot --flash IMAGE`.
+fn boot_command(args: &[String]) -> Result<ExitCode, String> {
+    let image = match args {
+        [flag, path] if flag == "--flash" => path,
+        [flag] if flag == "--help" || flag == "-h" => {
+            println!("{UPDATE_USAGE}");
+            return Ok(ExitCode::SUCCESS);
+        }
+        _ => return Err(format!("boot needs --flash IMAGE\n{UPDATE_USAGE}")),
+    };
+    let layout = kiosk_layout();
+    let flash = read_flash(image, &layout)?;
+    println!("firmware-sim: {}", trust::describe());
+    report_boot(&flash, &layout)
 }

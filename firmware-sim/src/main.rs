@@ -36,6 +36,10 @@ mod paint;
 mod profile;
 mod qemu;
 mod sign;
+mod trust;
+mod update;
+#[cfg(test)]
+mod update_faults;
 
 /// Every allocation of the binary goes through the counter; the device path must make none.
 #[global_allocator]
@@ -52,12 +56,15 @@ fn load(bytes: &'static [u8]) -> Result<&'static ModelView<'static>, stgt_weight
     if let Some(view) = VIEW.get() {
         return Ok(view);
     }
+    // Signature and version first, before any of the payload is parsed.
+    stgt_weights::signed::verify(bytes, &stgt_weights::model::FORMAT, &trust::TRUST)?;
     let view = ModelView::parse(bytes)?;
     Ok(VIEW.get_or_init(|| view))
 }
 
 pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--language CODE] [--lod N] [--json] [--qemu]] \
-                     | budget [--markdown] [--text WORD] [--qemu]";
+                     | budget [--markdown] [--text WORD] [--qemu] \
+                     | update --flash IMAGE --model FILE --avatar FILE [--cut-after BYTES] | boot --flash IMAGE";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -82,6 +89,7 @@ fn bring_up() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
+    println!("firmware-sim: {}", trust::describe());
     let c = view.config();
     println!(
         "firmware-sim: model {} bytes ({} {}, d_model {}, {} heads, {}+{} layers, {} joints, {} glosses, {} tensors)",
@@ -136,6 +144,8 @@ static AVATAR_STORAGE: std::sync::Mutex<avatar::Storage> =
 /// Parses the embedded avatar, draws the embedded pose into the static framebuffer and prints
 /// what a firmware must budget for it.
 fn draw_avatar() -> Result<(), String> {
+    stgt_weights::signed::verify(avatar::AVATAR, &stgt_weights::avatar::FORMAT, &trust::TRUST)
+        .map_err(|e| format!("embedded avatar {e}"))?;
     let view = stgt_weights::avatar::AvatarView::parse(avatar::AVATAR)
         .map_err(|e| format!("embedded avatar rejected: {e}"))?;
     let mut storage = AVATAR_STORAGE

@@ -18,6 +18,7 @@ pub mod output;
 pub mod pose;
 pub mod render;
 pub mod rng;
+pub mod seal;
 pub mod sign;
 pub mod spectral;
 pub mod spell;

@@ -39,6 +39,12 @@ enum Command {
     Render(host_tools::render::Args),
     /// Check the int8 model file against its float checkpoint (teacher-forced and free-running).
     Check(host_tools::check::Args),
+    /// Make an Ed25519 key pair for signing model and avatar files (OUT.key secret, OUT.pub).
+    Keygen(host_tools::seal::KeygenArgs),
+    /// Sign a model or avatar file with a content version, for devices that trust the key.
+    Seal(host_tools::seal::SealArgs),
+    /// Say whether a device trusting a key would load each file (signature, key, version).
+    Verify(host_tools::seal::VerifyArgs),
     /// Benchmarks (decode, skin).
     #[command(subcommand)]
     Bench(host_tools::bench::Command),
@@ -62,6 +68,9 @@ fn main() {
         Command::Sign(a) => host_tools::sign::run(a),
         Command::Render(a) => host_tools::render::run(a),
         Command::Check(a) => host_tools::check::run(a),
+        Command::Keygen(a) => host_tools::seal::keygen(a),
+        Command::Seal(a) => host_tools::seal::seal(a),
+        Command::Verify(a) => host_tools::seal::verify(a),
         Command::Bench(c) => host_tools::bench::run(c),
     };
     if let Err(e) = result {

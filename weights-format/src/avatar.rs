@@ -15,8 +15,16 @@ use crate::Error;
 
 /// File magic: "STGA" (STGT avatar).
 pub const MAGIC: [u8; 4] = crate::envelope::MAGIC_AVATAR;
-/// The one format version this build reads.
+/// The avatar format version of a plain file (see SPEC.md, "Stability").
 pub const VERSION: u16 = 2;
+/// The same payload sealed (signature, key id, content version: [`crate::signed`]).
+pub const SEALED_VERSION: u16 = 3;
+/// The versions this reader accepts.
+pub const FORMAT: crate::envelope::Format = crate::envelope::Format {
+    magic: MAGIC,
+    version: VERSION,
+    sealed_version: SEALED_VERSION,
+};
 /// Most bones a file may hold; bone indices are `u8`.
 pub const MAX_BONES: usize = 64;
 /// Most index lists (the full mesh plus lower levels of detail).
@@ -208,7 +216,7 @@ fn u16_at(chunk: &[u8], i: usize) -> u16 {
 impl<'a> AvatarView<'a> {
     /// Check the envelope and every field of an avatar file.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, Error> {
-        let payload = crate::envelope::open(bytes, MAGIC, VERSION)?;
+        let payload = crate::envelope::open_file(bytes, &FORMAT)?.payload;
         let repr: AvatarRepr<'a> = postcard::from_bytes(payload)?;
         // Only the writer's own (shortest) encoding is accepted, so every file round-trips exactly.
         if !crate::model::is_canonical(&repr, payload) {

@@ -8,9 +8,20 @@
 //! | 10     | 4    | CRC32 (IEEE) of the payload, u32 LE     |
 //! | 14     | n    | postcard payload                        |
 //!
-//! [`open`] never panics and never allocates: any byte string gives either the payload slice or a
-//! typed [`Error`]. The file must end exactly at the payload's end, so a flipped length bit cannot
-//! silently hide bytes. The CRC is the reflected IEEE 802.3 polynomial (zlib's `crc32`).
+//! A **sealed** file (format version 3 of either kind: version 2's payload, then a seal) continues
+//! after the payload with a fixed trailer of [`SEAL_LEN`] bytes:
+//!
+//! | offset   | size | field                                                        |
+//! |---------:|-----:|--------------------------------------------------------------|
+//! | 14+n     | 4    | content version, u32 LE (monotonic: what rollback protection compares) |
+//! | 18+n     | 8    | key id: the first 8 bytes of SHA-512 of the signer's public key |
+//! | 26+n     | 64   | Ed25519 signature (RFC 8032) over every byte before it        |
+//!
+//! [`open`] and [`open_file`] never panic and never allocate: any byte string gives either the
+//! payload slice or a typed [`Error`]. The file must end exactly at the payload's end (or the seal's),
+//! so a flipped length bit cannot silently hide bytes. The CRC is the reflected IEEE 802.3
+//! polynomial (zlib's `crc32`). Opening a sealed file checks its framing only; whether its signature
+//! is trusted is [`crate::signed::verify`]'s question.
 
 use crate::Error;
 
@@ -29,6 +40,50 @@ const CRC_AT: usize = LENGTH_AT + LENGTH_LEN;
 
 /// Bytes before the payload.
 pub const HEADER_LEN: usize = CRC_AT + CRC_LEN;
+
+/// Bytes of the content version in a seal.
+pub const CONTENT_VERSION_LEN: usize = 4;
+/// Bytes of the key id in a seal.
+pub const KEY_ID_LEN: usize = 8;
+/// Bytes of the Ed25519 signature that ends a sealed file.
+pub const SIGNATURE_LEN: usize = 64;
+/// Bytes of the seal that follows the payload of a sealed file.
+pub const SEAL_LEN: usize = CONTENT_VERSION_LEN + KEY_ID_LEN + SIGNATURE_LEN;
+
+const _: () = assert!(SEAL_LEN == 76, "SPEC.md documents a 76-byte seal");
+
+/// The versions a reader of one file kind accepts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Format {
+    /// File kind tag.
+    pub magic: [u8; 4],
+    /// Format version of a plain file (envelope and payload, nothing after it).
+    pub version: u16,
+    /// Format version of a sealed file: the same payload schema, then a seal.
+    pub sealed_version: u16,
+}
+
+/// A sealed file's trailer, framed but not yet trusted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Seal<'a> {
+    /// The content version the signer gave the file.
+    pub content_version: u32,
+    /// Which key signed it (see [`crate::signed::KeyId::of`]).
+    pub key_id: [u8; KEY_ID_LEN],
+    /// The Ed25519 signature.
+    pub signature: &'a [u8; SIGNATURE_LEN],
+    /// Every byte the signature covers: header, payload, content version and key id.
+    pub signed: &'a [u8],
+}
+
+/// What [`open_file`] found: the payload, and the seal if the file is sealed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Opened<'a> {
+    /// The postcard payload.
+    pub payload: &'a [u8],
+    /// The seal of a sealed file; `None` for a plain one.
+    pub seal: Option<Seal<'a>>,
+}
 
 const _: () = assert!(HEADER_LEN == 14, "SPEC.md documents a 14-byte header");
 const _: () = assert!(size_of::<u16>() == VERSION_LEN && size_of::<u32>() == LENGTH_LEN);
@@ -54,16 +109,69 @@ fn field<const N: usize>(bytes: &[u8], at: usize) -> Result<[u8; N], Error> {
         })
 }
 
-/// Checks the envelope of `bytes` and returns its payload.
+/// Checks the envelope of a plain file of kind `magic` and format `supported_version` and returns
+/// its payload.
 ///
 /// Order of checks (so the first problem found is the one reported): magic, version, payload length
 /// against the file length, then the CRC.
 pub fn open(bytes: &[u8], magic: [u8; 4], supported_version: u16) -> Result<&[u8], Error> {
-    if field::<MAGIC_LEN>(bytes, 0)? != magic {
+    let format = Format {
+        magic,
+        version: supported_version,
+        sealed_version: supported_version,
+    };
+    open_framed(bytes, &format, 0).map(|(payload, _)| payload)
+}
+
+/// Checks the envelope of a plain or sealed file of `format` and returns its payload and seal.
+///
+/// Order of checks: magic, version, payload length (and the seal's) against the file length, then
+/// the CRC. The signature is not checked here.
+pub fn open_file<'a>(bytes: &'a [u8], format: &Format) -> Result<Opened<'a>, Error> {
+    let sealed = field::<VERSION_LEN>(bytes, VERSION_AT)
+        .is_ok_and(|v| u16::from_le_bytes(v) == format.sealed_version)
+        && format.sealed_version != format.version;
+    let trailer_len = if sealed { SEAL_LEN } else { 0 };
+    let (payload, trailer) = open_framed(bytes, format, trailer_len)?;
+    if !sealed {
+        return Ok(Opened {
+            payload,
+            seal: None,
+        });
+    }
+    let signed_len = bytes.len() - SIGNATURE_LEN;
+    let content_version = field::<CONTENT_VERSION_LEN>(trailer, 0)?;
+    let key_id = field::<KEY_ID_LEN>(trailer, CONTENT_VERSION_LEN)?;
+    let signature = bytes
+        .get(signed_len..)
+        .and_then(|s| <&[u8; SIGNATURE_LEN]>::try_from(s).ok())
+        .ok_or(Error::Truncated {
+            offset: signed_len,
+            needed: SIGNATURE_LEN,
+        })?;
+    Ok(Opened {
+        payload,
+        seal: Some(Seal {
+            content_version: u32::from_le_bytes(content_version),
+            key_id,
+            signature,
+            signed: bytes.get(..signed_len).unwrap_or(&[]),
+        }),
+    })
+}
+
+/// The shared framing: magic, either version of `format`, a payload of the stated length followed by
+/// exactly `trailer_len` bytes, the CRC. Returns the payload and the trailer.
+fn open_framed<'a>(
+    bytes: &'a [u8],
+    format: &Format,
+    trailer_len: usize,
+) -> Result<(&'a [u8], &'a [u8]), Error> {
+    if field::<MAGIC_LEN>(bytes, 0)? != format.magic {
         return Err(Error::BadMagic);
     }
     let version = u16::from_le_bytes(field(bytes, VERSION_AT)?);
-    if version != supported_version {
+    if version != format.version && version != format.sealed_version {
         return Err(Error::UnsupportedVersion(version));
     }
     let len = u32::from_le_bytes(field(bytes, LENGTH_AT)?);
@@ -71,21 +179,25 @@ pub fn open(bytes: &[u8], magic: [u8; 4], supported_version: u16) -> Result<&[u8
     // A length beyond the address space can never be present: report it as truncation.
     let len = usize::try_from(len).unwrap_or(usize::MAX);
     let rest = bytes.get(HEADER_LEN..).unwrap_or(&[]);
-    let payload = rest.get(..len).ok_or(Error::Truncated {
-        offset: HEADER_LEN,
-        needed: len,
-    })?;
-    if rest.len() > len {
-        return Err(Error::TrailingBytes {
-            offset: HEADER_LEN.saturating_add(len),
-            extra: rest.len() - len,
+    let framed = len.saturating_add(trailer_len);
+    if rest.len() < framed {
+        return Err(Error::Truncated {
+            offset: HEADER_LEN,
+            needed: framed,
         });
     }
+    if rest.len() > framed {
+        return Err(Error::TrailingBytes {
+            offset: HEADER_LEN.saturating_add(framed),
+            extra: rest.len() - framed,
+        });
+    }
+    let (payload, trailer) = rest.split_at(len);
     let actual = crc32(payload);
     if actual != expected {
         return Err(Error::CrcMismatch { expected, actual });
     }
-    Ok(payload)
+    Ok((payload, trailer))
 }
 
 /// Frames `payload` as a file of kind `magic` and format `version`.

@@ -76,6 +76,25 @@ pub enum Error {
         /// Index of the entry (tensor, element), 0 where there is only one.
         index: usize,
     },
+    /// The device trusts a key, and the file carries no seal.
+    Unsigned,
+    /// The file is sealed by another key than the one the device trusts.
+    WrongKey {
+        /// Key id in the file's seal.
+        found: crate::signed::KeyId,
+        /// Key id of the device's key.
+        trusted: crate::signed::KeyId,
+    },
+    /// The key id matches, but the signature does not hold over the file's bytes: it was changed
+    /// after sealing.
+    BadSignature,
+    /// The file is correctly signed but older than the device accepts (rollback protection).
+    Rollback {
+        /// The file's content version.
+        version: u32,
+        /// The lowest version the device accepts.
+        minimum: u32,
+    },
     /// An avatar entry breaks a rule of its own: an index out of range, skin weights not summing to
     /// 255, a parent after its child, a non-unit orientation.
     InvalidAvatar {
@@ -195,6 +214,20 @@ impl fmt::Display for Error {
             Error::NonFinite { what, index } => {
                 write!(f, "{what} #{index} is not a finite (positive) number")
             }
+            Error::Unsigned => f.write_str(
+                "refused: the file is not signed, and this device accepts only signed files",
+            ),
+            Error::WrongKey { found, trusted } => write!(
+                f,
+                "refused: signed by key {found}, not by this device's key {trusted}"
+            ),
+            Error::BadSignature => f.write_str(
+                "refused: the signature does not match the file's bytes (changed after signing)",
+            ),
+            Error::Rollback { version, minimum } => write!(
+                f,
+                "refused: content version {version} is older than {minimum}, the lowest this device accepts"
+            ),
             Error::InvalidAvatar { field, index } => {
                 write!(f, "invalid avatar: {field} at entry #{index}")
             }

@@ -21,8 +21,16 @@ use crate::{Error, envelope};
 
 /// File kind tag.
 pub const MAGIC: [u8; 4] = envelope::MAGIC_MODEL;
-/// The only model format version this reader accepts (see SPEC.md, "Stability").
+/// The model format version of a plain file (see SPEC.md, "Stability").
 pub const VERSION: u16 = 2;
+/// The same payload sealed (signature, key id, content version: [`crate::signed`]).
+pub const SEALED_VERSION: u16 = 3;
+/// The versions this reader accepts.
+pub const FORMAT: envelope::Format = envelope::Format {
+    magic: MAGIC,
+    version: VERSION,
+    sealed_version: SEALED_VERSION,
+};
 
 /// Most tensors in one file.
 pub const MAX_TENSORS: usize = 512;
@@ -499,7 +507,7 @@ pub struct ModelView<'a> {
 impl<'a> ModelView<'a> {
     /// Checks the envelope and every invariant the accessors rely on.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, Error> {
-        let payload = envelope::open(bytes, MAGIC, VERSION)?;
+        let payload = envelope::open_file(bytes, &FORMAT)?.payload;
         let (p, rest): (Payload<'a>, _) = postcard::take_from_bytes(payload)?;
         if !rest.is_empty() {
             return Err(Error::TrailingBytes {

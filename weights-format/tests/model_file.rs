@@ -57,7 +57,12 @@ fn single_bit_flips_are_rejected_with_the_right_error() {
         // error in the payload (and a flipped stored CRC no longer matches either).
         let ok = match bit / 8 {
             0..4 => r == Err(Error::BadMagic),
-            4..6 => matches!(r, Err(Error::UnsupportedVersion(v)) if v != model::VERSION),
+            // 2 → 3 reads as a sealed file whose seal is missing.
+            4..6 => {
+                matches!(r, Err(Error::UnsupportedVersion(v)) if v != model::VERSION)
+                    || (flipped[4] == model::SEALED_VERSION as u8
+                        && matches!(r, Err(Error::Truncated { .. })))
+            }
             6..10 => matches!(
                 r,
                 Err(Error::Truncated { .. } | Error::TrailingBytes { .. })
@@ -96,8 +101,9 @@ fn resealed_corruptions_never_panic() {
 
 #[test]
 fn unknown_version_is_rejected_by_number() {
-    // Version 1 (its fps a whole number) is the layout before this one; 3 is from the future.
-    for v in [1u16, 3] {
+    // Version 1 (its fps a whole number) is the layout before this one; 3 is the sealed form of 2
+    // (weights-format/src/signed.rs); 4 is from the future.
+    for v in [1u16, 4] {
         let mut bytes = sample();
         bytes[4..6].copy_from_slice(&v.to_le_bytes());
         assert_eq!(ModelView::parse(&bytes), Err(Error::UnsupportedVersion(v)));
@@ -242,4 +248,27 @@ fn corpus_files_parse_without_panicking() {
         files += 1;
     }
     assert!(files >= 3);
+}
+
+#[test]
+fn a_sealed_model_parses_to_the_same_view_and_verifies() {
+    use stgt_weights::signed::{self, Trust, Verified};
+    let plain = sample();
+    let seed = [3u8; 32];
+    let sealed = signed::seal(&plain, &model::FORMAT, &seed, 12).unwrap();
+    assert_eq!(&sealed[4..6], &model::SEALED_VERSION.to_le_bytes());
+    assert_eq!(ModelView::parse(&sealed), ModelView::parse(&plain));
+    let trust = Trust::key(signed::public_key(&seed)).at_least(12);
+    assert!(matches!(
+        signed::verify(&sealed, &model::FORMAT, &trust),
+        Ok(Verified::Signed {
+            content_version: 12,
+            ..
+        })
+    ));
+    // An avatar's format does not open a model, sealed or not.
+    assert_eq!(
+        signed::verify(&sealed, &stgt_weights::avatar::FORMAT, &trust),
+        Err(Error::BadMagic)
+    );
 }
