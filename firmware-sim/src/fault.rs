@@ -8,8 +8,8 @@
 //! by hand from the envelope layout (SPEC: magic 0..4, version 4..6, payload length 6..10, CRC32
 //! 10..14, payload 14..).
 
-use stgt_weights::envelope::{self, HEADER_LEN};
-use stgt_weights::model::{MAGIC, VERSION};
+use stgt_weights::envelope::{self, HEADER_LEN, SEAL_LEN};
+use stgt_weights::model::{MAGIC, SEALED_VERSION, VERSION};
 use stgt_weights::{Error, ModelView};
 
 use crate::MODEL;
@@ -87,7 +87,14 @@ fn every_single_bit_flip_is_caught_by_the_field_it_hits() {
         let weight = |field_at: usize| 1u32 << ((byte - field_at) * 8 + bit % 8);
         let expected = match byte {
             0..4 => Error::BadMagic,
-            4..6 => Error::UnsupportedVersion(VERSION ^ weight(VERSION_AT) as u16),
+            4..6 => match VERSION ^ weight(VERSION_AT) as u16 {
+                // 2 → 3 names the sealed form, whose 76-byte seal is missing.
+                SEALED_VERSION => Error::Truncated {
+                    offset: HEADER_LEN,
+                    needed: len as usize + SEAL_LEN,
+                },
+                v => Error::UnsupportedVersion(v),
+            },
             6..10 => {
                 let claimed = (len ^ weight(LENGTH_AT)) as usize;
                 if claimed > len as usize {

@@ -191,7 +191,13 @@ fn flips(t: &mut Tally, layout: &Layout) {
         let (start, len) = regions[i % regions.len()];
         let mut flash = base.clone();
         flash.flips = vec![start * 8 + (state as usize) % (len * 8)];
-        t.refuse(update::install(&mut flash, layout, &trust(), &model, &avatar));
+        t.refuse(update::install(
+            &mut flash,
+            layout,
+            &trust(),
+            &model,
+            &avatar,
+        ));
         t.restart(&flash, layout, 1, 1);
     }
 }
