@@ -67,6 +67,12 @@ pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD
                      | update --flash IMAGE --model FILE --avatar FILE [--cut-after BYTES] | boot --flash IMAGE";
 
 fn main() -> ExitCode {
+    #[allow(unsafe_code)]
+    // SAFETY: restores SIGPIPE's default action (Rust starts programs with it ignored) before any
+    // output, so a closed stdout ends the process quietly instead of a panic in `println!`.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.is_empty() {
         return bring_up();

@@ -35,6 +35,7 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let device = Device::Cpu;
     let mut inputs = checkpoint::files(&args.checkpoint, &args.weights).to_vec();
+    inputs.push(args.checkpoint.clone());
     inputs.push(args.batch.clone());
     crate::output::check_output(&args.out, &inputs)?;
     let (model, _, _) = checkpoint::load(&args.checkpoint, &args.weights, &device)

@@ -75,10 +75,9 @@ pub struct Args {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    crate::output::check_output(
-        &args.out,
-        &checkpoint::files(&args.checkpoint, "model.safetensors"),
-    )?;
+    let mut inputs = checkpoint::files(&args.checkpoint, "model.safetensors").to_vec();
+    inputs.push(args.checkpoint.clone());
+    crate::output::check_output(&args.out, &inputs)?;
     let (model, _, meta) = checkpoint::load(&args.checkpoint, "model.safetensors", &Device::Cpu)
         .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
     let glosses: Vec<String> = match (&args.glosses, &args.word) {

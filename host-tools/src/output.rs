@@ -3,11 +3,16 @@
 //!
 //! A file is written into a hidden sibling with a unique name (`.NAME.XXXXXX.partial`, same
 //! directory so the final rename is atomic) and renamed onto its path only when whole. An error
-//! drops the temporary, which removes it; SIGINT, SIGTERM and SIGHUP remove every live temporary
-//! before the process exits (once [`remove_partials_on_signal`] is installed, as `main` does).
-//! SIGKILL cannot be caught: it leaves at most a hidden `.partial`, never a truncated file under
-//! the real name. Unique names mean two runs writing one path never mix their bytes: the last
+//! drops the temporary, which removes it; every terminating signal a process can catch
+//! ([`TERMINATING`]) removes every live temporary before the process exits (once
+//! [`remove_partials_on_signal`] is installed, as `main` does). SIGKILL and SIGSTOP cannot be
+//! caught: they leave at most a hidden `.partial`, never a truncated file under the real name. Unique names mean two runs writing one path never mix their bytes: the last
 //! rename wins, whole.
+//!
+//! Only a regular file (or a new path) is replaced that way. A symbolic link is followed and its
+//! target written, so the link stays; a FIFO or a character device (`/dev/null`, a terminal) is
+//! written through in place, since renaming over it would replace the node itself; a block device
+//! or a socket is refused.
 
 use anyhow::{Context, Result};
 use image::codecs::gif::{GifEncoder, Repeat};
@@ -29,19 +34,55 @@ fn forget(path: &Path) {
     live().retain(|p| p != path);
 }
 
-/// Installs a handler for SIGINT, SIGTERM and SIGHUP that removes every live temporary and exits
-/// with status 130 (the shell's code for an interrupted command).
+/// The signals whose default action ends the process and which a process can catch: each
+/// removes the live temporaries first. SIGPIPE is not among them: see [`remove_partials_on_signal`].
+#[cfg(unix)]
+pub const TERMINATING: [i32; 11] = {
+    use signal_hook::consts::signal::*;
+    [
+        SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, SIGUSR2, SIGALRM, SIGXFSZ, SIGXCPU, SIGVTALRM,
+        SIGPROF,
+    ]
+};
+
+/// Installs the handling of [`TERMINATING`]: a thread that, on the first of them, removes every
+/// live temporary and exits with 128 + the signal's number (130 for SIGINT), as a shell reports a
+/// command the signal ended. SIGPIPE gets its default action back (Rust starts a program with it
+/// ignored): a closed stdout (`| head`) then ends the command quietly with status 141 instead of a
+/// panic in the next `println!`. Only stdout, stderr or a FIFO output can raise it, none of which
+/// has a temporary.
+#[cfg(unix)]
 pub fn remove_partials_on_signal() -> Result<()> {
-    ctrlc::set_handler(|| {
-        // Held until exit, so no rename can slip in between the sweep and the exit.
-        let live = live();
-        for p in live.iter() {
-            let _ = std::fs::remove_file(p).or_else(|_| std::fs::remove_dir_all(p));
-        }
-        eprintln!("host-tools: interrupted; partial outputs removed");
-        std::process::exit(130);
-    })
-    .context("installing the SIGINT/SIGTERM handler")
+    let mut signals = signal_hook::iterator::Signals::new(TERMINATING)
+        .context("installing the signal handlers")?;
+    std::thread::Builder::new()
+        .name("signals".to_string())
+        .spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                // Held until exit, so no rename can slip in between the sweep and the exit.
+                let live = live();
+                for p in live.iter() {
+                    let _ = std::fs::remove_file(p).or_else(|_| std::fs::remove_dir_all(p));
+                }
+                let name = signal_hook::low_level::signal_name(signal).unwrap_or("a signal");
+                eprintln!("host-tools: stopped by {name}; partial outputs removed");
+                std::process::exit(128 + signal);
+            }
+        })
+        .context("starting the signal thread")?;
+    #[allow(unsafe_code)]
+    // SAFETY: setting SIGPIPE's disposition to its default touches no Rust state; it runs at
+    // start-up before any output is written.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    Ok(())
+}
+
+/// Elsewhere: Ctrl-C alone is not routed here, so nothing to install.
+#[cfg(not(unix))]
+pub fn remove_partials_on_signal() -> Result<()> {
+    Ok(())
 }
 
 /// The folder `path` will live in (`.` for a bare file name).
@@ -85,50 +126,128 @@ fn hidden_prefix(path: &Path) -> Result<String> {
 
 /// A file being written: bytes go to a unique hidden temporary beside `path`, which
 /// [`AtomicFile::commit`] renames onto `path`. Dropped uncommitted, it removes the temporary.
+/// A FIFO or character device at `path` is written through instead (see the module doc).
 #[derive(Debug)]
 pub struct AtomicFile {
     path: PathBuf,
     /// `None` only inside [`AtomicFile::commit`].
-    tmp: Option<tempfile::NamedTempFile>,
+    sink: Option<Sink>,
+}
+
+#[derive(Debug)]
+enum Sink {
+    /// A regular file: written whole, then renamed into place.
+    Temporary(tempfile::NamedTempFile),
+    /// A FIFO or character device: written in place.
+    Through(File),
+}
+
+impl Sink {
+    fn file(&self) -> &File {
+        match self {
+            Sink::Temporary(t) => t.as_file(),
+            Sink::Through(f) => f,
+        }
+    }
+}
+
+/// What is at an output path, for [`AtomicFile::create`].
+enum Existing {
+    /// Nothing, or a regular file: replace it atomically.
+    Replace(PathBuf),
+    /// A FIFO or character device: write through.
+    Through,
+}
+
+/// Where the bytes for `path` go, following symbolic links (a dangling one to the path it names).
+fn resolve(path: &Path) -> Result<Existing> {
+    let mut at = path.to_path_buf();
+    // A chain longer than the kernel's own limit (40) is a loop.
+    for _ in 0..40 {
+        let Ok(meta) = std::fs::symlink_metadata(&at) else {
+            return Ok(Existing::Replace(at));
+        };
+        let kind = meta.file_type();
+        if kind.is_symlink() {
+            let target = std::fs::read_link(&at)
+                .with_context(|| format!("reading the symbolic link {}", at.display()))?;
+            at = parent_dir(&at).join(target);
+            continue;
+        }
+        if kind.is_dir() {
+            anyhow::bail!("{} is a directory, not a file", path.display());
+        }
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            if kind.is_fifo() || kind.is_char_device() {
+                return Ok(Existing::Through);
+            }
+            if kind.is_block_device() || kind.is_socket() {
+                anyhow::bail!(
+                    "{} is a {}: refusing to write an output into it",
+                    path.display(),
+                    if kind.is_socket() {
+                        "socket"
+                    } else {
+                        "block device"
+                    }
+                );
+            }
+        }
+        return Ok(Existing::Replace(at));
+    }
+    anyhow::bail!("{}: too many levels of symbolic links", path.display())
 }
 
 impl AtomicFile {
     /// Starts writing `path`; its folder must exist.
     pub fn create(path: &Path) -> Result<AtomicFile> {
-        let dir = parent_dir(path);
-        if path.is_dir() {
-            anyhow::bail!("{} is a directory, not a file", path.display());
-        }
+        let target = match resolve(path)? {
+            Existing::Through => {
+                let f = std::fs::OpenOptions::new()
+                    .write(true)
+                    .open(path)
+                    .with_context(|| format!("opening {} for writing", path.display()))?;
+                return Ok(AtomicFile {
+                    path: path.to_path_buf(),
+                    sink: Some(Sink::Through(f)),
+                });
+            }
+            Existing::Replace(target) => target,
+        };
+        let dir = parent_dir(&target);
         // Registered while the lock is held, so a signal cannot land between create and register.
-        let prefix = hidden_prefix(path)?;
+        let prefix = hidden_prefix(&target)?;
         let mut live = live();
         let tmp = temporary(&prefix, 0o666)
             .tempfile_in(&dir)
             .with_context(|| format!("creating a temporary file for {}", path.display()))?;
         live.push(tmp.path().to_path_buf());
         Ok(AtomicFile {
-            path: path.to_path_buf(),
-            tmp: Some(tmp),
+            path: target,
+            sink: Some(Sink::Temporary(tmp)),
         })
     }
 
-    fn tmp_mut(&mut self) -> std::io::Result<&mut tempfile::NamedTempFile> {
-        self.tmp
-            .as_mut()
+    fn open_file(&self) -> std::io::Result<&File> {
+        self.sink
+            .as_ref()
+            .map(Sink::file)
             .ok_or_else(|| std::io::Error::other("the file was already committed"))
     }
 
     /// A second handle to the temporary, for writers that must own theirs.
     fn handle(&self) -> Result<File> {
-        self.tmp
+        self.sink
             .as_ref()
             .context("the file was already committed")?
-            .as_file()
+            .file()
             .try_clone()
             .with_context(|| format!("writing {}", self.path.display()))
     }
 
-    /// The path this file will have once committed.
+    /// The path this file will have once committed (a symbolic link's target).
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -136,7 +255,15 @@ impl AtomicFile {
     /// Flushes to disk and renames the temporary onto the path.
     pub fn commit(mut self) -> Result<()> {
         let path = std::mem::take(&mut self.path);
-        let tmp = self.tmp.take().context("the temporary file is gone")?;
+        let tmp = match self.sink.take().context("the temporary file is gone")? {
+            Sink::Temporary(tmp) => tmp,
+            // A FIFO or device has nothing to sync or rename.
+            Sink::Through(f) => {
+                return (&f)
+                    .flush()
+                    .with_context(|| format!("writing {}", path.display()));
+            }
+        };
         let synced = tmp.as_file().sync_all();
         // Held through the rename, so a signal sees the temporary either listed or renamed.
         let mut live = live();
@@ -154,7 +281,7 @@ impl AtomicFile {
 impl Drop for AtomicFile {
     fn drop(&mut self) {
         // The error path (a commit has taken the temporary): dropping it removes the file.
-        if let Some(tmp) = &self.tmp {
+        if let Some(Sink::Temporary(tmp)) = &self.sink {
             forget(tmp.path());
         }
     }
@@ -162,17 +289,18 @@ impl Drop for AtomicFile {
 
 impl Write for AtomicFile {
     fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        self.tmp_mut()?.write(buf)
+        self.open_file()?.write(buf)
     }
 
     fn flush(&mut self) -> std::io::Result<()> {
-        self.tmp_mut()?.flush()
+        self.open_file()?.flush()
     }
 }
 
 /// Refuses an output path that is a directory or the same file as one of `inputs` (through any
 /// spelling, symbolic or hard link), before anything is read or written: writing it would destroy
-/// the input. An output that does not exist yet cannot be an input.
+/// the input. An input that is a folder (a checkpoint, a corpus) protects every file inside it.
+/// An output that does not exist yet cannot be an input.
 pub fn check_output<P: AsRef<Path>>(out: &Path, inputs: &[P]) -> Result<()> {
     let Ok(o) = std::fs::metadata(out) else {
         return Ok(());
@@ -182,8 +310,18 @@ pub fn check_output<P: AsRef<Path>>(out: &Path, inputs: &[P]) -> Result<()> {
         "{} is a directory, not an output file",
         out.display()
     );
+    let real_out = std::fs::canonicalize(out).ok();
     for input in inputs {
         let input = input.as_ref();
+        let inside = std::fs::metadata(input).is_ok_and(|i| i.is_dir())
+            && matches!((&real_out, std::fs::canonicalize(input)), (Some(o), Ok(d)) if o.starts_with(&d));
+        if inside {
+            anyhow::bail!(
+                "refusing to write {}: it is inside the input folder {}",
+                out.display(),
+                input.display()
+            );
+        }
         if std::fs::metadata(input).is_ok_and(|i| same_file(&o, &i, out, input)) {
             anyhow::bail!(
                 "refusing to write {}: it is the input {}",
@@ -219,6 +357,11 @@ pub fn check_outputs<P: AsRef<Path>, Q: AsRef<Path>>(outputs: &[Q], inputs: &[P]
                     (std::fs::metadata(other), std::fs::metadata(out)),
                     (Ok(a), Ok(b)) if same_file(&a, &b, other, out)
                 );
+            // A character device (`/dev/null`) takes any number of writers.
+            #[cfg(unix)]
+            let same = same
+                && !std::fs::metadata(out)
+                    .is_ok_and(|m| std::os::unix::fs::FileTypeExt::is_char_device(&m.file_type()));
             anyhow::ensure!(
                 !same,
                 "refusing to write {} twice: it is given for two outputs",

@@ -397,7 +397,11 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         panels: pipeline::Panels::Avatar,
     };
     opts.check().context("--size")?;
-    let inputs = [args.model.as_path(), args.avatar.as_path()];
+    // A float checkpoint's folder is an input too: none of its files may be an output.
+    let inputs: Vec<&Path> = [args.model.as_path(), args.avatar.as_path()]
+        .into_iter()
+        .chain(args.float.as_deref())
+        .collect();
     let outputs: Vec<&Path> = [&args.pose, &args.out, &args.gltf]
         .into_iter()
         .flatten()

@@ -3,68 +3,14 @@
 //! an output that is an input, arguments that mean nothing. Each must exit non-zero with one line
 //! that names the file and the problem, and leave nothing behind.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::PathBuf;
 
 mod common;
 
-use common::{BIN, listing, root};
+use common::{fails, root};
 
-fn clip() -> PathBuf {
-    root().join("tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose")
-}
-
-/// A fresh scratch directory with a copy of the bundled float checkpoint and the fixture clip.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("stgt-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let ckpt = dir.join("ckpt");
-    std::fs::create_dir_all(&ckpt).unwrap();
-    for f in ["config.json", "meta.json", "model.safetensors"] {
-        std::fs::copy(root().join("models/default").join(f), ckpt.join(f)).unwrap();
-    }
-    std::fs::copy(clip(), dir.join("clip.pose")).unwrap();
-    dir
-}
-
-/// Runs `args` in `dir`; asserts a non-zero exit, an unchanged directory and an error whose first
-/// line contains every one of `want`; our own errors (not clap's) must be exactly one line.
-fn fails(dir: &Path, args: &[&str], want: &[&str]) {
-    let before = listing(dir);
-    let hashes: Vec<Vec<u8>> = before
-        .iter()
-        .filter(|p| dir.join(p).is_file())
-        .map(|p| std::fs::read(dir.join(p)).unwrap())
-        .collect();
-    let out = Command::new(BIN)
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "{args:?} succeeded: {stderr}");
-    let first = stderr.lines().next().unwrap_or("");
-    assert!(first.starts_with("error: "), "{args:?}: {stderr}");
-    for w in want {
-        assert!(first.contains(w), "{args:?}: {first:?} lacks {w:?}");
-    }
-    let clap = stderr.contains("For more information, try '--help'.");
-    assert!(
-        clap || stderr.lines().count() == 1,
-        "{args:?}: not one line: {stderr}"
-    );
-    assert!(!stderr.contains("backtrace"), "{args:?}: {stderr}");
-    assert_eq!(
-        listing(dir),
-        before,
-        "{args:?} left files behind or removed some"
-    );
-    let after: Vec<Vec<u8>> = before
-        .iter()
-        .filter(|p| dir.join(p).is_file())
-        .map(|p| std::fs::read(dir.join(p)).unwrap())
-        .collect();
-    assert!(after == hashes, "{args:?} changed an input");
+    common::scratch_with_checkpoint(&format!("cli-{name}"))
 }
 
 #[test]

@@ -54,7 +54,9 @@ fn wait_for_staged_frames(dir: &Path) {
     }
 }
 
-fn interrupted_run_leaves_nothing(signal: &str) {
+/// Sends `signal` (its name and number) mid-encoding: the run must remove its temporaries and exit
+/// with 128 + the number.
+fn interrupted_run_leaves_nothing(signal: &str, number: i32) {
     let dir = scratch(signal);
     let child = slow_sign(&dir);
     wait_for_staged_frames(&dir);
@@ -64,19 +66,40 @@ fn interrupted_run_leaves_nothing(signal: &str) {
         .unwrap();
     assert!(killed.success());
     let out = child.wait_with_output().unwrap();
-    assert_eq!(out.status.code(), Some(130), "{out:?}");
+    assert_eq!(out.status.code(), Some(128 + number), "{out:?}");
     // `--png-dir` is created up front (so a bad folder fails before any drawing); it stays empty.
     assert_eq!(listing(&dir), [PathBuf::from("frames")], "left behind");
 }
 
 #[test]
 fn sigterm_while_encoding_leaves_nothing() {
-    interrupted_run_leaves_nothing("TERM");
+    interrupted_run_leaves_nothing("TERM", 15);
 }
 
 #[test]
 fn sigint_while_encoding_leaves_nothing() {
-    interrupted_run_leaves_nothing("INT");
+    interrupted_run_leaves_nothing("INT", 2);
+}
+
+// The signals the first round of fixes missed (they left hidden `.partial` files).
+#[test]
+fn sigquit_while_encoding_leaves_nothing() {
+    interrupted_run_leaves_nothing("QUIT", 3);
+}
+
+#[test]
+fn sigusr1_while_encoding_leaves_nothing() {
+    interrupted_run_leaves_nothing("USR1", 10);
+}
+
+#[test]
+fn sigalrm_while_encoding_leaves_nothing() {
+    interrupted_run_leaves_nothing("ALRM", 14);
+}
+
+#[test]
+fn sigxfsz_while_encoding_leaves_nothing() {
+    interrupted_run_leaves_nothing("XFSZ", 25);
 }
 
 #[test]

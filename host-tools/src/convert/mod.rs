@@ -383,8 +383,10 @@ pub struct Report {
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
     anyhow::ensure!(args.samples > 0, "--samples must be positive");
+    // The folders themselves: every file in the checkpoint and the calibration corpus is read.
     let mut inputs = checkpoint::files(&args.checkpoint, "model.safetensors").to_vec();
-    inputs.push(args.calibration.join("manifest.json"));
+    inputs.push(args.checkpoint.clone());
+    inputs.push(args.calibration.clone());
     crate::output::check_output(&args.out, &inputs)?;
     let ckpt = Checkpoint::load(&args.checkpoint)?;
     let limits = Limits {

@@ -1,0 +1,59 @@
+//! The simulator's command line as an operator meets it: a closed stdout (`| head`) ends each
+//! report quietly, and the update commands explain themselves.
+
+use std::os::unix::process::ExitStatusExt;
+use std::process::{Command, Output, Stdio};
+
+const BIN: &str = env!("CARGO_BIN_EXE_firmware-sim");
+
+/// Runs the simulator with `args`, its stdout a pipe whose reader is already closed.
+fn with_closed_stdout(args: &[&str]) -> Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    Command::new(BIN)
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn a_closed_stdout_ends_every_report_quietly() {
+    for args in [
+        &["budget"][..],
+        &["--profile", "stm32h7", "--json"],
+        &["--profile", "imxrt1170"],
+        &[],
+    ] {
+        let out = with_closed_stdout(args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert_eq!(
+            out.status.signal(),
+            Some(13),
+            "{args:?}: {:?} {stderr}",
+            out.status
+        );
+    }
+}
+
+#[test]
+fn update_and_boot_explain_themselves() {
+    for args in [&["update", "--help"][..], &["boot", "--help"]] {
+        let out = Command::new(BIN).args(args).output().unwrap();
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.contains("STGT_TRUSTED_KEY") && text.contains("--cut-after"),
+            "{text}"
+        );
+    }
+    let out = Command::new(BIN)
+        .args(["update", "--model", "x"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("update needs --flash IMAGE"));
+}

@@ -1,0 +1,274 @@
+//! The second hostile-input round (issue 29): outputs that are special files or links, outputs
+//! that are files a command reads without naming them, and a closed stdout. Every node and link
+//! here is made by the test in its own scratch folder, never the system's `/dev`.
+
+use std::io::Read;
+use std::os::unix::fs::FileTypeExt;
+use std::os::unix::process::ExitStatusExt;
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+
+mod common;
+
+use common::{BIN, fails, root, scratch_with_checkpoint};
+
+fn run(dir: &Path, args: &[&str]) -> Output {
+    Command::new(BIN)
+        .args(args)
+        .current_dir(dir)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap()
+}
+
+fn ok(dir: &Path, args: &[&str]) {
+    let out = run(dir, args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn bundled(path: &str) -> String {
+    root().join(path).to_string_lossy().into_owned()
+}
+
+/// `render` of the fixture clip: a short command with one GIF output.
+fn render_to(out: &str) -> Vec<String> {
+    let avatar = bundled("assets/avatar.stga");
+    [
+        "render",
+        "--pose",
+        "clip.pose",
+        "--avatar",
+        &avatar,
+        "--panels",
+        "avatar",
+        "--out",
+        out,
+    ]
+    .map(String::from)
+    .to_vec()
+}
+
+fn strs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+#[test]
+fn a_symlinked_output_keeps_its_link_and_writes_its_target() {
+    let dir = scratch_with_checkpoint("hostile-link");
+    std::os::unix::fs::symlink("real.gif", dir.join("link.gif")).unwrap();
+    // Dangling at first: the target is created through the link.
+    ok(&dir, &strs(&render_to("link.gif")));
+    assert!(
+        dir.join("link.gif")
+            .symlink_metadata()
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    let gif = std::fs::read(dir.join("real.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a"));
+    // And again over the existing target: still a link, the target replaced whole.
+    std::fs::write(dir.join("real.gif"), b"old").unwrap();
+    ok(&dir, &strs(&render_to("link.gif")));
+    assert!(
+        dir.join("link.gif")
+            .symlink_metadata()
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read(dir.join("real.gif")).unwrap(), gif);
+}
+
+fn mkfifo(path: &Path) {
+    let st = Command::new("mkfifo").arg(path).status().unwrap();
+    assert!(st.success(), "mkfifo {}", path.display());
+}
+
+#[test]
+fn a_fifo_output_is_written_through_and_stays_a_fifo() {
+    let dir = scratch_with_checkpoint("hostile-fifo");
+    let fifo = dir.join("out.gif");
+    mkfifo(&fifo);
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            let mut bytes = Vec::new();
+            std::fs::File::open(&fifo)
+                .unwrap()
+                .read_to_end(&mut bytes)
+                .unwrap();
+            bytes
+        })
+    };
+    ok(&dir, &strs(&render_to("out.gif")));
+    // First: a FIFO replaced by a file would leave the reader blocked for ever.
+    assert!(fifo.symlink_metadata().unwrap().file_type().is_fifo());
+    let bytes = reader.join().unwrap();
+    assert!(bytes.starts_with(b"GIF89a") && bytes.last() == Some(&0x3b));
+}
+
+#[test]
+fn a_character_device_output_is_written_through_and_stays_a_device() {
+    let dir = scratch_with_checkpoint("hostile-chardev");
+    let node = dir.join("null");
+    // The null device's numbers (1, 3), made here: root only (CI runs as root).
+    let made = Command::new("mknod")
+        .arg(&node)
+        .args(["c", "1", "3"])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !made {
+        let root_user = Command::new("id").arg("-u").output().unwrap().stdout == b"0\n";
+        assert!(!root_user, "mknod failed as root");
+        eprintln!("not root: no device node can be made, skipping");
+        return;
+    }
+    ok(&dir, &strs(&render_to("null")));
+    let (model, avatar) = (
+        bundled("models/default.stgt"),
+        bundled("assets/avatar.stga"),
+    );
+    ok(
+        &dir,
+        &[
+            "sign", "--text", "AB", "--model", &model, "--avatar", &avatar, "--out", "null",
+            "--pose", "null",
+        ],
+    );
+    assert!(
+        node.symlink_metadata()
+            .unwrap()
+            .file_type()
+            .is_char_device()
+    );
+}
+
+#[test]
+fn a_socket_output_is_refused() {
+    let dir = scratch_with_checkpoint("hostile-socket");
+    let _listener = std::os::unix::net::UnixListener::bind(dir.join("sock")).unwrap();
+    fails(&dir, &strs(&render_to("sock")), &["sock", "socket"]);
+}
+
+#[test]
+fn no_file_of_a_float_checkpoint_can_be_an_output() {
+    let dir = scratch_with_checkpoint("hostile-ckpt");
+    for (flag, file) in [
+        ("--pose", "ckpt/model.safetensors"),
+        ("--gltf", "ckpt/meta.json"),
+    ] {
+        fails(
+            &dir,
+            &[
+                "sign", "--text", "AB", "--float", "ckpt", "--out", "x.gif", flag, file,
+            ],
+            &["refusing to write", file, "inside the input folder ckpt"],
+        );
+    }
+    fails(
+        &dir,
+        &[
+            "sign",
+            "--text",
+            "AB",
+            "--float",
+            "ckpt",
+            "--out",
+            "ckpt/config.json",
+        ],
+        &[
+            "refusing to write",
+            "ckpt/config.json",
+            "inside the input folder ckpt",
+        ],
+    );
+    // Through another spelling of the folder too.
+    fails(
+        &dir,
+        &[
+            "infer",
+            "--checkpoint",
+            "./ckpt/",
+            "--word",
+            "AB",
+            "--out",
+            "ckpt/meta.json",
+        ],
+        &["refusing to write", "ckpt/meta.json"],
+    );
+}
+
+#[test]
+fn no_calibration_sample_can_be_the_converted_model() {
+    let dir = scratch_with_checkpoint("hostile-calib");
+    let train = dir.join("data/train");
+    std::fs::create_dir_all(&train).unwrap();
+    std::fs::copy(dir.join("clip.pose"), train.join("X.pose")).unwrap();
+    std::fs::write(dir.join("data/manifest.json"), b"{}").unwrap();
+    fails(
+        &dir,
+        &[
+            "convert-weights",
+            "--checkpoint",
+            "ckpt",
+            "--calibration",
+            "data",
+            "--out",
+            "data/train/X.pose",
+        ],
+        &["refusing to write", "inside the input folder data"],
+    );
+}
+
+/// Runs `program args` with stdout a pipe whose reader is already closed.
+fn with_closed_stdout(program: &str, args: &[&str]) -> Output {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .stdout(writer)
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap()
+}
+
+fn ends_quietly(out: &Output, what: &str) {
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+    assert!(
+        out.status.success() || out.status.signal() == Some(13),
+        "{what}: {:?} {stderr}",
+        out.status
+    );
+}
+
+#[test]
+fn a_closed_stdout_ends_each_printing_command_quietly() {
+    let clip = "tests/fixtures/lexicon/gsg/fs-sts1f3a2eb6d75b93ce23466508bd83b573.pose";
+    for args in [
+        vec!["pose", "info", clip],
+        vec!["pose", "info", clip, "--dump-json", "-"],
+        vec!["graph", "--stats"],
+        vec!["graph", "--pe", "8"],
+    ] {
+        ends_quietly(&with_closed_stdout(BIN, &args), &args.join(" "));
+    }
+}
+
+#[test]
+fn the_symlink_resolution_stops_on_a_loop() {
+    let dir = scratch_with_checkpoint("hostile-loop");
+    std::os::unix::fs::symlink("b.gif", dir.join("a.gif")).unwrap();
+    std::os::unix::fs::symlink("a.gif", dir.join("b.gif")).unwrap();
+    let out = run(&dir, &strs(&render_to("a.gif")));
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("symbolic links"), "{stderr}");
+}
