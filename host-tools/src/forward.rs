@@ -31,6 +31,14 @@ pub struct Args {
     pub out: PathBuf,
 }
 
+/// Largest batch `forward` takes: agreement batches are a handful of sequences.
+pub const MAX_BATCH: usize = 256;
+/// Most glosses per sequence (the device format's own `max_glosses` bound).
+pub const MAX_GLOSSES: usize = 256;
+/// Most frames per sequence (the device format's `max_frames` bound); attention over T frames is
+/// T² per head, so T = 20,000 aborted allocating.
+pub const MAX_FRAMES: usize = 2048;
+
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let device = Device::Cpu;
@@ -73,6 +81,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "{}: inputs must be (B, T, {JOINTS}, 3)",
         args.batch.display()
     );
+    let t = inputs.dims()[1];
+    for (n, max, what) in [
+        (b, MAX_BATCH, "batch size B"),
+        (s, MAX_GLOSSES, "glosses S"),
+        (t, MAX_FRAMES, "frames T"),
+    ] {
+        anyhow::ensure!(
+            (1..=max).contains(&n),
+            "{}: {what} is {n}, expected 1 to {max}",
+            args.batch.display()
+        );
+    }
     let enc = model.encode(&tokens, &mask)?;
     let (joints, counter) = model.forward(&enc, &inputs)?;
     checkpoint::save_tensors(

@@ -156,7 +156,9 @@ pub fn decode(
         let (joints, counter) = model.step(&enc, &mut state, &prev)?;
         let joints =
             (joints.broadcast_mul(&keep)? + rest.broadcast_mul(&keep.affine(-1.0, 1.0)?)?)?;
-        frames.push(to_frame(&joints.i(0)?)?);
+        let frame = to_frame(&joints.i(0)?)?;
+        crate::device::check_frame(&frame, frames.len()).context("the float decoder")?;
+        frames.push(frame);
         prev = joints;
         if counter.i(0)?.to_scalar::<f32>()? >= stop_at {
             return Ok((frames, true));

@@ -13,6 +13,7 @@ pub mod eval;
 pub mod forward;
 pub mod graph_stats;
 pub mod infer;
+pub mod input;
 pub mod model;
 pub mod output;
 pub mod pose;

@@ -41,6 +41,15 @@ pub const FLOAT_MAX_GLOSSES: usize = 24;
 /// Frames per piece at most with `--float`, as `infer`'s default.
 pub const FLOAT_MAX_FRAMES: usize = 400;
 
+/// Longest `--text` (characters): a station announcement is a few hundred; a 100 KB text took
+/// minutes and hundreds of megabytes before it was refused.
+pub const MAX_TEXT_CHARS: usize = 2000;
+/// Most frames `sign` writes: 20 minutes at 25 fps, checked before any is made (`--speed` and
+/// `--hold` multiply the decoded frames).
+pub const MAX_OUTPUT_FRAMES: usize = 30_000;
+/// The range of `--speed`: a tenth of the recorded speed to ten times it.
+pub const SPEED_RANGE: std::ops::RangeInclusive<f32> = 0.1..=10.0;
+
 /// One frame of 50 joints (image axes, shoulder widths: what the model and `.pose` files hold).
 pub type Joints = [[f32; 3]; JOINTS];
 
@@ -167,7 +176,10 @@ pub struct Timeline {
 /// language token leads each word), or one error naming every character the model cannot sign.
 pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<Vec<String>>> {
     if text.split_whitespace().next().is_none() {
-        bail!("--text {text:?}: nothing to sign (no letters)");
+        bail!(
+            "--text {}: nothing to sign (no letters)",
+            spell::excerpt(text)
+        );
     }
     // The whole text first, so that one error names every character of every word.
     spell::glosses_for(text, vocab, language)?;
@@ -367,10 +379,18 @@ impl Model<'_> {
 /// Runs the command; `progress(stage, done, total)` reports decoding (per word piece) and
 /// drawing (per frame).
 pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Summary> {
+    let chars = args.text.chars().count();
     anyhow::ensure!(
-        args.speed.is_finite() && args.speed > 0.0,
-        "--speed {}: must be positive",
-        args.speed
+        chars <= MAX_TEXT_CHARS,
+        "--text {}: {chars} characters, more than the {MAX_TEXT_CHARS} one call signs; split it",
+        spell::excerpt(&args.text)
+    );
+    anyhow::ensure!(
+        SPEED_RANGE.contains(&args.speed),
+        "--speed {}: expected {} to {}",
+        args.speed,
+        SPEED_RANGE.start(),
+        SPEED_RANGE.end()
     );
     anyhow::ensure!(
         args.hold.is_finite() && (0.0..=10.0).contains(&args.hold),
@@ -484,8 +504,20 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
     }
     let decoded_frames = line.frames.len();
     anyhow::ensure!(decoded_frames > 0, "the model decoded no frames");
-    let held = hold(&line, (args.hold * model_fps).round() as usize);
-    let out = resample(&held, args.speed * model_fps / args.fps);
+    let hold_frames = (args.hold * model_fps).round() as usize;
+    let step = args.speed * model_fps / args.fps;
+    let held_frames = decoded_frames + line.letters.len() * hold_frames;
+    let output_frames = (held_frames as f64 / f64::from(step)).round();
+    anyhow::ensure!(
+        output_frames <= MAX_OUTPUT_FRAMES as f64,
+        "{output_frames} frames at --speed {} --hold {} --fps {}: more than the {MAX_OUTPUT_FRAMES} \
+         one call writes",
+        args.speed,
+        args.hold,
+        args.fps
+    );
+    let held = hold(&line, hold_frames);
+    let out = resample(&held, step);
 
     let pose = to_pose(&out.frames, args.fps);
     let clip = Clip::from_pose(&pose)?;

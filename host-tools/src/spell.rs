@@ -171,7 +171,8 @@ fn spell_or_explain<'a>(word: &str, alphabet: &[&'a str], language: &str) -> Res
         format!(" {language}")
     };
     bail!(
-        "{word:?}: the model cannot sign {} (not in its{of} alphabet: {}); spell numbers as words",
+        "{}: the model cannot sign {} (not in its{of} alphabet: {}); spell numbers as words",
+        excerpt(word),
         unknown
             .iter()
             .map(|u| format!("{:?}", u.to_string()))
@@ -179,6 +180,18 @@ fn spell_or_explain<'a>(word: &str, alphabet: &[&'a str], language: &str) -> Res
             .join(", "),
         alphabet.join(" ")
     )
+}
+
+/// `text` quoted for an error line: whole up to 60 characters, else its first 60 and how many
+/// more, so a long input cannot flood the terminal.
+pub fn excerpt(text: &str) -> String {
+    const SHOWN: usize = 60;
+    let n = text.chars().count();
+    if n <= SHOWN {
+        return format!("{text:?}");
+    }
+    let head: String = text.chars().take(SHOWN).collect();
+    format!("{head:?}… ({} more characters)", n - SHOWN)
 }
 
 #[cfg(test)]

@@ -272,3 +272,126 @@ fn the_symlink_resolution_stops_on_a_loop() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("symbolic links"), "{stderr}");
 }
+
+#[test]
+fn sign_refuses_unbounded_speed_text_and_frames_before_allocating() {
+    let dir = scratch_with_checkpoint("hostile-bounds");
+    let (model, avatar) = (
+        bundled("models/default.stgt"),
+        bundled("assets/avatar.stga"),
+    );
+    let sign = |extra: &[&str], want: &[&str]| {
+        let mut args = vec![
+            "sign", "--model", &model, "--avatar", &avatar, "--out", "x.gif",
+        ];
+        args.extend_from_slice(extra);
+        fails(&dir, &args, want);
+    };
+    // 1e-30 panicked (capacity overflow), 1e-9 aborted (42 TB), 1e-3 ran for minutes.
+    for speed in ["1e-30", "1e-9", "1e-3", "NaN", "1e9"] {
+        sign(
+            &["--text", "AB", "--speed", speed],
+            &["--speed", "expected 0.1 to 10"],
+        );
+    }
+    // In range, but the frames it would take are past the bound.
+    sign(
+        &[
+            "--text",
+            &"BERLIN ".repeat(40),
+            "--speed",
+            "0.1",
+            "--hold",
+            "10",
+        ],
+        &["frames at --speed 0.1", "more than the 30000"],
+    );
+    // 100 KB of text: refused at once, quoting a prefix only.
+    let long = "A".repeat(100_000);
+    let out = run(
+        &dir,
+        &[
+            "sign", "--model", &model, "--avatar", &avatar, "--out", "x.gif", "--text", &long,
+        ],
+    );
+    assert!(!out.status.success());
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("100000 characters"), "{stderr}");
+    assert!(
+        stderr.len() < 400,
+        "the error echoes the text: {} bytes",
+        stderr.len()
+    );
+}
+
+#[test]
+fn bench_decode_bounds_its_frames() {
+    let dir = scratch_with_checkpoint("hostile-bench");
+    for (flag, v) in [
+        ("--frames", "100000"),
+        ("--frames", "1"),
+        ("--warmup", "1000000000"),
+    ] {
+        fails(&dir, &["bench", "decode", flag, v], &[flag, "expected"]);
+    }
+}
+
+#[test]
+fn a_checkpoint_file_that_is_a_device_fifo_or_huge_is_refused() {
+    let dir = scratch_with_checkpoint("hostile-ckpt-files");
+    let infer = [
+        "infer",
+        "--checkpoint",
+        "ckpt",
+        "--word",
+        "AB",
+        "--out",
+        "x.pose",
+    ];
+    // config.json linked to the zero device read 2.1 GB before failing.
+    std::fs::remove_file(dir.join("ckpt/config.json")).unwrap();
+    std::os::unix::fs::symlink("/dev/zero", dir.join("ckpt/config.json")).unwrap();
+    fails(&dir, &infer, &["config", "not a regular file"]);
+    std::fs::remove_file(dir.join("ckpt/config.json")).unwrap();
+    std::fs::write(dir.join("ckpt/config.json"), vec![b' '; 2 << 20]).unwrap();
+    fails(&dir, &infer, &["config", "larger than"]);
+    std::fs::copy(
+        root().join("models/default/config.json"),
+        dir.join("ckpt/config.json"),
+    )
+    .unwrap();
+    // A FIFO as the weights blocked for ever.
+    std::fs::remove_file(dir.join("ckpt/model.safetensors")).unwrap();
+    mkfifo(&dir.join("ckpt/model.safetensors"));
+    fails(&dir, &infer, &["not a regular file"]);
+}
+
+#[test]
+fn huge_weights_fail_the_decode_instead_of_writing_nan_or_1e30() {
+    use host_tools::model::checkpoint::{load_tensors, save_tensors};
+    let dir = scratch_with_checkpoint("hostile-weights");
+    let weights = dir.join("ckpt/model.safetensors");
+    let mut tensors: Vec<_> = load_tensors(&weights, &candle_core::Device::Cpu)
+        .unwrap()
+        .into_iter()
+        .collect();
+    for (name, t) in tensors.iter_mut() {
+        if name == "decoder.joint_out.weight" {
+            *t = t.affine(1e30, 0.0).unwrap();
+        }
+    }
+    save_tensors(&weights, &tensors).unwrap();
+    fails(
+        &dir,
+        &[
+            "infer",
+            "--checkpoint",
+            "ckpt",
+            "--word",
+            "AB",
+            "--out",
+            "x.pose",
+        ],
+        &["decoded frame 0, joint", "weights are broken"],
+    );
+}

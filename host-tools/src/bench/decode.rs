@@ -104,6 +104,17 @@ pub struct DecodeReport {
 
 /// Runs `bench decode`.
 pub fn run(a: DecodeArgs) -> Result<()> {
+    // Both decoders keep every frame's keys and values: memory grows with the frames decoded.
+    anyhow::ensure!(
+        (MIN_FRAMES..=MAX_FRAMES).contains(&a.frames),
+        "--frames {}: expected {MIN_FRAMES} to {MAX_FRAMES} (fewer cannot be timed by CPU clock)",
+        a.frames
+    );
+    anyhow::ensure!(
+        a.warmup <= MAX_FRAMES,
+        "--warmup {}: expected 0 to {MAX_FRAMES}",
+        a.warmup
+    );
     if std::env::var("RAYON_NUM_THREADS").as_deref() != Ok("1") {
         // candle reads the variable at every matmul; setting it in-process needs `unsafe`
         // (`set_var`), re-executing does not.
@@ -137,7 +148,6 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         .map(|i| (1 + i % (model.vocab.len() - 1)) as u32)
         .collect();
     let total = a.warmup + a.frames;
-    anyhow::ensure!(a.frames > 0, "--frames must be positive");
 
     let (candle_t, candle_cpu) = candle_times(&model, &tokens, a.warmup, total)?;
     let (device_t, device_cpu, kernel) =
@@ -167,6 +177,16 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         device_cpu,
         kernel,
     };
+    let ratios = [
+        report.speedup,
+        report.device_gmacs,
+        report.device_gmacs_cpu,
+        report.cpu_speedup,
+    ];
+    anyhow::ensure!(
+        ratios.iter().all(|r| r.is_finite()),
+        "the timings are too short to compare (a CPU time of 0): raise --frames"
+    );
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
@@ -363,6 +383,11 @@ fn device_times(
 }
 
 /// Median (sorts in place).
+/// Fewest timed frames: the process CPU clock ticks in milliseconds.
+pub const MIN_FRAMES: usize = 10;
+/// Most timed (and most warm-up) frames: 4,000 frames of keys and values are a few hundred MB.
+pub const MAX_FRAMES: usize = 4000;
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     match v.len() {

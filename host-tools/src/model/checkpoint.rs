@@ -39,8 +39,7 @@ impl Meta {
     /// Reads `dir/meta.json`.
     pub fn load(dir: &Path) -> anyhow::Result<Meta> {
         let path = dir.join("meta.json");
-        let text = std::fs::read_to_string(&path)
-            .with_context(|| format!("reading {}", path.display()))?;
+        let text = crate::input::text(&path, crate::input::MAX_META_BYTES, "meta")?;
         let meta: Meta = serde_json::from_str(&text).with_context(|| {
             format!(
                 "{}: expected {{\"vocab\": [...], \"fps\": ...}}",
@@ -84,6 +83,7 @@ pub fn save_tensors(path: &Path, tensors: &[(String, Tensor)]) -> anyhow::Result
 
 /// Loads a safetensors file.
 pub fn load_tensors(path: &Path, device: &Device) -> anyhow::Result<HashMap<String, Tensor>> {
+    crate::input::regular(path, "tensors")?;
     candle_core::safetensors::load(path, device)
         .with_context(|| format!("reading {}: expected a safetensors file", path.display()))
 }
@@ -264,9 +264,7 @@ pub fn load_checked(
     let meta = Meta::load(dir)?;
     let path = dir.join(weights);
     let origin = path.display().to_string();
-    let bytes = std::fs::metadata(&path)
-        .with_context(|| format!("reading {origin}"))?
-        .len();
+    let bytes = crate::input::regular(&path, "weights")?.len();
     let least = config.model.least_parameters(meta.vocab.len());
     anyhow::ensure!(
         least.saturating_mul(4) <= bytes,

@@ -202,8 +202,7 @@ impl ModelConfig {
 impl Config {
     /// Reads and validates a config file.
     pub fn load(path: &Path) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("reading config {}", path.display()))?;
+        let text = crate::input::text(path, crate::input::MAX_CONFIG_BYTES, "config")?;
         let config: Config = serde_json::from_str(&text).with_context(|| {
             format!(
                 "{}: expected a model+train config JSON (see configs/default.json)",

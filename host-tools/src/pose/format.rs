@@ -40,6 +40,11 @@ pub const MAX_FRAMES: usize = 1 << 20;
 /// of MediaPipe Holistic at 30 fps. A v0.0 frame without people is 2 bytes on disk but a whole frame
 /// of zeros in memory, so the byte count alone does not bound the body.
 pub const MAX_VALUES: usize = 1 << 26;
+/// Decoded values (coordinates and confidences) a v0.0 body may yield per byte it occupies. Only
+/// v0.0 can expand (a frame without people is 2 bytes and a frame of zeros); a real recording
+/// with one person stores 4 bytes per value. 256 lets nine in ten frames of a 576-point file be
+/// empty and keeps an 11.9 KB file to 3 M values, not the 13.7 M (2.6 GB as JSON) it could claim.
+pub const MAX_VALUES_PER_BYTE: usize = 256;
 
 /// File versions we read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -498,6 +503,13 @@ fn read_body_v0_0(r: &mut Reader, header: &Header) -> Result<Body> {
         2 * frames,
         r.left()
     );
+    ensure!(
+        values + confidences <= MAX_VALUES_PER_BYTE.saturating_mul(r.left()),
+        "v0.0 body of {} bytes declares {frames} frames of {points} points: {} values, more than \
+         {MAX_VALUES_PER_BYTE} per byte (frames without people padded out)",
+        r.left(),
+        values + confidences
+    );
     // Reserve only what the bytes left can justify; a frame without people grows the vectors.
     let mut data = Vec::with_capacity(values.min(r.left() / 4));
     let mut confidence = Vec::with_capacity(confidences.min(r.left() / 4));
@@ -610,6 +622,32 @@ mod tests {
         b.extend_from_slice(&1000u16.to_le_bytes());
         let e = format!("{:#}", Pose::parse(&b).unwrap_err());
         assert!(e.contains("declares 1000 frames"), "{e}");
+    }
+
+    #[test]
+    fn a_small_v0_0_file_cannot_expand_past_its_bound() {
+        // 5,950 frames without people in 11.9 KB, 576 points: 13.7 M values (1,152 a byte),
+        // inside MAX_VALUES but past the expansion bound.
+        let frames = 5950u16;
+        let mut b = crafted_header(0.0, 1, 576, "XYZC");
+        b.extend_from_slice(&25u16.to_le_bytes());
+        b.extend_from_slice(&frames.to_le_bytes());
+        b.extend(std::iter::repeat_n(0u8, 2 * usize::from(frames)));
+        assert!(576 * 4 * usize::from(frames) < MAX_VALUES);
+        let e = format!("{:#}", Pose::parse(&b).unwrap_err());
+        assert!(e.contains("per byte"), "{e}");
+        // A few empty frames among real ones stay readable.
+        let mut b = crafted_header(0.0, 1, 576, "XYZC");
+        b.extend_from_slice(&25u16.to_le_bytes());
+        b.extend_from_slice(&3u16.to_le_bytes());
+        b.extend_from_slice(&0u16.to_le_bytes());
+        for _ in 0..2 {
+            b.extend_from_slice(&1u16.to_le_bytes());
+            b.extend_from_slice(&0i16.to_le_bytes());
+            b.extend(std::iter::repeat_n(0u8, 576 * 4 * 4));
+        }
+        let p = Pose::parse(&b).unwrap();
+        assert_eq!(p.frames, 3);
     }
 
     #[test]
