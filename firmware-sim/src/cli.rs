@@ -66,7 +66,7 @@ fn parse_report(args: &[String]) -> Result<Report, String> {
                 ))?;
                 named = true;
             }
-            "--text" => r.word = value(&mut it, flag)?.to_uppercase(),
+            "--text" => r.word = value(&mut it, flag)?.to_string(),
             "--model" => r.model = model(value(&mut it, flag)?)?,
             "--language" => r.language = Some(value(&mut it, flag)?.to_string()),
             "--lod" => {
@@ -177,7 +177,7 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
         match flag.as_str() {
             "--markdown" => markdown = true,
             "--qemu" => qemu = true,
-            "--text" => word = value(&mut it, flag)?.to_uppercase(),
+            "--text" => word = value(&mut it, flag)?.to_string(),
             other => return Err(format!("unknown argument {other}\n{}", crate::USAGE)),
         }
     }

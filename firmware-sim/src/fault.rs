@@ -234,6 +234,13 @@ fn the_firmware_word_signs_deterministically_and_bad_words_are_refused() {
         crate::sign::sign(view, "B@", &mut storage),
         Err(stgt_core::Error::UnknownLetter { letter: '@', at: 1 })
     );
+    // Case-insensitive, and ß one letter: the simulator once budgeted STRASSE for Straße.
+    let mut ids = [0u16; crate::sign::MAX_GLOSSES];
+    let n = crate::sign::glosses(view, None, "Straße", &mut ids).unwrap();
+    let names: Vec<&str> = ids[..n].iter().map(|&i| view.gloss(i).unwrap()).collect();
+    assert_eq!(names, ["S", "T", "R", "A", "ß", "E"]);
+    let lower = crate::sign::sign(view, "berlin", &mut storage).unwrap();
+    assert_eq!(lower, a);
 }
 
 /// The device speller with a language: the language token first, then the language's letters,

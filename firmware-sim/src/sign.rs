@@ -107,11 +107,11 @@ const MAX_NAME: usize = 64;
 
 /// Spells `word` into letter glosses of `model`, ids into `ids`; returns how many.
 ///
-/// With `language` (a model of several languages, e.g. the bundled 19-language model): the language
-/// token `<ase>` first, then the letters named `ase:R`, each matched against the model's letters of
-/// that language case-insensitively and longest first, so multi-character letters (Spanish `LL`,
-/// Swiss German `SCH`) are one gloss. Without: one gloss per character, exactly as written (a model
-/// of one language names its letters plainly).
+/// Letters are matched against the model's case-insensitively and longest first, so
+/// multi-character letters (Spanish `LL`, Swiss German `SCH`) are one gloss and `ß` stays one letter
+/// (it is never upper-cased to `SS` first). With `language` (a model of several languages, e.g. the
+/// bundled 19-language model) the language token `<ase>` comes first and the letters are those
+/// named `ase:R`; without, a model of one language names its letters plainly (`R`).
 ///
 /// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters (or a
 /// language code too long to name); [`Error::UnknownLetter`] for the first letter the model lacks
@@ -132,26 +132,24 @@ pub fn glosses(
         n += 1;
         Ok(())
     };
-    let Some(language) = language else {
-        for (at, letter) in word.chars().enumerate() {
-            let mut utf8 = [0u8; 4];
-            let id = model.gloss_id(letter.encode_utf8(&mut utf8));
-            push(id.ok_or(Error::UnknownLetter { letter, at })?)?;
-        }
-        return Ok(n);
-    };
-    let mut name = [0u8; MAX_NAME];
-    let token = concat(&mut name, &["<", language, ">"]).ok_or(too_long)?;
-    push(model.gloss_id(token).ok_or(Error::UnknownLanguage)?)?;
+    if let Some(language) = language {
+        let mut name = [0u8; MAX_NAME];
+        let token = concat(&mut name, &["<", language, ">"]).ok_or(too_long)?;
+        push(model.gloss_id(token).ok_or(Error::UnknownLanguage)?)?;
+    }
     let (mut rest, mut at) = (word, 0);
     while !rest.is_empty() {
-        // The longest letter of this language that `rest` starts with.
+        // The longest letter (of this language) that `rest` starts with.
         let mut best: Option<(u16, usize, usize)> = None; // id, letter chars, bytes of `rest`
         for (id, gloss) in (0u16..).zip(model.vocab()) {
-            let Some(letter) = gloss
-                .strip_prefix(language)
-                .and_then(|g| g.strip_prefix(':'))
-            else {
+            let letter = match language {
+                Some(language) => gloss
+                    .strip_prefix(language)
+                    .and_then(|g| g.strip_prefix(':')),
+                // A model of one language names its letters plainly; `<…>` are tokens.
+                None => (!gloss.starts_with('<')).then_some(*gloss),
+            };
+            let Some(letter) = letter else {
                 continue;
             };
             if let Some(bytes) = prefix_ignoring_case(rest, letter) {
