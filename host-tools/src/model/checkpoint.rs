@@ -52,8 +52,20 @@ impl Meta {
     }
 
     /// Rejects an fps outside [`FPS_RANGE`] (NaN included) and a vocabulary that does not start
-    /// with the padding token or exceeds [`MAX_VOCAB`].
+    /// with the padding token, exceeds [`MAX_VOCAB`], or holds an empty, over-long
+    /// ([`stgt_weights::model::MAX_GLOSS_LEN`] bytes) or repeated gloss: the device file's own
+    /// rules, so every checkpoint that loads also converts.
     pub fn validate(&self) -> anyhow::Result<()> {
+        let mut seen = std::collections::HashSet::new();
+        for (i, g) in self.vocab.iter().enumerate() {
+            anyhow::ensure!(
+                (1..=stgt_weights::model::MAX_GLOSS_LEN).contains(&g.len()),
+                "gloss #{i} {}: a gloss is 1 to {} bytes",
+                crate::spell::excerpt(g),
+                stgt_weights::model::MAX_GLOSS_LEN
+            );
+            anyhow::ensure!(seen.insert(g), "gloss #{i} {g:?} appears twice");
+        }
         anyhow::ensure!(
             FPS_RANGE.contains(&self.fps),
             "fps {} is outside {}..={}",
@@ -151,6 +163,13 @@ pub fn save(
     model: &Stgt,
     weights: &str,
 ) -> anyhow::Result<()> {
+    // What the loader will check, checked before anything is written: a checkpoint that is saved
+    // also loads.
+    let origin = dir.join(weights).display().to_string();
+    meta.validate()
+        .with_context(|| format!("{origin}: invalid meta"))?;
+    let tensors: HashMap<String, Tensor> = named_tensors(model).into_iter().collect();
+    check(&shapes(model), &tensors, &origin).context("refusing to save the checkpoint")?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     crate::output::write_atomic(
         &dir.join("config.json"),
@@ -537,6 +556,50 @@ mod tests {
             fps_mismatch(&meta, Path::new("ck"), 30.0).unwrap(),
             "warning: the corpus is at 30 fps but checkpoint ck was trained at 25 fps"
         );
+    }
+
+    #[test]
+    fn a_checkpoint_the_loader_would_refuse_is_never_written() {
+        // `train --init-only` once wrote a NaN rest frame that every loader then refused.
+        let dir = std::env::temp_dir().join(format!("stgt-ckpt-unsaved-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let dev = Device::Cpu;
+        let config = Config {
+            model: tiny(),
+            train: crate::train::tests::tiny_train(),
+        };
+        let mut b = Buffers::from_graph(&config.model, &dev).unwrap();
+        b.rest_frame = b.rest_frame.affine(f64::NAN, 0.0).unwrap();
+        let model = Stgt::new(&config.model, vocab(), b, 1, &dev).unwrap();
+        let meta = Meta {
+            vocab: vocab(),
+            fps: 25.0,
+        };
+        let e = format!(
+            "{:#}",
+            save(&dir, &config, &meta, &model, "model.safetensors").unwrap_err()
+        );
+        assert!(e.contains("buffers.rest_frame holds NaN"), "{e}");
+        assert!(!dir.exists());
+    }
+
+    #[test]
+    fn empty_long_or_repeated_glosses_are_refused_as_the_device_file_refuses_them() {
+        for (vocab, want) in [
+            (vec!["<pad>", "A", "A"], "appears twice"),
+            (vec!["<pad>", "", "B"], "1 to 64 bytes"),
+            (vec!["<pad>", &"X".repeat(65)], "1 to 64 bytes"),
+        ] {
+            let dir = saved("vocab");
+            edit_json(&dir.join("meta.json"), |v| {
+                v["vocab"] = serde_json::json!(vocab)
+            });
+            let e = load_err(&dir);
+            assert!(
+                e.contains("meta.json") && e.contains(want),
+                "{vocab:?}: {e}"
+            );
+        }
     }
 
     #[test]

@@ -101,6 +101,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(s) = args.steps {
         config.train.steps = s;
     }
+    anyhow::ensure!(
+        config.train.steps > 0 || args.init_only,
+        "--steps 0 trains nothing, so no checkpoint would be written; --init-only writes the \
+         step-0 checkpoint"
+    );
     if let Some(b) = args.batch {
         anyhow::ensure!(b > 0, "--batch must be positive");
         config.train.batch = b;
@@ -167,6 +172,10 @@ pub fn rest_statistics(samples: &[Sample]) -> ([[f32; 3]; JOINTS], [bool; JOINTS
     for s in samples {
         if let (Some(f), Some(c)) = (s.frames.first(), s.confidence.first()) {
             for j in 0..JOINTS {
+                // An unobserved joint may be NaN: 0 × NaN would poison the mean.
+                if !(c[j] > 0.0 && f[j].iter().all(|v| v.is_finite())) {
+                    continue;
+                }
                 for k in 0..3 {
                     sum[j][k] += f64::from(c[j] * f[j][k]);
                 }
@@ -701,6 +710,24 @@ pub(crate) mod tests {
             l1.to_scalar::<f32>().unwrap(),
             l2.to_scalar::<f32>().unwrap()
         );
+    }
+
+    #[test]
+    fn the_rest_frame_ignores_unobserved_nan_joints() {
+        let mut frame = [[0.5f32; 3]; JOINTS];
+        frame[9] = [f32::NAN; 3];
+        let mut conf = [1.0f32; JOINTS];
+        conf[9] = 0.0;
+        let s = Sample {
+            id: "X".into(),
+            glosses: vec!["A".into()],
+            frames: vec![frame],
+            confidence: vec![conf],
+        };
+        let (rest, observed) = rest_statistics(&[s]);
+        assert!(rest.iter().flatten().all(|v| v.is_finite()));
+        assert_eq!(rest[0], [0.5; 3]);
+        assert!(!observed[9] && observed[0]);
     }
 
     #[test]
