@@ -758,6 +758,7 @@ mod tests {
             overlay: false,
             lift_planar: Lift::Auto,
             panels: pipeline::Panels::Avatar,
+            allow_static: false,
         })
         .unwrap();
         let (x, y) = (

@@ -408,3 +408,26 @@ fn train_with_no_steps_is_refused_instead_of_reporting_a_checkpoint_it_never_wro
         &["--steps 0 trains nothing"],
     );
 }
+
+#[test]
+fn a_clip_without_one_observed_joint_is_refused_unless_allowed() {
+    let dir = scratch_with_checkpoint("hostile-static");
+    // The fixture clip with every confidence zeroed: `pose convert` keeps the 50 joints as written.
+    let mut pose = host_tools::pose::Pose::read(&dir.join("clip.pose")).unwrap();
+    pose.confidence.iter_mut().for_each(|c| *c = 0.0);
+    pose.write(&dir.join("blind.pose")).unwrap();
+    let avatar = bundled("assets/avatar.stga");
+    let render = [
+        "render",
+        "--pose",
+        "blind.pose",
+        "--avatar",
+        &avatar,
+        "--out",
+        "x.gif",
+    ];
+    fails(&dir, &render, &["no joint is observed", "--allow-static"]);
+    let mut allowed = render.to_vec();
+    allowed.push("--allow-static");
+    ok(&dir, &allowed);
+}

@@ -294,6 +294,19 @@ pub fn correct_biases(
 /// embedding's (a lookup, not a product); an observed name with no such tensor is an error too, so
 /// host and decoder can never silently disagree on names.
 pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> Result<()> {
+    // Finite but huge weights (a 1e30 norm) calibrate to finite scales and an int8 model whose
+    // outputs are 1e30: refuse them here, naming the first product they overflow.
+    if let Some(s) = scales
+        .iter()
+        .find(|s| !(s.max <= MAX_ACTIVATION && s.scale.is_finite()))
+    {
+        anyhow::bail!(
+            "the calibrated input of {} reaches |x| = {:e}, beyond {MAX_ACTIVATION:e}: the float \
+             model's weights overflow (check the checkpoint)",
+            s.name,
+            s.max
+        );
+    }
     let by_name: HashMap<&str, f32> = scales.iter().map(|s| (s.name.as_str(), s.scale)).collect();
     let mut used = 0;
     for t in &mut file.tensors {
@@ -379,6 +392,10 @@ pub struct Report {
     /// Scale and clipping per activation input.
     pub activations: Vec<calibrate::InputScale>,
 }
+
+/// Largest activation magnitude calibration accepts at any int8 product's input: a trained model's
+/// are within a few hundred (coordinates in shoulder widths, normalised residuals, scores).
+pub const MAX_ACTIVATION: f64 = 1e6;
 
 /// Runs the command.
 pub fn run(args: Args) -> Result<()> {
@@ -663,6 +680,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("decoder.nonsense.weight"), "{e}");
+        // Finite but overflowing, as from a 1e30 LayerNorm weight.
+        let mut huge = all.clone();
+        huge[0].max = 1e30;
+        huge[0].scale = (1e30 / 127.0) as f32;
+        let e = apply_scales(&mut file.clone(), &huge)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&wanted[0]) && e.contains("overflow"), "{e}");
         apply_scales(&mut file, &all).unwrap();
         let p = file
             .tensors

@@ -802,6 +802,7 @@ mod tests {
             overlay: false,
             lift_planar: Lift::Auto,
             panels: crate::render::pipeline::Panels::Avatar,
+            allow_static: false,
         };
         crate::render::run(args(true, path.clone())).unwrap();
         let g = gltf::Gltf::open(&path).unwrap();

@@ -66,6 +66,10 @@ pub struct Args {
     /// `skeleton`.
     #[arg(long, value_enum, default_value_t = pipeline::Panels::Both)]
     pub panels: pipeline::Panels,
+    /// Draw a clip in which no joint is observed (confidence 0 throughout): the avatar stands
+    /// still at rest. Without it such a clip is refused.
+    #[arg(long)]
+    pub allow_static: bool,
 }
 
 /// Whether to rebuild a clip's depth before IK (see [`lift_clip`]).
@@ -166,6 +170,19 @@ pub fn run(args: Args) -> Result<()> {
         !clip.frames.is_empty(),
         "{}: the clip has no frames",
         args.pose.display()
+    );
+    // The IK holds an unseen limb at rest: a clip without one usable joint would draw a statue.
+    let usable = clip
+        .frames
+        .iter()
+        .flatten()
+        .any(|p| p.iter().all(|v| v.is_finite()));
+    anyhow::ensure!(
+        usable || args.allow_static,
+        "{}: no joint is observed in any of its {} frames, so the avatar would not move \
+         (--allow-static draws it anyway)",
+        args.pose.display(),
+        clip.frames.len()
     );
     let bytes = match &args.avatar {
         Some(p) => {
