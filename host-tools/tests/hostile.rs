@@ -431,3 +431,37 @@ fn a_clip_without_one_observed_joint_is_refused_unless_allowed() {
     allowed.push("--allow-static");
     ok(&dir, &allowed);
 }
+
+#[test]
+fn forward_refuses_a_batch_past_its_bounds_before_running_it() {
+    use candle_core::{DType, Device, Tensor};
+    let dir = scratch_with_checkpoint("hostile-forward");
+    let dev = Device::Cpu;
+    // T = 20,000 frames aborted in attention (T² per head).
+    let batch = [
+        ("tokens", Tensor::ones((1, 2), DType::U32, &dev).unwrap()),
+        (
+            "gloss_mask",
+            Tensor::ones((1, 2), DType::F32, &dev).unwrap(),
+        ),
+        (
+            "inputs",
+            Tensor::zeros((1, 20_000, 50, 3), DType::F32, &dev).unwrap(),
+        ),
+    ]
+    .map(|(n, t)| (n.to_string(), t));
+    host_tools::model::checkpoint::save_tensors(&dir.join("batch.safetensors"), &batch).unwrap();
+    fails(
+        &dir,
+        &[
+            "forward",
+            "--checkpoint",
+            "ckpt",
+            "--batch",
+            "batch.safetensors",
+            "--out",
+            "o.safetensors",
+        ],
+        &["frames T is 20000, expected 1 to 2048"],
+    );
+}
