@@ -269,6 +269,27 @@ fn check(
     signed::verify(bytes, format, trust)
 }
 
+/// Verifies the model and the avatar file at `files` under `trust`, each at least at its floor;
+/// the first refusal names its file.
+fn check_pair(
+    flash: &impl Flash,
+    files: [&Range<usize>; 2],
+    trust: &Trust,
+    floors: [u32; 2],
+) -> Result<[Verified; 2], (Part, stgt_weights::Error)> {
+    let formats = [
+        (Part::Model, &stgt_weights::model::FORMAT),
+        (Part::Avatar, &stgt_weights::avatar::FORMAT),
+    ];
+    let mut verified = [Verified::Unverified; 2];
+    for (((v, (part, format)), range), floor) in
+        verified.iter_mut().zip(formats).zip(files).zip(floors)
+    {
+        *v = check(flash, range, format, &trust.at_least(floor)).map_err(|e| (part, e))?;
+    }
+    Ok(verified)
+}
+
 /// The content version a verification established (0 where the build runs unverified).
 fn version(v: Verified) -> u32 {
     match v {
@@ -285,30 +306,22 @@ pub fn boot(flash: &impl Flash, layout: &Layout, trust: &Trust) -> Result<Booted
     let slot = usize::from(record.slot);
     let model = file_range(&layout.model[slot], record.model_len);
     let avatar = file_range(&layout.avatar[slot], record.avatar_len);
-    let refused = |part, error| BootError::Refused {
+    let verified = check_pair(
+        flash,
+        [&model, &avatar],
+        trust,
+        [record.model_version, record.avatar_version],
+    )
+    .map_err(|(part, error)| BootError::Refused {
         slot: record.slot,
         part,
         error,
-    };
-    let m = check(
-        flash,
-        &model,
-        &stgt_weights::model::FORMAT,
-        &trust.at_least(record.model_version),
-    )
-    .map_err(|e| refused(Part::Model, e))?;
-    let a = check(
-        flash,
-        &avatar,
-        &stgt_weights::avatar::FORMAT,
-        &trust.at_least(record.avatar_version),
-    )
-    .map_err(|e| refused(Part::Avatar, e))?;
+    })?;
     Ok(Booted {
         record,
         model,
         avatar,
-        verified: [m, a],
+        verified,
     })
 }
 
@@ -365,26 +378,13 @@ pub fn install(
     // Verify what flash now holds, not what was meant to be written.
     let model_range = layout.model[slot].start..layout.model[slot].start + model.len();
     let avatar_range = layout.avatar[slot].start..layout.avatar[slot].start + avatar.len();
-    let m = check(
+    let [m, a] = check_pair(
         flash,
-        &model_range,
-        &stgt_weights::model::FORMAT,
-        &trust.at_least(floor.0),
+        [&model_range, &avatar_range],
+        trust,
+        [floor.0, floor.1],
     )
-    .map_err(|error| UpdateError::Refused {
-        part: Part::Model,
-        error,
-    })?;
-    let a = check(
-        flash,
-        &avatar_range,
-        &stgt_weights::avatar::FORMAT,
-        &trust.at_least(floor.1),
-    )
-    .map_err(|error| UpdateError::Refused {
-        part: Part::Avatar,
-        error,
-    })?;
+    .map_err(|(part, error)| UpdateError::Refused { part, error })?;
 
     let len = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
     let record = Record {

@@ -119,6 +119,21 @@ impl Tally {
         m
     }
 
+    /// Installs `model` and `avatar` on `flash`, which runs `running`: the update must be refused
+    /// (its reason counted) and the restart come up on `running`.
+    fn refused_update(
+        &mut self,
+        flash: &mut SimFlash,
+        layout: &Layout,
+        model: &[u8],
+        avatar: &[u8],
+        running: u32,
+    ) {
+        let r = update::install(flash, layout, &trust(), model, avatar);
+        self.refuse(r);
+        self.restart(flash, layout, running, running);
+    }
+
     fn refuse(&mut self, r: Result<update::Record, UpdateError>) {
         match r {
             Err(UpdateError::Refused { error, .. }) => {
@@ -191,14 +206,7 @@ fn flips(t: &mut Tally, layout: &Layout) {
         let (start, len) = regions[i % regions.len()];
         let mut flash = base.clone();
         flash.flips = vec![start * 8 + (state as usize) % (len * 8)];
-        t.refuse(update::install(
-            &mut flash,
-            layout,
-            &trust(),
-            &model,
-            &avatar,
-        ));
-        t.restart(&flash, layout, 1, 1);
+        t.refused_update(&mut flash, layout, &model, &avatar, 1);
     }
 }
 
@@ -227,14 +235,7 @@ fn bad_files(t: &mut Tally, layout: &Layout) {
     ];
     for (model, avatar) in cases {
         let mut flash = base.clone();
-        t.refuse(update::install(
-            &mut flash,
-            layout,
-            &trust(),
-            &model,
-            &avatar,
-        ));
-        t.restart(&flash, layout, 2, 2);
+        t.refused_update(&mut flash, layout, &model, &avatar, 2);
     }
 }
 

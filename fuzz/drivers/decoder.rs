@@ -5,6 +5,11 @@
 //! in bit 7, whether a model follows: then bytes 1–2 are its length `L` (LE) and bytes 3..3+L the
 //! file. The ids follow, two bytes each; the high bit of the first picks an in-vocabulary id (the
 //! common case) or the raw u16.
+//!
+//! Speed (issue 29: 37,056 executions in 30 minutes before): the bundled model is parsed once by
+//! the caller, and on it an input decodes at most [`BUNDLED_IDS`] ids (more than `max_glosses` are
+//! still passed whole, to reach the capacity error) for at most [`BUNDLED_FRAMES`] frames: the
+//! 64-gloss, 400-frame worst case cost tens of milliseconds an input and reached no new code.
 
 use stgt_core::decode::{Decoder, Frame, MemoryPlan};
 use stgt_core::graph::JOINTS;
@@ -14,6 +19,10 @@ use stgt_weights::ModelView;
 pub const PLAN_BUDGET: usize = 16 << 20;
 /// Frames decoded per parsed model: enough to reach the cache's reuse and the counter's stop.
 pub const PARSED_FRAMES: usize = 48;
+/// Frames decoded on the bundled model: past the first (rest-frame input) and into the cache.
+pub const BUNDLED_FRAMES: usize = 4;
+/// Ids decoded on the bundled model while within its capacity.
+pub const BUNDLED_IDS: usize = 6;
 
 /// What one input did.
 #[derive(Debug, PartialEq)]
@@ -26,28 +35,33 @@ pub enum Outcome {
     Decoded(usize),
 }
 
-/// Decodes `data` with `bundled` or the model the input carries; panics only on a broken promise
-/// (a non-finite frame or counter, or more than `max_frames` frames).
-pub fn run(data: &[u8], bundled: &[u8]) -> Outcome {
+/// Decodes `data` with `bundled` (parsed once by the caller) or the model the input carries;
+/// panics only on a broken promise (a non-finite frame or counter, or more than `max_frames`
+/// frames).
+pub fn run(data: &[u8], bundled: &ModelView<'_>) -> Outcome {
     let head = data.first().copied().unwrap_or(0);
     let rest = data.get(1..).unwrap_or(&[]);
-    let (file, ids, cap) = if head & 0x80 == 0 {
-        (bundled, rest, usize::MAX)
-    } else {
-        let Some((len, tail)) = rest.split_first_chunk::<2>() else {
-            return Outcome::NoModel;
-        };
-        let Some((file, ids)) = tail.split_at_checked(usize::from(u16::from_le_bytes(*len))) else {
-            return Outcome::NoModel;
-        };
-        (file, ids, PARSED_FRAMES)
+    if head & 0x80 == 0 {
+        return decode(bundled, head, rest, BUNDLED_FRAMES, BUNDLED_IDS);
+    }
+    let Some((len, tail)) = rest.split_first_chunk::<2>() else {
+        return Outcome::NoModel;
+    };
+    let Some((file, ids)) = tail.split_at_checked(usize::from(u16::from_le_bytes(*len))) else {
+        return Outcome::NoModel;
     };
     let Ok(view) = ModelView::parse(file) else {
         return Outcome::NoModel;
     };
+    decode(&view, head, ids, PARSED_FRAMES, usize::MAX)
+}
+
+/// Starts `view` on the ids of `ids` (count from `head`, at most `id_cap` while within capacity)
+/// and decodes up to `cap` frames.
+fn decode(view: &ModelView<'_>, head: u8, ids: &[u8], cap: usize, id_cap: usize) -> Outcome {
     let max_glosses = usize::from(view.config().max_glosses);
     let max_frames = usize::from(view.config().max_frames);
-    let Ok(plan) = MemoryPlan::for_model(&view, max_glosses) else {
+    let Ok(plan) = MemoryPlan::for_model(view, max_glosses) else {
         return Outcome::Refused;
     };
     if plan
@@ -58,7 +72,10 @@ pub fn run(data: &[u8], bundled: &[u8]) -> Outcome {
     {
         return Outcome::NoModel;
     }
-    let n = usize::from(head & 0x7f) % (max_glosses + 3);
+    let mut n = usize::from(head & 0x7f) % (max_glosses + 3);
+    if n <= max_glosses {
+        n = n.min(id_cap);
+    }
     let vocab = (view.vocab().len() as u16).max(1);
     let ids: Vec<u16> = ids
         .chunks_exact(2)
@@ -69,7 +86,7 @@ pub fn run(data: &[u8], bundled: &[u8]) -> Outcome {
         })
         .collect();
     let (mut f, mut i) = (vec![0.0; plan.f32_words], vec![0; plan.i8_bytes]);
-    let Ok(mut dec) = Decoder::start(&view, &ids, &mut f, &mut i) else {
+    let Ok(mut dec) = Decoder::start(view, &ids, &mut f, &mut i) else {
         return Outcome::Refused;
     };
     let mut out: Frame = [[0.0; 3]; JOINTS];

@@ -2,9 +2,16 @@
 //! on arbitrary joints: raw little-endian f32 (NaN, ±inf, 3e38, subnormals) and, by a mode byte,
 //! all joints coincident or one joint collapsed onto its neighbour. Never a panic, every rotation
 //! and skinned vertex finite (or a typed error from IK), over several frames so the carried twist state is exercised.
-//! Memory: the avatar's vertex and bone buffers, allocated per input (`-rss_limit_mb=1024
-//! -malloc_limit_mb=64`).
+//!
+//! Speed (issue 29: 22,707 executions in 30 minutes before): the avatar is parsed once, and the
+//! mesh skinned is every [`VERTEX_STRIDE`]th vertex of it (with its normal and weights), so an input
+//! costs its IK and a few hundred vertices rather than a parse and 13,524 vertices per frame; the
+//! skinning arithmetic is per vertex, so the sample meets every bone and weight pattern the full
+//! mesh has at the same frequency.
+//! Memory: the bone buffers and the sampled vertices (`-rss_limit_mb=1024 -malloc_limit_mb=64`).
 #![no_main]
+
+use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 use stgt_core::ik::{self, IkState};
@@ -12,27 +19,58 @@ use stgt_core::skin::{Mesh, RestPositions, rigid};
 use stgt_weights::avatar::{AvatarView, INFLUENCES, JOINTS};
 
 static AVATAR: &[u8] = include_bytes!("../../assets/avatar.stga");
+/// One vertex in this many is skinned.
+const VERTEX_STRIDE: usize = 16;
+
+/// The parsed avatar and the sampled vertices, built on the first input.
+struct Fixture {
+    avatar: AvatarView<'static>,
+    positions: Vec<[f32; 3]>,
+    normals: Option<Vec<[f32; 3]>>,
+    bones: Vec<[u8; INFLUENCES]>,
+    weights: Vec<[u8; INFLUENCES]>,
+}
+
+static FIXTURE: OnceLock<Option<Fixture>> = OnceLock::new();
+
+fn fixture() -> Option<&'static Fixture> {
+    FIXTURE
+        .get_or_init(|| {
+            // The avatar format is being extended beside this target: a bundled file the current
+            // parser refuses makes the target a no-op rather than a false crash.
+            let avatar = AvatarView::parse(AVATAR).ok()?;
+            let positions = avatar.positions().step_by(VERTEX_STRIDE).collect();
+            let normals = avatar
+                .normals()
+                .map(|n| n.step_by(VERTEX_STRIDE).collect());
+            let (bones, weights) = avatar.skin().step_by(VERTEX_STRIDE).unzip();
+            Some(Fixture {
+                avatar,
+                positions,
+                normals,
+                bones,
+                weights,
+            })
+        })
+        .as_ref()
+}
 
 fuzz_target!(|data: &[u8]| {
-    // The avatar format is being extended beside this target: a bundled file the current parser
-    // refuses makes the target a no-op rather than a false crash.
-    let Ok(a) = AvatarView::parse(AVATAR) else {
+    let Some(fx) = fixture() else {
         return;
     };
     let Some((&mode, rest)) = data.split_first() else {
         return;
     };
+    let a = &fx.avatar;
     let bones = a.bones();
     let nb = bones.len();
-    let positions: Vec<[f32; 3]> = a.positions().collect();
-    let normals: Option<Vec<[f32; 3]>> = a.normals().map(Iterator::collect);
-    let (skin_bones, skin_weights): (Vec<[u8; INFLUENCES]>, Vec<[u8; INFLUENCES]>) =
-        a.skin().unzip();
+    let positions = &fx.positions;
     let mesh = Mesh::new(
-        RestPositions::Float(&positions),
-        normals.as_deref(),
-        &skin_bones,
-        &skin_weights,
+        RestPositions::Float(positions),
+        fx.normals.as_deref(),
+        &fx.bones,
+        &fx.weights,
     )
     .expect("the bundled avatar skins");
     let (mut local, mut global, mut head) =

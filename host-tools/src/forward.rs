@@ -48,51 +48,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     crate::output::check_output(&args.out, &inputs)?;
     let (model, _, _) = checkpoint::load(&args.checkpoint, &args.weights, &device)
         .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
-    let batch = checkpoint::load_tensors(&args.batch, &device)?;
-    let get = |name: &str| -> anyhow::Result<&Tensor> {
-        batch
-            .get(name)
-            .with_context(|| format!("{}: missing tensor {name}", args.batch.display()))
-    };
-    let tokens = get("tokens")?;
-    let (b, s) = tokens
-        .dims2()
-        .with_context(|| format!("{}: tokens must be (B, S)", args.batch.display()))?;
-    let tokens = tokens.to_dtype(DType::U32)?;
-    let vocab = model.vocab.len() as u32;
-    anyhow::ensure!(
-        tokens
-            .flatten_all()?
-            .to_vec1::<u32>()?
-            .iter()
-            .all(|&t| t < vocab),
-        "{}: a token id is outside the vocabulary of {vocab}",
-        args.batch.display()
-    );
-    let mask = get("gloss_mask")?.to_dtype(DType::F32)?;
-    anyhow::ensure!(
-        mask.dims() == [b, s],
-        "{}: gloss_mask must be (B, S) like tokens",
-        args.batch.display()
-    );
-    let inputs = get("inputs")?.to_dtype(DType::F32)?;
-    anyhow::ensure!(
-        inputs.rank() == 4 && inputs.dims()[0] == b && inputs.dims()[2..] == [JOINTS, 3],
-        "{}: inputs must be (B, T, {JOINTS}, 3)",
-        args.batch.display()
-    );
-    let t = inputs.dims()[1];
-    for (n, max, what) in [
-        (b, MAX_BATCH, "batch size B"),
-        (s, MAX_GLOSSES, "glosses S"),
-        (t, MAX_FRAMES, "frames T"),
-    ] {
-        anyhow::ensure!(
-            (1..=max).contains(&n),
-            "{}: {what} is {n}, expected 1 to {max}",
-            args.batch.display()
-        );
-    }
+    let tensors = checkpoint::load_tensors(&args.batch, &device)?;
+    let Batch {
+        tokens,
+        mask,
+        inputs,
+    } = batch(
+        &tensors,
+        model.vocab.len(),
+        &args.batch.display().to_string(),
+    )?;
     let enc = model.encode(&tokens, &mask)?;
     let (joints, counter) = model.forward(&enc, &inputs)?;
     checkpoint::save_tensors(
@@ -102,4 +67,70 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             ("counter".to_string(), counter),
         ],
     )
+}
+
+/// A checked batch: gloss ids `(B, S)` as u32, the gloss mask `(B, S)` and the decoder inputs
+/// `(B, T, 50, 3)` as f32.
+#[derive(Debug)]
+pub struct Batch {
+    /// Gloss ids, each below the vocabulary size.
+    pub tokens: Tensor,
+    /// 1 for a gloss, 0 for padding.
+    pub mask: Tensor,
+    /// The frame before each output frame.
+    pub inputs: Tensor,
+}
+
+/// Checks the tensors of a batch file (named `origin` in errors) against the module doc's layout,
+/// a vocabulary of `vocab` glosses and the bounds above, before anything runs on them.
+pub fn batch(
+    tensors: &std::collections::HashMap<String, Tensor>,
+    vocab: usize,
+    origin: &str,
+) -> anyhow::Result<Batch> {
+    let get = |name: &str| -> anyhow::Result<&Tensor> {
+        tensors
+            .get(name)
+            .with_context(|| format!("{origin}: missing tensor {name}"))
+    };
+    let tokens = get("tokens")?;
+    let (b, s) = tokens
+        .dims2()
+        .with_context(|| format!("{origin}: tokens must be (B, S)"))?;
+    let tokens = tokens.to_dtype(DType::U32)?;
+    let vocab = u32::try_from(vocab).unwrap_or(u32::MAX);
+    anyhow::ensure!(
+        tokens
+            .flatten_all()?
+            .to_vec1::<u32>()?
+            .iter()
+            .all(|&t| t < vocab),
+        "{origin}: a token id is outside the vocabulary of {vocab}"
+    );
+    let mask = get("gloss_mask")?.to_dtype(DType::F32)?;
+    anyhow::ensure!(
+        mask.dims() == [b, s],
+        "{origin}: gloss_mask must be (B, S) like tokens"
+    );
+    let inputs = get("inputs")?.to_dtype(DType::F32)?;
+    anyhow::ensure!(
+        inputs.rank() == 4 && inputs.dims()[0] == b && inputs.dims()[2..] == [JOINTS, 3],
+        "{origin}: inputs must be (B, T, {JOINTS}, 3)"
+    );
+    let t = inputs.dims()[1];
+    for (n, max, what) in [
+        (b, MAX_BATCH, "batch size B"),
+        (s, MAX_GLOSSES, "glosses S"),
+        (t, MAX_FRAMES, "frames T"),
+    ] {
+        anyhow::ensure!(
+            (1..=max).contains(&n),
+            "{origin}: {what} is {n}, expected 1 to {max}"
+        );
+    }
+    Ok(Batch {
+        tokens,
+        mask,
+        inputs,
+    })
 }

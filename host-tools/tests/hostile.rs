@@ -56,31 +56,24 @@ fn strs(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
 }
 
+fn is_symlink(path: &Path) -> bool {
+    path.symlink_metadata()
+        .is_ok_and(|m| m.file_type().is_symlink())
+}
+
 #[test]
 fn a_symlinked_output_keeps_its_link_and_writes_its_target() {
     let dir = scratch_with_checkpoint("hostile-link");
     std::os::unix::fs::symlink("real.gif", dir.join("link.gif")).unwrap();
     // Dangling at first: the target is created through the link.
     ok(&dir, &strs(&render_to("link.gif")));
-    assert!(
-        dir.join("link.gif")
-            .symlink_metadata()
-            .unwrap()
-            .file_type()
-            .is_symlink()
-    );
+    assert!(is_symlink(&dir.join("link.gif")));
     let gif = std::fs::read(dir.join("real.gif")).unwrap();
     assert!(gif.starts_with(b"GIF89a"));
     // And again over the existing target: still a link, the target replaced whole.
     std::fs::write(dir.join("real.gif"), b"old").unwrap();
     ok(&dir, &strs(&render_to("link.gif")));
-    assert!(
-        dir.join("link.gif")
-            .symlink_metadata()
-            .unwrap()
-            .file_type()
-            .is_symlink()
-    );
+    assert!(is_symlink(&dir.join("link.gif")));
     assert_eq!(std::fs::read(dir.join("real.gif")).unwrap(), gif);
 }
 
