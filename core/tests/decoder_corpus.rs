@@ -12,7 +12,8 @@ use driver::Outcome;
 #[test]
 fn every_committed_decoder_input_decodes_or_is_refused() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let bundled = std::fs::read(root.join("models/default.stgt")).unwrap();
+    let bytes = std::fs::read(root.join("models/default.stgt")).unwrap();
+    let bundled = stgt_weights::ModelView::parse(&bytes).unwrap();
     let mut inputs: Vec<_> = std::fs::read_dir(root.join("fuzz/corpus/decoder"))
         .unwrap()
         .map(|e| e.unwrap().path())
