@@ -139,7 +139,8 @@ pub fn open_file<'a>(bytes: &'a [u8], format: &Format) -> Result<Opened<'a>, Err
             seal: None,
         });
     }
-    let signed_len = bytes.len() - SIGNATURE_LEN;
+    // open_framed checked the file holds the whole seal, so this never saturates.
+    let signed_len = bytes.len().saturating_sub(SIGNATURE_LEN);
     let content_version = field::<CONTENT_VERSION_LEN>(trailer, 0)?;
     let key_id = field::<KEY_ID_LEN>(trailer, CONTENT_VERSION_LEN)?;
     let signature = bytes
