@@ -55,7 +55,10 @@ pub const MAX_COORDINATE: f32 = 100.0;
 /// [`MAX_COORDINATE`]: float and int8 decodes alike, so no command writes NaN or 1e30 joints.
 pub fn check_frame(frame: &Frame, index: usize) -> anyhow::Result<()> {
     for (j, xyz) in frame.iter().enumerate() {
-        if let Some(v) = xyz.iter().find(|v| !(v.abs() <= MAX_COORDINATE)) {
+        if let Some(v) = xyz
+            .iter()
+            .find(|v| !v.is_finite() || v.abs() > MAX_COORDINATE)
+        {
             anyhow::bail!(
                 "decoded frame {index}, joint {j} has the coordinate {v}: beyond ±{MAX_COORDINATE} \
                  shoulder widths, so the model's weights are broken"

@@ -34,6 +34,17 @@ fn forget(path: &Path) {
     live().retain(|p| p != path);
 }
 
+/// Adds a temporary made elsewhere (a staging folder) to those a caught signal removes; call
+/// [`untrack`] once it is renamed into place or removed.
+pub fn track(path: &Path) {
+    live().push(path.to_path_buf());
+}
+
+/// Takes a temporary added by [`track`] off the list.
+pub fn untrack(path: &Path) {
+    forget(path);
+}
+
 /// The signals whose default action ends the process and which a process can catch: each
 /// removes the live temporaries first. SIGPIPE is not among them: see [`remove_partials_on_signal`].
 #[cfg(unix)]

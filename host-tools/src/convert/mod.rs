@@ -298,7 +298,7 @@ pub fn apply_scales(file: &mut ModelFile, scales: &[calibrate::InputScale]) -> R
     // outputs are 1e30: refuse them here, naming the first product they overflow.
     if let Some(s) = scales
         .iter()
-        .find(|s| !(s.max <= MAX_ACTIVATION && s.scale.is_finite()))
+        .find(|s| !s.max.is_finite() || s.max > MAX_ACTIVATION || !s.scale.is_finite())
     {
         anyhow::bail!(
             "the calibrated input of {} reaches |x| = {:e}, beyond {MAX_ACTIVATION:e}: the float \

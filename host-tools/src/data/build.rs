@@ -21,14 +21,15 @@
 
 use super::lexicon::Lexicon;
 use super::motion::{self, Motion, Transform};
-use crate::dataset::{Dataset, SPLITS, Sample};
+use crate::dataset::{Dataset, DirLock, SPLITS, Sample};
 use crate::pose::{Pose, layout::Mapping};
 use crate::rng::Rng;
 use crate::spell;
 use anyhow::{Context, Result, bail, ensure};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::collections::{BTreeMap, HashMap, HashSet};
-use std::path::{Path, PathBuf};
+use std::ops::RangeInclusive;
+use std::path::PathBuf;
 
 /// `host-tools data build …`
 #[derive(Debug, Clone, clap::Args)]
@@ -50,11 +51,12 @@ pub struct Args {
         default_value = "data/raw/fingerspelling_lexicon"
     )]
     pub lexicon: PathBuf,
-    /// Output data-set directory: manifest.json and {train,dev,test}/<word>.pose. Split folders of an
-    /// earlier build there are replaced.
+    /// Output data-set directory: manifest.json and {train,dev,test}/<word>.pose. It must be new,
+    /// empty or an earlier corpus (replaced whole once the new one is complete); a folder holding
+    /// anything else is refused.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
-    /// Frame rate every clip is resampled to.
+    /// Frame rate every clip is resampled to, in [1, 120] (what a model file can carry).
     #[arg(long, default_value_t = 25.0)]
     pub fps: f32,
     /// Seed of the split and the jitter.
@@ -70,7 +72,7 @@ pub struct Args {
     /// Fractions of words for train, dev, test (summing to 1).
     #[arg(long, value_name = "TRAIN,DEV,TEST", default_value = "0.8,0.1,0.1")]
     pub split: String,
-    /// Length of the cross-fade between consecutive letters, in seconds.
+    /// Length of the cross-fade between consecutive letters, in seconds, in [0, 2].
     #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
     pub blend: f32,
     /// Keep only this many words of each language (the first after the seeded shuffle) before splitting.
@@ -111,6 +113,38 @@ fn split_sizes(n: usize, f: [f64; 3]) -> (usize, usize) {
     (dev, test)
 }
 
+/// `--fps`: the frame rates a model file can carry (`stgt_weights::model::MAX_FPS`), so every
+/// corpus trains a model that converts.
+pub const FPS: RangeInclusive<f32> = 1.0..=stgt_weights::model::MAX_FPS;
+/// `--blend` in seconds: [`motion::join`] clamps a fade to each clip (a letter lasts about a
+/// second), so a longer value would only hide a typing error.
+pub const BLEND_SECONDS: RangeInclusive<f32> = 0.0..=2.0;
+
+/// Checks the numeric flags against their ranges, before anything is read or allocated (a frame
+/// rate of 1e9 would ask for gigabytes per letter).
+fn check_bounds(args: &Args) -> Result<()> {
+    ensure!(
+        FPS.contains(&args.fps),
+        "--fps {}: expected a frame rate in [{}, {}]",
+        args.fps,
+        FPS.start(),
+        FPS.end()
+    );
+    ensure!(
+        BLEND_SECONDS.contains(&args.blend),
+        "--blend {}: expected seconds in [{}, {}]",
+        args.blend,
+        BLEND_SECONDS.start(),
+        BLEND_SECONDS.end()
+    );
+    ensure!(
+        // A speed near 0 would stretch a letter without bound, as --fps 1e9 did.
+        (0.0..=0.9).contains(&args.speed_jitter) && (0.0..=0.9).contains(&args.scale_jitter),
+        "--speed-jitter and --scale-jitter must be in [0, 0.9]"
+    );
+    Ok(())
+}
+
 /// A point this far from the neck (shoulder widths) is a tracking failure, not a pose: arms
 /// stretched overhead reach about 2.5.
 const REACH: f32 = 4.0;
@@ -130,9 +164,7 @@ pub struct Letter {
 
 /// Reads and prepares the clip of `letter` (a letter as the lexicon names it).
 pub fn prepare(lex: &Lexicon, letter: &str) -> Result<Letter> {
-    let path = lex
-        .clip_path(letter)
-        .with_context(|| format!("no clip for letter {letter}"))?;
+    let path = lex.clip_path(letter)?;
     let pose = Pose::read(&path)?;
     ensure!(
         pose.frames > 0 && pose.fps > 0.0,
@@ -257,18 +289,7 @@ pub fn build(
     serde_json::Value,
     Stats,
 )> {
-    ensure!(
-        args.fps > 0.0 && args.fps.is_finite(),
-        "--fps must be positive"
-    );
-    ensure!(
-        (0.0..1.0).contains(&args.speed_jitter) && (0.0..1.0).contains(&args.scale_jitter),
-        "--speed-jitter and --scale-jitter must be in [0, 1)"
-    );
-    ensure!(
-        args.blend >= 0.0 && args.blend.is_finite(),
-        "--blend must be ≥ 0 seconds"
-    );
+    check_bounds(args)?;
     let fractions = parse_split(&args.split)?;
     let words_arg = args.words.as_deref().context("--words is required")?;
     let all = Lexicon::open_all(&args.lexicon)?;
@@ -464,22 +485,17 @@ pub fn build(
     Ok((ds, meta, recipe, stats))
 }
 
-/// Remove split folders left by an earlier build in `out` (only where a manifest marks it as ours).
-fn clear_previous(out: &Path) -> Result<()> {
-    if !out.join(crate::dataset::MANIFEST).exists() {
-        return Ok(());
-    }
-    for s in SPLITS {
-        let d = out.join(s);
-        if d.is_dir() {
-            std::fs::remove_dir_all(&d).with_context(|| format!("removing old {}", d.display()))?;
-        }
-    }
-    Ok(())
-}
-
 /// Run `data build`.
+///
+/// Holding the lock of `--out`, it checks the folder may be replaced before the (long) build,
+/// then [`Dataset::save_with`] writes the corpus beside it and swaps it in: an interrupted or
+/// failed build leaves the previous corpus as it was.
 pub fn run(args: &Args) -> Result<()> {
+    if args.pt.is_none() {
+        check_bounds(args)?;
+    }
+    let _lock = DirLock::take(&args.out)?;
+    crate::dataset::check_replaceable(&args.out)?;
     let (ds, meta, recipe, stats) = if let Some(pt) = &args.pt {
         let ds = super::pt::load(pt)?;
         let stats = Stats {
@@ -506,7 +522,6 @@ pub fn run(args: &Args) -> Result<()> {
     if ds.train.is_empty() {
         bail!("the training split is empty; use more words or another --split");
     }
-    clear_previous(&args.out)?;
     ds.save_with(&args.out, &recipe, &meta)?;
     println!("{stats}");
     println!("-> {}", args.out.join(crate::dataset::MANIFEST).display());
@@ -524,5 +539,48 @@ mod tests {
         assert_eq!(split_sizes(10, [1.0, 0.0, 0.0]), (0, 0));
         assert!(parse_split("0.8,0.1").is_err());
         assert!(parse_split("0.8,0.3,0.1").is_err());
+    }
+
+    fn args(fps: f32, blend: f32) -> Args {
+        Args {
+            language: "gsg".into(),
+            words: Some(PathBuf::from("words.txt")),
+            lexicon: PathBuf::from("lexicon"),
+            out: PathBuf::from("out"),
+            fps,
+            seed: 0,
+            speed_jitter: 0.0,
+            scale_jitter: 0.0,
+            split: "0.8,0.1,0.1".into(),
+            blend,
+            limit: None,
+            pt: None,
+        }
+    }
+
+    #[test]
+    fn frame_rate_and_blend_are_bounded() {
+        for (fps, blend) in [(1.0, 0.0), (120.0, 2.0), (25.0, 0.2)] {
+            check_bounds(&args(fps, blend)).unwrap();
+        }
+        for (fps, shown) in [
+            (1e9, "1000000000"),
+            (0.001, "0.001"),
+            (120.5, "120.5"),
+            (f32::NAN, "NaN"),
+        ] {
+            let e = check_bounds(&args(fps, 0.2)).unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!("--fps {shown}: expected a frame rate in [1, 120]")
+            );
+        }
+        for (blend, shown) in [(1e9, "1000000000"), (-0.1, "-0.1"), (f32::INFINITY, "inf")] {
+            let e = check_bounds(&args(25.0, blend)).unwrap_err().to_string();
+            assert_eq!(e, format!("--blend {shown}: expected seconds in [0, 2]"));
+        }
+        // Checked before anything is read: the lexicon and word list here do not exist.
+        let e = build(&args(1e9, 0.2)).unwrap_err().to_string();
+        assert!(e.starts_with("--fps"), "{e}");
     }
 }

@@ -9,10 +9,14 @@
 //! A clip whose recorded span is more than [`MAX_SPAN_RATIO`] times its language's median is not one
 //! letter (the lexicon's Greek `Ο` and `Φ` are 93 s and 42 s recordings among clips of 3.5–5.8 s):
 //! it is left out, listed in [`Lexicon::unusable`], and words needing its letter do not spell.
+//!
+//! A clip path must be relative and stay inside the lexicon folder (no root, no `..`): a data.csv
+//! naming any other file is refused, as a data-set manifest is, so a lexicon cannot make a build
+//! read `/dev/zero` or another user's files.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result, bail, ensure};
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 /// One letter's clip.
 #[derive(Debug, Clone, PartialEq)]
@@ -114,11 +118,24 @@ impl Lexicon {
                     format!("{} line {}: {:?} is not a time", csv.display(), i + 2, f[c])
                 })
             };
+            ensure!(
+                inside(dir, Path::new(f[c_path])).is_some(),
+                "{} line {}: clip path {:?} is not inside the lexicon folder (it must be relative, without ..)",
+                csv.display(),
+                i + 2,
+                f[c_path]
+            );
             let clip = Clip {
                 letter: f[c_gloss].to_string(),
                 path: PathBuf::from(f[c_path]),
                 priority,
-                span_ms: ms(c_end)? - ms(c_start)?,
+                span_ms: ms(c_end)?.checked_sub(ms(c_start)?).with_context(|| {
+                    format!(
+                        "{} line {}: the clip's times overflow",
+                        csv.display(),
+                        i + 2
+                    )
+                })?,
             };
             let better = clips
                 .get(&clip.letter)
@@ -164,10 +181,32 @@ impl Lexicon {
             .map(|letters| letters.into_iter().map(str::to_string).collect())
     }
 
-    /// Full path of a letter's clip.
-    pub fn clip_path(&self, letter: &str) -> Option<PathBuf> {
-        self.clips.get(letter).map(|c| self.dir.join(&c.path))
+    /// Full path of a letter's clip, checked to lie inside the lexicon folder (a [`Clip`] may
+    /// have been made by hand, not read by [`Lexicon::open_all`]).
+    pub fn clip_path(&self, letter: &str) -> Result<PathBuf> {
+        let clip = self
+            .clips
+            .get(letter)
+            .with_context(|| format!("no clip for letter {letter}"))?;
+        inside(&self.dir, &clip.path).with_context(|| {
+            format!(
+                "the clip of {letter}, {:?}, is not inside the lexicon folder {}",
+                clip.path,
+                self.dir.display()
+            )
+        })
     }
+}
+
+/// `dir/rel` when `rel` names a file inside `dir`: relative, of plain names only (`.` allowed),
+/// and the joined path still under `dir`.
+fn inside(dir: &Path, rel: &Path) -> Option<PathBuf> {
+    let plain = rel
+        .components()
+        .all(|c| matches!(c, Component::Normal(_) | Component::CurDir));
+    let named = rel.components().any(|c| matches!(c, Component::Normal(_)));
+    let joined = dir.join(rel);
+    (plain && named && joined.starts_with(dir)).then_some(joined)
 }
 
 #[cfg(test)]
@@ -227,5 +266,81 @@ mod tests {
         assert_eq!(gss.spell("ΒΟΑ"), Err('Ο'));
         // One clip is its own median.
         assert!(all["ase"].clips.contains_key("A"));
+    }
+
+    #[test]
+    fn a_row_naming_a_clip_outside_the_lexicon_folder_is_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("lexicon");
+        std::fs::create_dir_all(dir.join("gsg")).unwrap();
+        // A real file outside the folder, reachable both ways: the build must not read it.
+        let outside = tmp.path().join("outside.pose");
+        std::fs::write(&outside, b"not a clip").unwrap();
+        let absolute = outside.display().to_string();
+        for path in [
+            absolute.as_str(),
+            "../outside.pose",
+            "gsg/../../outside.pose",
+            "",
+        ] {
+            std::fs::write(
+                dir.join("data.csv"),
+                format!(
+                    "path,spoken_language,signed_language,start,end,words,glosses,priority\n\
+                     gsg/a.pose,de,gsg,0,4000,A,A,0\n\
+                     {path},de,gsg,0,4000,B,B,0\n"
+                ),
+            )
+            .unwrap();
+            let e = format!("{:#}", Lexicon::open_all(&dir).unwrap_err());
+            assert!(
+                e.contains("data.csv line 3") && e.contains(&format!("{path:?}")),
+                "{path}: {e}"
+            );
+            assert!(e.contains("not inside the lexicon folder"), "{e}");
+        }
+        // `./` is harmless.
+        std::fs::write(
+            dir.join("data.csv"),
+            "path,spoken_language,signed_language,start,end,words,glosses,priority\n\
+             ./gsg/a.pose,de,gsg,0,4000,A,A,0\n",
+        )
+        .unwrap();
+        let lex = Lexicon::open(&dir, "gsg").unwrap();
+        assert_eq!(lex.clip_path("A").unwrap(), dir.join("./gsg/a.pose"));
+    }
+
+    #[test]
+    fn a_hand_made_clip_outside_the_folder_has_no_path() {
+        let mut lex = Lexicon {
+            dir: PathBuf::from("/lexicon"),
+            language: "gsg".into(),
+            clips: BTreeMap::new(),
+            unusable: Vec::new(),
+        };
+        for (letter, path) in [
+            ("A", "/etc/passwd"),
+            ("B", "../x.pose"),
+            ("C", "gsg/c.pose"),
+        ] {
+            lex.clips.insert(
+                letter.into(),
+                Clip {
+                    letter: letter.into(),
+                    path: PathBuf::from(path),
+                    priority: 0,
+                    span_ms: 3000,
+                },
+            );
+        }
+        for bad in ["A", "B"] {
+            let e = format!("{:#}", lex.clip_path(bad).unwrap_err());
+            assert!(e.contains("not inside the lexicon folder /lexicon"), "{e}");
+        }
+        assert_eq!(
+            lex.clip_path("C").unwrap(),
+            Path::new("/lexicon/gsg/c.pose")
+        );
+        assert!(lex.clip_path("D").is_err());
     }
 }
