@@ -15,14 +15,16 @@ use stgt_core::decode::{Decoder, Frame, MemoryPlan};
 use stgt_core::graph::JOINTS;
 use stgt_weights::ModelView;
 
-/// The largest plan a parsed model may ask for, bytes: a device refuses a larger one by its RAM.
-pub const PLAN_BUDGET: usize = 16 << 20;
-/// Frames decoded per parsed model: enough to reach the cache's reuse and the counter's stop.
-pub const PARSED_FRAMES: usize = 48;
+/// The largest plan a parsed model may ask for, bytes: a device refuses a larger one by its RAM
+/// (the bundled model's is 190 KB; zeroing 16 MiB an input was most of the target's time).
+pub const PLAN_BUDGET: usize = 1 << 20;
+/// Frames decoded per parsed model: past the tiny seeds' windows (8 frames), so the ring buffer
+/// wraps, and to their counter's stop.
+pub const PARSED_FRAMES: usize = 16;
 /// Frames decoded on the bundled model: past the first (rest-frame input) and into the cache.
-pub const BUNDLED_FRAMES: usize = 4;
+pub const BUNDLED_FRAMES: usize = 2;
 /// Ids decoded on the bundled model while within its capacity.
-pub const BUNDLED_IDS: usize = 6;
+pub const BUNDLED_IDS: usize = 3;
 
 /// What one input did.
 #[derive(Debug, PartialEq)]
@@ -61,7 +63,10 @@ pub fn run(data: &[u8], bundled: &ModelView<'_>) -> Outcome {
 fn decode(view: &ModelView<'_>, head: u8, ids: &[u8], cap: usize, id_cap: usize) -> Outcome {
     let max_glosses = usize::from(view.config().max_glosses);
     let max_frames = usize::from(view.config().max_frames);
-    let Ok(plan) = MemoryPlan::for_model(view, max_glosses) else {
+    let n = usize::from(head & 0x7f) % (max_glosses + 3);
+    // Buffers for the ids at hand, as a firmware sizes them for its longest word (past the
+    // model's capacity: for the capacity, so that `Decoder::start` is what refuses).
+    let Ok(plan) = MemoryPlan::for_model(view, n.min(id_cap).clamp(1, max_glosses.max(1))) else {
         return Outcome::Refused;
     };
     if plan
@@ -72,12 +77,8 @@ fn decode(view: &ModelView<'_>, head: u8, ids: &[u8], cap: usize, id_cap: usize)
     {
         return Outcome::NoModel;
     }
-    let mut n = usize::from(head & 0x7f) % (max_glosses + 3);
-    if n <= max_glosses {
-        n = n.min(id_cap);
-    }
     let vocab = (view.vocab().len() as u16).max(1);
-    let ids: Vec<u16> = ids
+    let mut ids: Vec<u16> = ids
         .chunks_exact(2)
         .take(n)
         .map(|c| {
@@ -85,6 +86,12 @@ fn decode(view: &ModelView<'_>, head: u8, ids: &[u8], cap: usize, id_cap: usize)
             if c[0] & 0x80 == 0 { raw % vocab } else { raw }
         })
         .collect();
+    if n > max_glosses {
+        // Past the capacity whatever the input's length: the refusal is what is under test.
+        ids.resize(n, 1 % vocab);
+    } else {
+        ids.truncate(id_cap);
+    }
     let (mut f, mut i) = (vec![0.0; plan.f32_words], vec![0; plan.i8_bytes]);
     let Ok(mut dec) = Decoder::start(view, &ids, &mut f, &mut i) else {
         return Outcome::Refused;

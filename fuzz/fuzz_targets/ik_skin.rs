@@ -20,7 +20,7 @@ use stgt_weights::avatar::{AvatarView, INFLUENCES, JOINTS};
 
 static AVATAR: &[u8] = include_bytes!("../../assets/avatar.stga");
 /// One vertex in this many is skinned.
-const VERTEX_STRIDE: usize = 16;
+const VERTEX_STRIDE: usize = 32;
 
 /// The parsed avatar and the sampled vertices, built on the first input.
 struct Fixture {
@@ -40,9 +40,7 @@ fn fixture() -> Option<&'static Fixture> {
             // parser refuses makes the target a no-op rather than a false crash.
             let avatar = AvatarView::parse(AVATAR).ok()?;
             let positions = avatar.positions().step_by(VERTEX_STRIDE).collect();
-            let normals = avatar
-                .normals()
-                .map(|n| n.step_by(VERTEX_STRIDE).collect());
+            let normals = avatar.normals().map(|n| n.step_by(VERTEX_STRIDE).collect());
             let (bones, weights) = avatar.skin().step_by(VERTEX_STRIDE).unzip();
             Some(Fixture {
                 avatar,

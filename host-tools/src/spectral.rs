@@ -17,6 +17,29 @@ fn submatrix(m: &JointMatrix, keep: impl Fn(usize) -> bool) -> DMatrix<f64> {
     DMatrix::from_fn(idx.len(), idx.len(), |r, c| f64::from(m[idx[r]][idx[c]]))
 }
 
+/// Connected components of the graph whose edges are `l`'s non-zero off-diagonal entries.
+fn components(l: &JointMatrix) -> usize {
+    let mut seen = [false; JOINTS];
+    let mut parts = 0;
+    for start in 0..JOINTS {
+        if seen[start] {
+            continue;
+        }
+        parts += 1;
+        seen[start] = true;
+        let mut stack = vec![start];
+        while let Some(i) = stack.pop() {
+            for j in 0..JOINTS {
+                if !seen[j] && i != j && l[i][j] != 0.0 {
+                    seen[j] = true;
+                    stack.push(j);
+                }
+            }
+        }
+    }
+    parts
+}
+
 /// Smallest and largest eigenvalue of the principal submatrix of `m` on the joints `keep` selects.
 pub fn spectrum_range(m: &JointMatrix, keep: impl Fn(usize) -> bool) -> (f64, f64) {
     let ev = SymmetricEigen::new(submatrix(m, keep)).eigenvalues;
@@ -76,6 +99,13 @@ pub fn laplacian_pe_of(
     ensure!(
         l.iter().flatten().all(|v| v.is_finite()),
         "the {name} Laplacian holds a value that is not finite"
+    );
+    // Exact and cheap before the eigensolver's numerical test: a graph split into parts has no
+    // single trivial eigenvector.
+    let parts = components(l);
+    ensure!(
+        parts == 1,
+        "the {name} graph is not connected ({parts} components): no single trivial eigenvector"
     );
     let l = submatrix(l, |_| true);
     let eig = SymmetricEigen::new(l);
@@ -219,6 +249,23 @@ mod tests {
         assert_eq!(&a[..3], &c[..]);
         assert!(laplacian_pe(GraphKind::C, 0).unwrap().is_empty());
         assert_eq!(laplacian_pe(GraphKind::C, 49).unwrap().len(), 49);
+    }
+
+    #[test]
+    fn a_graph_in_two_parts_is_refused_before_the_eigensolver() {
+        // Joint 0 alone, the other 49 a chain: two components.
+        let mut a = [[0.0f32; JOINTS]; JOINTS];
+        for j in 1..JOINTS - 1 {
+            a[j][j + 1] = 1.0;
+            a[j + 1][j] = 1.0;
+        }
+        let l = stgt_core::graph::normalized_laplacian(&a);
+        let e = laplacian_pe_of(&l, 2, "split").unwrap_err().to_string();
+        assert!(e.contains("not connected (2 components)"), "{e}");
+        a[0][1] = 1.0;
+        a[1][0] = 1.0;
+        let l = stgt_core::graph::normalized_laplacian(&a);
+        assert_eq!(laplacian_pe_of(&l, 2, "joined").unwrap().len(), 2);
     }
 
     #[test]
