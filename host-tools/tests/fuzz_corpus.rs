@@ -125,3 +125,90 @@ fn dataset_corpus() {
     let _ = std::fs::remove_dir_all(&d);
     assert!(corpora >= 1 && pt_splits >= 1, "{corpora} {pt_splits}");
 }
+
+/// The `lexicon` target's entry point on its seeds (`data.csv`, a NUL, words): `open_all` refuses
+/// or opens, and every clip path it resolves stays inside the folder.
+#[test]
+fn lexicon_corpus() {
+    use host_tools::data::lexicon::Lexicon;
+    let d = scratch("lexicon");
+    let mut opened = 0;
+    for (path, data) in corpus("lexicon") {
+        let (csv, words) = match data.iter().position(|&b| b == 0) {
+            Some(i) => (&data[..i], &data[i + 1..]),
+            None => (&data[..], &[][..]),
+        };
+        std::fs::write(d.join("data.csv"), csv).unwrap();
+        let Ok(all) = Lexicon::open_all(&d) else {
+            continue;
+        };
+        opened += 1;
+        for lex in all.values() {
+            for word in String::from_utf8_lossy(words).split_whitespace() {
+                for l in lex.spell(word).unwrap_or_default() {
+                    if let Ok(p) = lex.clip_path(&l) {
+                        assert!(p.starts_with(&d), "{}: {}", path.display(), p.display());
+                    }
+                }
+            }
+        }
+    }
+    assert!(opened >= 1, "the fixture lexicon opens");
+}
+
+/// The `forward_batch` seed: a valid batch of the tiny config (tokens (1, 2), inputs (1, 3, 50,
+/// 3)); `STGT_WRITE_SEEDS=1` writes it, otherwise it must be current. Every committed input then
+/// goes through `forward::batch` and, where accepted, the tiny model.
+#[test]
+fn forward_batch_corpus() {
+    use candle_core::{DType, Tensor};
+    use host_tools::model::config::Config;
+    use host_tools::model::{Buffers, Stgt};
+    let dev = Device::Cpu;
+    let batch = [
+        ("tokens", Tensor::new(&[[1u32, 2]], &dev).unwrap()),
+        (
+            "gloss_mask",
+            Tensor::ones((1, 2), DType::F32, &dev).unwrap(),
+        ),
+        (
+            "inputs",
+            Tensor::zeros((1, 3, JOINTS, 3), DType::F32, &dev).unwrap(),
+        ),
+    ];
+    let seed = safetensors::serialize(batch.iter().map(|(n, t)| (*n, t)), None).unwrap();
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../fuzz/corpus/forward_batch/tiny.safetensors");
+    if std::env::var_os("STGT_WRITE_SEEDS").is_some() {
+        std::fs::write(&path, &seed).unwrap();
+    }
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        seed,
+        "rewrite with STGT_WRITE_SEEDS=1"
+    );
+    let config: Config = serde_json::from_str(
+        &std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tiny.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let vocab = ["<pad>", "A", "B", "C"].map(String::from).to_vec();
+    let buffers = Buffers::from_graph(&config.model, &dev).unwrap();
+    let model = Stgt::new(&config.model, vocab, buffers, 1, &dev).unwrap();
+    let mut accepted = 0;
+    for (_, data) in corpus("forward_batch") {
+        let Ok(tensors) = candle_core::safetensors::load_buffer(&data, &dev) else {
+            continue;
+        };
+        let Ok(b) = host_tools::forward::batch(&tensors, model.vocab.len(), "seed") else {
+            continue;
+        };
+        let enc = model.encode(&b.tokens, &b.mask).unwrap();
+        let (joints, _) = model.forward(&enc, &b.inputs).unwrap();
+        assert_eq!(joints.dims()[2..], [JOINTS, 3]);
+        accepted += 1;
+    }
+    assert!(accepted >= 1, "the seed is a batch the check accepts");
+}
