@@ -77,7 +77,22 @@ pub fn laplacian_pe_with_eigenvalues(
     set: GraphKind,
     k: usize,
 ) -> anyhow::Result<Vec<(f64, [f32; JOINTS])>> {
-    laplacian_pe_of(&graph_lsym(set), k, set.name())
+    if k > JOINTS - 1 {
+        // The error of `laplacian_pe_of`, without solving anything.
+        return laplacian_pe_of(&graph_lsym(set), k, set.name());
+    }
+    // The two fixed graphs' encodings are solved once per process (every checkpoint load builds
+    // them): the vectors are nested in `k`, so the first `k` of all 49 are the `k` asked for.
+    type Pe = Vec<(f64, [f32; JOINTS])>;
+    static SOLVED: [std::sync::OnceLock<Result<Pe, String>>; 2] =
+        [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
+    let all = SOLVED[set as usize].get_or_init(|| {
+        laplacian_pe_of(&graph_lsym(set), JOINTS - 1, set.name()).map_err(|e| format!("{e:#}"))
+    });
+    match all {
+        Ok(all) => Ok(all[..k].to_vec()),
+        Err(e) => bail!("{e}"),
+    }
 }
 
 /// [`laplacian_pe_with_eigenvalues`] of any joint-graph `L_sym` (`name` for the errors): the fuzz
@@ -249,6 +264,14 @@ mod tests {
         assert_eq!(&a[..3], &c[..]);
         assert!(laplacian_pe(GraphKind::C, 0).unwrap().is_empty());
         assert_eq!(laplacian_pe(GraphKind::C, 49).unwrap().len(), 49);
+        // The once-solved encoding is exactly the one solved for each k.
+        for set in [GraphKind::C, GraphKind::CM] {
+            for k in [1, 4, 8, 17, 49] {
+                let direct = laplacian_pe_of(&graph_lsym(set), k, set.name()).unwrap();
+                assert_eq!(laplacian_pe_with_eigenvalues(set, k).unwrap(), direct);
+            }
+        }
+        assert!(laplacian_pe(GraphKind::C, 50).is_err());
     }
 
     #[test]
