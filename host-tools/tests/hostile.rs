@@ -255,6 +255,45 @@ fn a_closed_stdout_ends_each_printing_command_quietly() {
     }
 }
 
+/// `eval --json` prints only at the end, after decoding a corpus: the broken pipe comes late, and
+/// must end it by the signal too (not an error, not a panic).
+#[test]
+fn eval_json_into_a_closed_stdout_ends_by_sigpipe() {
+    let dir = scratch_with_checkpoint("hostile-eval-pipe");
+    ok(
+        &dir,
+        &[
+            "data",
+            "build",
+            "--lexicon",
+            &bundled("tests/fixtures/lexicon"),
+            "--words",
+            &bundled("tests/fixtures/smoke-words.txt"),
+            "--out",
+            "data",
+        ],
+    );
+    let (data, ckpt) = (dir.join("data"), dir.join("ckpt"));
+    let args = [
+        "eval",
+        "--data",
+        data.to_str().unwrap(),
+        "--checkpoint",
+        ckpt.to_str().unwrap(),
+        "--max-frames",
+        "10",
+        "--json",
+    ];
+    let out = with_closed_stdout(BIN, &args);
+    ends_quietly(&out, "eval --json");
+    assert_eq!(
+        out.status.signal(),
+        Some(13),
+        "eval --json never wrote: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn the_symlink_resolution_stops_on_a_loop() {
     let dir = scratch_with_checkpoint("hostile-loop");
