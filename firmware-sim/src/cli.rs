@@ -167,6 +167,12 @@ pub(crate) fn verdict(m: &Measured, e: &Estimate<'_>) -> Result<ExitCode, String
     }
 }
 
+const BUDGET_USAGE: &str = "usage: firmware-sim budget [--markdown] [--text WORD] [--qemu]\n\
+     Measures every bundled model at every level of detail signing WORD (default BERLIN) and \
+     reports flash, RAM and cycles per frame on every device profile: a plain table, or with \
+     --markdown the README's. --qemu runs the Cortex-M7 images firmware-sim/m7/run.sh builds under \
+     QEMU, adds their instruction counts and fails if a count leaves its agreement band.";
+
 /// `budget [--markdown] [--text WORD]`: every bundled model and level of detail on every profile.
 fn budget_table(args: &[String]) -> Result<ExitCode, String> {
     let mut markdown = false;
@@ -178,7 +184,11 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
             "--markdown" => markdown = true,
             "--qemu" => qemu = true,
             "--text" => word = value(&mut it, flag)?.to_string(),
-            other => return Err(format!("unknown argument {other}\n{}", crate::USAGE)),
+            "--help" | "-h" => {
+                println!("{BUDGET_USAGE}");
+                return Ok(ExitCode::SUCCESS);
+            }
+            other => return Err(format!("unknown argument {other}\n{BUDGET_USAGE}")),
         }
     }
     let lods = stgt_weights::avatar::AvatarView::parse(crate::avatar::AVATAR)

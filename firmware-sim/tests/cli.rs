@@ -39,6 +39,31 @@ fn a_closed_stdout_ends_every_report_quietly() {
     }
 }
 
+/// `budget --help` once answered "unknown argument --help".
+#[test]
+fn budget_explains_itself() {
+    let out = Command::new(BIN)
+        .args(["budget", "--help"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.starts_with("usage: firmware-sim budget") && text.contains("--markdown"),
+        "{text}"
+    );
+    let out = Command::new(BIN)
+        .args(["budget", "--nope"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("firmware-sim: unknown argument --nope\nusage: firmware-sim budget"),
+        "{err}"
+    );
+}
+
 #[test]
 fn update_and_boot_explain_themselves() {
     for args in [&["update", "--help"][..], &["boot", "--help"]] {

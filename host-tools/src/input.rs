@@ -3,7 +3,7 @@
 //! file of theirs reaches.
 
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
@@ -11,6 +11,36 @@ use anyhow::{Context, Result};
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
 /// Largest `meta.json` read: 65,535 glosses of 64 bytes each, quoted, fit in 8 MiB.
 pub const MAX_META_BYTES: u64 = 16 << 20;
+
+/// A bundled file (`models/default.stgt`, `assets/avatar.stga`), given relative to the repository
+/// root, wherever the command runs: here if it is here, else under `$STGT_HOME` if that is set,
+/// else in the nearest folder above the running executable that holds it (`cargo build` puts
+/// the binary in the checkout's `target/release/`).
+pub fn bundled(relative: &Path) -> Result<PathBuf> {
+    if relative.exists() {
+        return Ok(relative.to_path_buf());
+    }
+    if let Some(home) = std::env::var_os("STGT_HOME") {
+        let path = Path::new(&home).join(relative);
+        anyhow::ensure!(
+            path.exists(),
+            "{} is not in STGT_HOME={}",
+            relative.display(),
+            Path::new(&home).display()
+        );
+        return Ok(path);
+    }
+    let exe = std::env::current_exe().ok();
+    let above = exe.iter().flat_map(|e| e.ancestors().skip(1));
+    if let Some(found) = above.map(|d| d.join(relative)).find(|p| p.exists()) {
+        return Ok(found);
+    }
+    anyhow::bail!(
+        "{} is neither here nor above the host-tools executable: run from the repository root, \
+         set STGT_HOME to it, or name the file",
+        relative.display()
+    )
+}
 
 /// Fails unless `path` is (or links to) a regular file; `what` names it in the error.
 pub fn regular(path: &Path, what: &str) -> Result<std::fs::Metadata> {

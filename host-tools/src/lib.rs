@@ -17,6 +17,7 @@ pub mod input;
 pub mod model;
 pub mod output;
 pub mod pose;
+pub mod process;
 pub mod render;
 pub mod rng;
 pub mod seal;

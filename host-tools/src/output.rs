@@ -308,6 +308,33 @@ impl Write for AtomicFile {
     }
 }
 
+/// `--out` of an animation: GIF is the one encoding written, so the name must end `.gif` (a
+/// `x.png` or `x.mp4` would hold a GIF under a false name). A clap value parser.
+pub fn gif_path(s: &str) -> std::result::Result<PathBuf, String> {
+    named_for(s, "gif", "an animated GIF")
+}
+
+/// `--gltf`: the export is binary glTF, so the name must end `.glb` (a `.gltf` is the JSON form).
+pub fn glb_path(s: &str) -> std::result::Result<PathBuf, String> {
+    named_for(s, "glb", "a binary glTF")
+}
+
+/// `s` as a path whose extension is `ext` (any case), or a FIFO or device already there: a stream
+/// (`/dev/null`, a pipe) has no name to check and is written through.
+fn named_for(s: &str, ext: &str, what: &str) -> std::result::Result<PathBuf, String> {
+    let path = PathBuf::from(s);
+    let named = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+    let stream = std::fs::metadata(&path).is_ok_and(|m| !m.is_file() && !m.is_dir());
+    if named || stream {
+        Ok(path)
+    } else {
+        Err(format!("this writes {what}: name the file *.{ext}"))
+    }
+}
+
 /// Refuses an output path that is a directory or the same file as one of `inputs` (through any
 /// spelling, symbolic or hard link), before anything is read or written: writing it would destroy
 /// the input. An input that is a folder (a checkpoint, a corpus) protects every file inside it.
@@ -596,6 +623,27 @@ mod tests {
             .collect();
         v.sort();
         v
+    }
+
+    /// `x.png` or `x.mp4` once got a GIF under a false name, `--gltf x.gif` a GLB.
+    #[test]
+    fn an_output_is_named_for_what_it_holds_unless_it_is_a_stream() {
+        assert_eq!(gif_path("out/a.GIF"), Ok(PathBuf::from("out/a.GIF")));
+        assert_eq!(glb_path("a.glb"), Ok(PathBuf::from("a.glb")));
+        for bad in ["a.png", "a.mp4", "a", "a.gif.tmp", "gif"] {
+            let e = gif_path(bad).unwrap_err();
+            assert_eq!(e, "this writes an animated GIF: name the file *.gif");
+        }
+        assert!(glb_path("a.gif").unwrap_err().contains("*.glb"));
+        assert!(glb_path("a.gltf").is_err(), "a .gltf is the JSON form");
+        // A FIFO (as /dev/null or a pipe) has no name to check; a folder is not a stream.
+        let d = scratch("named");
+        let fifo = d.join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        assert!(made.unwrap().success());
+        assert_eq!(gif_path(fifo.to_str().unwrap()), Ok(fifo.clone()));
+        assert!(gif_path(d.to_str().unwrap()).is_err());
+        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]

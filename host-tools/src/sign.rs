@@ -53,29 +53,36 @@ pub const SPEED_RANGE: std::ops::RangeInclusive<f32> = 0.1..=10.0;
 /// One frame of 50 joints (image axes, shoulder widths: what the model and `.pose` files hold).
 pub type Joints = [[f32; 3]; JOINTS];
 
+/// The bundled int8 model, relative to the repository root ([`crate::input::bundled`]).
+pub const DEFAULT_MODEL: &str = "models/default.stgt";
+/// The bundled avatar, likewise.
+pub const DEFAULT_AVATAR: &str = "assets/avatar.stga";
+
 /// Arguments of `host-tools sign`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    /// The text to sign, e.g. "Gleis 3 Berlin" is refused (3 is not a letter), "Gleis drei
-    /// Berlin" is signed. Letters match the alphabet case-insensitively, longest first (Spanish
-    /// LL, Swiss SCH are one letter each).
+    /// The text to sign, e.g. "Gleis drei, Berlin-Mitte" is signed and "Gleis 3" refused (3 is
+    /// not a letter). Letters match the alphabet case-insensitively, longest first (Spanish LL,
+    /// Swiss SCH are one letter each); a hyphen, dash or slash breaks a word, and , ; : . ! ?
+    /// pause one more `--rest` before the next word. Any other character is refused by name.
     #[arg(long)]
     pub text: String,
     /// Animated GIF to write (optional with `--gltf`).
-    #[arg(long, required_unless_present = "gltf")]
+    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::gif_path)]
     pub out: Option<PathBuf>,
     /// Also write the signing avatar as a binary glTF 2.0 (`.glb`) for browser and 3D players:
     /// mesh, skin, vertex colours and the same IK's bone rotations per frame.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::output::glb_path)]
     pub gltf: Option<PathBuf>,
     /// Level of detail of the avatar mesh, in the GIF and the glTF (0 = full mesh).
     #[arg(long, default_value_t = 0)]
     pub lod: usize,
-    /// Device model file (int8).
-    #[arg(long, default_value = "models/default.stgt")]
+    /// Device model file (int8). The bundled default is found from any folder (beside the
+    /// executable's checkout, or under $STGT_HOME).
+    #[arg(long, default_value = DEFAULT_MODEL)]
     pub model: PathBuf,
-    /// Avatar file.
-    #[arg(long, default_value = "assets/avatar.stga")]
+    /// Avatar file; the bundled default is found as `--model`'s is.
+    #[arg(long, default_value = DEFAULT_AVATAR)]
     pub avatar: PathBuf,
     /// The signed language, for a model of several (e.g. ase, gsg, ssp; the error lists the
     /// model's). Leave it out for a model of one language.
@@ -172,19 +179,63 @@ pub struct Timeline {
     pub letters: Vec<(String, usize, usize)>,
 }
 
-/// The words of `text` as glosses ([`spell::glosses_for`]: for a model of several languages the
-/// language token leads each word), or one error naming every character the model cannot sign.
-pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<Vec<String>>> {
-    if text.split_whitespace().next().is_none() {
+/// Characters that break a word in two without a pause: hyphens, dashes and the slash
+/// ("Berlin-Mitte" is spelled as two words).
+pub const WORD_BREAKS: [char; 6] = ['-', '\u{2010}', '\u{2011}', '\u{2013}', '\u{2014}', '/'];
+/// Punctuation that ends a phrase: the next word follows after [`PAUSE_RESTS`] rests instead of
+/// one ("Gleis drei, Berlin").
+pub const PAUSES: [char; 6] = [',', ';', ':', '.', '!', '?'];
+/// Rests (each `--rest` long) between two words a [`PAUSES`] mark separates.
+pub const PAUSE_RESTS: usize = 2;
+
+/// A word of the text as glosses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Word {
+    /// Its glosses ([`spell::glosses_for`]: for a model of several languages the language token
+    /// leads).
+    pub glosses: Vec<String>,
+    /// A phrase ended before it (a [`PAUSES`] mark): a longer rest leads in.
+    pub after_pause: bool,
+}
+
+/// The words of `text` as glosses, split at white space and [`WORD_BREAKS`], with a pause after
+/// each [`PAUSES`] mark; or one error naming every other character the model cannot sign.
+pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<Word>> {
+    let mut split: Vec<(String, bool)> = Vec::new();
+    let (mut current, mut pause) = (String::new(), false);
+    for c in text.chars() {
+        let ends = c.is_whitespace() || WORD_BREAKS.contains(&c) || PAUSES.contains(&c);
+        if ends && !current.is_empty() {
+            split.push((std::mem::take(&mut current), pause));
+            pause = false;
+        }
+        if PAUSES.contains(&c) {
+            // A mark before the first word pauses nothing.
+            pause = !split.is_empty();
+        } else if !ends {
+            current.push(c);
+        }
+    }
+    if !current.is_empty() {
+        split.push((current, pause));
+    }
+    if split.is_empty() {
         bail!(
             "--text {}: nothing to sign (no letters)",
             spell::excerpt(text)
         );
     }
     // The whole text first, so that one error names every character of every word.
-    spell::glosses_for(text, vocab, language)?;
-    text.split_whitespace()
-        .map(|w| spell::glosses_for(w, vocab, language))
+    let all: Vec<&str> = split.iter().map(|(w, _)| w.as_str()).collect();
+    spell::glosses_for(&all.join(" "), vocab, language)?;
+    split
+        .iter()
+        .map(|(w, after_pause)| {
+            Ok(Word {
+                glosses: spell::glosses_for(w, vocab, language)?,
+                after_pause: *after_pause,
+            })
+        })
         .collect()
 }
 
@@ -481,25 +532,45 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
     };
 
     // Words longer than the decoder's gloss capacity are decoded in pieces, each led by the
-    // language token where the model has one.
-    let pieces: Vec<(usize, Vec<String>)> = words
+    // language token where the model has one; a word after a phrase's end rests longer first.
+    let rest_frames = (args.rest * model_fps).round() as usize;
+    let pieces: Vec<(usize, usize, Vec<String>)> = words
         .iter()
         .enumerate()
-        .flat_map(|(w, g)| {
+        .flat_map(|(w, word)| {
+            let g = &word.glosses;
             let (head, letters) = g.split_at(language_head(g));
             let room = max_glosses.saturating_sub(head.len()).max(1);
-            letters.chunks(room).map(move |c| (w, [head, c].concat()))
+            let lead_in = if word.after_pause {
+                PAUSE_RESTS * rest_frames
+            } else {
+                rest_frames
+            };
+            letters.chunks(room).enumerate().map(move |(i, c)| {
+                (
+                    w,
+                    if i == 0 { lead_in } else { rest_frames },
+                    [head, c].concat(),
+                )
+            })
         })
         .collect();
-    let rest_frames = (args.rest * model_fps).round() as usize;
     let mut line = Timeline::default();
-    for (done, (w, glosses)) in pieces.iter().enumerate() {
+    for (done, (w, rest_frames, glosses)) in pieces.iter().enumerate() {
         let (frames, counters) = model
             .decode(glosses)
             .with_context(|| format!("decoding {}", glosses.concat()))?;
         let letters = &glosses[language_head(glosses)..];
         let starts = letter_starts(&counters, frames.len(), letters.len());
-        append(&mut line, &frames, &starts, letters, *w, &rest, rest_frames);
+        append(
+            &mut line,
+            &frames,
+            &starts,
+            letters,
+            *w,
+            &rest,
+            *rest_frames,
+        );
         progress("decode", done as u64 + 1, pieces.len() as u64);
     }
     let decoded_frames = line.frames.len();
@@ -549,7 +620,7 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         text: args.text.clone(),
         words: words
             .iter()
-            .map(|w| {
+            .map(|Word { glosses: w, .. }| {
                 w[language_head(w)..]
                     .iter()
                     .map(|g| spell::letter_name(g))
@@ -584,7 +655,16 @@ pub fn peak_rss_kib() -> Option<u64> {
 }
 
 /// The command: a progress bar on the terminal, then one line (or the JSON summary).
-pub fn run(args: Args) -> Result<()> {
+pub fn run(mut args: Args) -> Result<()> {
+    // The defaults name bundled files, found from any working directory.
+    for (path, default, flag) in [
+        (&mut args.model, DEFAULT_MODEL, "--model"),
+        (&mut args.avatar, DEFAULT_AVATAR, "--avatar"),
+    ] {
+        if path.as_path() == Path::new(default) {
+            *path = crate::input::bundled(path).context(flag)?;
+        }
+    }
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{msg:>6} [{bar:40}] {pos}/{len}")
@@ -678,18 +758,54 @@ mod tests {
     #[test]
     fn unknown_letters_are_one_error_and_nothing_is_written() {
         let dir = tmp("unknown");
-        let a = args("Gleis 3 Berlin!", &dir);
+        let a = args("Gleis 3 (Berlin)!", &dir);
         let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
-        assert!(e.contains(r#"cannot sign "3", "!""#), "{e}");
+        assert!(e.contains(r#"cannot sign "3", "(", ")""#), "{e}");
+        assert!(e.ends_with("; spell numbers as words"), "{e}");
         assert!(e.contains("A B C D") && e.contains("Ü ß"), "{e}");
         assert!(!dir.join("out.gif").exists() && !dir.join("out.pose").exists());
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
     }
 
+    /// "Gleis drei, Berlin-Mitte" was refused ("spell numbers as words"): a hyphen or slash breaks
+    /// a word, a comma or full stop pauses before the next one by one more rest.
+    #[test]
+    fn punctuation_breaks_words_and_pauses_between_phrases() {
+        let vocab = [
+            "<pad>", "A", "B", "D", "E", "G", "I", "L", "M", "N", "R", "S", "T",
+        ];
+        let w = words("Gleis drei, Berlin-Mitte.", &vocab, None).unwrap();
+        let spelled: Vec<(String, bool)> = w
+            .iter()
+            .map(|w| (w.glosses.concat(), w.after_pause))
+            .collect();
+        let want = [
+            ("GLEIS", false),
+            ("DREI", false),
+            ("BERLIN", true),
+            ("MITTE", false),
+        ];
+        assert_eq!(spelled, want.map(|(g, p)| (g.to_string(), p)));
+        let w = words("A/B — A; B", &vocab, None).unwrap();
+        let pauses: Vec<bool> = w.iter().map(|w| w.after_pause).collect();
+        assert_eq!(pauses, [false, false, false, true]);
+        // On the bundled model: the pause is exactly one more rest of decoded frames.
+        let dir = tmp("pause");
+        let mut a = args("AB AB", &dir);
+        (a.out, a.pose) = (None, Some(dir.join("a.pose")));
+        let plain = sign(&a, &mut |_, _, _| {}).unwrap();
+        a.text = "AB, AB".into();
+        let paused = sign(&a, &mut |_, _, _| {}).unwrap();
+        let rest_frames = (a.rest * plain.model_fps).round() as usize;
+        assert!(rest_frames > 0);
+        assert_eq!(paused.decoded_frames, plain.decoded_frames + rest_frames);
+        assert_eq!(paused.words, plain.words);
+    }
+
     #[test]
     fn empty_text_is_an_error_and_nothing_is_written() {
         let dir = tmp("empty");
-        for text in ["", "  \t "] {
+        for text in ["", "  \t ", ", - ."] {
             let a = args(text, &dir);
             let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
             assert!(e.contains("nothing to sign"), "{e}");

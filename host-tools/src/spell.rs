@@ -135,7 +135,17 @@ pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result
                 "--language {lang}: the model signs one language and has no language tokens; leave --language out"
             );
         }
-        bail!("--language {lang}: the model signs {}", langs.join(", "));
+        let near = nearest(lang, &langs);
+        let hint = match near.as_slice() {
+            [] => String::new(),
+            [one] => format!("; did you mean {one}?"),
+            [rest @ .., last] => format!("; did you mean {} or {last}?", rest.join(", ")),
+        };
+        bail!(
+            "--language {}: the model signs {}{hint}",
+            excerpt(lang),
+            langs.join(", ")
+        );
     }
     let prefix = format!("{lang}:");
     let alphabet: Vec<&str> = vocab
@@ -146,6 +156,44 @@ pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result
     let mut out = vec![language_token(lang)];
     out.extend(letters.into_iter().map(|l| qualified(lang, l)));
     Ok(out)
+}
+
+/// The codes of `langs` closest to a code that is none of them: the same letters in another case,
+/// or else those one or two edits away (ISO 639-3 codes differ from the familiar abbreviations by a
+/// letter: ASL is `ase`).
+fn nearest<'a>(lang: &str, langs: &[&'a str]) -> Vec<&'a str> {
+    let lower = lang.to_lowercase();
+    let same: Vec<&str> = langs.iter().copied().filter(|l| *l == lower).collect();
+    if !same.is_empty() {
+        return same;
+    }
+    let distance = |l: &str| edit_distance(&lower, l);
+    let Some(best) = langs.iter().map(|l| distance(l)).min().filter(|&d| d <= 2) else {
+        return Vec::new();
+    };
+    langs
+        .iter()
+        .copied()
+        .filter(|l| distance(l) == best)
+        .collect()
+}
+
+/// Levenshtein distance over characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diagonal = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let above = row[j + 1];
+            row[j + 1] = (diagonal + usize::from(ca != cb))
+                .min(above + 1)
+                .min(row[j] + 1);
+            diagonal = above;
+        }
+    }
+    row[b.len()]
 }
 
 /// [`spell_with`], every character the alphabet lacks named in one error (`language` is "" for a
@@ -170,8 +218,13 @@ fn spell_or_explain<'a>(word: &str, alphabet: &[&'a str], language: &str) -> Res
     } else {
         format!(" {language}")
     };
+    let hint = if unknown.iter().any(|c| c.is_numeric()) {
+        "; spell numbers as words"
+    } else {
+        ""
+    };
     bail!(
-        "{}: the model cannot sign {} (not in its{of} alphabet: {}); spell numbers as words",
+        "{}: the model cannot sign {} (not in its{of} alphabet: {}){hint}",
         excerpt(word),
         unknown
             .iter()
@@ -217,6 +270,32 @@ mod tests {
         assert_eq!(gloss("ö"), "Ö");
         assert_eq!(gloss("ß"), "ß");
         assert_eq!(gloss("ll"), "LL");
+    }
+
+    /// `--language asl` got only the list; the familiar abbreviation is a letter from the code.
+    #[test]
+    fn a_near_miss_language_code_gets_a_suggestion() {
+        let vocab = [
+            "<pad>", "<ase>", "<asq>", "<gsg>", "ase:A", "asq:A", "gsg:A",
+        ];
+        let err = |l: &str| glosses_for("A", &vocab, Some(l)).unwrap_err().to_string();
+        assert_eq!(
+            err("asl"),
+            "--language \"asl\": the model signs ase, asq, gsg; did you mean ase or asq?"
+        );
+        assert!(
+            err("GSG").ends_with("; did you mean gsg?"),
+            "{}",
+            err("GSG")
+        );
+        assert!(err("gs").ends_with("; did you mean gsg?"), "{}", err("gs"));
+        assert!(
+            err("xyzzy").ends_with("signs ase, asq, gsg"),
+            "{}",
+            err("xyzzy")
+        );
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(edit_distance("", "ab"), 2);
     }
 
     #[test]

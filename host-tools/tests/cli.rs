@@ -3,11 +3,12 @@
 //! an output that is an input, arguments that mean nothing. Each must exit non-zero with one line
 //! that names the file and the problem, and leave nothing behind.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::process::Command;
 
 mod common;
 
-use common::{fails, root};
+use common::{BIN, fails, root};
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch_with_checkpoint(&format!("cli-{name}"))
@@ -260,10 +261,19 @@ fn render_and_sign_outputs() {
     let avatar = root().join("assets/avatar.stga");
     let (model, avatar) = (model.to_str().unwrap(), avatar.to_str().unwrap());
     std::fs::copy(avatar, d.join("avatar.stga")).unwrap();
+    // A GIF or glTF output is named for what it holds, so an input is reached through a link.
     fails(
         &d,
         &["render", "--pose", "clip.pose", "--out", "clip.pose"],
-        &["refusing to write clip.pose: it is the input clip.pose"],
+        &["invalid value 'clip.pose'", "name the file *.gif"],
+    );
+    std::os::unix::fs::symlink("clip.pose", d.join("clip.gif")).unwrap();
+    std::os::unix::fs::symlink("avatar.stga", d.join("avatar.glb")).unwrap();
+    std::os::unix::fs::symlink("avatar.stga", d.join("avatar.gif")).unwrap();
+    fails(
+        &d,
+        &["render", "--pose", "clip.pose", "--out", "clip.gif"],
+        &["refusing to write clip.gif: it is the input clip.pose"],
     );
     fails(
         &d,
@@ -274,9 +284,9 @@ fn render_and_sign_outputs() {
             "--avatar",
             "avatar.stga",
             "--gltf",
-            "avatar.stga",
+            "avatar.glb",
         ],
-        &["refusing to write avatar.stga"],
+        &["refusing to write avatar.glb"],
     );
     fails(
         &d,
@@ -287,11 +297,11 @@ fn render_and_sign_outputs() {
             "--avatar",
             "avatar.stga",
             "--out",
-            "x",
+            "x.gif",
             "--gltf",
-            "x",
+            "x.gif",
         ],
-        &["refusing to write x twice"],
+        &["invalid value 'x.gif'", "name the file *.glb"],
     );
     fails(
         &d,
@@ -304,9 +314,9 @@ fn render_and_sign_outputs() {
             "--avatar",
             "avatar.stga",
             "--out",
-            "avatar.stga",
+            "avatar.gif",
         ],
-        &["refusing to write avatar.stga: it is the input"],
+        &["refusing to write avatar.gif: it is the input"],
     );
     fails(
         &d,
@@ -316,5 +326,134 @@ fn render_and_sign_outputs() {
         ],
         &["refusing to write a.gif twice"],
     );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `import-avatar` without `--out` once replaced the bundled `assets/avatar.stga`: an existing
+/// file is refused before the wheel is fetched, unless `--force`.
+#[test]
+fn import_avatar_replaces_an_existing_file_only_with_force() {
+    let d = scratch("import");
+    std::fs::create_dir_all(d.join("assets")).unwrap();
+    std::fs::copy(
+        root().join("assets/avatar.stga"),
+        d.join("assets/avatar.stga"),
+    )
+    .unwrap();
+    fails(
+        &d,
+        &["import-avatar"],
+        &["assets/avatar.stga exists", "--force"],
+    );
+    fails(
+        &d,
+        &["import-avatar", "--wheel", "none.whl", "--out", "clip.pose"],
+        &["clip.pose exists", "--force"],
+    );
+    // With --force the refusal is gone: the next error is the missing wheel.
+    fails(
+        &d,
+        &["import-avatar", "--force", "--wheel", "none.whl"],
+        &["none.whl"],
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `sign` outside the repository root once failed ("reading model models/default.stgt: No such
+/// file or directory"): the bundled defaults are found above the executable or under STGT_HOME.
+#[test]
+fn sign_finds_the_bundled_model_and_avatar_from_any_folder() {
+    let d = scratch("anywhere");
+    let sign = |home: Option<&Path>| {
+        let mut c = Command::new(BIN);
+        c.args(["sign", "--text", "AB", "--size", "64x48", "--out", "ab.gif"])
+            .current_dir(&d)
+            .env_remove("STGT_HOME");
+        if let Some(h) = home {
+            c.env("STGT_HOME", h);
+        }
+        c.output().unwrap()
+    };
+    let root = root().canonicalize().unwrap();
+    if Path::new(BIN).canonicalize().unwrap().starts_with(&root) {
+        let out = sign(None);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            std::fs::read(d.join("ab.gif"))
+                .unwrap()
+                .starts_with(b"GIF89a")
+        );
+        std::fs::remove_file(d.join("ab.gif")).unwrap();
+    }
+    let out = sign(Some(&root));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(d.join("ab.gif").exists());
+    let out = sign(Some(&d));
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.starts_with("error: --model: models/default.stgt is not in STGT_HOME="),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+/// `train` as the README writes it once ran about 1 s a step on two cores (candle's thread pool,
+/// glibc returning its buffers) and printed nothing for minutes: it now sets one thread and the
+/// malloc tunables itself, says so, and reports its first step; a variable the user set wins.
+#[test]
+fn train_sets_its_fast_settings_and_reports_the_first_step() {
+    let d = scratch("train-defaults");
+    let build = Command::new(BIN)
+        .args(["data", "build", "--lexicon"])
+        .arg(root().join("tests/fixtures/lexicon"))
+        .arg("--words")
+        .arg(root().join("tests/fixtures/smoke-words.txt"))
+        .args(["--out", "data"])
+        .current_dir(&d)
+        .output()
+        .unwrap();
+    assert!(
+        build.status.success(),
+        "{}",
+        String::from_utf8_lossy(&build.stderr)
+    );
+    let train = |out: &str, threads: Option<&str>| {
+        let mut c = Command::new(BIN);
+        c.args([
+            "train", "--data", "data", "--steps", "2", "--out", out, "--config",
+        ])
+        .arg(root().join("configs/tiny.json"))
+        .current_dir(&d)
+        .env_remove("RAYON_NUM_THREADS")
+        .env_remove("GLIBC_TUNABLES");
+        if let Some(t) = threads {
+            c.env("RAYON_NUM_THREADS", t);
+        }
+        let o = c.output().unwrap();
+        let (stdout, stderr) = (
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        );
+        assert!(o.status.success(), "{stderr}");
+        (stdout, stderr)
+    };
+    let (stdout, stderr) = train("run", None);
+    assert!(
+        stderr.contains("train: RAYON_NUM_THREADS=1, glibc malloc tuned for candle"),
+        "{stderr}"
+    );
+    assert!(stdout.starts_with("step 1: loss "), "{stdout}");
+    assert!(stdout.contains("trained 2 steps"), "{stdout}");
+    let (_, stderr) = train("run2", Some("2"));
+    assert!(stderr.contains("train: RAYON_NUM_THREADS=2,"), "{stderr}");
     let _ = std::fs::remove_dir_all(&d);
 }

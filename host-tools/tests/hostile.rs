@@ -30,6 +30,17 @@ fn ok(dir: &Path, args: &[&str]) {
     );
 }
 
+/// A float decode of the scratch checkpoint `ckpt` to `x.pose`.
+const INFER_AB: [&str; 7] = [
+    "infer",
+    "--checkpoint",
+    "ckpt",
+    "--word",
+    "AB",
+    "--out",
+    "x.pose",
+];
+
 fn bundled(path: &str) -> String {
     root().join(path).to_string_lossy().into_owned()
 }
@@ -152,9 +163,13 @@ fn a_socket_output_is_refused() {
 #[test]
 fn no_file_of_a_float_checkpoint_can_be_an_output() {
     let dir = scratch_with_checkpoint("hostile-ckpt");
+    // Any file in the folder, not only the three the loader reads (outputs are named for their
+    // format, so these two are a user's files kept beside the checkpoint).
+    std::fs::write(dir.join("ckpt/preview.glb"), b"glTF").unwrap();
+    std::fs::write(dir.join("ckpt/preview.gif"), b"GIF89a").unwrap();
     for (flag, file) in [
         ("--pose", "ckpt/model.safetensors"),
-        ("--gltf", "ckpt/meta.json"),
+        ("--gltf", "ckpt/preview.glb"),
     ] {
         fails(
             &dir,
@@ -173,11 +188,11 @@ fn no_file_of_a_float_checkpoint_can_be_an_output() {
             "--float",
             "ckpt",
             "--out",
-            "ckpt/config.json",
+            "ckpt/preview.gif",
         ],
         &[
             "refusing to write",
-            "ckpt/config.json",
+            "ckpt/preview.gif",
             "inside the input folder ckpt",
         ],
     );
@@ -371,22 +386,13 @@ fn bench_decode_bounds_its_frames() {
 #[test]
 fn a_checkpoint_file_that_is_a_device_fifo_or_huge_is_refused() {
     let dir = scratch_with_checkpoint("hostile-ckpt-files");
-    let infer = [
-        "infer",
-        "--checkpoint",
-        "ckpt",
-        "--word",
-        "AB",
-        "--out",
-        "x.pose",
-    ];
     // config.json linked to the zero device read 2.1 GB before failing.
     std::fs::remove_file(dir.join("ckpt/config.json")).unwrap();
     std::os::unix::fs::symlink("/dev/zero", dir.join("ckpt/config.json")).unwrap();
-    fails(&dir, &infer, &["config", "not a regular file"]);
+    fails(&dir, &INFER_AB, &["config", "not a regular file"]);
     std::fs::remove_file(dir.join("ckpt/config.json")).unwrap();
     std::fs::write(dir.join("ckpt/config.json"), vec![b' '; 2 << 20]).unwrap();
-    fails(&dir, &infer, &["config", "larger than"]);
+    fails(&dir, &INFER_AB, &["config", "larger than"]);
     std::fs::copy(
         root().join("models/default/config.json"),
         dir.join("ckpt/config.json"),
@@ -395,7 +401,7 @@ fn a_checkpoint_file_that_is_a_device_fifo_or_huge_is_refused() {
     // A FIFO as the weights blocked for ever.
     std::fs::remove_file(dir.join("ckpt/model.safetensors")).unwrap();
     mkfifo(&dir.join("ckpt/model.safetensors"));
-    fails(&dir, &infer, &["not a regular file"]);
+    fails(&dir, &INFER_AB, &["not a regular file"]);
 }
 
 #[test]
@@ -415,15 +421,7 @@ fn huge_weights_fail_the_decode_instead_of_writing_nan_or_1e30() {
     save_tensors(&weights, &tensors).unwrap();
     fails(
         &dir,
-        &[
-            "infer",
-            "--checkpoint",
-            "ckpt",
-            "--word",
-            "AB",
-            "--out",
-            "x.pose",
-        ],
+        &INFER_AB,
         &["decoded frame 0, joint", "weights are broken"],
     );
 }

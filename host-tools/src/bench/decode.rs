@@ -118,13 +118,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
     if std::env::var("RAYON_NUM_THREADS").as_deref() != Ok("1") {
         // candle reads the variable at every matmul; setting it in-process needs `unsafe`
         // (`set_var`), re-executing does not.
-        let exe = std::env::current_exe().context("locating the host-tools binary")?;
-        let status = std::process::Command::new(exe)
-            .args(std::env::args_os().skip(1))
-            .env("RAYON_NUM_THREADS", "1")
-            .status()
-            .context("re-running the benchmark with RAYON_NUM_THREADS=1")?;
-        std::process::exit(status.code().unwrap_or(1));
+        crate::process::rerun(&[("RAYON_NUM_THREADS", "1")], "the benchmark")?;
     }
     let device = Device::Cpu;
     let (model, label) = match &a.checkpoint {

@@ -35,11 +35,11 @@ pub struct Args {
     #[arg(long)]
     pub avatar: Option<PathBuf>,
     /// Animated GIF to write (optional with `--gltf`).
-    #[arg(long, required_unless_present = "gltf")]
+    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::gif_path)]
     pub out: Option<PathBuf>,
     /// Also write the clip on the avatar (needs `--avatar`) as a binary glTF 2.0 (`.glb`): mesh at
     /// `--lod`, skin, vertex colours and one rotation keyframe per bone per frame from the same IK.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::output::glb_path)]
     pub gltf: Option<PathBuf>,
     /// Also write every frame as `DIR/frame_0000.png`, … (created if missing).
     #[arg(long)]

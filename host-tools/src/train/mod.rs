@@ -97,6 +97,16 @@ pub struct Options {
 
 /// Runs the command.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    // candle's pool busy-waits on a small CPU and glibc re-faults its buffers every step: one
+    // thread and the malloc tunables train several times faster there (docs/PERFORMANCE.md,
+    // "Training defaults"). Set either variable to choose otherwise.
+    crate::process::rerun_with_defaults(
+        &[
+            ("RAYON_NUM_THREADS", "1"),
+            ("GLIBC_TUNABLES", crate::process::MALLOC_TUNABLES),
+        ],
+        "train",
+    )?;
     let mut config = Config::load(&args.config)?;
     if let Some(s) = args.steps {
         config.train.steps = s;
@@ -114,6 +124,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         config.train.seed = s;
     }
     let data = load_dataset(&args.data)?;
+    // Stated before the first step, so a slow run can be told why (or that it is as fast as set).
+    let threads = std::env::var("RAYON_NUM_THREADS").unwrap_or_default();
+    let tuned = std::env::var("GLIBC_TUNABLES").is_ok_and(|t| t == crate::process::MALLOC_TUNABLES);
+    eprintln!(
+        "train: RAYON_NUM_THREADS={threads}, glibc malloc {}",
+        if tuned {
+            "tuned for candle (GLIBC_TUNABLES)"
+        } else {
+            "as GLIBC_TUNABLES sets it"
+        }
+    );
     let state = train(
         &data,
         &config,
@@ -349,6 +370,7 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
     );
     bar.set_position(state.step as u64);
     let started = Instant::now();
+    let first_step = state.step;
     let seconds_before = state.seconds;
     let mut window = (0f64, 0usize);
     while state.step < end {
@@ -363,6 +385,15 @@ pub fn train(data: &Dataset, config: &Config, out: &Path, opts: Options) -> anyh
         state.step += 1;
         bar.set_position(state.step as u64);
         bar.set_message(format!("loss {lv:.5} (joints {joint:.5})"));
+        if bar.is_hidden() && opts.progress && state.step == first_step + 1 {
+            // No terminal, so no bar: a log still hears from the first step.
+            println!(
+                "step {}: loss {lv:.5} ({:.2} s; a line every {} steps)",
+                state.step,
+                started.elapsed().as_secs_f64(),
+                tc.eval_every.max(1)
+            );
+        }
         if state.step % tc.eval_every.max(1) == 0 || state.step == end {
             state
                 .train_curve
