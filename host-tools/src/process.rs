@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 
 /// glibc's malloc kept from returning and re-faulting candle's large buffers every step: mmap only
 /// above 32 MiB, never trim below 16 GiB, grow the heap 256 MiB at a time. Speed only; measured in
-/// `models/README.md`.
+/// docs/PERFORMANCE.md, "Training defaults".
 pub const MALLOC_TUNABLES: &str = "glibc.malloc.mmap_threshold=33554432:\
 glibc.malloc.trim_threshold=17179869184:glibc.malloc.top_pad=268435456";
 
