@@ -266,6 +266,25 @@ fn words_are_spelled_in_a_language_of_a_model_of_several() {
     );
     let n = crate::sign::glosses(&view, Some("gss"), "Λαμια", &mut ids).unwrap();
     assert_eq!(n, 6);
+    // Turkish: i is the dotted İ, ı the dotless I (the host speller's folding); "izmir" was
+    // spelled with the dotless I on the device.
+    for (word, want) in [
+        (
+            "izmir",
+            ["<tsm>", "tsm:İ", "tsm:Z", "tsm:M", "tsm:İ", "tsm:R"],
+        ),
+        (
+            "İZMİR",
+            ["<tsm>", "tsm:İ", "tsm:Z", "tsm:M", "tsm:İ", "tsm:R"],
+        ),
+        (
+            "ırmak",
+            ["<tsm>", "tsm:I", "tsm:R", "tsm:M", "tsm:A", "tsm:K"],
+        ),
+    ] {
+        let n = crate::sign::glosses(&view, Some("tsm"), word, &mut ids).unwrap();
+        assert_eq!(names(&ids[..n]), want, "{word}");
+    }
     // Greek Ο is not in the lexicon (its recording is not a letter clip); in "ΛΑΜΙΟ" it is the
     // fifth letter. A language without a token, and plain spelling of letters named by language,
     // fail as plainly.

@@ -152,7 +152,7 @@ pub fn glosses(
             let Some(letter) = letter else {
                 continue;
             };
-            if let Some(bytes) = prefix_ignoring_case(rest, letter) {
+            if let Some(bytes) = prefix_ignoring_case(rest, letter, language == Some("tsm")) {
                 let chars = letter.chars().count();
                 if best.is_none_or(|(_, c, _)| chars > c) {
                     best = Some((id, chars, bytes));
@@ -181,13 +181,27 @@ fn concat<'b>(buf: &'b mut [u8; MAX_NAME], parts: &[&str]) -> Option<&'b str> {
 }
 
 /// If `text` starts with `letter` when both are upper-cased character by character, the bytes of
-/// `text` that matched.
-fn prefix_ignoring_case(text: &str, letter: &str) -> Option<usize> {
+/// `text` that matched. In Turkish (`turkish`) the dotted and the dotless i are two letters, each
+/// with its own capital (i/İ, ı/I), as the host speller folds them.
+fn prefix_ignoring_case(text: &str, letter: &str, turkish: bool) -> Option<usize> {
+    let upper = |c: char| {
+        let own = match (turkish, c) {
+            (true, 'i') => Some('İ'),
+            (true, 'ı') => Some('I'),
+            _ => None,
+        };
+        own.into_iter().chain(
+            own.is_none()
+                .then(|| c.to_uppercase())
+                .into_iter()
+                .flatten(),
+        )
+    };
     let mut bytes = 0;
     let mut chars = text.chars();
     for l in letter.chars() {
         let t = chars.next()?;
-        if t != l && !t.to_uppercase().eq(l.to_uppercase()) {
+        if t != l && !upper(t).eq(upper(l)) {
             return None;
         }
         bytes += t.len_utf8();
