@@ -412,20 +412,7 @@ fn sign_finds_the_bundled_model_and_avatar_from_any_folder() {
 #[test]
 fn train_sets_its_fast_settings_and_reports_the_first_step() {
     let d = scratch("train-defaults");
-    let build = Command::new(BIN)
-        .args(["data", "build", "--lexicon"])
-        .arg(root().join("tests/fixtures/lexicon"))
-        .arg("--words")
-        .arg(root().join("tests/fixtures/smoke-words.txt"))
-        .args(["--out", "data"])
-        .current_dir(&d)
-        .output()
-        .unwrap();
-    assert!(
-        build.status.success(),
-        "{}",
-        String::from_utf8_lossy(&build.stderr)
-    );
+    common::smoke_corpus_in(&d, "data");
     let train = |out: &str, threads: Option<&str>| {
         let mut c = Command::new(BIN);
         c.args([

@@ -275,19 +275,7 @@ fn a_closed_stdout_ends_each_printing_command_quietly() {
 #[test]
 fn eval_json_into_a_closed_stdout_ends_by_sigpipe() {
     let dir = scratch_with_checkpoint("hostile-eval-pipe");
-    ok(
-        &dir,
-        &[
-            "data",
-            "build",
-            "--lexicon",
-            &bundled("tests/fixtures/lexicon"),
-            "--words",
-            &bundled("tests/fixtures/smoke-words.txt"),
-            "--out",
-            "data",
-        ],
-    );
+    common::smoke_corpus_in(&dir, "data");
     let (data, ckpt) = (dir.join("data"), dir.join("ckpt"));
     let args = [
         "eval",

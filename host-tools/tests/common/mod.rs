@@ -86,3 +86,21 @@ pub fn fails(dir: &Path, args: &[&str], want: &[&str]) {
         .collect();
     assert!(after == hashes, "{args:?} changed an input");
 }
+
+/// Builds the fixture lexicon's smoke corpus (`tests/fixtures/smoke-words.txt`) into `dir/out`.
+pub fn smoke_corpus_in(dir: &Path, out: &str) {
+    let o = Command::new(BIN)
+        .args(["data", "build", "--lexicon"])
+        .arg(root().join("tests/fixtures/lexicon"))
+        .arg("--words")
+        .arg(root().join("tests/fixtures/smoke-words.txt"))
+        .args(["--out", out])
+        .current_dir(dir)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "data build: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
