@@ -323,10 +323,61 @@ pub struct Estimate<'a> {
     pub playback: Playback,
     /// Flash needed (code, model, avatar at this level).
     pub flash: usize,
-    /// RAM needed (decoder, view, avatar buffers, framebuffer, IK state, stack, decoded frames).
+    /// RAM needed: the sum of [`Estimate::ram_parts`].
     pub ram: usize,
+    /// What the RAM holds, each part once: the report, its JSON and the overflow line all list
+    /// these, so their sums agree.
+    pub ram_parts: RamParts,
     /// What does not fit.
     pub overflows: Vec<Overflow>,
+}
+
+/// The RAM a configuration needs, by part (bytes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RamParts {
+    /// The decoder's plan (f32 words and int8 bytes).
+    pub decoder: usize,
+    /// The parsed model view.
+    pub view: usize,
+    /// The avatar's per-frame buffers.
+    pub avatar: usize,
+    /// Framebuffer and depth buffer.
+    pub framebuffer: usize,
+    /// The IK state carried between frames.
+    pub ik: usize,
+    /// The painted peak stack.
+    pub stack: usize,
+    /// Frames decoded ahead of playback (0 when it plays in real time).
+    pub decoded_frames: usize,
+}
+
+impl RamParts {
+    /// Their sum.
+    pub fn total(&self) -> usize {
+        self.decoder
+            + self.view
+            + self.avatar
+            + self.framebuffer
+            + self.ik
+            + self.stack
+            + self.decoded_frames
+    }
+}
+
+impl std::fmt::Display for RamParts {
+    /// `decoder plan D + model view V + …`, each part named once.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "decoder plan {} + model view {} + avatar buffers {} + framebuffer {} + IK state {} + \
+             stack {}",
+            self.decoder, self.view, self.avatar, self.framebuffer, self.ik, self.stack
+        )?;
+        if self.decoded_frames > 0 {
+            write!(f, " + decoded frames {}", self.decoded_frames)?;
+        }
+        Ok(())
+    }
 }
 
 impl<'a> Estimate<'a> {
@@ -375,27 +426,22 @@ impl<'a> Estimate<'a> {
             Playback::DecodeAhead { .. } => m.frames * FRAME_BYTES,
             _ => 0,
         };
-        let view = size_of::<ModelView<'static>>();
-        let ik = size_of::<IkState>();
-        let stack = m.stack_peak().unwrap_or(0);
-        let ram = m.decoder_ram() + view + m.avatar_ram + m.framebuffer + ik + stack + ahead;
+        let ram_parts = RamParts {
+            decoder: m.decoder_ram(),
+            view: size_of::<ModelView<'static>>(),
+            avatar: m.avatar_ram,
+            framebuffer: m.framebuffer,
+            ik: size_of::<IkState>(),
+            stack: m.stack_peak().unwrap_or(0),
+            decoded_frames: ahead,
+        };
+        let ram = ram_parts.total();
         let mut overflows = Vec::new();
         if ram > p.ram {
             overflows.push(Overflow {
                 what: "RAM",
                 needed: ram,
-                parts: format!(
-                    "decoder plan {} + model view {view} + avatar buffers {} + framebuffer {} + \
-                     IK state {ik} + stack {stack}{}",
-                    m.decoder_ram(),
-                    m.avatar_ram,
-                    m.framebuffer,
-                    if ahead > 0 {
-                        format!(" + decoded frames {ahead}")
-                    } else {
-                        String::new()
-                    }
-                ),
+                parts: ram_parts.to_string(),
                 available: p.ram,
             });
             // What the rest leaves for the avatar: the vertex count a smaller mesh must keep to.
@@ -436,6 +482,7 @@ impl<'a> Estimate<'a> {
             playback,
             flash,
             ram,
+            ram_parts,
             overflows,
         }
     }
@@ -522,11 +569,11 @@ impl std::fmt::Display for Estimate<'_> {
         )?;
         writeln!(
             f,
-            "  RAM: {} bytes of {}: decoder plan {} ({} f32 words + {} i8 bytes, {}), model view {}, \
-             avatar buffers {}, framebuffer 320x240 RGB565 + z {}, IK state {}",
+            "  RAM: {} bytes of {} = {} (decoder plan: {} f32 words + {} i8 bytes, {}; framebuffer \
+             320x240 RGB565 + z)",
             self.ram,
             p.ram,
-            m.decoder_ram(),
+            self.ram_parts,
             m.plan.f32_words,
             m.plan.i8_bytes,
             if m.static_decoder {
@@ -534,10 +581,6 @@ impl std::fmt::Display for Estimate<'_> {
             } else {
                 "reserved at start-up"
             },
-            size_of::<ModelView<'static>>(),
-            m.avatar_ram,
-            m.framebuffer,
-            size_of::<IkState>(),
         )?;
         writeln!(
             f,
@@ -580,9 +623,14 @@ impl std::fmt::Display for Estimate<'_> {
             ms(self.draw),
             ms(self.word)
         )?;
-        write!(f, "  playback at {} fps: {}", m.fps, self.playback)?;
-        if let Some(line) = self.overflow_line() {
-            write!(f, "\n  DOES NOT FIT: {line}")?;
+        match self.overflow_line() {
+            // The verdict first: a timing of a configuration that cannot run is only a what-if.
+            Some(line) => write!(
+                f,
+                "  DOES NOT FIT: {line}\n  playback at {} fps, if it fitted: {}",
+                m.fps, self.playback
+            )?,
+            None => write!(f, "  playback at {} fps: {}", m.fps, self.playback)?,
         }
         Ok(())
     }
@@ -634,7 +682,7 @@ impl Estimate<'_> {
         format!(
             "{{\"profile\":{},\"model\":{},\"kind\":{},\"lod\":{},\"word\":{},\
              \"flash\":{{\"total\":{},\"code\":{},\"model\":{},\"avatar\":{},\"available\":{}}},\
-             \"ram\":{{\"total\":{},\"decoder\":{},\"decoder_static\":{},\"avatar\":{},\"framebuffer\":{},\"available\":{}}},\
+             \"ram\":{{\"total\":{},\"decoder\":{},\"decoder_static\":{},\"view\":{},\"avatar\":{},\"framebuffer\":{},\"ik\":{},\"stack\":{},\"decoded_frames\":{},\"available\":{}}},\
              \"stack\":{{\"parse\":{},\"decode\":{},\"draw\":{}}},\"heap_allocations\":{},\
              \"fps\":{},\"frames\":{},\"macs\":{{\"start\":{},\"frame_mean\":{},\"frame_max\":{}}},\
              \"vertices\":{},\"triangles\":{},\"pixels\":{},\
@@ -651,10 +699,14 @@ impl Estimate<'_> {
             m.avatar_flash,
             json_opt(p.flash),
             self.ram,
-            m.decoder_ram(),
+            self.ram_parts.decoder,
             m.static_decoder,
-            m.avatar_ram,
-            m.framebuffer,
+            self.ram_parts.view,
+            self.ram_parts.avatar,
+            self.ram_parts.framebuffer,
+            self.ram_parts.ik,
+            self.ram_parts.stack,
+            self.ram_parts.decoded_frames,
             p.ram,
             json_opt(m.stack[0]),
             json_opt(m.stack[1]),

@@ -82,3 +82,47 @@ fn update_and_boot_explain_themselves() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("update needs --flash IMAGE"));
 }
+
+/// The report once said "real time" just above "DOES NOT FIT", and its JSON `ram` parts did not add
+/// up to `total` (the stack was missing).
+#[test]
+fn a_report_that_does_not_fit_says_so_first_and_its_ram_adds_up() {
+    // 192 KiB of SRAM: no model and avatar of ours will fit it.
+    let args = ["--profile", "stm32f4", "--text", "BERLIN", "--lod", "2"];
+    let out = Command::new(BIN).args(args).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let verdict = text
+        .find("  DOES NOT FIT: ")
+        .expect("the report of a part too small");
+    let playback = text.find("  playback at").unwrap();
+    assert!(verdict < playback, "{text}");
+    assert!(text.contains(", if it fitted: "), "{text}");
+    let out = Command::new(BIN).args(args).arg("--json").output().unwrap();
+    let json = String::from_utf8_lossy(&out.stdout);
+    let ram = json
+        .split("\"ram\":{")
+        .nth(1)
+        .unwrap()
+        .split('}')
+        .next()
+        .unwrap();
+    let field = |name: &str| -> usize {
+        let at = ram.find(&format!("\"{name}\":")).unwrap() + name.len() + 3;
+        ram[at..].split(',').next().unwrap().parse().unwrap()
+    };
+    let parts = [
+        "decoder",
+        "view",
+        "avatar",
+        "framebuffer",
+        "ik",
+        "stack",
+        "decoded_frames",
+    ];
+    assert_eq!(
+        parts.iter().map(|p| field(p)).sum::<usize>(),
+        field("total"),
+        "{ram}"
+    );
+    assert!(field("stack") > 0, "{ram}");
+}
