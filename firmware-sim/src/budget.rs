@@ -156,22 +156,40 @@ fn code_size() -> Option<Code> {
 }
 
 /// What the device path produced on the measuring thread.
-struct Run {
-    signed: Result<sign::Signed, stgt_core::Error>,
+struct Run<'w> {
+    /// Whether the counter ended every word, or the word that failed.
+    signed: Result<bool, (&'w str, stgt_core::Error)>,
     frame: Result<avatar::Frame, stgt_core::Error>,
     stack: [Option<usize>; 3],
 }
 
-/// Measures decoding `word` with `model` and drawing the bundled avatar at `lod`.
+/// The words of `text` as a device signs them, one decode each: split at white space, hyphens,
+/// dashes, slashes and sentence punctuation, as `host-tools sign` splits them.
+pub fn words(text: &str) -> Vec<&str> {
+    const BREAKS: [char; 12] = [
+        '-', '\u{2010}', '\u{2011}', '\u{2013}', '\u{2014}', '/', ',', ';', ':', '.', '!', '?',
+    ];
+    text.split(|c: char| c.is_whitespace() || BREAKS.contains(&c))
+        .filter(|w| !w.is_empty())
+        .collect()
+}
+
+/// Measures decoding `text` (a word or a sentence, one decode per [`words`] word, in the same
+/// static storage) with `model` and drawing the bundled avatar at `lod`. A later word's decoder
+/// start is counted into its first frame: playback is already running when it starts.
 ///
 /// Errors: one line naming what failed (a model or avatar rejected, a letter unknown, a level
-/// the avatar lacks).
+/// the avatar lacks, no word at all).
 pub fn measure(
     model: Model,
     language: Option<&str>,
-    word: &str,
+    text: &str,
     lod: usize,
 ) -> Result<Measured, String> {
+    let words = words(text);
+    if words.is_empty() {
+        return Err(format!("--text {text:?}: no word to sign"));
+    }
     let view =
         ModelView::parse(model.bytes).map_err(|e| format!("{} rejected: {e}", model.path))?;
     let plan = MemoryPlan::for_model(&view, sign::MAX_GLOSSES).map_err(|e| e.to_string())?;
@@ -202,6 +220,8 @@ pub fn measure(
         .map_err(|_| "avatar storage poisoned".to_string())?;
     let mut buffers = avatar_storage.buffers();
     let mut state = IkState::new();
+    // Frames each word decoded (allocated here: the decode is counted for heap calls).
+    let mut word_frames = vec![0usize; words.len()];
 
     let (run, heap_calls) = std::thread::scope(|s| {
         std::thread::Builder::new()
@@ -213,7 +233,15 @@ pub fn measure(
                 });
                 heap::count(|| {
                     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
-                        sign::sign_in(&view, language, word, f32s, i8s, &mut |_| {})
+                        let mut ended = true;
+                        for (word, frames) in words.iter().zip(word_frames.iter_mut()) {
+                            let signed =
+                                sign::sign_in(&view, language, word, f32s, i8s, &mut |_| {})
+                                    .map_err(|e| (*word, e))?;
+                            *frames = signed.frames;
+                            ended &= signed.ended;
+                        }
+                        Ok(ended)
                     });
                     let (frame, draw_stack) = paint::peak_stack(PAINT, || {
                         avatar::draw_lod(&av, &avatar::FRAME, lod, &mut state, &mut buffers)
@@ -229,12 +257,28 @@ pub fn measure(
             .join()
             .map_err(|_| "the measuring thread panicked".to_string())
     })?;
-    let signed = run
+    let ended = run
         .signed
-        .map_err(|e| format!("decoding {word} failed: {e}"))?;
+        .map_err(|(word, e)| format!("decoding {word} failed: {e}"))?;
     let frame = run.frame.map_err(|e| format!("avatar frame failed: {e}"))?;
-    let macs = macs::count(&view, language, word, signed.frames)
-        .map_err(|e| format!("counting MACs failed: {e}"))?;
+    let mut macs = Macs {
+        start: 0,
+        frames: Vec::new(),
+    };
+    for (i, (word, &frames)) in words.iter().zip(&word_frames).enumerate() {
+        let m = macs::count(&view, language, word, frames)
+            .map_err(|e| format!("counting MACs failed: {e}"))?;
+        if i == 0 {
+            macs.start = m.start;
+            macs.frames = m.frames;
+        } else {
+            let first = macs.frames.len();
+            macs.frames.extend(m.frames);
+            if let Some(f) = macs.frames.get_mut(first) {
+                *f += m.start;
+            }
+        }
+    }
 
     let others: usize = (0..av.lod_count())
         .filter(|&l| l != lod)
@@ -245,8 +289,8 @@ pub fn measure(
         lod,
         lods: av.lod_count(),
         word: match language {
-            Some(l) => format!("{word} ({l})"),
-            None => word.to_string(),
+            Some(l) => format!("{text} ({l})"),
+            None => text.to_string(),
         },
         code: code_size(),
         avatar_flash: avatar::AVATAR.len().saturating_sub(others),
@@ -258,8 +302,8 @@ pub fn measure(
         stack_source: HOST_STACK,
         heap_calls,
         fps: f64::from(view.config().fps),
-        frames: signed.frames,
-        ended: signed.ended,
+        frames: macs.frames.len(),
+        ended,
         macs,
         vertices: frame.vertices,
         triangles: frame.triangles,

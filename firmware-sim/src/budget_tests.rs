@@ -178,3 +178,29 @@ fn playback_is_real_time_decode_ahead_or_too_slow_as_the_period_allows() {
         Playback::DecodeAhead { .. }
     ));
 }
+
+/// The device speller once took one word only ("Gleis drei Berlin" was refused): a sentence is
+/// split as `host-tools sign` splits it and each word decoded on its own in the same storage,
+/// so two words cost what each costs alone, the second's start counted into its first frame.
+#[test]
+fn a_sentence_is_decoded_word_by_word() {
+    assert_eq!(
+        budget::words("Gleis drei, Berlin-Mitte."),
+        ["Gleis", "drei", "Berlin", "Mitte"]
+    );
+    assert!(budget::words(" ,-/ ").is_empty());
+    let lod = smallest_lod();
+    let one = budget::measure(MODELS[0], None, "BERLIN", lod).unwrap();
+    let two = budget::measure(MODELS[0], None, "BERLIN, BERLIN", lod).unwrap();
+    assert_eq!(two.frames, 2 * one.frames);
+    assert_eq!(two.macs.start, one.macs.start);
+    let (a, b) = two.macs.frames.split_at(one.frames);
+    assert_eq!(a, one.macs.frames.as_slice());
+    assert_eq!(b[0], one.macs.frames[0] + one.macs.start);
+    assert_eq!(&b[1..], &one.macs.frames[1..]);
+    assert_eq!(two.heap_calls, 0);
+    assert_eq!(two.word, "BERLIN, BERLIN");
+    let e = budget::measure(MODELS[0], None, "BERLIN Gleis3", lod).unwrap_err();
+    assert!(e.starts_with("decoding Gleis3 failed: "), "{e}");
+    assert!(budget::measure(MODELS[0], None, " . ", lod).is_err());
+}

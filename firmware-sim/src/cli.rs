@@ -167,13 +167,14 @@ pub(crate) fn verdict(m: &Measured, e: &Estimate<'_>) -> Result<ExitCode, String
     }
 }
 
-const BUDGET_USAGE: &str = "usage: firmware-sim budget [--markdown] [--text WORD] [--qemu]\n\
-     Measures every bundled model at every level of detail signing WORD (default BERLIN) and \
+const BUDGET_USAGE: &str = "usage: firmware-sim budget [--markdown] [--text TEXT] [--qemu]\n\
+     Measures every bundled model at every level of detail signing TEXT (default BERLIN; a \
+     sentence is decoded word by word) and \
      reports flash, RAM and cycles per frame on every device profile: a plain table, or with \
      --markdown the README's. --qemu runs the Cortex-M7 images firmware-sim/m7/run.sh builds under \
      QEMU, adds their instruction counts and fails if a count leaves its agreement band.";
 
-/// `budget [--markdown] [--text WORD]`: every bundled model and level of detail on every profile.
+/// `budget [--markdown] [--text TEXT]`: every bundled model and level of detail on every profile.
 fn budget_table(args: &[String]) -> Result<ExitCode, String> {
     let mut markdown = false;
     let mut qemu = false;

@@ -8,9 +8,9 @@
 //! as firmware does; a whole-workspace build unifies features with the host tools, which is why the
 //! freestanding proof (`freestanding/`) exists. Fault injection is in [`fault`] (tests only).
 //!
-//! The integrator's questions per device: `firmware-sim --profile NAME [--text WORD] [--model
+//! The integrator's questions per device: `firmware-sim --profile NAME [--text TEXT] [--model
 //! PATH] [--language CODE] [--lod N] [--json]` (`--language` for a model of several languages,
-//! e.g. `models/multi.stgt`) reports flash, RAM, painted stack, heap calls after start-up (a
+//! e.g. `models/multi.stgt`; a sentence is decoded word by word) reports flash, RAM, painted stack, heap calls after start-up (a
 //! counting global allocator: any is a failure), MACs, vertices and pixels per frame and the time
 //! they take on the profile ([`budget`], [`profile`]); `firmware-sim budget [--markdown]` is the
 //! table over both bundled models, every avatar level of detail and every profile.
@@ -62,8 +62,8 @@ fn load(bytes: &'static [u8]) -> Result<&'static ModelView<'static>, stgt_weight
     Ok(VIEW.get_or_init(|| view))
 }
 
-pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text WORD] [--model PATH] [--language CODE] [--lod N] [--json] [--qemu]] \
-                     | budget [--markdown] [--text WORD] [--qemu] \
+pub(crate) const USAGE: &str = "usage: firmware-sim [--profile NAME [--text TEXT] [--model PATH] [--language CODE] [--lod N] [--json] [--qemu]] \
+                     | budget [--markdown] [--text TEXT] [--qemu] \
                      | update --flash IMAGE --model FILE --avatar FILE [--cut-after BYTES] | boot --flash IMAGE";
 
 fn main() -> ExitCode {
