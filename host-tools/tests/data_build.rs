@@ -342,3 +342,113 @@ fn a_lexicon_row_naming_a_clip_outside_its_folder_is_refused() {
         assert!(!out.exists());
     }
 }
+
+/// 1,024 words of five letters in `dir/many.txt`: a build long enough to write that a signal
+/// lands mid-write.
+fn many_words(dir: &Path) -> PathBuf {
+    let letters = ["A", "B", "C", "ß"];
+    let words: Vec<String> = (0..1024usize)
+        .map(|n| (0..5).map(|k| letters[(n >> (2 * k)) & 3]).collect())
+        .collect();
+    let list = dir.join("many.txt");
+    std::fs::write(&list, words.join("\n")).unwrap();
+    list
+}
+
+/// A hidden staging folder of a build of `data` (`.data.XXXXXX.partial`).
+fn is_staging(name: &str) -> bool {
+    name.starts_with(".data.") && name.ends_with(".partial")
+}
+
+/// Starts `data build` of `list` into `out` (stderr into `log`) and returns once its staging
+/// folder beside `out` holds a split folder (so the build is writing it, and a caught signal
+/// knows of it); panics if the build ends first.
+fn build_until_it_writes(out: &Path, list: &Path, log: &std::fs::File) -> std::process::Child {
+    let mut child = data_build(out, list, &[])
+        .stdout(Stdio::null())
+        .stderr(log.try_clone().unwrap())
+        .spawn()
+        .unwrap();
+    let parent = out.parent().unwrap();
+    loop {
+        let writing = names(parent)
+            .iter()
+            .filter(|n| is_staging(n))
+            .any(|n| parent.join(n).join("train").exists());
+        if writing {
+            return child;
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the build ended ({status}) before writing a staging folder beside the corpus");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
+#[test]
+fn a_killed_first_build_leaves_no_corpus_and_the_next_build_succeeds() {
+    use std::os::unix::process::ExitStatusExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("data");
+    let list = many_words(tmp.path());
+    let log = tempfile::tempfile().unwrap();
+    let mut child = build_until_it_writes(&out, &list, &log);
+    child.kill().unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.signal(), Some(9), "{status}");
+    // Nothing under the corpus's name: no folder, so no manifest and no part of a corpus.
+    assert!(
+        out.symlink_metadata().is_err(),
+        "a killed first build left {}",
+        out.display()
+    );
+    // SIGKILL cannot be caught: the hidden staging folder stays, beside, until the next build.
+    let left: Vec<String> = names(tmp.path())
+        .into_iter()
+        .filter(|n| is_staging(n))
+        .collect();
+    assert_eq!(left.len(), 1, "{:?}", names(tmp.path()));
+    ok(&build(&out, &[]));
+    assert_eq!(assert_whole(&out), 20);
+    assert_eq!(names(tmp.path()), [".data.lock", "data", "many.txt"]);
+}
+
+#[test]
+fn a_caught_signal_during_a_build_removes_its_staging_folder() {
+    use std::io::{Read, Seek};
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("data");
+    let list = many_words(tmp.path());
+    let term = |first: bool| {
+        let mut log = tempfile::tempfile().unwrap();
+        let mut child = build_until_it_writes(&out, &list, &log);
+        let sent = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let status = child.wait().unwrap();
+        let mut stderr = String::new();
+        log.rewind().unwrap();
+        log.read_to_string(&mut stderr).unwrap();
+        assert_eq!(
+            status.code(),
+            Some(128 + 15),
+            "first build {first}: {stderr}"
+        );
+        assert!(
+            stderr.contains("stopped by SIGTERM; partial outputs removed"),
+            "{stderr}"
+        );
+    };
+    // A first build: neither the corpus nor its staging folder is left, only the lock.
+    term(true);
+    assert_eq!(names(tmp.path()), [".data.lock", "many.txt"]);
+    // A rebuild: the old corpus as it was, and again no staging folder beside it.
+    ok(&build(&out, &[]));
+    let before = snapshot(&out);
+    term(false);
+    assert_eq!(snapshot(&out), before);
+    assert_eq!(names(tmp.path()), [".data.lock", "data", "many.txt"]);
+    assert_whole(&out);
+}

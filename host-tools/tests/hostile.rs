@@ -483,3 +483,230 @@ fn forward_refuses_a_batch_past_its_bounds_before_running_it() {
         &["frames T is 20000, expected 1 to 2048"],
     );
 }
+
+/// Rewrites the tensor `name` of the scratch checkpoint `dir/ckpt` as `edit` makes it (every other
+/// tensor as it was).
+fn edit_checkpoint_tensor(
+    dir: &Path,
+    name: &str,
+    edit: impl Fn(&candle_core::Tensor) -> candle_core::Result<candle_core::Tensor>,
+) {
+    use host_tools::model::checkpoint::{load_tensors, save_tensors};
+    let weights = dir.join("ckpt/model.safetensors");
+    let mut tensors: Vec<_> = load_tensors(&weights, &candle_core::Device::Cpu)
+        .unwrap()
+        .into_iter()
+        .collect();
+    let (_, t) = tensors
+        .iter_mut()
+        .find(|(n, _)| n == name)
+        .unwrap_or_else(|| panic!("the checkpoint has no tensor {name}"));
+    *t = edit(t).unwrap();
+    save_tensors(&weights, &tensors).unwrap();
+}
+
+/// The first line of the error of a float decode that the frame check stops.
+const FLOAT_FRAME_CHECK: [&str; 3] = [
+    "the float decoder: decoded frame 0, joint",
+    "beyond ±100 shoulder widths",
+    "weights are broken",
+];
+
+/// `fails`, for commands that may warn before their error (`eval` and `check` warn that the
+/// smoke corpus's 25 fps is not the checkpoint's 12.5): a non-zero exit, only `warning: ` lines
+/// before one last `error: ` line holding every one of `want`, and no file added, removed or
+/// changed under `dir`. Returns stdout.
+fn fails_after_warnings(dir: &Path, args: &[&str], want: &[&str]) -> String {
+    let contents = |dir: &Path| -> Vec<(std::path::PathBuf, Option<Vec<u8>>)> {
+        common::listing(dir)
+            .into_iter()
+            .map(|p| {
+                let bytes = std::fs::read(dir.join(&p)).ok();
+                (p, bytes)
+            })
+            .collect()
+    };
+    let before = contents(dir);
+    let out = run(dir, args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded: {stderr}");
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    let lines: Vec<&str> = stderr.lines().collect();
+    let (last, warnings) = lines.split_last().expect("an error");
+    assert!(
+        warnings.iter().all(|l| l.starts_with("warning: ")),
+        "{args:?}: {stderr}"
+    );
+    assert!(last.starts_with("error: "), "{args:?}: {stderr}");
+    for w in want {
+        assert!(last.contains(w), "{args:?}: {last:?} lacks {w:?}");
+    }
+    assert!(
+        contents(dir) == before,
+        "{args:?} left files behind, removed or changed some"
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// ×1e30 gloss embeddings (`encoder.embed.weight`): the frame check stops the decode at frame 0.
+#[test]
+fn huge_embeddings_fail_the_decode_instead_of_writing_nan_or_1e30() {
+    let dir = scratch_with_checkpoint("hostile-embed");
+    edit_checkpoint_tensor(&dir, "encoder.embed.weight", |t| t.affine(1e30, 0.0));
+    fails(&dir, &INFER_AB, &FLOAT_FRAME_CHECK);
+    assert!(!dir.join("x.pose").exists());
+}
+
+/// A finite 1e30 rest frame loads (the loader asks only for finite values), and is what the
+/// decoder writes for the joints training never observed (7 to 28 here): the frame check stops
+/// the decode at frame 0 instead.
+#[test]
+fn a_huge_rest_frame_fails_the_decode_instead_of_writing_1e30() {
+    let dir = scratch_with_checkpoint("hostile-rest");
+    edit_checkpoint_tensor(&dir, "buffers.rest_frame", |t| t.affine(0.0, 1e30));
+    fails(&dir, &INFER_AB, &FLOAT_FRAME_CHECK);
+    assert!(!dir.join("x.pose").exists());
+}
+
+/// `sign --float` decodes through the same `infer::decode`: the same check, and neither the GIF
+/// nor the `--pose` output is written.
+#[test]
+fn sign_float_with_huge_weights_fails_the_decode_instead_of_drawing_1e30() {
+    let dir = scratch_with_checkpoint("hostile-sign-float");
+    edit_checkpoint_tensor(&dir, "decoder.joint_out.weight", |t| t.affine(1e30, 0.0));
+    let avatar = bundled("assets/avatar.stga");
+    fails(
+        &dir,
+        &[
+            "sign", "--text", "AB", "--float", "ckpt", "--avatar", &avatar, "--out", "x.gif",
+            "--pose", "x.pose",
+        ],
+        &FLOAT_FRAME_CHECK,
+    );
+    assert!(!dir.join("x.gif").exists() && !dir.join("x.pose").exists());
+}
+
+/// `eval` reported a DTW-MJE of 8.9e29 for such a checkpoint; now it fails, naming the checkpoint
+/// and the frame, and prints no score.
+#[test]
+fn eval_of_huge_weights_fails_instead_of_reporting_a_1e29_error() {
+    let dir = scratch_with_checkpoint("hostile-eval-weights");
+    common::smoke_corpus_in(&dir, "data");
+    edit_checkpoint_tensor(&dir, "decoder.joint_out.weight", |t| t.affine(1e30, 0.0));
+    let stdout = fails_after_warnings(
+        &dir,
+        &[
+            "eval",
+            "--data",
+            "data",
+            "--checkpoint",
+            "ckpt",
+            "--max-frames",
+            "10",
+        ],
+        &[
+            "checkpoint ckpt: predicting sample",
+            "the float decoder: decoded frame 0, joint",
+            "weights are broken",
+        ],
+    );
+    assert!(!stdout.contains("float checkpoint"), "a score: {stdout}");
+}
+
+/// `convert-weights` on huge but finite weights, end to end: a 1e30 norm gain (its product's
+/// input) and a 1e30 output layer (what the free-running calibration feeds back into
+/// `decoder.frame_in`) are each refused, naming the product, and no model file is written.
+#[test]
+fn convert_weights_refuses_huge_weights_and_writes_no_model() {
+    for (tensor, product) in [
+        (
+            "encoder.layers.0.norm1.weight",
+            "encoder.layers.0.ffn.fc1.weight",
+        ),
+        ("decoder.joint_out.weight", "decoder.frame_in.weight"),
+    ] {
+        let dir = scratch_with_checkpoint("hostile-convert-weights");
+        common::smoke_corpus_in(&dir, "data");
+        edit_checkpoint_tensor(&dir, tensor, |t| t.affine(1e30, 0.0));
+        fails(
+            &dir,
+            &[
+                "convert-weights",
+                "--checkpoint",
+                "ckpt",
+                "--calibration",
+                "data",
+                "--out",
+                "m.stgt",
+            ],
+            &[
+                &format!("the calibrated input of {product} reaches |x| = "),
+                "e30, beyond 1e6: the float model's weights overflow",
+            ],
+        );
+        assert!(!dir.join("m.stgt").exists(), "{tensor}");
+    }
+}
+
+/// The bundled int8 model with one tensor changed as `edit` changes it, re-sealed (correct CRC)
+/// as `dir/m.stgt`.
+fn edited_int8_model(dir: &Path, name: &str, edit: impl Fn(&mut stgt_weights::model::TensorData)) {
+    use stgt_weights::model::{ModelFile, ModelView};
+    let bytes = std::fs::read(root().join("models/default.stgt")).unwrap();
+    let mut file = ModelFile::from_view(&ModelView::parse(&bytes).unwrap());
+    // Re-sealing alone changes nothing: the edit is what each command below objects to.
+    assert!(file.to_bytes().unwrap() == bytes);
+    let t = file
+        .tensors
+        .iter_mut()
+        .find(|t| t.name == name)
+        .unwrap_or_else(|| panic!("the model has no tensor {name}"));
+    edit(t);
+    std::fs::write(dir.join("m.stgt"), file.to_bytes().unwrap()).unwrap();
+}
+
+/// The int8 decode (`device::decode_to_end`) is frame-checked as the float one is: a rest frame of
+/// 1000 (unobserved joints are written as the rest frame) or ×1e6 dequantisation scales of the
+/// output layer fail `sign --model` and `check`, naming the frame, and write nothing.
+#[test]
+fn an_int8_model_decoding_past_100_fails_naming_the_frame() {
+    let dir = scratch_with_checkpoint("hostile-int8-frames");
+    common::smoke_corpus_in(&dir, "data");
+    let avatar = bundled("assets/avatar.stga");
+    let sign = [
+        "sign", "--text", "AB", "--model", "m.stgt", "--avatar", &avatar, "--out", "x.gif",
+        "--pose", "x.pose",
+    ];
+    let check = [
+        "check",
+        "--model",
+        "m.stgt",
+        "--checkpoint",
+        "ckpt",
+        "--data",
+        "data",
+    ];
+    edited_int8_model(&dir, "buffers.rest_frame", |t| {
+        t.data = t
+            .data
+            .chunks_exact(4)
+            .flat_map(|_| 1000f32.to_le_bytes())
+            .collect();
+    });
+    let rest = [
+        "the int8 decoder: decoded frame 0, joint 7 has the coordinate 1000: beyond ±100 \
+         shoulder widths, so the model's weights are broken",
+    ];
+    fails(&dir, &sign, &rest);
+    fails_after_warnings(&dir, &check, &rest);
+    edited_int8_model(&dir, "decoder.joint_out.weight", |t| {
+        t.scales.iter_mut().for_each(|s| *s *= 1e6);
+    });
+    let scaled = [
+        "the int8 decoder: decoded frame 0, joint 0 has the coordinate",
+        "beyond ±100 shoulder widths, so the model's weights are broken",
+    ];
+    fails(&dir, &sign, &scaled);
+    fails_after_warnings(&dir, &check, &scaled);
+    assert!(!dir.join("x.gif").exists() && !dir.join("x.pose").exists());
+}
