@@ -19,6 +19,7 @@ pub mod output;
 pub mod pose;
 pub mod process;
 pub mod render;
+pub mod rest;
 pub mod rng;
 pub mod seal;
 pub mod sign;

@@ -4,8 +4,11 @@
 //! Each word is fingerspelled letter by letter and decoded on its own by the int8 decoder of
 //! `stgt-core` (`Decoder`, over buffers sized by its `MemoryPlan`): the device model caps the
 //! glosses and frames of one sequence, and a word is what a signer spells in one go. A word
-//! longer than the model's gloss capacity is decoded in pieces of that many letters. The words
-//! are joined by a short rest (a blend to the model's rest frame and back), and the clip is drawn
+//! longer than the model's gloss capacity is decoded in pieces of that many letters. Each piece
+//! rises from the product's rest pose to its first letter and falls back after its last
+//! (`rest::shape`), the idle hand of a one-handed alphabet waits at rest, and an alphabet recorded
+//! with the other hand is mirrored (`crate::rest`); the words are joined by `--rest` seconds at
+//! rest, and a clip starts and ends on the rest pose, so a loop meets itself. The clip is drawn
 //! by `render::pipeline` — IK, skinning and the fixed-point raster of `stgt-core` — exactly as
 //! `render` draws a `.pose`, so `--pose` + `render --panels avatar` give the same GIF.
 //!
@@ -34,6 +37,7 @@ use stgt_weights::avatar::AvatarView;
 
 use crate::pose::{Pose, layout};
 use crate::render::{Clip, Lift, pipeline};
+use crate::rest::{self, Side};
 use crate::spell;
 
 /// Letters per decoded piece with `--float` (the float model has no fixed capacity).
@@ -108,9 +112,13 @@ pub struct Args {
     /// Hold each letter's clearest frame this many seconds (0: no hold).
     #[arg(long, default_value_t = 0.0)]
     pub hold: f32,
-    /// Rest between words, seconds.
+    /// Rest between words, seconds: the hands wait at the rest pose.
     #[arg(long, default_value_t = 0.4)]
     pub rest: f32,
+    /// Sign with the left hand. By default the right hand signs: an alphabet recorded with the
+    /// left hand (ise) is mirrored, and this flag mirrors the others instead.
+    #[arg(long)]
+    pub left_handed: bool,
     /// Image size, `WxH`.
     #[arg(long, default_value = "320x240", value_parser = parse_size)]
     pub size: (usize, usize),
@@ -166,6 +174,13 @@ pub struct Summary {
     pub model_fps: f32,
     /// Each letter and where it starts.
     pub letters: Vec<Letter>,
+    /// The hand that signs: `right`, or `left` with `--left-handed`.
+    pub hand: &'static str,
+    /// Whether the decoded motion was mirrored to put it on that hand (the model signs the
+    /// language with the other).
+    pub mirrored: bool,
+    /// Whether both hands sign (a two-handed alphabet); otherwise the other hand rests.
+    pub two_handed: bool,
     /// Peak resident memory of this process so far, KiB (Linux; absent elsewhere).
     pub peak_rss_kib: Option<u64>,
 }
@@ -266,6 +281,21 @@ pub fn decode_int8(view: &ModelView<'_>, glosses: &[String]) -> Result<(Vec<Join
         .map_err(|e| anyhow::anyhow!("starting the decoder: {e}"))?;
     let (frames, counters, _) = crate::device::decode_to_end(dec)?;
     Ok((frames, counters))
+}
+
+/// The rest frame the int8 decoder starts from, read from a decoder started on one letter.
+pub fn rest_frame(view: &ModelView<'_>) -> Result<Joints> {
+    let first = view
+        .vocab()
+        .iter()
+        .position(|g| !g.starts_with('<'))
+        .and_then(|i| u16::try_from(i).ok())
+        .context("the model has no letters")?;
+    let plan = MemoryPlan::for_model(view, 1).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
+    Ok(*Decoder::start(view, &[first], &mut f, &mut i)
+        .map_err(|e| anyhow::anyhow!("{e}"))?
+        .rest_frame())
 }
 
 /// First frame of each of `letters` letters: letter k starts where the counter (progress 0→1)
@@ -495,35 +525,24 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         ),
         None => None,
     };
-    let (vocab, model_fps, rest, max_glosses): (Vec<String>, f32, Joints, usize) = match &float {
-        Some((m, _, meta)) => {
-            let r: Vec<f32> = m.buffers.rest_frame.flatten_all()?.to_vec1()?;
-            let rest = std::array::from_fn(|j| std::array::from_fn(|k| r[3 * j + k]));
-            (m.vocab.clone(), meta.fps, rest, FLOAT_MAX_GLOSSES)
-        }
-        None => {
-            let c = view.config();
-            // The rest frame the decoder starts from, read from a decoder started on one letter.
-            let first = view
-                .vocab()
-                .iter()
-                .position(|g| !g.starts_with('<'))
-                .and_then(|i| u16::try_from(i).ok())
-                .with_context(|| format!("{}: the model has no letters", args.model.display()))?;
-            let plan = MemoryPlan::for_model(&view, 1)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", args.model.display()))?;
-            let (mut f, mut i) = (vec![0f32; plan.f32_words], vec![0i8; plan.i8_bytes]);
-            let rest = *Decoder::start(&view, &[first], &mut f, &mut i)
-                .map_err(|e| anyhow::anyhow!("{}: {e}", args.model.display()))?
-                .rest_frame();
-            (
-                view.vocab().iter().map(|s| s.to_string()).collect(),
-                c.fps,
-                rest,
-                usize::from(c.max_glosses),
-            )
-        }
-    };
+    let (vocab, model_fps, model_rest, max_glosses): (Vec<String>, f32, Joints, usize) =
+        match &float {
+            Some((m, _, meta)) => {
+                let r: Vec<f32> = m.buffers.rest_frame.flatten_all()?.to_vec1()?;
+                let rest = std::array::from_fn(|j| std::array::from_fn(|k| r[3 * j + k]));
+                (m.vocab.clone(), meta.fps, rest, FLOAT_MAX_GLOSSES)
+            }
+            None => {
+                let c = view.config();
+                let rest = rest_frame(&view).with_context(|| args.model.display().to_string())?;
+                (
+                    view.vocab().iter().map(|s| s.to_string()).collect(),
+                    c.fps,
+                    rest,
+                    usize::from(c.max_glosses),
+                )
+            }
+        };
     let vocab_refs: Vec<&str> = vocab.iter().map(String::as_str).collect();
     let words = words(&args.text, &vocab_refs, args.language.as_deref())?;
     let model = match &float {
@@ -555,24 +574,87 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
             })
         })
         .collect();
-    let mut line = Timeline::default();
-    for (done, (w, rest_frames, glosses)) in pieces.iter().enumerate() {
+    // Every piece is decoded before any is shaped: which hand signs is decided over the whole
+    // text (by its language where the model names one), so a sentence never changes hands.
+    let mut decoded = Vec::with_capacity(pieces.len());
+    for (done, (_, _, glosses)) in pieces.iter().enumerate() {
         let (frames, counters) = model
             .decode(glosses)
             .with_context(|| format!("decoding {}", glosses.concat()))?;
+        let letters = glosses.len() - language_head(glosses);
+        let starts = letter_starts(&counters, frames.len(), letters);
+        decoded.push((frames, starts));
+        progress("decode", done as u64 + 1, pieces.len() as u64);
+    }
+    let hands = rest::hands_of(
+        args.language.as_deref(),
+        &decoded
+            .iter()
+            .flat_map(|(f, _)| f.iter().copied())
+            .collect::<Vec<_>>(),
+    );
+    let signing = if args.left_handed {
+        Side::Left
+    } else {
+        Side::Right
+    };
+    let mirrored = hands.dominant != signing;
+    let rest_pose = rest::rest_pose(&model_rest);
+    let blend = |s: f32| ((s * model_fps).round() as usize).max(1);
+    let (rise, fall) = (blend(rest::RISE_SECONDS), blend(rest::FALL_SECONDS));
+    let mut line = Timeline::default();
+    for ((w, rest_frames, glosses), (mut frames, starts)) in pieces.iter().zip(decoded) {
+        if mirrored {
+            frames = frames.iter().map(rest::mirror).collect();
+        }
+        if !hands.both {
+            rest::settle_idle(&mut frames, signing.other(), &rest_pose);
+        }
         let letters = &glosses[language_head(glosses)..];
-        let starts = letter_starts(&counters, frames.len(), letters.len());
+        let (first, last) = if frames.is_empty() {
+            (0, 0)
+        } else {
+            let piece = Timeline {
+                frames: frames.clone(),
+                letters: letters
+                    .iter()
+                    .zip(&starts)
+                    .map(|(g, &s)| (g.clone(), *w, s))
+                    .collect(),
+            };
+            let clear = clearest(&piece);
+            (
+                clear.first().copied().unwrap_or(0),
+                clear.last().copied().unwrap_or(0),
+            )
+        };
+        let (shaped, shift) = rest::shape(&frames, first, last, &rest_pose, rise, fall);
+        // The first letter starts as the hand leaves rest; the others move with the frames.
+        let end = shaped.len().saturating_sub(1) as isize;
+        let starts: Vec<usize> = starts
+            .iter()
+            .enumerate()
+            .map(|(k, &s)| {
+                if k == 0 {
+                    0
+                } else {
+                    (s as isize + shift).clamp(0, end) as usize
+                }
+            })
+            .collect();
         append(
             &mut line,
-            &frames,
+            &shaped,
             &starts,
             letters,
             *w,
-            &rest,
+            &rest_pose,
             *rest_frames,
         );
-        progress("decode", done as u64 + 1, pieces.len() as u64);
     }
+    // One more frame at rest, so a resampled clip's last frame is the rest pose exactly and a
+    // looping GIF's last frame meets its first.
+    line.frames.push(rest_pose);
     let decoded_frames = line.frames.len();
     anyhow::ensure!(decoded_frames > 0, "the model decoded no frames");
     let hold_frames = (args.hold * model_fps).round() as usize;
@@ -643,6 +725,12 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
                 seconds: *f as f32 / args.fps,
             })
             .collect(),
+        hand: match signing {
+            Side::Right => "right",
+            Side::Left => "left",
+        },
+        mirrored,
+        two_handed: hands.both,
         peak_rss_kib: peak_rss_kib(),
     })
 }
@@ -726,6 +814,7 @@ mod tests {
             speed: 1.0,
             hold: 0.0,
             rest: 0.4,
+            left_handed: false,
             size: (64, 48),
             fps: 25.0,
         }
