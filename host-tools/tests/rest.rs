@@ -78,24 +78,9 @@ fn close(a: &Joints, b: &Joints) -> bool {
         .all(|(x, y)| (x - y).abs() < 1e-4)
 }
 
-/// Words whose posed avatar puts a hand point inside its trunk in some frame, measured when this
-/// test was written: the multi model's hand reaches for the chin or the chest where the planar
-/// depth lift stretches the forearm past the avatar's length and the directional IK falls short,
-/// into the breast (issue 28 stays open on it). A language may only go down; every other stays 0.
-const KNOWN_INSIDE: [(&str, usize); 8] = [
-    ("bzs", 3),
-    ("cse", 40),
-    ("csq", 19),
-    ("mfs", 21),
-    ("psr", 21),
-    ("svk", 7),
-    ("swl", 4),
-    ("tsm", 21),
-];
-
 /// Signs each test word (those the model can spell) and checks its clip: rest first and last,
 /// the right hand signing and the other at rest (one-handed alphabets), and no hand point in the
-/// trunk beyond [`KNOWN_INSIDE`]. Returns the words signed and the languages mirrored.
+/// trunk in any frame. Returns the words signed and the languages mirrored.
 fn check_model(model: &str, list: &str, multi: bool) -> (usize, Vec<String>) {
     let dir = tempfile::tempdir().unwrap();
     let bytes = std::fs::read(root().join(model)).unwrap();
@@ -106,7 +91,7 @@ fn check_model(model: &str, list: &str, multi: bool) -> (usize, Vec<String>) {
     let trunk = Trunk::of(&avatar).unwrap();
     let vocab: Vec<&str> = view.vocab().to_vec();
     let pose = dir.path().join("word.pose");
-    let (mut signed, mut mirrored, mut report) = (0, Vec::new(), Vec::new());
+    let (mut signed, mut mirrored) = (0, Vec::new());
     for (lang, words) in test_words(list) {
         let language = multi.then_some(lang.as_str());
         let mut inside = Vec::new();
@@ -144,21 +129,15 @@ fn check_model(model: &str, list: &str, multi: bool) -> (usize, Vec<String>) {
             }
             signed += 1;
         }
-        let known = KNOWN_INSIDE
-            .iter()
-            .find(|(l, _)| multi && *l == lang)
-            .map_or(0, |(_, n)| *n);
-        report.push(format!("{lang} {}", inside.len()));
+        // Before the planar lift kept the arm's lengths (the wrist moved forward stretched the
+        // forearm and the directional IK stopped short, in the chest) this was 136 of the multi
+        // model's 625 words in 8 languages.
         assert!(
-            inside.len() <= known,
-            "{model} {lang}: {} words put a hand point inside the trunk (known: {known}): {inside:?}",
+            inside.is_empty(),
+            "{model} {lang}: {} words put a hand point inside the trunk: {inside:?}",
             inside.len()
         );
     }
-    eprintln!(
-        "{model}: words with a hand point inside the trunk: {}",
-        report.join(", ")
-    );
     (signed, mirrored)
 }
 

@@ -4,21 +4,51 @@
 //! avatar's own proportions before IK: the target is scaled to the avatar by shoulder width, each arm
 //! segment shorter on screen than on the avatar gets the missing length as depth towards the viewer
 //! (a foreshortened segment points at the camera: signing happens in front of the body), and the
-//! wrist is kept at least [`PLANAR_HAND_FORWARD`] in front of the neck anchor. Hands stay flat (palm
-//! facing the camera), their image-plane shape unchanged. Missing joints stay missing.
+//! wrist is kept at least [`PLANAR_HAND_FORWARD`] in front of the neck anchor (the elbow then placed
+//! again so both arm segments keep the avatar's lengths). Hands stay flat (palm facing the camera),
+//! their image-plane shape unchanged. Missing joints stay missing.
 
 use super::joint;
 use crate::graph::{
     HAND_POINTS, JOINTS, L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK, NOSE, R_ELBOW, R_HAND,
     R_SHOULDER, R_WRIST,
 };
-use crate::math::{Vec3, add, norm, scale, sub};
+use crate::math::{Vec3, add, dot, norm, scale, sub, try_normalize};
 use stgt_weights::avatar::AvatarView;
 
 /// How far in front of the neck anchor (mid-shoulder, metres) a lifted wrist is kept at least. The
 /// avatar's chest surface is 0.10–0.14 m in front of the neck anchor between shoulder and breast
 /// height (measured on the MakeHuman body); 0.20 m leaves room for the hand itself.
 pub const PLANAR_HAND_FORWARD: f32 = 0.20;
+
+/// The elbow `upper` from the shoulder `s` and `fore` from the wrist `w`, nearest the guess `e`
+/// (on the circle where the two spheres meet); the arm straight towards `w` when it cannot reach,
+/// folded at the shoulder when `w` is nearer than the two lengths allow.
+fn elbow_between(s: Vec3, w: Vec3, upper: f32, fore: f32, e: Vec3) -> Vec3 {
+    let sw = sub(w, s);
+    let d = norm(sw);
+    let Some(n) = try_normalize(sw) else {
+        return e;
+    };
+    if d >= upper + fore || d <= libm::fabsf(upper - fore) {
+        let towards = if d >= upper + fore { n } else { scale(n, -1.0) };
+        return add(s, scale(towards, upper));
+    }
+    // Centre and radius of the circle, and the guess's direction from it in the circle's plane.
+    let a = (d * d + upper * upper - fore * fore) / (2.0 * d);
+    let r = libm::sqrtf(libm::fmaxf(upper * upper - a * a, 0.0));
+    let c = add(s, scale(n, a));
+    let off = sub(e, c);
+    let radial = sub(off, scale(n, dot(off, n)));
+    // A guess on the axis says nothing: let the elbow hang (−y is down in avatar axes).
+    let dir = try_normalize(radial)
+        .or_else(|| {
+            let down = [0.0, -1.0, 0.0];
+            try_normalize(sub(down, scale(n, dot(down, n))))
+        })
+        .unwrap_or([1.0, 0.0, 0.0]);
+    add(c, scale(dir, r))
+}
 
 fn xy(v: Vec3) -> Vec3 {
     [v[0], v[1], 0.0]
@@ -78,13 +108,20 @@ pub fn lift_planar(avatar: &AvatarView<'_>, joints: &[Vec3; JOINTS], out: &mut [
         let mut ep = map(el, 0.0);
         ep[2] = sp[2] + depth(sp, ep, norm(sub(rae, ras)));
         let mut wp = map(wr, 0.0);
-        let z = ep[2] + depth(ep, wp, norm(sub(raw, rae)));
+        let (upper, fore) = (norm(sub(rae, ras)), norm(sub(raw, rae)));
+        let z = ep[2] + depth(ep, wp, fore);
         // An unobserved elbow leaves the wrist's depth to the clearance alone.
         wp[2] = if z.is_finite() {
             libm::fmaxf(z, front)
         } else {
             front
         };
+        if z.is_finite() && z < front {
+            // The clearance moved the wrist forward, which would stretch the target forearm past
+            // the avatar's: the IK (directions only) would then stop short of the wrist, inside
+            // the chest. Place the elbow again so that both segments keep the avatar's lengths.
+            ep = elbow_between(sp, wp, upper, fore, ep);
+        }
         let hw = map(hand, wp[2]);
         for k in 0..HAND_POINTS {
             if let Some(o) = out.get_mut(hand + k) {

@@ -425,6 +425,23 @@ fn planar_input_gets_depth_from_the_avatar_proportions() {
     assert!(out[L_ELBOW][2] > 0.1);
     // The hand is in front of the chest, flat, and its screen shape is unchanged.
     assert!(out[L_WRIST][2] >= PLANAR_HAND_FORWARD - 1e-6);
+    // An arm drawn at full length on screen, the forearm raised in to the chin: without depth the
+    // wrist would sit in the chest, so it is moved forward, and the elbow placed again so that
+    // neither segment is stretched (the directional IK would otherwise stop short of the wrist).
+    let fore_len = norm(sub(W, E));
+    let mut c = j;
+    c[L_ELBOW] = [100.0, -px * up_len, 5.0];
+    c[L_WRIST] = [
+        100.0 - 0.6 * px * fore_len,
+        -px * up_len + 0.8 * px * fore_len,
+        5.0,
+    ];
+    c[L_HAND] = c[L_WRIST];
+    let mut lifted = [[0.0; 3]; JOINTS];
+    lift_planar(&view, &c, &mut lifted);
+    assert!(lifted[L_WRIST][2] >= PLANAR_HAND_FORWARD - 1e-6);
+    assert!((norm(sub(lifted[L_ELBOW], lifted[L_SHOULDER])) - up_len).abs() < 1e-4);
+    assert!((norm(sub(lifted[L_WRIST], lifted[L_ELBOW])) - fore_len).abs() < 1e-4);
     assert_eq!(out[L_HAND + 9][2], out[L_WRIST][2]);
     let d = sub(out[L_HAND + 9], out[L_HAND]);
     assert!(
