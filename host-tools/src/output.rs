@@ -14,13 +14,14 @@
 //! written through in place, since renaming over it would replace the node itself; a block device
 //! or a socket is refused.
 
+mod palette;
+
 use anyhow::{Context, Result};
-use image::codecs::gif::{GifEncoder, Repeat};
-use image::{Delay, Frame, RgbImage, RgbaImage};
+use image::RgbImage;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
+use std::sync::{Mutex, MutexGuard, PoisonError};
 
 /// Temporaries (files and staging folders) not yet renamed into place or removed.
 static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
@@ -308,30 +309,35 @@ impl Write for AtomicFile {
     }
 }
 
-/// `--out` of an animation: GIF is the one encoding written, so the name must end `.gif` (a
-/// `x.png` or `x.mp4` would hold a GIF under a false name). A clap value parser.
-pub fn gif_path(s: &str) -> std::result::Result<PathBuf, String> {
-    named_for(s, "gif", "an animated GIF")
+/// `--out` of an animation, chosen by its name: `.gif` (256 colours a frame) or `.png`/`.apng` (an
+/// animated PNG in full colour); any other name is refused rather than given a false one. A clap
+/// value parser.
+pub fn animation_path(s: &str) -> std::result::Result<PathBuf, String> {
+    named_for(
+        s,
+        &["gif", "png", "apng"],
+        "an animated GIF (*.gif) or an animated PNG (*.png, *.apng)",
+    )
 }
 
 /// `--gltf`: the export is binary glTF, so the name must end `.glb` (a `.gltf` is the JSON form).
 pub fn glb_path(s: &str) -> std::result::Result<PathBuf, String> {
-    named_for(s, "glb", "a binary glTF")
+    named_for(s, &["glb"], "a binary glTF (*.glb)")
 }
 
-/// `s` as a path whose extension is `ext` (any case), or a FIFO or device already there: a stream
-/// (`/dev/null`, a pipe) has no name to check and is written through.
-fn named_for(s: &str, ext: &str, what: &str) -> std::result::Result<PathBuf, String> {
+/// `s` as a path whose extension is one of `exts` (any case), or a FIFO or device already there: a
+/// stream (`/dev/null`, a pipe) has no name to check and is written through (as a GIF).
+fn named_for(s: &str, exts: &[&str], what: &str) -> std::result::Result<PathBuf, String> {
     let path = PathBuf::from(s);
     let named = path
         .extension()
         .and_then(|e| e.to_str())
-        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+        .is_some_and(|e| exts.iter().any(|x| e.eq_ignore_ascii_case(x)));
     let stream = std::fs::metadata(&path).is_ok_and(|m| !m.is_file() && !m.is_dir());
     if named || stream {
         Ok(path)
     } else {
-        Err(format!("this writes {what}: name the file *.{ext}"))
+        Err(format!("this writes {what}: name the file so"))
     }
 }
 
@@ -418,50 +424,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     f.commit()
 }
 
-/// The first write error of an encoder that writes its last bytes in `Drop`, where the error
-/// would otherwise vanish.
-type FirstError = Arc<Mutex<Option<std::io::Error>>>;
-
-/// A file handle that records its first error in a [`FirstError`].
-#[derive(Debug)]
-struct ErrorLatch {
-    file: File,
-    error: FirstError,
-}
-
-impl Write for ErrorLatch {
-    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
-        let r = self.file.write(buf);
-        self.keep(r)
-    }
-
-    fn flush(&mut self) -> std::io::Result<()> {
-        let r = self.file.flush();
-        self.keep(r)
-    }
-}
-
-impl ErrorLatch {
-    fn keep<T>(&self, r: std::io::Result<T>) -> std::io::Result<T> {
-        if let Err(e) = &r {
-            let mut slot = self.error.lock().unwrap_or_else(PoisonError::into_inner);
-            if slot.is_none() {
-                *slot = Some(std::io::Error::new(e.kind(), e.to_string()));
-            }
-        }
-        r
-    }
-}
-
 /// An endlessly looping GIF encoded frame by frame into an [`AtomicFile`], so memory stays one
-/// frame whatever the clip's length. GIF delays are whole centiseconds: 12.5 and 25 fps are
-/// exact, 30 fps plays at 1/0.03.
+/// frame whatever the clip's length. Each frame has its own palette ([`palette::quantize`], which
+/// keeps the lips). GIF delays are whole centiseconds: 12.5 and 25 fps are exact, 30 fps plays at
+/// 1/0.03.
 pub struct GifSink {
-    /// Owns the temporary; the encoder writes through a second handle to it.
     file: AtomicFile,
-    error: FirstError,
-    enc: GifEncoder<BufWriter<ErrorLatch>>,
-    delay: Delay,
+    /// Started at the first frame, which gives the size.
+    enc: Option<gif::Encoder<BufWriter<File>>>,
+    delay: u16,
 }
 
 impl std::fmt::Debug for GifSink {
@@ -470,56 +441,169 @@ impl std::fmt::Debug for GifSink {
     }
 }
 
+/// `fps` checked for a sink writing `path`.
+fn frame_rate(path: &Path, fps: f32) -> Result<()> {
+    anyhow::ensure!(
+        fps.is_finite() && fps > 0.0,
+        "{}: frame rate {fps} is not positive",
+        path.display()
+    );
+    Ok(())
+}
+
 impl GifSink {
     /// Starts `path` at `fps` (creating its folder).
     pub fn create(path: &Path, fps: f32) -> Result<GifSink> {
-        anyhow::ensure!(
-            fps.is_finite() && fps > 0.0,
-            "{}: frame rate {fps} is not positive",
-            path.display()
-        );
+        frame_rate(path, fps)?;
         create_parent(path)?;
-        let file = AtomicFile::create(path)?;
-        let error = FirstError::default();
-        let latch = ErrorLatch {
-            file: file.handle()?,
-            error: Arc::clone(&error),
-        };
-        // Speed 10 of 1–30: NeuQuant palette quality that keeps shading gradients smooth.
-        let mut enc = GifEncoder::new_with_speed(BufWriter::new(latch), 10);
-        enc.set_repeat(Repeat::Infinite)
-            .with_context(|| format!("writing {}", path.display()))?;
-        let micros = (1e6 / fps).round().clamp(1.0, u32::MAX as f32) as u32;
         Ok(GifSink {
-            file,
-            error,
-            enc,
-            delay: Delay::from_numer_denom_ms(micros, 1000),
+            file: AtomicFile::create(path)?,
+            enc: None,
+            delay: (100.0 / fps).round().clamp(1.0, f32::from(u16::MAX)) as u16,
         })
     }
 
     /// Appends one frame.
     pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
-        let rgba: RgbaImage = image::DynamicImage::ImageRgb8(frame.clone()).to_rgba8();
+        let what = || format!("writing {}", self.file.path().display());
+        let (w, h) = (
+            u16::try_from(frame.width()).with_context(what)?,
+            u16::try_from(frame.height()).with_context(what)?,
+        );
+        if self.enc.is_none() {
+            let out = BufWriter::new(self.file.handle()?);
+            let mut enc = gif::Encoder::new(out, w, h, &[]).with_context(what)?;
+            enc.set_repeat(gif::Repeat::Infinite).with_context(what)?;
+            self.enc = Some(enc);
+        }
+        let (colours, pixels) = palette::quantize(frame);
+        let mut f = gif::Frame::from_palette_pixels(w, h, pixels, colours, None);
+        f.delay = self.delay;
         self.enc
-            .encode_frame(Frame::from_parts(rgba, 0, 0, self.delay))
-            .with_context(|| format!("writing {}", self.file.path().display()))
+            .as_mut()
+            .context("the GIF encoder is gone")?
+            .write_frame(&f)
+            .with_context(what)
     }
 
     /// Writes the trailer and renames the GIF into place.
     pub fn finish(self) -> Result<()> {
-        let GifSink {
-            file, error, enc, ..
-        } = self;
-        // The encoder writes the trailer and the buffer flushes when dropped; the latch keeps
-        // any error they meet.
-        drop(enc);
-        let error = error.lock().unwrap_or_else(PoisonError::into_inner).take();
-        if let Some(e) = error {
-            return Err(e).with_context(|| format!("writing {}", file.path().display()));
-        }
+        let GifSink { file, enc, .. } = self;
+        let what = || format!("writing {}", file.path().display());
+        let enc = enc.with_context(|| format!("{}: no frame to write", file.path().display()))?;
+        enc.into_inner()
+            .with_context(what)?
+            .flush()
+            .with_context(what)?;
         file.commit()
     }
+}
+
+/// An endlessly looping animated PNG (APNG): every frame in full colour, for players that read
+/// it (browsers do; a viewer without APNG shows the first frame, the rest pose). The frame count
+/// is written first, so it is given at the start.
+pub struct ApngSink {
+    file: AtomicFile,
+    png: Option<png::Writer<BufWriter<File>>>,
+    /// Frames still due, and their size and rate, until the first frame starts the writer.
+    frames: u32,
+    fps: f32,
+}
+
+impl std::fmt::Debug for ApngSink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "ApngSink({})", self.file.path().display())
+    }
+}
+
+impl ApngSink {
+    /// Starts `path` for `frames` frames at `fps` (creating its folder).
+    pub fn create(path: &Path, fps: f32, frames: usize) -> Result<ApngSink> {
+        frame_rate(path, fps)?;
+        let frames = u32::try_from(frames)
+            .ok()
+            .filter(|&n| n > 0)
+            .with_context(|| format!("{}: {frames} frames", path.display()))?;
+        create_parent(path)?;
+        Ok(ApngSink {
+            file: AtomicFile::create(path)?,
+            png: None,
+            frames,
+            fps,
+        })
+    }
+
+    /// Appends one frame.
+    pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
+        let what = || format!("writing {}", self.file.path().display());
+        if self.png.is_none() {
+            let out = BufWriter::new(self.file.handle()?);
+            let mut enc = png::Encoder::new(out, frame.width(), frame.height());
+            enc.set_color(png::ColorType::Rgb);
+            enc.set_depth(png::BitDepth::Eight);
+            enc.set_animated(self.frames, 0).with_context(what)?;
+            // The delay as a fraction of a second: 100 / (100 · fps).
+            let den = (self.fps * 100.0).round().clamp(1.0, f32::from(u16::MAX)) as u16;
+            enc.set_frame_delay(100, den).with_context(what)?;
+            self.png = Some(enc.write_header().with_context(what)?);
+        }
+        self.png
+            .as_mut()
+            .context("the PNG writer is gone")?
+            .write_image_data(frame.as_raw())
+            .with_context(what)
+    }
+
+    /// Ends the file (every announced frame must have been pushed) and renames it into place.
+    pub fn finish(self) -> Result<()> {
+        let ApngSink { file, png, .. } = self;
+        let what = || format!("writing {}", file.path().display());
+        let png = png.with_context(|| format!("{}: no frame to write", file.path().display()))?;
+        png.finish().with_context(what)?;
+        file.commit()
+    }
+}
+
+/// The animation a `--out` path asks for, by its extension.
+#[derive(Debug)]
+pub enum AnimationSink {
+    /// `.gif`.
+    Gif(GifSink),
+    /// `.png` or `.apng`.
+    Apng(ApngSink),
+}
+
+impl AnimationSink {
+    /// Starts `path` ([`animation_path`] has checked its name) for `frames` frames at `fps`.
+    pub fn create(path: &Path, fps: f32, frames: usize) -> Result<AnimationSink> {
+        Ok(if is_apng(path) {
+            AnimationSink::Apng(ApngSink::create(path, fps, frames)?)
+        } else {
+            AnimationSink::Gif(GifSink::create(path, fps)?)
+        })
+    }
+
+    /// Appends one frame.
+    pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
+        match self {
+            AnimationSink::Gif(g) => g.push(frame),
+            AnimationSink::Apng(a) => a.push(frame),
+        }
+    }
+
+    /// Finishes the file and renames it into place.
+    pub fn finish(self) -> Result<()> {
+        match self {
+            AnimationSink::Gif(g) => g.finish(),
+            AnimationSink::Apng(a) => a.finish(),
+        }
+    }
+}
+
+fn is_apng(path: &Path) -> bool {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png") || e.eq_ignore_ascii_case("apng"))
 }
 
 /// `DIR/frame_0000.png`, … staged in a hidden sibling folder and moved into `DIR` by
@@ -628,11 +712,18 @@ mod tests {
     /// `x.png` or `x.mp4` once got a GIF under a false name, `--gltf x.gif` a GLB.
     #[test]
     fn an_output_is_named_for_what_it_holds_unless_it_is_a_stream() {
-        assert_eq!(gif_path("out/a.GIF"), Ok(PathBuf::from("out/a.GIF")));
+        for good in ["out/a.GIF", "a.png", "a.APNG"] {
+            assert_eq!(animation_path(good), Ok(PathBuf::from(good)));
+        }
+        assert!(is_apng(Path::new("a.png")) && !is_apng(Path::new("a.gif")));
         assert_eq!(glb_path("a.glb"), Ok(PathBuf::from("a.glb")));
-        for bad in ["a.png", "a.mp4", "a", "a.gif.tmp", "gif"] {
-            let e = gif_path(bad).unwrap_err();
-            assert_eq!(e, "this writes an animated GIF: name the file *.gif");
+        for bad in ["a.mp4", "a.webp", "a", "a.gif.tmp", "gif"] {
+            let e = animation_path(bad).unwrap_err();
+            assert_eq!(
+                e,
+                "this writes an animated GIF (*.gif) or an animated PNG (*.png, *.apng): name the \
+                 file so"
+            );
         }
         assert!(glb_path("a.gif").unwrap_err().contains("*.glb"));
         assert!(glb_path("a.gltf").is_err(), "a .gltf is the JSON form");
@@ -641,8 +732,8 @@ mod tests {
         let fifo = d.join("pipe");
         let made = std::process::Command::new("mkfifo").arg(&fifo).status();
         assert!(made.unwrap().success());
-        assert_eq!(gif_path(fifo.to_str().unwrap()), Ok(fifo.clone()));
-        assert!(gif_path(d.to_str().unwrap()).is_err());
+        assert_eq!(animation_path(fifo.to_str().unwrap()), Ok(fifo.clone()));
+        assert!(animation_path(d.to_str().unwrap()).is_err());
         let _ = std::fs::remove_dir_all(&d);
     }
 

@@ -71,8 +71,9 @@ pub struct Args {
     /// pause one more `--rest` before the next word. Any other character is refused by name.
     #[arg(long)]
     pub text: String,
-    /// Animated GIF to write (optional with `--gltf`).
-    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::gif_path)]
+    /// The animation to write, by its name: `x.gif` (256 colours a frame, plays everywhere) or
+    /// `x.png` / `x.apng` (animated PNG, full colour). Optional with `--gltf`.
+    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::animation_path)]
     pub out: Option<PathBuf>,
     /// Also write the signing avatar as a binary glTF 2.0 (`.glb`) for browser and 3D players:
     /// mesh, skin, vertex colours and the same IK's bone rotations per frame.

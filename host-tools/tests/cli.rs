@@ -265,7 +265,10 @@ fn render_and_sign_outputs() {
     fails(
         &d,
         &["render", "--pose", "clip.pose", "--out", "clip.pose"],
-        &["invalid value 'clip.pose'", "name the file *.gif"],
+        &[
+            "invalid value 'clip.pose'",
+            "an animated GIF (*.gif) or an animated PNG",
+        ],
     );
     std::os::unix::fs::symlink("clip.pose", d.join("clip.gif")).unwrap();
     std::os::unix::fs::symlink("avatar.stga", d.join("avatar.glb")).unwrap();
@@ -301,7 +304,10 @@ fn render_and_sign_outputs() {
             "--gltf",
             "x.gif",
         ],
-        &["invalid value 'x.gif'", "name the file *.glb"],
+        &[
+            "invalid value 'x.gif'",
+            "a binary glTF (*.glb): name the file so",
+        ],
     );
     fails(
         &d,

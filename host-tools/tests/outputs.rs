@@ -132,3 +132,97 @@ fn two_renders_to_one_path_leave_one_whole_gif() {
     assert_eq!(gif.last(), Some(&0x3b));
     assert_eq!(gif.windows(6).filter(|w| *w == b"GIF89a").count(), 1);
 }
+
+/// Runs `sign --text BERLIN` into `out` with the true-colour frames in `dir/frames`.
+fn sign_berlin(dir: &Path, out: &str) {
+    let status = Command::new(BIN)
+        .current_dir(root())
+        .args(["sign", "--text", "BERLIN", "--out"])
+        .arg(dir.join(out))
+        .arg("--png-dir")
+        .arg(dir.join("frames"))
+        .stdout(Stdio::null())
+        .status()
+        .unwrap();
+    assert!(status.success());
+}
+
+fn frame_png(dir: &Path, k: usize) -> image::RgbImage {
+    image::open(dir.join(format!("frames/frame_{k:04}.png")))
+        .unwrap()
+        .to_rgb8()
+}
+
+/// A lip pixel as the avatar paints it: red well above green (the skin's ratio is about 0.3).
+fn lip_red(p: [u8; 3]) -> bool {
+    p[0] > 100 && f32::from(p[0] - p[1].min(p[0])) / f32::from(p[0]) >= 0.4
+}
+
+/// The GIF's per-frame palette keeps the lips (issue 28): NeuQuant over the raw pixels merged them
+/// into the skin in every frame (0 of BERLIN's 704 lip pixels, every 10th frame, stayed lip-red);
+/// now 95 % stay lip-red and the median lip pixel is 3 levels off its true colour.
+#[test]
+fn gif_frames_keep_the_lips() {
+    use image::AnimationDecoder;
+    let dir = scratch("lips");
+    sign_berlin(&dir, "berlin.gif");
+    let gif = std::io::BufReader::new(std::fs::File::open(dir.join("berlin.gif")).unwrap());
+    let frames = image::codecs::gif::GifDecoder::new(gif)
+        .unwrap()
+        .into_frames()
+        .collect_frames()
+        .unwrap();
+    let (mut lips, mut kept, mut errors) = (0, 0, Vec::new());
+    for k in (0..frames.len()).step_by(10) {
+        let truth = frame_png(&dir, k);
+        let shown = image::DynamicImage::ImageRgba8(frames[k].buffer().clone()).to_rgb8();
+        assert_eq!(truth.dimensions(), shown.dimensions());
+        // The face is in the top half of the frame.
+        for y in 0..truth.height() / 2 {
+            for x in 0..truth.width() {
+                let (t, s) = (truth.get_pixel(x, y).0, shown.get_pixel(x, y).0);
+                if lip_red(t) {
+                    lips += 1;
+                    kept += usize::from(lip_red(s));
+                    errors.push((0..3).map(|c| t[c].abs_diff(s[c])).max().unwrap_or(0));
+                }
+            }
+        }
+    }
+    errors.sort_unstable();
+    assert!(lips > 300, "{lips} lip pixels: the face is not in view");
+    assert!(
+        kept * 10 >= lips * 9,
+        "{kept} of {lips} lip pixels stay lip-red"
+    );
+    assert!(
+        errors[errors.len() / 2] <= 5,
+        "median lip error {}",
+        errors[errors.len() / 2]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--out x.png` writes an animated PNG: every frame, in full colour, looping.
+#[test]
+fn a_png_output_is_an_animated_png_of_every_frame() {
+    let dir = scratch("apng");
+    sign_berlin(&dir, "berlin.png");
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(dir.join("berlin.png")).unwrap(),
+    ));
+    let mut reader = decoder.read_info().unwrap();
+    let control = reader.info().animation_control.expect("an APNG");
+    let frames = std::fs::read_dir(dir.join("frames")).unwrap().count();
+    assert_eq!(control.num_frames as usize, frames);
+    assert_eq!(control.num_plays, 0, "loops forever");
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    for k in [0, 1] {
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(
+            &buf[..info.buffer_size()],
+            frame_png(&dir, k).as_raw().as_slice()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

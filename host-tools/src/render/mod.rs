@@ -34,8 +34,9 @@ pub struct Args {
     /// beside the skeleton. Without it only the skeleton panel is drawn.
     #[arg(long)]
     pub avatar: Option<PathBuf>,
-    /// Animated GIF to write (optional with `--gltf`).
-    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::gif_path)]
+    /// The animation to write, by its name: `x.gif` (256 colours a frame, plays everywhere) or
+    /// `x.png` / `x.apng` (animated PNG, full colour). Optional with `--gltf`.
+    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::animation_path)]
     pub out: Option<PathBuf>,
     /// Also write the clip on the avatar (needs `--avatar`) as a binary glTF 2.0 (`.glb`): mesh at
     /// `--lod`, skin, vertex colours and one rotation keyframe per bone per frame from the same IK.

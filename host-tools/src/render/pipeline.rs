@@ -16,7 +16,7 @@ use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
 use stgt_core::raster::Camera;
 use stgt_weights::avatar::AvatarView;
 
-use crate::output::{GifSink, PngSink};
+use crate::output::{AnimationSink, PngSink};
 
 use super::scene::{self, AvatarBuffers, Panel, Skeleton, draw_skeleton};
 use super::{Clip, Lift, compose, framing_bounds, lift_clip, skeleton_groups};
@@ -194,16 +194,17 @@ fn skeleton_panel(
     draw_skeleton(&mut t, camera, joints, skeleton)
 }
 
-/// Draws `clip` into a GIF (and PNGs) with a progress bar: what `render` and `sign` both call.
+/// Draws `clip` into an animation (GIF or APNG, by `out`'s name; and PNGs) with a progress bar:
+/// what `render` and `sign` both call.
 pub fn write_clip(
     clip: &Clip,
     avatar: Option<&AvatarView<'_>>,
     opts: &Options,
-    gif: &Path,
+    out: &Path,
     png_dir: Option<&Path>,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Drawn> {
-    let mut g = GifSink::create(gif, clip.fps)?;
+    let mut g = AnimationSink::create(out, clip.fps, clip.frames.len())?;
     let mut pngs = png_dir.map(PngSink::create).transpose()?;
     // Nothing appears under its real name until every frame is drawn.
     let drawn = draw(clip, avatar, opts, progress, &mut |img| {
