@@ -425,7 +425,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// An endlessly looping GIF encoded frame by frame into an [`AtomicFile`], so memory stays one
-/// frame whatever the clip's length. Each frame has its own palette ([`palette::quantize`], which
+/// frame whatever the clip's length. Each frame has its own palette (`palette::quantize`, which
 /// keeps the lips). GIF delays are whole centiseconds: 12.5 and 25 fps are exact, 30 fps plays at
 /// 1/0.03.
 pub struct GifSink {

@@ -27,9 +27,10 @@ pub const RISE_SECONDS: f32 = 0.16;
 /// Seconds from the last letter back to rest: the median fall in the same clips (quartiles 0.17
 /// and 0.52 s).
 pub const FALL_SECONDS: f32 = 0.24;
-/// A hand whose motion over the whole text is below this fraction of the other hand's does not
-/// sign: it is held at rest. Decoded idle hands move 0 (never observed in training, held at the
-/// rest frame) to a few percent of the signing hand.
+/// For a model of one unnamed language ([`dominant`]): a hand whose motion over the whole text is
+/// below this fraction of the other hand's does not sign. The default model's idle hand moves 0
+/// (never observed in training, it is held at the rest frame); the multi model's idle hands move
+/// more, which is why a named language is looked up in [`LEXICON_HANDS`] instead.
 pub const IDLE_FRACTION: f32 = 0.25;
 
 /// Where the rest pose puts the elbow, from the shoulder: hanging, a little out (x is outward for
@@ -308,7 +309,7 @@ fn blend(a: &Joints, b: &Joints, n: usize) -> impl Iterator<Item = Joints> {
 /// A decoded word rebuilt to rise from and fall back to `rest`: frames before `first` (the first
 /// letter's clearest frame) become a `rise`-frame blend from `rest` to it, frames after `last` (the
 /// last letter's) a `fall`-frame blend back. The result starts and ends on `rest`. Returns the
-/// frames and how far the frames from `first` on moved (`rise + 1 − first`, possibly negative).
+/// frames and how far the frames from `first` on moved (`rise − first`, possibly negative).
 pub fn shape(
     word: &[Joints],
     first: usize,
@@ -411,7 +412,7 @@ pub const TRUNK_BONES: [&str; 4] = ["pelvis", "spine_01", "spine_02", "spine_03"
 const HULL_DIRECTIONS: usize = 256;
 
 /// The avatar's trunk as a convex body: every vertex whose heaviest skin weight is on one of
-/// [`TRUNK_BONES`], bounded by its supporting planes in [`HULL_DIRECTIONS`] directions.
+/// [`TRUNK_BONES`], bounded by its supporting planes in 256 directions (a Fibonacci sphere).
 #[derive(Debug, Clone)]
 pub struct Trunk {
     planes: Vec<([f32; 3], f32)>,

@@ -4,10 +4,10 @@
 //! NeuQuant (the `color_quant` crate, the GIF encoder's own quantizer) learns a palette from the
 //! pixels it is shown, so every palette entry goes where the pixels are: a 320×240 avatar frame is
 //! mostly background, shirt and skin, and the lips (about 0.2 % of the pixels) were merged into the
-//! skin around them. Here NeuQuant is shown each distinct colour of the frame as often as the square
-//! root of its pixel count instead: a large flat region still gets more entries than a small one,
-//! but not in proportion to its area. Measured on BERLIN's frames by
-//! `tests/outputs.rs::gif_frames_keep_the_lips`.
+//! skin around them. Here NeuQuant is shown each distinct colour of the frame `count^0.25` times
+//! ([`SAMPLE_EXPONENT`]), so a small region gets entries of its own, and one k-means step with the
+//! true counts then gives the large regions their exact colours back. Measured on BERLIN by
+//! `tests/outputs.rs::gif_frames_keep_the_lips`: 95 % of the lip pixels stay lip-red (none did).
 
 use std::collections::HashMap;
 
