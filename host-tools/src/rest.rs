@@ -244,8 +244,8 @@ pub const LEXICON_HANDS: [(&str, Hands); 4] = [
 
 /// The signing hands of a text in `language` ([`LEXICON_HANDS`], one-handed right for the other
 /// languages of the lexicon), or, for a model of one unnamed language, those of its decoded
-/// `frames` ([`dominant`]).
-pub fn hands_of(language: Option<&str>, frames: &[Joints]) -> Hands {
+/// `pieces` by [`motion`] (summed per piece: the jump between two pieces is not motion).
+pub fn hands_of(language: Option<&str>, pieces: &[&[Joints]]) -> Hands {
     match language {
         Some(l) => LEXICON_HANDS.iter().find(|(code, _)| *code == l).map_or(
             Hands {
@@ -254,13 +254,22 @@ pub fn hands_of(language: Option<&str>, frames: &[Joints]) -> Hands {
             },
             |(_, h)| *h,
         ),
-        None => dominant(frames),
+        None => from_motion(
+            pieces
+                .iter()
+                .map(|p| motion(p))
+                .fold([0.0; 2], |a, m| [a[0] + m[0], a[1] + m[1]]),
+        ),
     }
 }
 
 /// The signing hands of `frames`, by [`motion`].
 pub fn dominant(frames: &[Joints]) -> Hands {
-    let [l, r] = motion(frames);
+    from_motion(motion(frames))
+}
+
+/// The hand that moves most signs; the other signs too if it moves [`IDLE_FRACTION`] as much.
+fn from_motion([l, r]: [f32; 2]) -> Hands {
     let (dominant, more, less) = if l > r {
         (Side::Left, l, r)
     } else {
@@ -309,27 +318,38 @@ fn blend(a: &Joints, b: &Joints, n: usize) -> impl Iterator<Item = Joints> {
 /// A decoded word rebuilt to rise from and fall back to `rest`: frames before `first` (the first
 /// letter's clearest frame) become a `rise`-frame blend from `rest` to it, frames after `last` (the
 /// last letter's) a `fall`-frame blend back. The result starts and ends on `rest`. Returns the
-/// frames and how far the frames from `first` on moved (`rise − first`, possibly negative).
+/// frames and the letters' `starts` moved with them: the first letter starts as the hand leaves
+/// rest, the others where their frames now are.
 pub fn shape(
     word: &[Joints],
+    starts: &[usize],
     first: usize,
     last: usize,
     rest: &Joints,
     rise: usize,
     fall: usize,
-) -> (Vec<Joints>, isize) {
+) -> (Vec<Joints>, Vec<usize>) {
     let Some(end) = word.len().checked_sub(1) else {
-        return (vec![*rest], 0);
+        return (vec![*rest], vec![0; starts.len()]);
     };
     let (first, last) = (first.min(end), last.clamp(first.min(end), end));
+    let rise = rise.max(1);
     let mut out = Vec::with_capacity(rise + fall + 2 + last - first);
     out.push(*rest);
-    // The blend ends on word[first] itself.
-    out.extend(blend(rest, &word[first], rise.max(1)));
+    // The blend ends on word[first] itself, at index `rise`.
+    out.extend(blend(rest, &word[first], rise));
     out.extend_from_slice(&word[first + 1..=last]);
     out.extend(blend(&word[last], rest, fall.max(1)));
-    let shift = (rise.max(1) + 1) as isize - first as isize - 1;
-    (out, shift)
+    let last_frame = out.len() - 1;
+    let moved = starts
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| match k {
+            0 => 0,
+            _ => (s + rise).saturating_sub(first).min(last_frame),
+        })
+        .collect();
+    (out, moved)
 }
 
 #[cfg(test)]
@@ -344,14 +364,15 @@ mod tests {
     fn a_shaped_word_starts_and_ends_at_rest_and_keeps_its_letters() {
         let rest = [[0.0; 3]; JOINTS];
         let word: Vec<Joints> = (0..10).map(|i| frame(i as f32)).collect();
-        let (out, shift) = shape(&word, 3, 7, &rest, 2, 3);
+        let (out, starts) = shape(&word, &[0, 3, 7], 3, 7, &rest, 2, 3);
         assert_eq!(out[0], rest);
         assert_eq!(*out.last().unwrap(), rest);
         // rest, 2 rising frames ending on word[3], word[4..=7], 3 falling frames ending at rest.
         assert_eq!(out.len(), 1 + 2 + 4 + 3);
         assert_eq!(out[2], word[3]);
-        assert_eq!(out[(3 + shift) as usize], word[3]);
-        assert_eq!(out[(7 + shift) as usize], word[7]);
+        assert_eq!(starts, [0, 2, 6]);
+        assert_eq!(out[starts[1]], word[3]);
+        assert_eq!(out[starts[2]], word[7]);
         // The blends move one way only (smoothstep is monotone).
         let x = |f: &Joints| f[5][0];
         assert!(x(&out[0]) < x(&out[1]) && x(&out[1]) < x(&out[2]));

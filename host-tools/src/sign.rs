@@ -319,8 +319,8 @@ fn lerp(a: &Joints, b: &Joints, t: f32) -> Joints {
     std::array::from_fn(|j| std::array::from_fn(|k| a[j][k] + t * (b[j][k] - a[j][k])))
 }
 
-/// Appends a decoded piece to `line`, after a rest of `rest_frames` frames (a blend from the
-/// line's last frame to `rest`; none before the first piece, whose decoding starts at rest).
+/// Appends a decoded piece to `line`, after `rest_frames` frames held at `rest` (none before the
+/// first piece). Pieces start and end at rest (`rest::shape`), so the hold is all a join needs.
 pub fn append(
     line: &mut Timeline,
     piece: &[Joints],
@@ -330,11 +330,8 @@ pub fn append(
     rest: &Joints,
     rest_frames: usize,
 ) {
-    if let Some(last) = line.frames.last().copied() {
-        for i in 1..=rest_frames {
-            line.frames
-                .push(lerp(&last, rest, i as f32 / rest_frames as f32));
-        }
+    if !line.frames.is_empty() {
+        line.frames.extend(std::iter::repeat_n(*rest, rest_frames));
     }
     let base = line.frames.len();
     for (g, s) in glosses.iter().zip(starts) {
@@ -346,27 +343,32 @@ pub fn append(
 /// The frame of each letter where the hands move least (the clearest handshape), within the
 /// letter's span.
 pub fn clearest(line: &Timeline) -> Vec<usize> {
-    let n = line.frames.len();
+    let starts: Vec<usize> = line.letters.iter().map(|l| l.2).collect();
+    clearest_in(&line.frames, &starts)
+}
+
+/// [`clearest`] over `frames` for letters starting at `starts`.
+pub fn clearest_in(frames: &[Joints], starts: &[usize]) -> Vec<usize> {
+    let n = frames.len();
+    if n == 0 {
+        return starts.to_vec();
+    }
     let motion = |f: usize| -> f32 {
         let (a, b) = (f.saturating_sub(1), (f + 1).min(n - 1));
         (stgt_core::graph::L_HAND..JOINTS)
             .map(|j| {
-                let d = stgt_core::math::sub(line.frames[b][j], line.frames[a][j]);
+                let d = stgt_core::math::sub(frames[b][j], frames[a][j]);
                 stgt_core::math::norm(d)
             })
             .filter(|d| d.is_finite())
             .sum()
     };
-    line.letters
+    starts
         .iter()
         .enumerate()
-        .map(|(k, &(_, _, s))| {
-            let end = line
-                .letters
-                .get(k + 1)
-                .map_or(n, |l| l.2)
-                .clamp(s.min(n), n);
-            (s.min(n.saturating_sub(1))..end.max(s.min(n.saturating_sub(1)) + 1))
+        .map(|(k, &s)| {
+            let end = starts.get(k + 1).copied().unwrap_or(n).clamp(s.min(n), n);
+            (s.min(n - 1)..end.max(s.min(n - 1) + 1))
                 .min_by(|&a, &b| motion(a).total_cmp(&motion(b)))
                 .unwrap_or(s)
         })
@@ -591,7 +593,7 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         args.language.as_deref(),
         &decoded
             .iter()
-            .flat_map(|(f, _)| f.iter().copied())
+            .map(|(f, _)| f.as_slice())
             .collect::<Vec<_>>(),
     );
     let signing = if args.left_handed {
@@ -612,37 +614,12 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
             rest::settle_idle(&mut frames, signing.other(), &rest_pose);
         }
         let letters = &glosses[language_head(glosses)..];
-        let (first, last) = if frames.is_empty() {
-            (0, 0)
-        } else {
-            let piece = Timeline {
-                frames: frames.clone(),
-                letters: letters
-                    .iter()
-                    .zip(&starts)
-                    .map(|(g, &s)| (g.clone(), *w, s))
-                    .collect(),
-            };
-            let clear = clearest(&piece);
-            (
-                clear.first().copied().unwrap_or(0),
-                clear.last().copied().unwrap_or(0),
-            )
-        };
-        let (shaped, shift) = rest::shape(&frames, first, last, &rest_pose, rise, fall);
-        // The first letter starts as the hand leaves rest; the others move with the frames.
-        let end = shaped.len().saturating_sub(1) as isize;
-        let starts: Vec<usize> = starts
-            .iter()
-            .enumerate()
-            .map(|(k, &s)| {
-                if k == 0 {
-                    0
-                } else {
-                    (s as isize + shift).clamp(0, end) as usize
-                }
-            })
-            .collect();
+        let clear = clearest_in(&frames, &starts);
+        let (first, last) = (
+            clear.first().copied().unwrap_or(0),
+            clear.last().copied().unwrap_or(0),
+        );
+        let (shaped, starts) = rest::shape(&frames, &starts, first, last, &rest_pose, rise, fall);
         append(
             &mut line,
             &shaped,
