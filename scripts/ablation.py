@@ -127,7 +127,7 @@ def train(name: str, seed: int) -> None:
     try:
         if trained(run):  # finished by another copy meanwhile
             return
-        resume = ["--resume"] if (run / "state.json").exists() else []
+        resume = ["--resume"] if (run / "last.safetensors").exists() else []
         print(f"+ train {run.name}", file=sys.stderr, flush=True)
         with open(OUT / f"{run.name}.log", "a") as log:
             subprocess.run(
