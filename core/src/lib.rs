@@ -17,6 +17,7 @@
 //!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 //! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
+//! - [`profile`]: per-operation instruction counts for the Cortex-M images (feature `op-profile`).
 //! - [`hash`]: FNV-1a and SplitMix64, the bit mixers every crate's checksums and seeds share.
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
@@ -44,6 +45,7 @@ pub mod hash;
 pub mod ik;
 pub mod math;
 pub mod model;
+pub mod profile;
 pub mod quant;
 pub mod raster;
 pub mod skin;

@@ -7,10 +7,9 @@
 //!   the joint-coordinate interface run a second int8 pass over their input's rounding residual
 //!   (ARCHITECTURE.md, `Ctx::linear_refined`), and so does any Linear the file gives a
 //!   `<prefix>.refine_scale` (`convert-weights --refine-all`): theirs count twice.
-//! - `<attention>.p_scale` (one head of one query, its `n` probabilities): `q·Kᵀ` is `n × d_k`;
-//!   `p·V` runs over the bank's whole capacity, because the int8 matvec multiplies the value
-//!   columns past `n` by probability 0 (core `model/ops.rs`, "Bank layout"): the KV window for the
-//!   cached attentions (frame self-attention, joint temporal attention), `n` everywhere else.
+//! - `<attention>.p_scale` (one head of one query, its `n` probabilities): `q·Kᵀ` is `n × d_k`
+//!   and `p·V` is `d_k × n` (the value bank is read through a strided view of its first `n`
+//!   columns, core `model/ops.rs`, "Bank layout").
 //!
 //! Host analysis only: it allocates (calibration keeps f32 caches), so it runs outside the window
 //! the counting allocator guards.
@@ -59,7 +58,6 @@ impl Macs {
 struct Counter<'m, 't> {
     model: &'m ModelView<'m>,
     dk: u64,
-    window: u64,
     total: &'t Cell<u64>,
 }
 
@@ -87,11 +85,8 @@ impl Observer for Counter<'_, '_> {
                     .is_some();
             let passes = if refined { 2 } else { 1 };
             self.add(passes * (len / cols.max(1)) * rows * cols);
-        } else if let Some(attn) = tensor.strip_suffix(Leaf::PScale.suffix()) {
-            let cached = attn.starts_with("decoder.")
-                && (attn.ends_with(".self_attn") || attn.ends_with(".temporal.attn"));
-            let cap = if cached { self.window } else { len };
-            self.add(self.dk * (len + cap));
+        } else if tensor.ends_with(Leaf::PScale.suffix()) {
+            self.add(2 * self.dk * len);
         }
     }
 }
@@ -116,7 +111,6 @@ pub fn count(
     let mut counter = Counter {
         model,
         dk: u64::from(c.d_model / u16::from(c.heads.max(1))),
-        window: u64::from(c.window),
         total: &total,
     };
     let mut dec = Decoder::start_calibrating(model, glosses, &mut f32s, &mut i8s, &mut counter)?;

@@ -38,6 +38,7 @@ use stgt_weights::avatar::{AvatarView, POSITION_BYTES};
 use crate::Error;
 use crate::graph::JOINTS;
 use crate::math::{Quat, Vec3};
+use crate::profile::{Op, span};
 use crate::raster::{
     self, Camera, Cull, DrawStats, MAX_DIM, ScreenVertex, Shading, Target, draw_mesh_painted,
 };
@@ -270,21 +271,23 @@ impl<'a> Pipeline<'a> {
 
     /// The pose stage alone: IK, forward kinematics, skinning matrices, joint anchors.
     pub fn solve(&mut self, joints: &[Vec3; JOINTS]) -> Result<(), Error> {
-        self.poser.solve(self.view, joints)
+        span(Op::Solve, || self.poser.solve(self.view, joints))
     }
 
     /// The skinning stage alone: every vertex and normal posed by the last [`Pipeline::solve`].
     pub fn skin(&mut self) -> Result<(), Error> {
-        self.mesh.skin(
-            self.poser.matrices(),
-            self.posed,
-            Some(&mut *self.posed_normals),
-        )
+        span(Op::Skin, || {
+            self.mesh.skin(
+                self.poser.matrices(),
+                self.posed,
+                Some(&mut *self.posed_normals),
+            )
+        })
     }
 
     /// Adds the last posed frame to a camera fit.
     pub fn fit(&self, fit: &mut Fit) {
-        fit.add(self.poser.anchors(), self.posed);
+        span(Op::Fit, || fit.add(self.poser.anchors(), self.posed));
     }
 
     /// Clears `target` to [`BACKGROUND`] and draws the posed mesh (see [`draw_posed`]).
@@ -364,10 +367,12 @@ pub fn draw_posed(
     triangles: &[[u16; 3]],
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
-    target.clear(BACKGROUND);
-    draw_mesh_painted(
-        target, camera, posed, normals, colors, triangles, &SHADING, scratch,
-    )
+    span(Op::Clear, || target.clear(BACKGROUND));
+    span(Op::Raster, || {
+        draw_mesh_painted(
+            target, camera, posed, normals, colors, triangles, &SHADING, scratch,
+        )
+    })
 }
 
 #[cfg(test)]

@@ -5,15 +5,16 @@
 //! Bank layout, per head: keys `[cap × d_k]` row-major (one row per key: the key matrix of
 //! `q · kᵀ`), values transposed `[d_k × cap]` (one row per output feature: the matrix of `p · v`),
 //! so both products are plain [`crate::quant::matvec`] calls with a per-tensor scale. Only rows
-//! (keys) `0..n` are valid; value columns `n..cap` meet probability 0.
+//! (keys) `0..n` are valid, and `p · v` reads only value columns `0..n` (a strided view).
 
-use super::bind::{Attention, Linear, Norm};
+use super::bind::{Attention, AttnScales, Linear, Norm};
 use super::name::{Leaf, TensorName};
 use super::{Observer, Tap};
 use crate::Error;
+use crate::profile::{Op, span};
 use crate::quant::{
-    Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate_scalar, matvec, quantize,
-    quantize_one, softmax_in_place,
+    Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate, matvec, quantize, quantize_one,
+    softmax_in_place,
 };
 
 /// Optional callbacks: with an observer the network runs in f32 (calibration).
@@ -79,7 +80,7 @@ fn refine_product<W: Int8>(
     for (q, &v) in xq.iter_mut().zip(x) {
         *q = quantize_one(v - f32::from(*q) * xs, rs);
     }
-    matmul_accumulate_scalar(m, xq, tokens, rs, out)
+    matmul_accumulate(m, xq, tokens, rs, out)
 }
 
 /// The int8 scratch of the quantized path.
@@ -188,21 +189,25 @@ impl Ctx<'_, '_> {
         } else {
             let xs = l.input_scale;
             let xq = sub_mut(self.s8.x, 0, x.len())?;
-            quantize(x, xs, xq)?;
-            matmul(m, xq, tokens, xs, None, out)?;
+            span(Op::Quantize, || quantize(x, xs, xq))?;
+            span(Op::Product, || matmul(m, xq, tokens, xs, None, out))?;
             let rs = l
                 .refine_scale
                 .or_else(|| interface.then(|| interface_refine_scale(xs)));
             if let Some(rs) = rs {
-                refine_product(m, x, (xs, rs), tokens, xq, out)?;
+                span(Op::Refine, || {
+                    refine_product(m, x, (xs, rs), tokens, xq, out)
+                })?;
             }
         }
         if let Some(b) = l.bias {
-            for yt in out.chunks_exact_mut(rows.max(1)) {
-                for (y, bv) in yt.iter_mut().zip(b.iter()) {
-                    *y += bv;
+            span(Op::Bias, || {
+                for yt in out.chunks_exact_mut(rows.max(1)) {
+                    for (y, bv) in yt.iter_mut().zip(b.iter()) {
+                        *y += bv;
+                    }
                 }
-            }
+            });
         }
         Ok(())
     }
@@ -217,24 +222,26 @@ impl Ctx<'_, '_> {
         eps: f32,
     ) -> Result<(), Error> {
         let (gamma, beta) = sub_mut(self.ln, 0, 2 * d)?.split_at_mut(d);
-        for ((o, p), (gv, bv)) in gamma
-            .iter_mut()
-            .zip(beta.iter_mut())
-            .zip(norm.gamma.iter().zip(norm.beta.iter()))
-        {
-            *o = gv;
-            *p = bv;
-        }
-        for (xt, ft) in x
-            .chunks_exact_mut(d.max(1))
-            .zip(f.chunks_exact_mut(d.max(1)))
-        {
-            for (s, &v) in ft.iter_mut().zip(xt.iter()) {
-                *s += v;
+        span(Op::Norm, || {
+            for ((o, p), (gv, bv)) in gamma
+                .iter_mut()
+                .zip(beta.iter_mut())
+                .zip(norm.gamma.iter().zip(norm.beta.iter()))
+            {
+                *o = gv;
+                *p = bv;
             }
-            layer_norm(ft, gamma, beta, eps, xt)?;
-        }
-        Ok(())
+            for (xt, ft) in x
+                .chunks_exact_mut(d.max(1))
+                .zip(f.chunks_exact_mut(d.max(1)))
+            {
+                for (s, &v) in ft.iter_mut().zip(xt.iter()) {
+                    *s += v;
+                }
+                layer_norm(ft, gamma, beta, eps, xt)?;
+            }
+            Ok(())
+        })
     }
 }
 
@@ -311,6 +318,19 @@ impl Bank<'_> {
         ctx.observe_scale(a, Leaf::KScale, k);
         ctx.observe_scale(a, Leaf::VScale, v);
         let block = mul(g.cap, g.dk)?;
+        span(Op::KvStore, || self.store_heads(g, sc, block, slot, k, v))
+    }
+
+    /// The per-head writes of [`Bank::store`].
+    fn store_heads(
+        &mut self,
+        g: Geom,
+        sc: AttnScales,
+        block: usize,
+        slot: usize,
+        k: &[f32],
+        v: &[f32],
+    ) -> Result<(), Error> {
         for h in 0..g.heads {
             let kh = sub(k, h * g.dk, g.dk)?;
             let vh = sub(v, h * g.dk, g.dk)?;
@@ -373,14 +393,14 @@ impl Bank<'_> {
             match self {
                 Bank::I8 { k, .. } => {
                     let qq = sub_mut(ctx.s8.q, 0, g.dk)?;
-                    quantize(qh, sc.q, qq)?;
+                    span(Op::Quantize, || quantize(qh, sc.q, qq))?;
                     let km = QMatrix::new(
                         sub(k, h * block, n * g.dk)?,
                         Scales::PerTensor(sc.k),
                         n,
                         g.dk,
                     )?;
-                    matvec(&km, qq, sc.q, None, lg)?;
+                    span(Op::Product, || matvec(&km, qq, sc.q, None, lg))?;
                 }
                 Bank::F32 { k, .. } => {
                     let kh = sub(k, h * block, n * g.dk)?;
@@ -393,32 +413,32 @@ impl Bank<'_> {
                     }
                 }
             }
-            for (s, l) in lg.iter_mut().enumerate() {
-                *l += add(h, s);
-            }
-            softmax_in_place(lg);
-            let full = &mut logits[..];
-            for p in full.iter_mut().skip(n) {
-                *p = 0.0;
-            }
+            span(Op::Softmax, || {
+                for (s, l) in lg.iter_mut().enumerate() {
+                    *l += add(h, s);
+                }
+                softmax_in_place(lg);
+            });
             match self {
                 Bank::I8 { v, .. } => {
-                    let pq = sub_mut(ctx.s8.p, 0, g.cap)?;
-                    quantize(full, sc.p, pq)?;
-                    let vm = QMatrix::new(
+                    // Only the `n` valid value columns: the rest would meet probability 0.
+                    let pq = sub_mut(ctx.s8.p, 0, n)?;
+                    span(Op::Quantize, || quantize(lg, sc.p, pq))?;
+                    let vm = QMatrix::with_stride(
                         sub(v, h * block, block)?,
                         Scales::PerTensor(sc.v),
                         g.dk,
+                        n,
                         g.cap,
                     )?;
-                    matvec(&vm, pq, sc.p, None, oh)?;
+                    span(Op::Product, || matvec(&vm, pq, sc.p, None, oh))?;
                 }
                 Bank::F32 { v, .. } => {
-                    ctx.observe_scale(a, Leaf::PScale, sub(full, 0, n)?);
+                    ctx.observe_scale(a, Leaf::PScale, lg);
                     let vt = sub(v, h * block, block)?;
                     for (o, vr) in oh.iter_mut().zip(vt.chunks_exact(g.cap.max(1))) {
                         let mut acc = 0.0f32;
-                        for (&p, &x) in full.iter().zip(vr) {
+                        for (&p, &x) in lg.iter().zip(vr) {
                             acc += p * x;
                         }
                         *o = acc;
@@ -433,18 +453,21 @@ impl Bank<'_> {
 /// Row `p` of the sinusoidal PE of eq. 4 (`sin` on even features, `cos` on odd), computed in f64
 /// and rounded once to f32, as the float model does.
 pub(crate) fn sinusoid(p: usize, out: &mut [f32]) {
+    span(Op::Position, || sinusoid_row(p, out));
+}
+
+fn sinusoid_row(p: usize, out: &mut [f32]) {
     let d = out.len();
+    // Features 2i and 2i + 1 share one angle: one `pow` and one `sincos` per pair, which give the
+    // same bits as `pow` per feature and separate `sin` and `cos` (`sincos_is_sin_and_cos`).
     #[allow(clippy::cast_precision_loss)] // positions and widths are far below 2^52
-    for (c, o) in out.iter_mut().enumerate() {
-        let i2 = (c - c % 2) as f64;
+    for (pair, o) in out.chunks_mut(2).enumerate() {
+        let i2 = (2 * pair) as f64;
         let angle = p as f64 / libm::pow(10000.0, i2 / d as f64);
+        let (sin, cos) = libm::sincos(angle);
         #[allow(clippy::cast_possible_truncation)]
-        {
-            *o = if c % 2 == 0 {
-                libm::sin(angle)
-            } else {
-                libm::cos(angle)
-            } as f32;
+        for (v, x) in o.iter_mut().zip([sin, cos]) {
+            *v = x as f32;
         }
     }
 }
@@ -476,6 +499,35 @@ mod tests {
                 (exact - y).abs()
             })
             .sum()
+    }
+
+    /// The PE row as eq. 4 writes it: a `pow` per feature, `sin` on even and `cos` on odd ones.
+    fn sinusoid_by_feature(p: usize, out: &mut [f32]) {
+        let d = out.len();
+        for (c, o) in out.iter_mut().enumerate() {
+            let i2 = (c - c % 2) as f64;
+            let angle = p as f64 / libm::pow(10000.0, i2 / d as f64);
+            *o = if c % 2 == 0 {
+                libm::sin(angle)
+            } else {
+                libm::cos(angle)
+            } as f32;
+        }
+    }
+
+    #[test]
+    fn sincos_is_sin_and_cos() {
+        // Every position a model file allows (max_frames ≤ 2048, glosses ≤ 256) and more, at
+        // widths from 1 to 256, odd ones included: the paired form changes no bit.
+        for d in (1..=16).chain([31, 32, 48, 64, 96, 128, 255, 256]) {
+            let (mut a, mut b) = (vec![0f32; d], vec![0f32; d]);
+            for p in 0..=4096 {
+                sinusoid_row(p, &mut a);
+                sinusoid_by_feature(p, &mut b);
+                let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "d {d} position {p}");
+            }
+        }
     }
 
     #[test]

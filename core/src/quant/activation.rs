@@ -5,6 +5,8 @@
 //! ReLU maps NaN and −0.0 to +0.0, so its output is always a finite non-negative number for finite
 //! input and never NaN.
 
+use crate::profile::{Op, span};
+
 /// `max(x, 0)`; NaN → 0.
 #[inline]
 pub fn relu(x: f32) -> f32 {
@@ -13,9 +15,11 @@ pub fn relu(x: f32) -> f32 {
 
 /// Applies [`relu`] to every element.
 pub fn relu_in_place(x: &mut [f32]) {
-    for v in x {
-        *v = relu(*v);
-    }
+    span(Op::Activation, || {
+        for v in x {
+            *v = relu(*v);
+        }
+    });
 }
 
 /// `x · Φ(x) = x/2 · (1 + erf(x / √2))`.
@@ -26,9 +30,11 @@ pub fn gelu(x: f32) -> f32 {
 
 /// Applies [`gelu`] to every element.
 pub fn gelu_in_place(x: &mut [f32]) {
-    for v in x {
-        *v = gelu(*v);
-    }
+    span(Op::Activation, || {
+        for v in x {
+            *v = gelu(*v);
+        }
+    });
 }
 
 #[cfg(test)]

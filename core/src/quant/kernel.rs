@@ -1,5 +1,6 @@
 //! Safe dispatch: [`Kernel`] names an implementation, [`matvec`]/[`matmul`] pick the best one the
-//! CPU has at run time, [`matvec_with`]/[`matmul_with`] run a named one (tests, benchmarks).
+//! CPU has (at run time on x86-64, at compile time on Armv7E-M), [`matvec_with`]/[`matmul_with`]
+//! run a named one (tests, benchmarks).
 //!
 //! The SIMD paths tile the product into `R × T` blocks (R weight rows × T activation rows) so each
 //! loaded weight vector serves T tokens and each activation vector R rows; a matrix-vector product
@@ -21,16 +22,34 @@ pub enum Kernel {
     Avx2,
     /// x86-64 AVX-512 F + BW + VNNI (`vpdpbusd`).
     Avx512Vnni,
+    /// Armv7E-M DSP (`SXTB16` + `SMLAD`), the kernel of `thumbv7em` builds. Off Arm the same tiles
+    /// run over a plain-Rust model of the two instructions, so tests check the tiling everywhere;
+    /// [`Kernel::best`] picks it only where it is [`Kernel::is_native`].
+    ArmDsp,
 }
 
 impl Kernel {
-    /// Every kernel, fastest last.
-    pub const ALL: [Kernel; 3] = [Kernel::Scalar, Kernel::Avx2, Kernel::Avx512Vnni];
+    /// Every kernel; among each architecture's, fastest last.
+    pub const ALL: [Kernel; 4] = [
+        Kernel::Scalar,
+        Kernel::ArmDsp,
+        Kernel::Avx2,
+        Kernel::Avx512Vnni,
+    ];
+
+    /// Whether the kernel runs its target's own instructions here (the emulated [`Kernel::ArmDsp`]
+    /// off Arm does not).
+    pub fn is_native(self) -> bool {
+        match self {
+            Kernel::ArmDsp => cfg!(stgt_armv7em),
+            k => k.is_available(),
+        }
+    }
 
     /// Whether this CPU (and OS) can run the kernel. Detected once, then cached.
     pub fn is_available(self) -> bool {
         match self {
-            Kernel::Scalar => true,
+            Kernel::Scalar | Kernel::ArmDsp => true,
             #[cfg(all(target_arch = "x86_64", not(miri)))]
             Kernel::Avx2 => super::x86::avx2().is_some(),
             #[cfg(all(target_arch = "x86_64", not(miri)))]
@@ -40,12 +59,12 @@ impl Kernel {
         }
     }
 
-    /// The fastest available kernel.
+    /// The fastest native kernel.
     pub fn best() -> Kernel {
         Kernel::ALL
             .into_iter()
             .rev()
-            .find(|k| k.is_available())
+            .find(|k| k.is_native())
             .unwrap_or(Kernel::Scalar)
     }
 }
@@ -102,20 +121,33 @@ pub fn matmul_with<W: Int8>(
     out: &mut [f32],
 ) -> Result<(), Error> {
     check_args(w, x, tokens, bias, out)?;
+    let p = Product {
+        w,
+        x,
+        x_scale,
+        bias,
+        accumulate: false,
+    };
     match kernel {
         Kernel::Scalar => matmul_scalar(w, x, tokens, x_scale, bias, out),
+        Kernel::ArmDsp => {
+            // 2 × 2 tiles (2 × 1 for one token): the fewest instructions per frame of 4 × 1, 3 × 1,
+            // 2 × 1, 4 × 2 and 2 × 2 under QEMU (larger tiles spill the core's 13 registers).
+            drive::<_, _, 2, 2>(super::dsp::Dsp, &p, tokens, out);
+            Ok(())
+        }
         #[cfg(all(target_arch = "x86_64", not(miri)))]
         Kernel::Avx2 => {
             let k = super::x86::avx2().ok_or(Error::KernelUnavailable)?;
             // 4 × 2 tiles: 8 accumulators + 4 weight + 2 activation vectors fit AVX2's 16 registers.
-            drive::<_, _, 4, 2>(k, w, x, tokens, x_scale, bias, out);
+            drive::<_, _, 4, 2>(k, &p, tokens, out);
             Ok(())
         }
         #[cfg(all(target_arch = "x86_64", not(miri)))]
         Kernel::Avx512Vnni => {
             let k = super::x86::avx512_vnni().ok_or(Error::KernelUnavailable)?;
             // 4 × 4 tiles: 16 accumulators + 4 activation sums + 4 activation vectors of 32 registers.
-            drive::<_, _, 4, 4>(k, w, x, tokens, x_scale, bias, out);
+            drive::<_, _, 4, 4>(k, &p, tokens, out);
             Ok(())
         }
         #[cfg(not(all(target_arch = "x86_64", not(miri))))]
@@ -134,12 +166,67 @@ pub(super) trait Tiler: Copy {
     ) -> [[i32; T]; R];
 }
 
+/// `out[t] += W x[t]` (no bias) for `tokens` activation rows with the best native kernel: the
+/// second pass of a refined Linear. Same exact integer products and epilogue rounding as
+/// [`matmul`], then one f32 addition. Errors as [`matvec`].
+pub fn matmul_accumulate<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    x_scale: f32,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    matmul_accumulate_with(Kernel::best(), w, x, tokens, x_scale, out)
+}
+
+/// [`matmul_accumulate`] with a named kernel; [`Error::KernelUnavailable`] if this CPU cannot run it.
+pub fn matmul_accumulate_with<W: Int8>(
+    kernel: Kernel,
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    x_scale: f32,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    check_args(w, x, tokens, None, out)?;
+    let p = Product {
+        w,
+        x,
+        x_scale,
+        bias: None,
+        accumulate: true,
+    };
+    match kernel {
+        Kernel::Scalar => super::scalar::matmul_accumulate_scalar(w, x, tokens, x_scale, out),
+        Kernel::ArmDsp => {
+            drive::<_, _, 2, 2>(super::dsp::Dsp, &p, tokens, out);
+            Ok(())
+        }
+        #[cfg(all(target_arch = "x86_64", not(miri)))]
+        Kernel::Avx2 => {
+            let k = super::x86::avx2().ok_or(Error::KernelUnavailable)?;
+            drive::<_, _, 4, 2>(k, &p, tokens, out);
+            Ok(())
+        }
+        #[cfg(all(target_arch = "x86_64", not(miri)))]
+        Kernel::Avx512Vnni => {
+            let k = super::x86::avx512_vnni().ok_or(Error::KernelUnavailable)?;
+            drive::<_, _, 4, 4>(k, &p, tokens, out);
+            Ok(())
+        }
+        #[cfg(not(all(target_arch = "x86_64", not(miri))))]
+        _ => Err(Error::KernelUnavailable),
+    }
+}
+
 /// A checked product (`check_args` passed): the operands every tile reads.
 struct Product<'p, 'w, W: Int8> {
     w: &'p QMatrix<'w, W>,
     x: &'p [i8],
     x_scale: f32,
     bias: Option<&'p [f32]>,
+    /// Add the products to `out` instead of writing them.
+    accumulate: bool,
 }
 
 impl<W: Int8> Product<'_, '_, W> {
@@ -163,7 +250,8 @@ impl<W: Int8> Product<'_, '_, W> {
             let b = self.bias.and_then(|b| b.get(o).copied());
             for (t, &a) in acc_r.iter().enumerate() {
                 if let Some(y) = out.get_mut((t0 + t) * rows + o) {
-                    *y = epilogue(a, w_scale, self.x_scale, b);
+                    let v = epilogue(a, w_scale, self.x_scale, b);
+                    *y = if self.accumulate { *y + v } else { v };
                 }
             }
         }
@@ -171,23 +259,13 @@ impl<W: Int8> Product<'_, '_, W> {
 }
 
 /// Runs a checked product in `R × T` tiles; the edges use `R × 1`, `1 × T` and `1 × 1` tiles.
-#[allow(dead_code)] // unused on targets without SIMD kernels
 fn drive<K: Tiler, W: Int8, const R: usize, const T: usize>(
     k: K,
-    w: &QMatrix<'_, W>,
-    x: &[i8],
+    p: &Product<'_, '_, W>,
     tokens: usize,
-    x_scale: f32,
-    bias: Option<&[f32]>,
     out: &mut [f32],
 ) {
-    let p = Product {
-        w,
-        x,
-        x_scale,
-        bias,
-    };
-    let rows = w.rows();
+    let rows = p.w.rows();
     let (full_rows, full_tokens) = (rows - rows % R, tokens - tokens % T);
     for t0 in (0..full_tokens).step_by(T) {
         for o0 in (0..full_rows).step_by(R) {

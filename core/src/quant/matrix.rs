@@ -69,13 +69,15 @@ impl Scales<'_> {
     }
 }
 
-/// An int8 weight matrix `[rows × cols]` (`[out × in]`), row-major, with its scales.
+/// An int8 weight matrix `[rows × cols]` (`[out × in]`), row-major, with its scales; rows lie
+/// `stride ≥ cols` elements apart (`cols` unless made by [`QMatrix::with_stride`]).
 #[derive(Debug, Clone, Copy)]
 pub struct QMatrix<'a, W: Int8 = i8> {
     data: &'a [W],
     scales: Scales<'a>,
     rows: usize,
     cols: usize,
+    stride: usize,
 }
 
 impl<'a, W: Int8> QMatrix<'a, W> {
@@ -86,13 +88,35 @@ impl<'a, W: Int8> QMatrix<'a, W> {
     /// per-channel scale list does not hold exactly `rows` values. Scale values are not inspected (the model file validates them as
     /// finite and positive); a NaN scale gives NaN outputs for its row, never a panic.
     pub fn new(data: &'a [W], scales: Scales<'a>, rows: usize, cols: usize) -> Result<Self, Error> {
+        Self::with_stride(data, scales, rows, cols, cols)
+    }
+
+    /// Views the first `cols` columns of each `stride`-long row of `data` (`rows · stride`
+    /// elements): the leading columns of a wider matrix, such as the values of the first `n` keys
+    /// of a transposed value bank, which the kernels then never read past.
+    ///
+    /// Errors as [`QMatrix::new`], with `data.len()` checked against `rows · stride`, and
+    /// [`Error::LengthMismatch`] if `stride < cols`.
+    pub fn with_stride(
+        data: &'a [W],
+        scales: Scales<'a>,
+        rows: usize,
+        cols: usize,
+        stride: usize,
+    ) -> Result<Self, Error> {
+        if stride < cols {
+            return Err(Error::LengthMismatch {
+                expected: cols,
+                actual: stride,
+            });
+        }
         if cols > MAX_IN {
             return Err(Error::CapacityExceeded {
                 needed: cols,
                 max: MAX_IN,
             });
         }
-        let elements = rows.checked_mul(cols).ok_or(Error::SizeOverflow)?;
+        let elements = rows.checked_mul(stride).ok_or(Error::SizeOverflow)?;
         check_len(elements, data.len())?;
         if let Some(n) = scales.len() {
             check_len(rows, n)?;
@@ -102,6 +126,7 @@ impl<'a, W: Int8> QMatrix<'a, W> {
             scales,
             rows,
             cols,
+            stride,
         })
     }
 
@@ -123,7 +148,7 @@ impl<'a, W: Int8> QMatrix<'a, W> {
     /// Row `o` (empty past the end, which the kernels never ask for).
     #[inline]
     pub fn row(&self, o: usize) -> &'a [W] {
-        let start = o.saturating_mul(self.cols);
+        let start = o.saturating_mul(self.stride);
         self.data
             .get(start..start.saturating_add(self.cols))
             .unwrap_or(&[])
@@ -173,6 +198,21 @@ mod tests {
                 max: MAX_IN
             }
         );
+    }
+
+    #[test]
+    fn strided_rows_are_the_leading_columns() {
+        let d = [1i8, 2, 3, 4, 5, 6];
+        let m = QMatrix::with_stride(&d, Scales::PerTensor(1.0), 2, 2, 3).unwrap();
+        assert_eq!((m.row(0), m.row(1)), (&[1i8, 2][..], &[4i8, 5][..]));
+        assert!(matches!(
+            QMatrix::with_stride(&d, Scales::PerTensor(1.0), 2, 3, 2),
+            Err(Error::LengthMismatch { .. })
+        ));
+        assert!(matches!(
+            QMatrix::with_stride(&d[..5], Scales::PerTensor(1.0), 2, 2, 3),
+            Err(Error::LengthMismatch { .. })
+        ));
     }
 
     #[test]

@@ -25,6 +25,7 @@
 //! i32 accumulator. `in` above [`MAX_IN`] is refused rather than wrapped.
 
 mod activation;
+mod dsp;
 mod epilogue;
 mod exp;
 mod kernel;
@@ -44,7 +45,9 @@ use crate::Error;
 
 pub use activation::{gelu, gelu_in_place, relu, relu_in_place};
 pub use exp::exp_nonpositive;
-pub use kernel::{Kernel, matmul, matmul_with, matvec, matvec_with};
+pub use kernel::{
+    Kernel, matmul, matmul_accumulate, matmul_accumulate_with, matmul_with, matvec, matvec_with,
+};
 pub use layer_norm::{LAYER_NORM_EPS, layer_norm};
 pub use matrix::{Int8, QMatrix, Scales};
 pub use quantize::{dequantize, quantize, quantize_one};

@@ -13,30 +13,23 @@
 use super::{Q_MAX, check_len};
 use crate::Error;
 
-/// `1.5 · 2^23`: adding it to `|v| < 2^22` leaves an f32 whose unit in the last place is 1, so the
-/// sum is `v` rounded to the nearest integer (ties to even, the IEEE default Rust guarantees) and
-/// its bit pattern is `bits(MAGIC) + n`.
-const MAGIC: f32 = 12_582_912.0;
-
 /// Quantises one value with a scale already known to be positive and finite.
 ///
 /// Equal to `clamp(libm::roundf(x / scale), −127, 127)` with NaN → 0 for every input (the tests
-/// check it against that form), but free of calls and saturating float→int casts, so the loop in
-/// [`quantize`] vectorises: after the clamp `|v| ≤ 127`; `n` is `v` rounded half-to-even through
-/// [`MAGIC`]; `d = v − n` is exact, and an exact half (`d = ±0.5`) is moved away from zero.
+/// check it against that form), in integer steps that need no float compares: `k = trunc(2v)` is
+/// exact (doubling is exact, the cast truncates, saturates ±∞ and maps NaN to 0), and for
+/// `k ≤ 2v < k + 1` the half-away-from-zero rounding of `v` is `(k + 1) / 2` for `v ≥ 0` and
+/// `(k − 1) / 2` below (division truncating): a tie `v = m + ½` has `k = 2m + 1` and goes to
+/// `m + 1`. `k` is first limited to ±255, whose halves then saturate to ±127.
 #[inline]
 pub fn quantize_one(x: f32, scale: f32) -> i8 {
-    let max = f32::from(Q_MAX);
-    let v = (x / scale).clamp(-max, max);
-    // NaN survives `clamp`; make it 0 with a select.
-    let v = if v.is_nan() { 0.0 } else { v };
-    let s = v + MAGIC;
-    let n = s.to_bits().wrapping_sub(MAGIC.to_bits()).cast_signed();
-    let d = v - (s - MAGIC);
-    let r = n + i32::from(d == 0.5 && v > 0.0) - i32::from(d == -0.5 && v < 0.0);
-    // r ∈ [−127, 127] because v is, and ±127 are integers (no tie to move).
+    #[allow(clippy::cast_possible_truncation)] // saturating by definition of `as`
+    let k = ((x / scale) * 2.0) as i32;
+    let k = k.clamp(-255, 255);
+    // `k >> 31` is −1 below zero: `k + 1 − 2 = k − 1` there.
+    let r = (k + 1 + ((k >> 31) << 1)) / 2;
     #[allow(clippy::cast_possible_truncation)]
-    let q = r as i8;
+    let q = r.clamp(-i32::from(Q_MAX), i32::from(Q_MAX)) as i8;
     q
 }
 

@@ -4,6 +4,8 @@
 //! positive ([`super::exp_nonpositive`]) and nothing overflows: every finite or infinite input
 //! gives a value in `[0, 1]` (±∞ give exactly 1 and 0); NaN stays NaN.
 
+use crate::profile::{Op, span};
+
 /// σ of one value.
 #[inline]
 pub fn sigmoid(x: f32) -> f32 {
@@ -17,9 +19,11 @@ pub fn sigmoid(x: f32) -> f32 {
 
 /// Applies σ to every element of `x`.
 pub fn sigmoid_in_place(x: &mut [f32]) {
-    for v in x {
-        *v = sigmoid(*v);
-    }
+    span(Op::Activation, || {
+        for v in x {
+            *v = sigmoid(*v);
+        }
+    });
 }
 
 #[cfg(test)]

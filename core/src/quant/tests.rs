@@ -377,3 +377,46 @@ fn accumulating_product_adds_exactly_what_the_plain_product_writes() {
         })
     );
 }
+
+#[test]
+fn every_kernel_accumulates_like_the_scalar_kernel() {
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0002));
+    for &cols in &ODD_COLS {
+        let (rows, tokens) = (1 + rng.below(9), 1 + rng.below(5));
+        // The extremes of int8, −128 included, alongside random values.
+        let w: Vec<i8> = (0..rows * cols)
+            .map(|i| if i % 5 == 0 { -128 } else { rng.i8() })
+            .collect();
+        let x: Vec<i8> = (0..tokens * cols)
+            .map(|i| match i % 7 {
+                0 => -128,
+                1 => 127,
+                _ => rng.i8(),
+            })
+            .collect();
+        let s: Vec<f32> = (0..rows).map(|_| rng.unit().abs() * 0.01 + 1e-4).collect();
+        let m = QMatrix::new(&w, Scales::PerChannel(&s), rows, cols).unwrap();
+        let start: Vec<f32> = (0..rows * tokens).map(|_| rng.normal()).collect();
+        let mut want = start.clone();
+        matmul_accumulate_scalar(&m, &x, tokens, 0.021, &mut want).unwrap();
+        for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+            let mut got = start.clone();
+            matmul_accumulate_with(k, &m, &x, tokens, 0.021, &mut got).unwrap();
+            let same = got
+                .iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{k:?} rows {rows} cols {cols} tokens {tokens}");
+        }
+    }
+}
+
+#[test]
+fn best_is_native() {
+    assert!(Kernel::best().is_native());
+    assert!(Kernel::Scalar.is_native());
+    // Off Arm the DSP kernel is the emulated twin the tests run, never the one chosen.
+    if !cfg!(target_arch = "arm") {
+        assert!(Kernel::ArmDsp.is_available() && !Kernel::ArmDsp.is_native());
+    }
+}

@@ -27,6 +27,12 @@ pub enum Failure {
     Taken,
     /// An interval reached the counter's period, so its count would be ambiguous.
     TooLong,
+    /// The DSP kernel's output differs from the scalar kernel's.
+    KernelsDiffer {
+        rows: usize,
+        cols: usize,
+        tokens: usize,
+    },
     Write,
 }
 
@@ -38,6 +44,10 @@ impl fmt::Display for Failure {
             Failure::Core(e) => write!(f, "device path failed: {e}"),
             Failure::Taken => f.write_str("static storage taken twice"),
             Failure::TooLong => f.write_str("an interval exceeded the SysTick period"),
+            Failure::KernelsDiffer { rows, cols, tokens } => write!(
+                f,
+                "the ArmDsp kernel differs from the scalar one ({rows} × {cols}, {tokens} tokens)"
+            ),
             Failure::Write => f.write_str("semihosting output failed"),
         }
     }
@@ -120,6 +130,12 @@ fn run(
         scale.instructions
     )?;
 
+    let products = kernels_agree()?;
+    writeln!(
+        out,
+        "stgt-m7: kernels agree: {products} int8 products, ArmDsp (SXTB16/SMLAD) against Scalar, bit for bit"
+    )?;
+
     let (parsed, parse_stack) = paint::peak_stack(PAINT, || timed(|| ModelView::parse(model)));
     let (view, parse) = parsed?;
     let view = view.map_err(Failure::Model)?;
@@ -133,10 +149,15 @@ fn run(
             if let Some(m) = marks.get_mut(k) {
                 *m = cm::elapsed(last, now);
             }
+            if k == 0 {
+                // The per-op totals cover the frames, not the start.
+                stgt_core::profile::reset();
+            }
             last = now;
         })
     });
     let signed = signed.map_err(Failure::Core)?;
+    print_ops(out, scale, "decode", signed.frames)?;
     if marks.iter().any(|&m| m >= cm::PERIOD / 2) {
         return Err(Failure::TooLong);
     }
@@ -168,12 +189,14 @@ fn run(
     for (lod, d) in draws.iter_mut().enumerate().take(av.lod_count()) {
         let mut state = stgt_core::ik::IkState::new();
         let mut buffers = storage.buffers();
+        stgt_core::profile::reset();
         let (drawn, stack) = paint::peak_stack(PAINT, || {
             timed(|| avatar::draw_lod(&av, &avatar::FRAME, lod, &mut state, &mut buffers))
         });
         let (f, dt) = drawn?;
         let f = f.map_err(Failure::Core)?;
         *d = scale.of(dt);
+        print_ops(out, scale, "draw", 1)?;
         draw_stack = draw_stack.max(stack);
         writeln!(
             out,
@@ -201,4 +224,76 @@ fn run(
     }
     writeln!(out)?;
     Ok(())
+}
+
+/// With the `op-profile` feature: the instructions per frame of every op with a nonzero total
+/// since the last reset, over `frames` frames, on one line (`stgt-m7 ops <what>: op=n ...`).
+fn print_ops(out: &mut impl Write, scale: Scale, what: &str, frames: usize) -> Result<(), Failure> {
+    if !cfg!(feature = "op-profile") {
+        return Ok(());
+    }
+    write!(out, "stgt-m7 ops {what}:")?;
+    let totals = stgt_core::profile::totals();
+    for (op, &ticks) in stgt_core::profile::Op::ALL.iter().zip(&totals) {
+        if ticks > 0 {
+            let per_frame = scale.of(ticks) / (frames.max(1) as u64);
+            write!(out, " {}={per_frame}", op.name())?;
+        }
+    }
+    writeln!(out)?;
+    Ok(())
+}
+
+/// Runs the DSP and the scalar kernels on the same fixed-seed products (every tail length, the
+/// int8 extremes −128 and 127 mixed in, plain and accumulating) and compares the bits: the real
+/// `SXTB16`/`SMLAD` against the reference, which the host tests cannot do. The count of products.
+fn kernels_agree() -> Result<usize, Failure> {
+    use stgt_core::quant::{Kernel, QMatrix, Scales, matmul_accumulate_with, matmul_with};
+    const ROWS: usize = 9;
+    const COLS: usize = 67;
+    const TOKENS: usize = 3;
+    let mut rng = stgt_core::hash::SplitMix64::new(0x4D37_0001);
+    let mut products = 0;
+    for cols in 0..=COLS {
+        let rows = 1 + (cols % ROWS);
+        let tokens = 1 + (cols % TOKENS);
+        let mut w = [0i8; ROWS * COLS];
+        let mut x = [0i8; TOKENS * COLS];
+        #[allow(clippy::cast_possible_truncation)]
+        for (i, v) in w.iter_mut().chain(x.iter_mut()).enumerate() {
+            *v = match i % 11 {
+                0 => -128,
+                1 => 127,
+                _ => rng.next_u64() as i8,
+            };
+        }
+        let scales = [0.013f32, 0.021, 0.0007, 1.5, 0.25, 0.003, 0.9, 0.011, 0.05];
+        let w = w.get(..rows * cols).unwrap_or_default();
+        let x = x.get(..tokens * cols).unwrap_or_default();
+        let m = QMatrix::new(
+            w,
+            Scales::PerChannel(scales.get(..rows).unwrap_or_default()),
+            rows,
+            cols,
+        )
+        .map_err(Failure::Core)?;
+        let bias = [0.5f32, -0.25, 1.0, 0.0, -2.0, 0.125, 3.0, -0.75, 0.0625];
+        let bias = bias.get(..rows);
+        let mut want = [0f32; ROWS * TOKENS];
+        let mut got = [0f32; ROWS * TOKENS];
+        let (want, got) = (&mut want[..rows * tokens], &mut got[..rows * tokens]);
+        matmul_with(Kernel::Scalar, &m, x, tokens, 0.037, bias, want).map_err(Failure::Core)?;
+        matmul_with(Kernel::ArmDsp, &m, x, tokens, 0.037, bias, got).map_err(Failure::Core)?;
+        let same = |a: &[f32], b: &[f32]| a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits());
+        if !same(want, got) {
+            return Err(Failure::KernelsDiffer { rows, cols, tokens });
+        }
+        matmul_accumulate_with(Kernel::Scalar, &m, x, tokens, 0.5, want).map_err(Failure::Core)?;
+        matmul_accumulate_with(Kernel::ArmDsp, &m, x, tokens, 0.5, got).map_err(Failure::Core)?;
+        if !same(want, got) {
+            return Err(Failure::KernelsDiffer { rows, cols, tokens });
+        }
+        products += 2;
+    }
+    Ok(products)
 }
