@@ -6,6 +6,50 @@
 //! direction or the identity), never a panic. `libm` only, no FMA contraction, so results are the same
 //! on every target.
 
+/// `√x`, correctly rounded (IEEE 754), so the same bits as `libm::sqrtf` on every target: the FPU's
+/// `VSQRT.F32` on hard-float Armv7E-M (the build script's `stgt_vfp`), where `libm` would run a
+/// software loop, and `libm::sqrtf` elsewhere.
+#[inline(always)]
+pub fn sqrt(x: f32) -> f32 {
+    #[cfg(stgt_vfp)]
+    {
+        let bits: u32;
+        // SAFETY: register-only FPU instructions of every hard-float Armv7E-M target; `s15` is
+        // declared clobbered. (Stable Rust gates the `sreg` operand class behind the unstable `vfp2`
+        // feature, so the value travels through a core register.)
+        #[allow(unsafe_code)]
+        unsafe {
+            core::arch::asm!(
+                "vmov s15, {x}",
+                "vsqrt.f32 s15, s15",
+                "vmov {r}, s15",
+                x = in(reg) x.to_bits(),
+                r = lateout(reg) bits,
+                out("s15") _,
+                options(pure, nomem, nostack),
+            );
+        }
+        f32::from_bits(bits)
+    }
+    #[cfg(not(stgt_vfp))]
+    {
+        libm::sqrtf(x)
+    }
+}
+
+/// `libm::fminf`, bit for bit (a NaN operand gives the other; of two equal values, `b`), written as
+/// one compare: on a core without `VMINNM` (the Armv7E-M FPU) `f32::min` is a call into software.
+#[inline(always)]
+pub fn min(a: f32, b: f32) -> f32 {
+    if a < b || b.is_nan() { a } else { b }
+}
+
+/// `libm::fmaxf`, bit for bit (a NaN operand gives the other; of two equal values, `a`); see [`min`].
+#[inline(always)]
+pub fn max(a: f32, b: f32) -> f32 {
+    if b > a || a.is_nan() { b } else { a }
+}
+
 /// A 3-D vector `[x, y, z]`.
 pub type Vec3 = [f32; 3];
 /// A rotation quaternion `[x, y, z, w]`.
@@ -49,7 +93,7 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
 
 /// Euclidean length.
 pub fn norm(a: Vec3) -> f32 {
-    libm::sqrtf(dot(a, a))
+    sqrt(dot(a, a))
 }
 
 /// True when every component is finite.
@@ -74,7 +118,7 @@ pub fn try_normalize(a: Vec3) -> Option<Vec3> {
     if n2 <= EPS_LEN2 {
         return None;
     }
-    Some(scale(a, 1.0 / libm::sqrtf(n2)))
+    Some(scale(a, 1.0 / sqrt(n2)))
 }
 
 /// `a / |a|`, or `fallback` when `a` has no direction.
@@ -120,7 +164,7 @@ pub fn qnormalize(q: Quat) -> Quat {
         return QUAT_IDENTITY;
     }
     let sign = if q[3] < 0.0 { -1.0 } else { 1.0 };
-    let s = sign / libm::sqrtf(n2);
+    let s = sign / sqrt(n2);
     [q[0] * s, q[1] * s, q[2] * s, q[3] * s]
 }
 
@@ -253,7 +297,7 @@ pub fn from_frame(x: Vec3, y: Vec3, z: Vec3) -> Quat {
     let (m00, m11, m22) = (x[0], y[1], z[2]);
     let tr = m00 + m11 + m22;
     let q = if tr > 0.0 {
-        let s = 2.0 * libm::sqrtf(1.0 + tr);
+        let s = 2.0 * sqrt(1.0 + tr);
         [
             (y[2] - z[1]) / s,
             (z[0] - x[2]) / s,
@@ -261,7 +305,7 @@ pub fn from_frame(x: Vec3, y: Vec3, z: Vec3) -> Quat {
             0.25 * s,
         ]
     } else if m00 > m11 && m00 > m22 {
-        let s = 2.0 * libm::sqrtf(libm::fmaxf(1.0 + m00 - m11 - m22, 0.0));
+        let s = 2.0 * sqrt(libm::fmaxf(1.0 + m00 - m11 - m22, 0.0));
         [
             0.25 * s,
             (y[0] + x[1]) / s,
@@ -269,7 +313,7 @@ pub fn from_frame(x: Vec3, y: Vec3, z: Vec3) -> Quat {
             (y[2] - z[1]) / s,
         ]
     } else if m11 > m22 {
-        let s = 2.0 * libm::sqrtf(libm::fmaxf(1.0 + m11 - m00 - m22, 0.0));
+        let s = 2.0 * sqrt(libm::fmaxf(1.0 + m11 - m00 - m22, 0.0));
         [
             (y[0] + x[1]) / s,
             0.25 * s,
@@ -277,7 +321,7 @@ pub fn from_frame(x: Vec3, y: Vec3, z: Vec3) -> Quat {
             (z[0] - x[2]) / s,
         ]
     } else {
-        let s = 2.0 * libm::sqrtf(libm::fmaxf(1.0 + m22 - m00 - m11, 0.0));
+        let s = 2.0 * sqrt(libm::fmaxf(1.0 + m22 - m00 - m11, 0.0));
         [
             (z[0] + x[2]) / s,
             (z[1] + y[2]) / s,
@@ -291,6 +335,27 @@ pub fn from_frame(x: Vec3, y: Vec3, z: Vec3) -> Quat {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn min_and_max_are_fminf_and_fmaxf() {
+        let v = [
+            f32::NEG_INFINITY, -2.5, -1e-45, -0.0, 0.0, 1e-45, 3.0, f32::INFINITY, f32::NAN,
+        ];
+        for &a in &v {
+            for &b in &v {
+                let (lo, hi) = (min(a, b), max(a, b));
+                let (want_lo, want_hi) = (libm::fminf(a, b), libm::fmaxf(a, b));
+                assert!(
+                    lo.to_bits() == want_lo.to_bits() || (lo.is_nan() && want_lo.is_nan()),
+                    "min({a}, {b}) = {lo}, fminf {want_lo}"
+                );
+                assert!(
+                    hi.to_bits() == want_hi.to_bits() || (hi.is_nan() && want_hi.is_nan()),
+                    "max({a}, {b}) = {hi}, fmaxf {want_hi}"
+                );
+            }
+        }
+    }
     use core::f32::consts::{FRAC_PI_2, PI};
 
     fn close3(a: Vec3, b: Vec3, tol: f32) -> bool {

@@ -106,10 +106,25 @@ pub fn draw_lod(
     state: &mut IkState,
     b: &mut Buffers<'_>,
 ) -> Result<Frame, Error> {
+    draw_lod_marked(avatar, joints, lod, state, b, &mut || {})
+}
+
+/// [`draw_lod`], calling `mark` once the pipeline has started (the rest mesh and the level's
+/// triangles decoded into the buffers: once per level on a device) and once the frame is drawn
+/// (before the statistics and checksum): what a counter needs to tell the per-frame work apart.
+pub fn draw_lod_marked(
+    avatar: &AvatarView<'_>,
+    joints: &[Vec3; JOINTS],
+    lod: usize,
+    state: &mut IkState,
+    b: &mut Buffers<'_>,
+    mark: &mut dyn FnMut(),
+) -> Result<Frame, Error> {
     // The framebuffer is checked first: `Target::new` writes nothing, `Pipeline::start` checks all
     // its buffers before it writes any.
     let mut target = Target::new(WIDTH, HEIGHT, Color::Rgb565(&mut *b.color), &mut *b.depth)?;
     let mut p = Pipeline::start(avatar, lod, b.mesh.reborrow())?;
+    mark();
     let mut lifted = [[0.0; 3]; JOINTS];
     ik::lift_planar(avatar, joints, &mut lifted);
     core::mem::swap(p.poser_mut().state_mut(), state);
@@ -119,6 +134,7 @@ pub fn draw_lod(
     let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
     p.fit(&mut fit);
     let stats = p.draw(&fit.camera(WIDTH, HEIGHT), &mut target)?;
+    mark();
 
     let bg = raster::pack_rgb565(BACKGROUND);
     let color = b.color.get(..WIDTH * HEIGHT).unwrap_or_default();

@@ -126,3 +126,26 @@ fn every_undersized_buffer_is_a_typed_error() {
         assert!(b.color.iter().all(|&p| p == 0), "buffer {k}");
     }
 }
+
+/// The device frame of every level, pixel for pixel: framebuffer FNV-1a and raster counts. The
+/// Cortex-M7 image prints the same checksums (`m7/run.sh`, "drew LOD"), which is how the FPU and
+/// DSP paths are known to draw what the host draws. A change to skinning or raster that moves a
+/// pixel must say why and update these.
+#[test]
+fn device_frames_are_the_committed_pixels() {
+    const FRAMES: [(u32, usize, usize, usize, usize); 3] = [
+        // checksum, drawn, culled, skipped, pixels written
+        (0x469b_7665, 16_053, 10_610, 373, 18_023),
+        (0x436c_df54, 7_504, 5_974, 40, 18_042),
+        (0xb932_fdf6, 3_658, 3_098, 2, 18_011),
+    ];
+    let view = AvatarView::parse(AVATAR).unwrap();
+    let mut got = Vec::new();
+    for lod in 0..view.lod_count() {
+        let mut owned = Owned::new(None);
+        let f = avatar::draw_lod(&view, &FRAME, lod, &mut IkState::new(), &mut owned.buffers())
+            .unwrap();
+        got.push((f.checksum, f.stats.drawn, f.stats.culled, f.stats.skipped, f.stats.pixels));
+    }
+    assert_eq!(got, FRAMES, "(checksum, drawn, culled, skipped, pixels) per level");
+}

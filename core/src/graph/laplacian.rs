@@ -9,7 +9,7 @@
 //!
 //! Matrices are returned by value (`[[f32; JOINTS]; JOINTS]` is 10 KB); nothing allocates or panics.
 
-use libm::sqrtf;
+use crate::math::sqrt as sqrtf;
 
 use super::edges::{GraphKind, edges_of};
 use super::joints::JOINTS;

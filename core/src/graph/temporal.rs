@@ -13,7 +13,7 @@
 //! values), which is valid for any length and for a sliding window, and does not depend on where the
 //! window's ends fall; [`temporal_lsym`] gives the exact chain Laplacian for a known length.
 
-use libm::sqrtf;
+use crate::math::sqrt as sqrtf;
 
 use crate::Error;
 

@@ -120,7 +120,7 @@ fn aim(pivot: Vec3, from: Vec3, t: Vec3, len: f32) -> Vec3 {
     let b = dot(t, m);
     let disc = b * b - (dot(m, m) - len * len);
     if disc >= 0.0 {
-        let s = -b + libm::sqrtf(disc);
+        let s = -b + crate::math::sqrt(disc);
         if s > 0.0 {
             return sub(add(from, scale(t, s)), pivot);
         }

@@ -53,8 +53,8 @@ pub fn horn_rotation(rest: &[Vec3], target: &[Vec3], guess: Quat) -> Quat {
                 *sab += ra * tb;
             }
         }
-        sigma += libm::sqrtf(r.iter().map(|x| x * x).sum::<f32>())
-            * libm::sqrtf(t.iter().map(|x| x * x).sum::<f32>());
+        sigma += crate::math::sqrt(r.iter().map(|x| x * x).sum::<f32>())
+            * crate::math::sqrt(t.iter().map(|x| x * x).sum::<f32>());
     }
     let [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]] = s;
     // Horn's N in (w, x, y, z) order; its eigenvalues lie in [−σ, σ], so N + σI is positive
@@ -84,7 +84,7 @@ pub fn horn_rotation(rest: &[Vec3], target: &[Vec3], guess: Quat) -> Quat {
     let mut v = apply(&p, [g[3], g[0], g[1], g[2]]);
     // Two plain iterations on N itself remove what rounding in the squarings left.
     for _ in 0..2 {
-        let m = libm::sqrtf(v.iter().map(|x| x * x).sum::<f32>());
+        let m = crate::math::sqrt(v.iter().map(|x| x * x).sum::<f32>());
         if !(m > 1e-20 && m.is_finite()) {
             // The guess was orthogonal to the answer: the projector's largest row spans it
             // (it is symmetric, so rows are columns).

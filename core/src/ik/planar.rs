@@ -36,7 +36,7 @@ fn elbow_between(s: Vec3, w: Vec3, upper: f32, fore: f32, e: Vec3) -> Vec3 {
     }
     // Centre and radius of the circle, and the guess's direction from it in the circle's plane.
     let a = (d * d + upper * upper - fore * fore) / (2.0 * d);
-    let r = libm::sqrtf(libm::fmaxf(upper * upper - a * a, 0.0));
+    let r = crate::math::sqrt(libm::fmaxf(upper * upper - a * a, 0.0));
     let c = add(s, scale(n, a));
     let off = sub(e, c);
     let radial = sub(off, scale(n, dot(off, n)));
@@ -103,7 +103,7 @@ pub fn lift_planar(avatar: &AvatarView<'_>, joints: &[Vec3; JOINTS], out: &mut [
         // Depth of a segment `len` long whose screen part runs `from → to`.
         let depth = |from: Vec3, to: Vec3, len: f32| {
             let d = norm(xy(sub(to, from)));
-            libm::sqrtf(libm::fmaxf(len * len - d * d, 0.0))
+            crate::math::sqrt(libm::fmaxf(len * len - d * d, 0.0))
         };
         let mut ep = map(el, 0.0);
         ep[2] = sp[2] + depth(sp, ep, norm(sub(rae, ras)));

@@ -42,7 +42,7 @@ pub fn layer_norm(
         sq += c * c;
     }
     let var = sq / nf;
-    let inv = 1.0 / libm::sqrtf(var + eps);
+    let inv = 1.0 / crate::math::sqrt(var + eps);
     for (((y, &v), &g), &b) in out.iter_mut().zip(x).zip(gamma).zip(beta) {
         *y = (v - mean) * inv * g + b;
     }

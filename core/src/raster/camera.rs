@@ -27,8 +27,8 @@ impl Bounds {
     pub fn include(&mut self, p: [f32; 3]) {
         if p.iter().all(|v| v.is_finite()) {
             for ((lo, hi), v) in self.min.iter_mut().zip(&mut self.max).zip(p) {
-                *lo = lo.min(v);
-                *hi = hi.max(v);
+                *lo = crate::math::min(*lo, v);
+                *hi = crate::math::max(*hi, v);
             }
         }
     }

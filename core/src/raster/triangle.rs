@@ -127,7 +127,7 @@ pub fn draw_mesh_painted(
         if l == [0.0; 3] { [0.0, 0.0, 1.0] } else { l }
     };
     let lambert = |nrm: [f32; 3]| {
-        let d = (nrm[0] * light[0] + nrm[1] * light[1] + nrm[2] * light[2]).max(0.0);
+        let d = crate::math::max(nrm[0] * light[0] + nrm[1] * light[1] + nrm[2] * light[2], 0.0);
         // `max` already maps a NaN dot product to 0; a NaN ambient or diffuse term would still
         // reach `clamp`, which passes NaN through, so it is mapped to black here.
         let i = shading.ambient + shading.diffuse * d;
@@ -223,6 +223,12 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 stats.skipped += 1;
                 continue;
             };
+            // Most triangles of an avatar at signage size cover no pixel centre: count them as
+            // drawn (they were) without setting up their colours and gradients.
+            if pixel_box([[a.x, a.y], [b.x, b.y], [c.x, c.y]], self.width, self.height).is_none() {
+                stats.drawn += 1;
+                continue;
+            }
             // The vertex colours in the scan's vertex order (front faces swapped b and c).
             let paint = self.colors.map(|cs| {
                 let rgb = |i: u16| {
@@ -270,20 +276,69 @@ fn edge(a: [i32; 2], b: [i32; 2], p: [i32; 2]) -> i64 {
         - (i64::from(b[1]) - ay) * (i64::from(p[0]) - ax)
 }
 
-/// Bounding box, edge values at the first pixel centre, per-pixel steps and fill-rule biases of a
-/// positive-area triangle clipped to the framebuffer; `None` if no pixel centre can be inside.
-struct Setup {
+/// The integer type of the edge values: i64 in general (up to 2³⁷ in the guard band), i32 for a
+/// triangle small enough that every value fits (most of an avatar's), which a 32-bit core adds and
+/// multiplies in one instruction instead of a pair. Both give the same integers, so the same pixels.
+trait EdgeInt:
+    Copy
+    + PartialOrd
+    + core::ops::Add<Output = Self>
+    + core::ops::Sub<Output = Self>
+    + core::ops::Mul<Output = Self>
+    + core::ops::Neg<Output = Self>
+    + core::ops::BitOr<Output = Self>
+{
+    const ZERO: Self;
+    /// Exact: the callers pass values that fit.
+    fn of(v: i64) -> Self;
+    /// Rounded to nearest like every integer-to-float conversion here.
+    fn to_f32(self) -> f32;
+}
+
+impl EdgeInt for i64 {
+    const ZERO: Self = 0;
+    #[inline(always)]
+    fn of(v: i64) -> Self {
+        v
+    }
+    #[inline(always)]
+    #[allow(clippy::cast_precision_loss)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+}
+
+impl EdgeInt for i32 {
+    const ZERO: Self = 0;
+    #[inline(always)]
+    #[allow(clippy::cast_possible_truncation)]
+    fn of(v: i64) -> Self {
+        v as i32
+    }
+    #[inline(always)]
+    #[allow(clippy::cast_precision_loss)]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+}
+
+/// Triangles whose vertices span less than this in x and in y (fixed-point units: 256 pixels) scan
+/// with i32 edge values: every value at a pixel centre of their box is at most
+/// `2 · 2¹² · (2¹² + ONE) < 2²⁶` in magnitude.
+const SMALL_SPAN: i64 = 1 << 12;
+
+/// The pixel-centre box of a triangle clipped to the framebuffer, `None` when no centre lies in
+/// it, and whether the triangle is small enough for i32 edge values ([`SMALL_SPAN`]).
+#[derive(Clone, Copy)]
+struct PixelBox {
     x0: usize,
     x1: usize,
     y0: usize,
     y1: usize,
-    row: [i64; 3],
-    step_x: [i64; 3],
-    step_y: [i64; 3],
-    bias: [i64; 3],
+    small: bool,
 }
 
-fn setup(v: [[i32; 2]; 3], width: usize, height: usize) -> Option<Setup> {
+fn pixel_box(v: [[i32; 2]; 3], width: usize, height: usize) -> Option<PixelBox> {
     let xs = v.map(|p| i64::from(p[0]));
     let ys = v.map(|p| i64::from(p[1]));
     let lo = |c: [i64; 3]| c[0].min(c[1]).min(c[2]);
@@ -299,60 +354,87 @@ fn setup(v: [[i32; 2]; 3], width: usize, height: usize) -> Option<Setup> {
     if x0 > x1 || y0 > y1 {
         return None;
     }
-    let p = [x0 * ONE + HALF, y0 * ONE + HALF];
-    let [v0, v1, v2] = v.map(|q| [i64::from(q[0]), i64::from(q[1])]);
+    Some(PixelBox {
+        x0: x0 as usize,
+        x1: x1 as usize,
+        y0: y0 as usize,
+        y1: y1 as usize,
+        small: hi(xs) - lo(xs) < SMALL_SPAN && hi(ys) - lo(ys) < SMALL_SPAN,
+    })
+}
+
+/// Edge values at the first pixel centre of the box, per-pixel steps and fill-rule biases of a
+/// positive-area triangle.
+struct Setup<E> {
+    row: [E; 3],
+    step_x: [E; 3],
+    step_y: [E; 3],
+    bias: [E; 3],
+}
+
+fn setup<E: EdgeInt>(v: [[i32; 2]; 3], b: &PixelBox) -> Setup<E> {
+    let p = [b.x0 as i64 * ONE + HALF, b.y0 as i64 * ONE + HALF];
+    let p = p.map(E::of);
+    let [v0, v1, v2] = v.map(|q| [E::of(i64::from(q[0])), E::of(i64::from(q[1]))]);
     // Edge k is opposite vertex k, so its value is vertex k's barycentric weight × area.
     let e = [
         edge_setup(v1, v2, p),
         edge_setup(v2, v0, p),
         edge_setup(v0, v1, p),
     ];
-    Some(Setup {
-        x0: x0 as usize,
-        x1: x1 as usize,
-        y0: y0 as usize,
-        y1: y1 as usize,
+    Setup {
         row: e.map(|e| e.0),
         step_x: e.map(|e| e.1),
         step_y: e.map(|e| e.2),
         bias: e.map(|e| e.3),
-    })
+    }
 }
 
 /// Biased value at the first sample `p`, x step, y step and bias of the edge `a → b`.
-fn edge_setup(a: [i64; 2], b: [i64; 2], p: [i64; 2]) -> (i64, i64, i64, i64) {
+#[inline(always)]
+fn edge_setup<E: EdgeInt>(a: [E; 2], b: [E; 2], p: [E; 2]) -> (E, E, E, E) {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     // Top edge: horizontal with the interior below (dx > 0); left edge: interior to its right
     // (dy < 0). Only those own the samples lying exactly on them.
-    let top_left = dy < 0 || (dy == 0 && dx > 0);
-    let bias = if top_left { 0 } else { -1 };
+    let top_left = dy < E::ZERO || (dy == E::ZERO && dx > E::ZERO);
+    let bias = if top_left { E::ZERO } else { E::of(-1) };
+    let one = E::of(ONE);
     (
         dx * (p[1] - a[1]) - dy * (p[0] - a[0]) + bias,
-        -dy * ONE,
-        dx * ONE,
+        -dy * one,
+        dx * one,
         bias,
     )
 }
 
 /// Calls `f(x, y, w1, w2)` for every pixel whose centre the top-left rule puts inside the
-/// positive-area triangle `v`, with the unbiased edge values of vertices 1 and 2.
+/// positive-area triangle `v`, with the unbiased edge values of vertices 1 and 2 (as f32).
 #[inline(always)]
 fn for_each_pixel(
     v: [[i32; 2]; 3],
     width: usize,
     height: usize,
-    mut f: impl FnMut(usize, usize, i64, i64),
+    f: impl FnMut(usize, usize, f32, f32),
 ) {
-    let Some(s) = setup(v, width, height) else {
+    let Some(b) = pixel_box(v, width, height) else {
         return;
     };
+    if b.small {
+        scan_box::<i32>(&setup(v, &b), &b, f);
+    } else {
+        scan_box::<i64>(&setup(v, &b), &b, f);
+    }
+}
+
+#[inline(always)]
+fn scan_box<E: EdgeInt>(s: &Setup<E>, b: &PixelBox, mut f: impl FnMut(usize, usize, f32, f32)) {
     let mut row = s.row;
-    for y in s.y0..=s.y1 {
+    for y in b.y0..=b.y1 {
         let mut e = row;
-        for x in s.x0..=s.x1 {
+        for x in b.x0..=b.x1 {
             // All three non-negative ⇔ the OR has a clear sign bit.
-            if (e[0] | e[1] | e[2]) >= 0 {
-                f(x, y, e[1] - s.bias[1], e[2] - s.bias[2]);
+            if (e[0] | e[1] | e[2]) >= E::ZERO {
+                f(x, y, (e[1] - s.bias[1]).to_f32(), (e[2] - s.bias[2]).to_f32());
             }
             e = [e[0] + s.step_x[0], e[1] + s.step_x[1], e[2] + s.step_x[2]];
         }
@@ -394,7 +476,6 @@ fn fill<P: Pixels>(
         width,
         height,
         |x, y, w1, w2| {
-            let (w1, w2) = (w1 as f32, w2 as f32);
             let z = a.depth + w1 * dz1 + w2 * dz2;
             let i = y * width + x;
             if let Some(d) = depth.get_mut(i) {
@@ -533,7 +614,7 @@ fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 fn unit(v: [f32; 3]) -> [f32; 3] {
     let l2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     if l2 > 0.0 && l2.is_finite() {
-        let inv = 1.0 / libm::sqrtf(l2);
+        let inv = 1.0 / crate::math::sqrt(l2);
         [v[0] * inv, v[1] * inv, v[2] * inv]
     } else {
         [0.0; 3]

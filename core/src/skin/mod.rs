@@ -294,7 +294,7 @@ fn linear(m: &Mat3x4, v: [f32; 3]) -> [f32; 3] {
 fn normalise(v: [f32; 3]) -> [f32; 3] {
     let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
     if len2 > 0.0 && len2.is_finite() {
-        let inv = 1.0 / libm::sqrtf(len2);
+        let inv = 1.0 / crate::math::sqrt(len2);
         [v[0] * inv, v[1] * inv, v[2] * inv]
     } else {
         [0.0; 3]

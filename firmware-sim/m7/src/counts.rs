@@ -185,27 +185,52 @@ fn run(
     let av = AvatarView::parse(avatar::AVATAR).map_err(Failure::Avatar)?;
     let storage = AVATAR_STORAGE.take().ok_or(Failure::Taken)?;
     let mut draws = [0u64; MAX_LODS];
+    let mut starts = [0u64; MAX_LODS];
     let mut draw_stack = None;
-    for (lod, d) in draws.iter_mut().enumerate().take(av.lod_count()) {
+    for (lod, (d, st)) in draws
+        .iter_mut()
+        .zip(starts.iter_mut())
+        .enumerate()
+        .take(av.lod_count())
+    {
         let mut state = stgt_core::ik::IkState::new();
         let mut buffers = storage.buffers();
         stgt_core::profile::reset();
+        // Ticks at the call, after the pipeline's start (once per level on a device) and after
+        // the frame (before the checksum only the simulator compares).
+        let mut marks = [0u32; 3];
+        let mut k = 0;
         let (drawn, stack) = paint::peak_stack(PAINT, || {
-            timed(|| avatar::draw_lod(&av, &avatar::FRAME, lod, &mut state, &mut buffers))
+            marks[0] = cm::systick();
+            avatar::draw_lod_marked(&av, &avatar::FRAME, lod, &mut state, &mut buffers, &mut || {
+                k += 1;
+                if let Some(m) = marks.get_mut(k) {
+                    *m = cm::systick();
+                }
+            })
         });
-        let (f, dt) = drawn?;
-        let f = f.map_err(Failure::Core)?;
-        *d = scale.of(dt);
+        let f = drawn.map_err(Failure::Core)?;
+        let (start_ticks, frame_ticks) = (
+            cm::elapsed(marks[0], marks[1]),
+            cm::elapsed(marks[1], marks[2]),
+        );
+        if k != 2 || start_ticks.max(frame_ticks) >= cm::PERIOD / 2 {
+            return Err(Failure::TooLong);
+        }
+        *st = scale.of(start_ticks);
+        *d = scale.of(frame_ticks);
         print_ops(out, scale, "draw", 1)?;
         draw_stack = draw_stack.max(stack);
         writeln!(
             out,
-            "stgt-m7: drew LOD {lod}: {} vertices, {} triangles, {} pixels written: {} instructions; \
-             draw peak stack {} bytes",
+            "stgt-m7: drew LOD {lod}: {} vertices, {} triangles, {} pixels written, framebuffer \
+             FNV-1a {:08x}: {} instructions a frame (pipeline start {}); draw peak stack {} bytes",
             f.vertices,
             f.triangles,
             f.stats.pixels,
+            f.checksum,
             *d,
+            *st,
             Bytes(stack),
         )?;
     }
@@ -221,6 +246,9 @@ fn run(
     )?;
     for (lod, d) in draws.iter().enumerate().take(av.lod_count()) {
         write!(out, " draw{lod}={d}")?;
+    }
+    for (lod, d) in starts.iter().enumerate().take(av.lod_count()) {
+        write!(out, " draw_start{lod}={d}")?;
     }
     writeln!(out)?;
     Ok(())
