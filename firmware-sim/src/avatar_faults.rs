@@ -22,6 +22,7 @@ struct Owned {
     scratch: Vec<ScreenVertex>,
     color: Vec<u16>,
     depth: Vec<u16>,
+    level_vertices: Vec<u16>,
     poser: Box<stgt_core::avatar::Poser>,
 }
 
@@ -37,6 +38,7 @@ impl Owned {
             scratch: vec![ScreenVertex::default(); len(5, VERTICES)],
             color: vec![0; len(6, WIDTH * HEIGHT)],
             depth: vec![0; len(7, WIDTH * HEIGHT)],
+            level_vertices: vec![0; len(8, VERTICES)],
             poser: Box::default(),
         }
     }
@@ -47,6 +49,7 @@ impl Owned {
                 rest: &mut self.rest,
                 rest_normals: &mut self.rest_normals,
                 triangles: &mut self.triangles,
+                level_vertices: &mut self.level_vertices,
                 posed: &mut self.posed,
                 posed_normals: &mut self.posed_normals,
                 scratch: &mut self.scratch,
@@ -110,6 +113,7 @@ fn every_undersized_buffer_is_a_typed_error() {
         VERTICES,
         WIDTH * HEIGHT,
         WIDTH * HEIGHT,
+        VERTICES,
     ];
     for (k, needed) in needs.into_iter().enumerate() {
         let mut b = Owned::new(Some(k));

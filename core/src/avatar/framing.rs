@@ -124,6 +124,12 @@ impl Fit {
 
     /// Adds one posed frame: its joint anchors and its skinned vertices.
     pub fn add(&mut self, anchors: &[Vec3; JOINTS], posed: &[Vec3]) {
+        self.add_anchors(anchors);
+        self.depth = self.depth.union(&Bounds::of(posed));
+    }
+
+    /// The framing part of [`Fit::add`]: body and visible hands, the nose.
+    fn add_anchors(&mut self, anchors: &[Vec3; JOINTS]) {
         for (j, p) in anchors.iter().enumerate() {
             let hand_in_view = is_hand(j) && self.chest.is_none_or(|w| p[1] >= w);
             if is_body(j) || hand_in_view {
@@ -133,7 +139,19 @@ impl Fit {
         if self.nose.is_none() {
             self.nose = anchors.get(NOSE).copied();
         }
-        self.depth = self.depth.union(&Bounds::of(posed));
+    }
+
+    /// [`Fit::add`] with the depth range taken over `vertices` of `posed` only (a level of
+    /// detail's own vertices, the ones its pipeline poses).
+    pub fn add_vertices(&mut self, anchors: &[Vec3; JOINTS], posed: &[Vec3], vertices: &[u16]) {
+        self.add_anchors(anchors);
+        let mut depth = Bounds::EMPTY;
+        for &v in vertices {
+            if let Some(p) = posed.get(usize::from(v)) {
+                depth.include(*p);
+            }
+        }
+        self.depth = self.depth.union(&depth);
     }
 
     /// The camera for a `width × height` image.

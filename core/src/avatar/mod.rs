@@ -97,7 +97,10 @@ impl FramePlan {
     /// Bytes of the slices of [`Buffers`] (the fixed-size [`Poser`] and the framebuffer not
     /// included).
     pub fn mesh_bytes(&self) -> usize {
-        let per_vertex = size_of::<[i16; 3]>() + 3 * size_of::<Vec3>() + size_of::<ScreenVertex>();
+        let per_vertex = size_of::<[i16; 3]>()
+            + 3 * size_of::<Vec3>()
+            + size_of::<ScreenVertex>()
+            + size_of::<u16>();
         self.vertices
             .saturating_mul(per_vertex)
             .saturating_add(self.triangles.saturating_mul(size_of::<[u16; 3]>()))
@@ -129,6 +132,9 @@ pub struct Buffers<'a> {
     pub rest_normals: &'a mut [Vec3],
     /// Triangles of the level drawn ([`FramePlan::triangles`]).
     pub triangles: &'a mut [[u16; 3]],
+    /// The vertices the level's triangles use, ascending ([`FramePlan::vertices`] at most): the
+    /// only ones skinned, framed and projected per frame.
+    pub level_vertices: &'a mut [u16],
     /// Posed positions ([`FramePlan::vertices`]).
     pub posed: &'a mut [Vec3],
     /// Posed normals ([`FramePlan::vertices`]).
@@ -146,12 +152,37 @@ impl Buffers<'_> {
             rest: &mut *self.rest,
             rest_normals: &mut *self.rest_normals,
             triangles: &mut *self.triangles,
+            level_vertices: &mut *self.level_vertices,
             posed: &mut *self.posed,
             posed_normals: &mut *self.posed_normals,
             scratch: &mut *self.scratch,
             poser: &mut *self.poser,
         }
     }
+}
+
+/// Writes the vertices `triangles` use into `buf` in ascending order (each once) and returns
+/// them. `buf` holds one entry per vertex of the avatar (checked by the caller, every index of a
+/// parsed file is below that), so it first serves as the marks.
+fn used_vertices<'b>(triangles: &[[u16; 3]], buf: &'b mut [u16]) -> &'b [u16] {
+    buf.fill(0);
+    for &i in triangles.iter().flatten() {
+        if let Some(m) = buf.get_mut(usize::from(i)) {
+            *m = 1;
+        }
+    }
+    // In-place compaction: the write position never passes the read position.
+    let mut used = 0;
+    for v in 0..buf.len() {
+        if buf.get(v) == Some(&1) {
+            if let Some(o) = buf.get_mut(used) {
+                // Vertex indices of a file fit u16 (its triangles index them as u16).
+                *o = u16::try_from(v).unwrap_or(u16::MAX);
+            }
+            used += 1;
+        }
+    }
+    buf.get(..used).unwrap_or_default()
 }
 
 /// The first `n` entries of `buf`, or the typed error saying how many were needed.
@@ -169,6 +200,7 @@ pub struct Pipeline<'a> {
     poser: &'a mut Poser,
     mesh: Mesh<'a>,
     triangles: &'a [[u16; 3]],
+    level_vertices: &'a [u16],
     colors: Option<&'a [[u8; 3]]>,
     posed: &'a mut [Vec3],
     posed_normals: &'a mut [Vec3],
@@ -192,6 +224,7 @@ impl<'a> Pipeline<'a> {
         let rest = part(buffers.rest, n)?;
         let rest_n = part(buffers.rest_normals, n)?;
         let tri_buf = part(buffers.triangles, nt)?;
+        let level_buf = part(buffers.level_vertices, n)?;
         let posed = part(buffers.posed, n)?;
         let posed_normals = part(buffers.posed_normals, n)?;
         let scratch = part(buffers.scratch, n)?;
@@ -231,6 +264,8 @@ impl<'a> Pipeline<'a> {
             .zip(view.triangles(lod))
             .for_each(|(o, t)| *o = t);
         let tri_buf: &'a [[u16; 3]] = tri_buf;
+        let triangles = tri_buf.get(..level).unwrap_or_default();
+        let level_vertices = used_vertices(triangles, level_buf);
         let rest: &'a [[i16; 3]] = rest;
         let rest_n: &'a [Vec3] = rest_n;
 
@@ -254,7 +289,8 @@ impl<'a> Pipeline<'a> {
             landmarks: Landmarks::of(view),
             poser,
             mesh,
-            triangles: tri_buf.get(..level).unwrap_or_default(),
+            triangles,
+            level_vertices,
             colors: view.colors(),
             posed,
             posed_normals,
@@ -276,31 +312,56 @@ impl<'a> Pipeline<'a> {
 
     /// The skinning stage alone: every vertex and normal posed by the last [`Pipeline::solve`].
     pub fn skin(&mut self) -> Result<(), Error> {
+        let all = self.all_vertices();
         span(Op::Skin, || {
-            self.mesh.skin(
+            let (m, posed, normals) = (
                 self.poser.matrices(),
-                self.posed,
+                &mut *self.posed,
                 Some(&mut *self.posed_normals),
-            )
+            );
+            if all {
+                // The same numbers in one sequential pass.
+                self.mesh.skin(m, posed, normals)
+            } else {
+                self.mesh.skin_vertices(m, self.level_vertices, posed, normals)
+            }
         })
     }
 
     /// Adds the last posed frame to a camera fit.
     pub fn fit(&self, fit: &mut Fit) {
-        span(Op::Fit, || fit.add(self.poser.anchors(), self.posed));
+        span(Op::Fit, || {
+            if self.all_vertices() {
+                fit.add(self.poser.anchors(), self.posed);
+            } else {
+                fit.add_vertices(self.poser.anchors(), self.posed, self.level_vertices);
+            }
+        });
     }
 
-    /// Clears `target` to [`BACKGROUND`] and draws the posed mesh (see [`draw_posed`]).
+    /// Clears `target` to [`BACKGROUND`] and draws the posed level (see [`draw_posed`]),
+    /// projecting only its vertices.
     pub fn draw(&mut self, camera: &Camera, target: &mut Target<'_>) -> Result<DrawStats, Error> {
-        draw_posed(
-            target,
-            camera,
-            self.posed,
-            Some(&*self.posed_normals),
-            self.colors,
-            self.triangles,
-            self.scratch,
-        )
+        let only = (!self.all_vertices()).then_some(self.level_vertices);
+        span(Op::Clear, || target.clear(BACKGROUND));
+        span(Op::Raster, || {
+            raster::draw_level_painted(
+                target,
+                camera,
+                self.posed,
+                Some(&*self.posed_normals),
+                self.colors,
+                self.triangles,
+                only,
+                &SHADING,
+                self.scratch,
+            )
+        })
+    }
+
+    /// Whether the level uses every vertex (the full mesh), so the sequential passes apply.
+    fn all_vertices(&self) -> bool {
+        self.level_vertices.len() == self.mesh.vertices()
     }
 
     /// Back to the rest pose with a fresh IK state, as [`Pipeline::start`] left it.
@@ -338,14 +399,21 @@ impl<'a> Pipeline<'a> {
         self.poser.local()
     }
 
-    /// Posed positions from the last [`Pipeline::skin`], one per vertex.
+    /// Posed positions from the last [`Pipeline::skin`], one per vertex of the avatar; only the
+    /// level's own vertices ([`Pipeline::level_vertices`]) are posed, the others keep what the
+    /// buffer held.
     pub fn posed(&self) -> &[Vec3] {
         self.posed
     }
 
-    /// Vertices skinned per frame.
+    /// The vertices of the level drawn, ascending: the ones skinned per frame.
+    pub fn level_vertices(&self) -> &[u16] {
+        self.level_vertices
+    }
+
+    /// Vertices skinned per frame (the level's).
     pub fn vertices(&self) -> usize {
-        self.mesh.vertices()
+        self.level_vertices.len()
     }
 
     /// Triangles drawn per frame (the level's).

@@ -23,6 +23,7 @@ struct Owned {
     posed: Vec<Vec3>,
     posed_normals: Vec<Vec3>,
     scratch: Vec<ScreenVertex>,
+    level_vertices: Vec<u16>,
     poser: Box<Poser>,
 }
 
@@ -37,6 +38,7 @@ impl Owned {
             posed: vec![[0.0; 3]; len(3, v)],
             posed_normals: vec![[0.0; 3]; len(4, v)],
             scratch: vec![ScreenVertex::default(); len(5, v)],
+            level_vertices: vec![0; len(6, v)],
             poser: Box::new(Poser::new()),
         }
     }
@@ -46,6 +48,7 @@ impl Owned {
             rest: &mut self.rest,
             rest_normals: &mut self.rest_normals,
             triangles: &mut self.triangles,
+            level_vertices: &mut self.level_vertices,
             posed: &mut self.posed,
             posed_normals: &mut self.posed_normals,
             scratch: &mut self.scratch,
@@ -73,7 +76,7 @@ fn the_plan_is_the_bundled_avatars_size() {
             pixels: W * H
         }
     );
-    assert_eq!(plan.mesh_bytes(), 13_524 * 62 + 27_036 * 6);
+    assert_eq!(plan.mesh_bytes(), 13_524 * 64 + 27_036 * 6);
     let lods = view.lod_count();
     assert_eq!(
         FramePlan::for_avatar(&view, lods, W, H),
@@ -102,7 +105,7 @@ fn every_short_buffer_is_a_typed_error_before_anything_is_written() {
     for lod in 0..view.lod_count() {
         let plan = FramePlan::for_avatar(&view, lod, W, H).unwrap();
         let v = plan.vertices;
-        let needs = [v, v, plan.triangles, v, v, v];
+        let needs = [v, v, plan.triangles, v, v, v, v];
         for (k, needed) in needs.into_iter().enumerate() {
             let mut b = Owned::new(&plan, Some(k));
             let r = Pipeline::start(&view, lod, b.buffers()).map(|_| ());
@@ -168,10 +171,23 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
     let mut a = [[0.0; 3]; JOINTS];
     ik::joint_positions(&view, &global, &head, &mut a).unwrap();
     assert_eq!(p.local(), &local[..nb]);
-    assert!(pos == posed, "posed positions differ");
+    // The level's vertices are the ones its triangles use, and only they are posed.
+    let tris: Vec<[u16; 3]> = view.triangles(1).collect();
+    let mut used: Vec<u16> = tris.iter().flatten().copied().collect();
+    used.sort_unstable();
+    used.dedup();
+    assert_eq!(p.level_vertices(), &used[..]);
+    assert!(used.len() < rest.len(), "level 1 drops vertices");
+    for (v, (got, want)) in posed.iter().zip(&pos).enumerate() {
+        if used.binary_search(&(v as u16)).is_ok() {
+            assert!(got == want, "posed vertex {v} differs");
+        } else {
+            assert_eq!(*got, [0.0; 3], "vertex {v} is not the level's, so not posed");
+        }
+    }
     assert!(a == anchors, "anchors differ");
 
-    // The device framing of one frame: the framed anchors, up to the crown, depth over the mesh.
+    // The device framing of one frame: the framed anchors, up to the crown, depth over the level.
     let mut frame = Bounds::EMPTY;
     for (j, q) in a.iter().enumerate() {
         if framed(j) {
@@ -181,10 +197,10 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
     let crown = rest.iter().map(|q| q[1]).fold(f32::NEG_INFINITY, f32::max);
     assert_eq!(p.landmarks().crown, crown);
     frame.include([a[0][0], crown, a[0][2]]);
-    let want = Camera::frame(&frame, &Bounds::of(&pos), W, H, 0.06);
+    let level: Vec<Vec3> = used.iter().map(|&v| pos[usize::from(v)]).collect();
+    let want = Camera::frame(&frame, &Bounds::of(&level), W, H, 0.06);
     assert_eq!(camera, want);
 
-    let tris: Vec<[u16; 3]> = view.triangles(1).collect();
     let (mut c2, mut d2) = (vec![0u16; W * H], vec![0u16; W * H]);
     let mut t = Target::new(W, H, Color::Rgb565(&mut c2), &mut d2).unwrap();
     let mut scratch = vec![ScreenVertex::default(); rest.len()];

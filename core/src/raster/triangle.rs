@@ -98,6 +98,44 @@ pub fn draw_mesh_painted(
     shading: &Shading,
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
+    draw_painted(
+        target, camera, positions, normals, colors, triangles, shading, scratch, None,
+    )
+}
+
+/// [`draw_mesh_painted`] projecting only `vertices` (which must include every index `triangles`
+/// uses: a level of detail's own vertex list; `None` is every vertex), so a coarse level costs its
+/// vertices, not the whole mesh's. Entries of `scratch` for other vertices are left as they were.
+/// An index in `vertices` past `positions` is [`Error::VertexOutOfRange`] before anything is drawn.
+#[allow(clippy::too_many_arguments)]
+pub fn draw_level_painted(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    positions: &[[f32; 3]],
+    normals: Option<&[[f32; 3]]>,
+    colors: Option<&[[u8; 3]]>,
+    triangles: &[[u16; 3]],
+    vertices: Option<&[u16]>,
+    shading: &Shading,
+    scratch: &mut [ScreenVertex],
+) -> Result<DrawStats, Error> {
+    draw_painted(
+        target, camera, positions, normals, colors, triangles, shading, scratch, vertices,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn draw_painted(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    positions: &[[f32; 3]],
+    normals: Option<&[[f32; 3]]>,
+    colors: Option<&[[u8; 3]]>,
+    triangles: &[[u16; 3]],
+    shading: &Shading,
+    scratch: &mut [ScreenVertex],
+    only: Option<&[u16]>,
+) -> Result<DrawStats, Error> {
     let n = positions.len();
     for len in [normals.map(<[_]>::len), colors.map(<[_]>::len)]
         .into_iter()
@@ -116,7 +154,8 @@ pub fn draw_mesh_painted(
             max: scratch.len(),
         });
     }
-    if let Some(&vertex) = triangles.iter().flatten().find(|&&i| usize::from(i) >= n) {
+    let listed = only.into_iter().flatten();
+    if let Some(&vertex) = triangles.iter().flatten().chain(listed).find(|&&i| usize::from(i) >= n) {
         return Err(Error::VertexOutOfRange {
             vertex: usize::from(vertex),
             vertices: n,
@@ -138,22 +177,24 @@ pub fn draw_mesh_painted(
         }
     };
 
-    for (k, (p, s)) in positions.iter().zip(scratch.iter_mut()).enumerate() {
-        let ([sx, sy], depth) = camera.project(*p);
-        // `<=` is false for NaN, so one test rejects NaN, ±∞ and out-of-band.
-        let inside = |v: f32| v.abs() <= GUARD_PX;
-        let valid = inside(sx) && inside(sy) && depth.is_finite();
-        let shade = match normals.and_then(|nr| nr.get(k)) {
-            Some(nrm) => lambert(*nrm),
-            None => 0.0,
-        };
-        *s = ScreenVertex {
-            x: if valid { to_fixed(sx) } else { 0 },
-            y: if valid { to_fixed(sy) } else { 0 },
-            depth,
-            shade,
-            valid,
-        };
+    let shade_of = |k: usize| match normals.and_then(|nr| nr.get(k)) {
+        Some(nrm) => lambert(*nrm),
+        None => 0.0,
+    };
+    match only {
+        None => {
+            for (k, (p, s)) in positions.iter().zip(scratch.iter_mut()).enumerate() {
+                *s = project(camera, p, shade_of(k));
+            }
+        }
+        Some(vertices) => {
+            for &v in vertices {
+                let k = usize::from(v);
+                if let (Some(p), Some(s)) = (positions.get(k), scratch.get_mut(k)) {
+                    *s = project(camera, p, shade_of(k));
+                }
+            }
+        }
     }
 
     let (w, h) = (target.width, target.height);
@@ -174,6 +215,23 @@ pub fn draw_mesh_painted(
         Color::Rgb888(c) => ctx.run(&mut P888(c), depth),
     };
     Ok(stats)
+}
+
+/// One vertex on screen: 28.4 position, depth, its shade; invalid (and zero) outside the guard
+/// band or for a non-finite input.
+#[inline(always)]
+fn project(camera: &Camera, p: &[f32; 3], shade: f32) -> ScreenVertex {
+    let ([sx, sy], depth) = camera.project(*p);
+    // `<=` is false for NaN, so one test rejects NaN, ±∞ and out-of-band.
+    let inside = |v: f32| v.abs() <= GUARD_PX;
+    let valid = inside(sx) && inside(sy) && depth.is_finite();
+    ScreenVertex {
+        x: if valid { to_fixed(sx) } else { 0 },
+        y: if valid { to_fixed(sy) } else { 0 },
+        depth,
+        shade,
+        valid,
+    }
 }
 
 struct Ctx<'c, L: Fn([f32; 3]) -> f32> {

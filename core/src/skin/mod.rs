@@ -144,6 +144,40 @@ impl<'a> Mesh<'a> {
         positions: &mut [[f32; 3]],
         normals: Option<&mut [[f32; 3]]>,
     ) -> Result<(), Error> {
+        let normal_io = self.check(matrices, positions, normals)?;
+        // One monomorphised loop per position form, so the inner loop has no per-vertex match.
+        match self.rest {
+            RestPositions::Float(p) => {
+                self.run(matrices, p.iter().copied(), positions, normal_io);
+            }
+            RestPositions::Quantised {
+                positions: q,
+                scale,
+                offset,
+            } => {
+                let deq = q.iter().map(move |q| {
+                    [
+                        f32::from(q[0]) * scale[0] + offset[0],
+                        f32::from(q[1]) * scale[1] + offset[1],
+                        f32::from(q[2]) * scale[2] + offset[2],
+                    ]
+                });
+                self.run(matrices, deq, positions, normal_io);
+            }
+        }
+        Ok(())
+    }
+
+    /// The checks of a skinning pass: enough matrices, outputs at least the vertex count long.
+    fn check<'n>(
+        &self,
+        matrices: &[Mat3x4],
+        positions: &[[f32; 3]],
+        normals: Option<&'n mut [[f32; 3]]>,
+    ) -> Result<NormalIo<'n>, Error>
+    where
+        'a: 'n,
+    {
         let n = self.vertices();
         if matrices.len() < self.bones_needed {
             return Err(Error::BoneOutOfRange {
@@ -175,24 +209,71 @@ impl<'a> Mesh<'a> {
             }
             (_, None) => None,
         };
-        // One monomorphised loop per position form, so the inner loop has no per-vertex match.
-        match self.rest {
-            RestPositions::Float(p) => {
-                self.run(matrices, p.iter().copied(), positions, normal_io);
-            }
-            RestPositions::Quantised {
-                positions: q,
-                scale,
-                offset,
-            } => {
-                let deq = q.iter().map(move |q| {
+        Ok(normal_io)
+    }
+
+    /// [`Mesh::skin`] for the listed vertices only (a level of detail's): `positions[v]` and
+    /// `normals[v]` for each `v` in `vertices`, every other entry untouched. Same numbers as the
+    /// full pass for those vertices.
+    ///
+    /// Errors as [`Mesh::skin`], and [`Error::VertexOutOfRange`] for an index past the mesh
+    /// (before anything is written).
+    pub fn skin_vertices(
+        &self,
+        matrices: &[Mat3x4],
+        vertices: &[u16],
+        positions: &mut [[f32; 3]],
+        normals: Option<&mut [[f32; 3]]>,
+    ) -> Result<(), Error> {
+        let n = self.vertices();
+        if let Some(&v) = vertices.iter().find(|&&v| usize::from(v) >= n) {
+            return Err(Error::VertexOutOfRange {
+                vertex: usize::from(v),
+                vertices: n,
+            });
+        }
+        let normal_io = self.check(matrices, positions, normals)?;
+        let rest = |v: usize| -> [f32; 3] {
+            match self.rest {
+                RestPositions::Float(p) => p.get(v).copied().unwrap_or([0.0; 3]),
+                RestPositions::Quantised {
+                    positions: q,
+                    scale,
+                    offset,
+                } => {
+                    let q = q.get(v).copied().unwrap_or([0; 3]);
                     [
                         f32::from(q[0]) * scale[0] + offset[0],
                         f32::from(q[1]) * scale[1] + offset[1],
                         f32::from(q[2]) * scale[2] + offset[2],
                     ]
-                });
-                self.run(matrices, deq, positions, normal_io);
+                }
+            }
+        };
+        let (rn, mut on) = match normal_io {
+            Some((rn, on)) => (Some(rn), Some(on)),
+            None => (None, None),
+        };
+        for &v in vertices {
+            let v = usize::from(v);
+            let (Some(b), Some(w)) = (self.bones.get(v), self.weights.get(v)) else {
+                continue;
+            };
+            let p = rest(v);
+            let m = blend(matrices, b, w);
+            if let Some(o) = positions.get_mut(v) {
+                *o = match &m {
+                    Some(m) => apply(m, p),
+                    None => p,
+                };
+            }
+            if let (Some(rn), Some(on)) = (rn, on.as_deref_mut())
+                && let (Some(r), Some(d)) = (rn.get(v), on.get_mut(v))
+            {
+                *d = match &m {
+                    Some(m) => normalise(linear(m, *r)),
+                    None => *r,
+                };
             }
         }
         Ok(())

@@ -21,6 +21,7 @@ pub struct AvatarBuffers {
     posed: Vec<[f32; 3]>,
     posed_normals: Vec<[f32; 3]>,
     scratch: Vec<ScreenVertex>,
+    level_vertices: Vec<u16>,
     poser: Box<Poser>,
 }
 
@@ -35,6 +36,7 @@ impl AvatarBuffers {
             posed: vec![[0.0; 3]; v],
             posed_normals: vec![[0.0; 3]; v],
             scratch: vec![ScreenVertex::default(); v],
+            level_vertices: vec![0; v],
             poser: Box::default(),
         }
     }
@@ -45,6 +47,7 @@ impl AvatarBuffers {
             rest: &mut self.rest,
             rest_normals: &mut self.rest_normals,
             triangles: &mut self.triangles,
+            level_vertices: &mut self.level_vertices,
             posed: &mut self.posed,
             posed_normals: &mut self.posed_normals,
             scratch: &mut self.scratch,
