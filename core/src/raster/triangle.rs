@@ -283,10 +283,11 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
             };
             // Most triangles of an avatar at signage size cover no pixel centre: count them as
             // drawn (they were) without setting up their colours and gradients.
-            if pixel_box([[a.x, a.y], [b.x, b.y], [c.x, c.y]], self.width, self.height).is_none() {
+            let Some(bbox) = pixel_box([[a.x, a.y], [b.x, b.y], [c.x, c.y]], self.width, self.height)
+            else {
                 stats.drawn += 1;
                 continue;
-            }
+            };
             // The vertex colours in the scan's vertex order (front faces swapped b and c).
             let paint = self.colors.map(|cs| {
                 let rgb = |i: u16| {
@@ -312,12 +313,20 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 (self.lambert)(nrm)
             };
             stats.drawn += 1;
-            let tri = Tri { v, area, flat };
+            // `1 / area` as f32: through i32 where it fits, the same rounded value without the
+            // 64-bit conversion a 32-bit core calls a routine for.
+            let area_f = i32::try_from(area).map_or(area as f32, |a| a as f32);
+            let tri = Tri {
+                v,
+                inv: 1.0 / area_f,
+                bbox,
+                flat,
+            };
             stats.pixels += match (self.smooth, paint) {
-                (true, None) => scan::<P, true>(&tri, &lut, self.width, self.height, px, depth),
-                (false, None) => scan::<P, false>(&tri, &lut, self.width, self.height, px, depth),
+                (true, None) => scan::<P, true>(&tri, &lut, self.width, px, depth),
+                (false, None) => scan::<P, false>(&tri, &lut, self.width, px, depth),
                 (smooth, Some(c)) => {
-                    scan_painted::<P>(&tri, smooth, c, self.width, self.height, px, depth)
+                    scan_painted::<P>(&tri, smooth, c, self.width, px, depth)
                 }
             };
         }
@@ -467,20 +476,25 @@ fn edge_setup<E: EdgeInt>(a: [E; 2], b: [E; 2], p: [E; 2]) -> (E, E, E, E) {
 
 /// Calls `f(x, y, w1, w2)` for every pixel whose centre the top-left rule puts inside the
 /// positive-area triangle `v`, with the unbiased edge values of vertices 1 and 2 (as f32).
-#[inline(always)]
+#[cfg(test)]
 fn for_each_pixel(
     v: [[i32; 2]; 3],
     width: usize,
     height: usize,
     f: impl FnMut(usize, usize, f32, f32),
 ) {
-    let Some(b) = pixel_box(v, width, height) else {
-        return;
-    };
+    if let Some(b) = pixel_box(v, width, height) {
+        scan_in(v, &b, f);
+    }
+}
+
+/// [`for_each_pixel`] over a known box of `v`.
+#[inline(always)]
+fn scan_in(v: [[i32; 2]; 3], b: &PixelBox, f: impl FnMut(usize, usize, f32, f32)) {
     if b.small {
-        scan_box::<i32>(&setup(v, &b), &b, f);
+        scan_box::<i32>(&setup(v, b), b, f);
     } else {
-        scan_box::<i64>(&setup(v, &b), &b, f);
+        scan_box::<i64>(&setup(v, b), b, f);
     }
 }
 
@@ -504,11 +518,14 @@ fn scan_box<E: EdgeInt>(s: &Setup<E>, b: &PixelBox, mut f: impl FnMut(usize, usi
     }
 }
 
-/// One positive-area triangle ready to scan: its vertices in scan order, twice its area in
-/// fixed-point units, and its flat shade (used without vertex normals).
+/// One positive-area triangle ready to scan: its vertices in scan order, the reciprocal of twice
+/// its area in fixed-point units, its pixel box and its flat shade (used without vertex normals).
 struct Tri {
     v: [ScreenVertex; 3],
-    area: i64,
+    /// `1 / (twice the area)`.
+    inv: f32,
+    /// Its pixel-centre box, known non-empty.
+    bbox: PixelBox,
     flat: f32,
 }
 
@@ -520,19 +537,17 @@ struct Tri {
 fn fill<P: Pixels>(
     tri: &Tri,
     width: usize,
-    height: usize,
     px: &mut P,
     depth: &mut [u16],
     color: impl Fn(f32, f32) -> u32,
 ) -> usize {
     let [a, b, c] = tri.v;
-    let inv = 1.0 / tri.area as f32;
+    let inv = tri.inv;
     let (dz1, dz2) = ((b.depth - a.depth) * inv, (c.depth - a.depth) * inv);
     let mut written = 0usize;
-    for_each_pixel(
+    scan_in(
         [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
-        width,
-        height,
+        &tri.bbox,
         |x, y, w1, w2| {
             let z = a.depth + w1 * dz1 + w2 * dz2;
             let i = y * width + x;
@@ -557,15 +572,14 @@ fn scan<P: Pixels, const SMOOTH: bool>(
     tri: &Tri,
     lut: &[u32; 256],
     width: usize,
-    height: usize,
     px: &mut P,
     depth: &mut [u16],
 ) -> usize {
     let [a, b, c] = tri.v;
-    let inv = 1.0 / tri.area as f32;
+    let inv = tri.inv;
     let (ds1, ds2) = ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv);
     let flat_color = lut.get(tri.flat as usize).copied().unwrap_or(0);
-    fill(tri, width, height, px, depth, |w1, w2| {
+    fill(tri, width, px, depth, |w1, w2| {
         if SMOOTH {
             let s = a.shade + w1 * ds1 + w2 * ds2;
             lut.get(s as usize).copied().unwrap_or(0)
@@ -584,12 +598,11 @@ fn scan_painted<P: Pixels>(
     smooth: bool,
     paint: [[f32; 3]; 3],
     width: usize,
-    height: usize,
     px: &mut P,
     depth: &mut [u16],
 ) -> usize {
     let [a, b, c] = tri.v;
-    let inv = 1.0 / tri.area as f32;
+    let inv = tri.inv;
     let (ds1, ds2) = if smooth {
         ((b.shade - a.shade) * inv, (c.shade - a.shade) * inv)
     } else {
@@ -604,7 +617,7 @@ fn scan_painted<P: Pixels>(
     // Per channel: the colour at vertex a, and its steps along the edge values w1 and w2.
     let ([ar, ag, ab], [r1, g1, b1], [r2, g2, b2]) = (pa, delta(pb), delta(pc));
     let channels = [(ar, r1, r2), (ag, g1, g2), (ab, b1, b2)];
-    fill(tri, width, height, px, depth, |w1, w2| {
+    fill(tri, width, px, depth, |w1, w2| {
         // Shade 0..=255 → 0..=1; `as u8` saturates, so overshoot cannot wrap.
         let s = (s0 + w1 * ds1 + w2 * ds2) * (1.0 / 255.0);
         P::pack(channels.map(|(c0, c1, c2)| ((c0 + w1 * c1 + w2 * c2) * s + 0.5) as u8))
