@@ -1128,8 +1128,9 @@ fn memory_plan_of_the_default_config_body() {
     //      + logits max(32, 50, 400) + staging max(150, 50·8) + a row 64 + LayerNorm γβ 128.
     let f32_words = 3200 + 6400 + 7 * 3200 + 12800 + 400 + 400 + 64 + 128;
     // i8: keys and values of cross-attention 2·32·64, temporal rings 2·50·400·64 and a per-frame
-    //     bank 50·64, then quantised inputs max(50·64, 50·256, 400), one query 64, one row 400.
-    let i8_bytes = 2 * (2 * 32 * 64 + 2 * 50 * 400 * 64 + 50 * 64) + 12800 + 64 + 400;
+    //     bank 50·64, then quantised inputs max(50·64, 50·256, 400), one query 64, one row 400,
+    //     and the PE divisors, 32 f64.
+    let i8_bytes = 2 * (2 * 32 * 64 + 2 * 50 * 400 * 64 + 50 * 64) + 12800 + 64 + 400 + 32 * 8;
     assert_eq!(
         plan,
         MemoryPlan {

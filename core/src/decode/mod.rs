@@ -102,6 +102,7 @@ struct Sizes {
     s8x: usize,
     s8q: usize,
     logits: usize,
+    pe_div: usize,
     rd: usize,
     hid: usize,
     inp: usize,
@@ -140,6 +141,7 @@ impl Sizes {
             s8x: rd.max(cap(r, d.ffn)?).max(inp),
             s8q: d.d,
             logits,
+            pe_div: pe_divisor_bytes(d.d),
             rd,
             hid: cap(r, d.ffn)?,
             inp,
@@ -166,7 +168,7 @@ impl Sizes {
             self.row,
             self.ln,
         ])?;
-        let i = sum(&[self.s8x, self.s8q, self.logits])?;
+        let i = sum(&[self.s8x, self.s8q, self.logits, self.pe_div])?;
         Ok(if self.calib {
             MemoryPlan {
                 f32_words: sum(&[f, banks])?,
@@ -179,6 +181,11 @@ impl Sizes {
             }
         })
     }
+}
+
+/// Bytes of the PE divisor table for width `d` (see `model::fill_pe_divisors`).
+fn pe_divisor_bytes(d: usize) -> usize {
+    d.div_ceil(2).saturating_mul(8)
 }
 
 fn take<'x, T>(buf: &mut &'x mut [T], n: usize) -> Result<&'x mut [T], Error> {
@@ -248,6 +255,7 @@ fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result
         x: take(&mut i, sz.s8x)?,
         q: take(&mut i, sz.s8q)?,
         p: take(&mut i, sz.logits)?,
+        pe_div: take(&mut i, sz.pe_div)?,
     };
     let step = StepBufs {
         x: take(&mut f, sz.rd)?,
@@ -410,6 +418,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
             step,
             ..
         } = p;
+        crate::model::fill_pe_divisors(d, s8.pe_div);
         let mut ctx = Ctx {
             hooks: &mut self.hooks,
             s8,

@@ -78,7 +78,7 @@ pub(crate) fn embed(
             }
         }
         let pe = sub_mut(ctx.ln, 0, d)?;
-        sinusoid(i, pe);
+        sinusoid(ctx.s8.pe_div, i, pe);
         for (o, &p) in row.iter_mut().zip(pe.iter()) {
             *o += p;
         }

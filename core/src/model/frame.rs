@@ -38,7 +38,7 @@ pub(crate) fn frame_step(
     let inv = inv_sqrt(dims.dk);
     ctx.linear_refined(frame_in, prev, 1, b.x)?;
     let row = sub_mut(b.row, 0, d)?;
-    sinusoid(t, row);
+    sinusoid(ctx.s8.pe_div, t, row);
     for (o, &p) in sub_mut(b.x, 0, d)?.iter_mut().zip(row.iter()) {
         *o += p;
     }

@@ -106,7 +106,7 @@ pub(crate) fn joint_step(
     // Tokens: joint_in(y_{t−1, g}) + pe_proj(PE_g) + PE(t).
     ctx.linear_refined(&w.joint_in, prev, g, b.x)?;
     let row = sub_mut(b.row, 0, d)?;
-    sinusoid(t, row);
+    sinusoid(ctx.s8.pe_div, t, row);
     let x = sub_mut(b.x, 0, nd)?;
     for ((xt, pt), _) in x
         .chunks_exact_mut(d.max(1))

@@ -31,7 +31,7 @@ pub(crate) use joint::{JointState, joint_pe, joint_step};
 pub use name::{
     Leaf, Part, Scope, TensorName, is_attention_scale, joint_observed, takes_input_scale,
 };
-pub(crate) use ops::{Bank, Ctx, Hooks, Scratch8, StepBufs};
+pub(crate) use ops::{Bank, Ctx, Hooks, Scratch8, StepBufs, fill_pe_divisors};
 
 use stgt_weights::{Branches, ModelView, NormPlacement};
 

@@ -92,6 +92,9 @@ pub(crate) struct Scratch8<'a> {
     pub q: &'a mut [i8],
     /// One quantised probability row.
     pub p: &'a mut [i8],
+    /// The PE's divisors `10000^(2i/d)`, f64 little-endian bytes ([`fill_pe_divisors`]), filled
+    /// once per word so that a frame's PE row costs no `pow`.
+    pub pe_div: &'a mut [i8],
 }
 
 /// Everything an operation needs besides its f32 operands.
@@ -452,18 +455,43 @@ impl Bank<'_> {
 
 /// Row `p` of the sinusoidal PE of eq. 4 (`sin` on even features, `cos` on odd), computed in f64
 /// and rounded once to f32, as the float model does.
-pub(crate) fn sinusoid(p: usize, out: &mut [f32]) {
-    span(Op::Position, || sinusoid_row(p, out));
+pub(crate) fn sinusoid(divisors: &[i8], p: usize, out: &mut [f32]) {
+    span(Op::Position, || sinusoid_row(divisors, p, out));
 }
 
-fn sinusoid_row(p: usize, out: &mut [f32]) {
+/// Writes the PE divisors `10000^(2i/d)` of width `d` into `out` (8 bytes each, f64 little
+/// endian; `⌈d/2⌉` of them), the per-word table [`sinusoid`] reads. The int8 scratch holds them as
+/// bytes, so no bit pattern is ever reinterpreted as a float in between.
+pub(crate) fn fill_pe_divisors(d: usize, out: &mut [i8]) {
+    #[allow(clippy::cast_precision_loss)] // widths are far below 2^52
+    for (pair, o) in out.chunks_exact_mut(8).take(d.div_ceil(2)).enumerate() {
+        let div = libm::pow(10000.0, (2 * pair) as f64 / d as f64);
+        for (b, v) in o.iter_mut().zip(div.to_le_bytes()) {
+            *b = v.cast_signed();
+        }
+    }
+}
+
+/// Divisor `pair` of the table ([`fill_pe_divisors`]); `None` past its end.
+fn pe_divisor(divisors: &[i8], pair: usize) -> Option<f64> {
+    let b = divisors.get(8 * pair..8 * pair + 8)?;
+    let mut bytes = [0u8; 8];
+    for (o, &v) in bytes.iter_mut().zip(b) {
+        *o = v.cast_unsigned();
+    }
+    Some(f64::from_le_bytes(bytes))
+}
+
+fn sinusoid_row(divisors: &[i8], p: usize, out: &mut [f32]) {
     let d = out.len();
-    // Features 2i and 2i + 1 share one angle: one `pow` and one `sincos` per pair, which give the
-    // same bits as `pow` per feature and separate `sin` and `cos` (`sincos_is_sin_and_cos`).
+    // Features 2i and 2i + 1 share one angle: one `sincos` per pair, which gives the same bits
+    // as separate `sin` and `cos` (`sincos_is_sin_and_cos`); the divisor comes from the word's
+    // table, or is computed where the table does not reach (a caller with a shorter one).
     #[allow(clippy::cast_precision_loss)] // positions and widths are far below 2^52
     for (pair, o) in out.chunks_mut(2).enumerate() {
-        let i2 = (2 * pair) as f64;
-        let angle = p as f64 / libm::pow(10000.0, i2 / d as f64);
+        let div = pe_divisor(divisors, pair)
+            .unwrap_or_else(|| libm::pow(10000.0, (2 * pair) as f64 / d as f64));
+        let angle = p as f64 / div;
         let (sin, cos) = libm::sincos(angle);
         #[allow(clippy::cast_possible_truncation)]
         for (v, x) in o.iter_mut().zip([sin, cos]) {
@@ -521,8 +549,15 @@ mod tests {
         // widths from 1 to 256, odd ones included: the paired form changes no bit.
         for d in (1..=16).chain([31, 32, 48, 64, 96, 128, 255, 256]) {
             let (mut a, mut b) = (vec![0f32; d], vec![0f32; d]);
+            let mut table = vec![0i8; 8 * d.div_ceil(2)];
+            fill_pe_divisors(d, &mut table);
             for p in 0..=4096 {
-                sinusoid_row(p, &mut a);
+                sinusoid_row(&table, p, &mut a);
+                sinusoid_by_feature(p, &mut b);
+                let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "d {d} position {p}");
+                // Without a table the divisors are computed: the same bits.
+                sinusoid_row(&[], p, &mut a);
                 sinusoid_by_feature(p, &mut b);
                 let same = a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits());
                 assert!(same, "d {d} position {p}");
