@@ -518,6 +518,22 @@ fn scan_box<E: EdgeInt>(s: &Setup<E>, b: &PixelBox, mut f: impl FnMut(usize, usi
     }
 }
 
+/// `v as u8` (truncating, saturating, NaN → 0) through the 32-bit conversion, which Arm's
+/// `VCVT.U32.F32` saturates by itself, and one integer limit: fewer instructions than the
+/// narrow saturating cast's float compares, the same value for every input.
+#[inline(always)]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+fn sat_u8(v: f32) -> u8 {
+    (v as u32).min(255) as u8
+}
+
+/// `v as u16` the same way as [`sat_u8`].
+#[inline(always)]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+fn sat_u16(v: f32) -> u16 {
+    (v as u32).min(65_535) as u16
+}
+
 /// One positive-area triangle ready to scan: its vertices in scan order, the reciprocal of twice
 /// its area in fixed-point units, its pixel box and its flat shade (used without vertex normals).
 struct Tri {
@@ -553,7 +569,7 @@ fn fill<P: Pixels>(
             let i = y * width + x;
             if let Some(d) = depth.get_mut(i) {
                 // Saturating cast: rounding overshoot past 0 or 65534 cannot wrap.
-                let zq = z as u16;
+                let zq = sat_u16(z);
                 if zq < *d {
                     *d = zq;
                     px.put(i, color(w1, w2));
@@ -620,7 +636,7 @@ fn scan_painted<P: Pixels>(
     fill(tri, width, px, depth, |w1, w2| {
         // Shade 0..=255 → 0..=1; `as u8` saturates, so overshoot cannot wrap.
         let s = (s0 + w1 * ds1 + w2 * ds2) * (1.0 / 255.0);
-        P::pack(channels.map(|(c0, c1, c2)| ((c0 + w1 * c1 + w2 * c2) * s + 0.5) as u8))
+        P::pack(channels.map(|(c0, c1, c2)| sat_u8((c0 + w1 * c1 + w2 * c2) * s + 0.5)))
     })
 }
 
@@ -712,6 +728,18 @@ mod tests {
             for_each_pixel(v, w, h, |x, y, _, _| cov[y * w + x] += 1);
         }
         cov
+    }
+
+    #[test]
+    fn saturating_casts_match_as() {
+        let mut x = 0x5167_0009u32;
+        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, 255.5, 256.0, -1.0, 65_535.9, 65_536.0, 4.3e9];
+        for i in 0..200_000 {
+            x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let v = if i < specials.len() { specials[i] } else if i % 2 == 0 { f32::from_bits(x) } else { (x >> 8) as f32 / 64.0 - 1000.0 };
+            assert_eq!(sat_u8(v), v as u8, "{v}");
+            assert_eq!(sat_u16(v), v as u16, "{v}");
+        }
     }
 
     #[test]
