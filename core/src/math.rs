@@ -339,7 +339,15 @@ mod tests {
     #[test]
     fn min_and_max_are_fminf_and_fmaxf() {
         let v = [
-            f32::NEG_INFINITY, -2.5, -1e-45, -0.0, 0.0, 1e-45, 3.0, f32::INFINITY, f32::NAN,
+            f32::NEG_INFINITY,
+            -2.5,
+            -1e-45,
+            -0.0,
+            0.0,
+            1e-45,
+            3.0,
+            f32::INFINITY,
+            f32::NAN,
         ];
         for &a in &v {
             for &b in &v {

@@ -147,9 +147,24 @@ fn device_frames_are_the_committed_pixels() {
     let mut got = Vec::new();
     for lod in 0..view.lod_count() {
         let mut owned = Owned::new(None);
-        let f = avatar::draw_lod(&view, &FRAME, lod, &mut IkState::new(), &mut owned.buffers())
-            .unwrap();
-        got.push((f.checksum, f.stats.drawn, f.stats.culled, f.stats.skipped, f.stats.pixels));
+        let f = avatar::draw_lod(
+            &view,
+            &FRAME,
+            lod,
+            &mut IkState::new(),
+            &mut owned.buffers(),
+        )
+        .unwrap();
+        got.push((
+            f.checksum,
+            f.stats.drawn,
+            f.stats.culled,
+            f.stats.skipped,
+            f.stats.pixels,
+        ));
     }
-    assert_eq!(got, FRAMES, "(checksum, drawn, culled, skipped, pixels) per level");
+    assert_eq!(
+        got, FRAMES,
+        "(checksum, drawn, culled, skipped, pixels) per level"
+    );
 }

@@ -323,7 +323,8 @@ impl<'a> Pipeline<'a> {
                 // The same numbers in one sequential pass.
                 self.mesh.skin(m, posed, normals)
             } else {
-                self.mesh.skin_vertices(m, self.level_vertices, posed, normals)
+                self.mesh
+                    .skin_vertices(m, self.level_vertices, posed, normals)
             }
         })
     }

@@ -182,7 +182,10 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
         if used.binary_search(&(v as u16)).is_ok() {
             assert!(got == want, "posed vertex {v} differs");
         } else {
-            assert_eq!(*got, [0.0; 3], "vertex {v} is not the level's, so not posed");
+            assert_eq!(
+                *got, [0.0; 3],
+                "vertex {v} is not the level's, so not posed"
+            );
         }
     }
     assert!(a == anchors, "anchors differ");

@@ -131,9 +131,7 @@ pub fn matmul_with<W: Int8>(
     match kernel {
         Kernel::Scalar => matmul_scalar(w, x, tokens, x_scale, bias, out),
         Kernel::ArmDsp => {
-            // 2 × 2 tiles (2 × 1 for one token): the fewest instructions per frame of 4 × 1, 3 × 1,
-            // 2 × 1, 4 × 2 and 2 × 2 under QEMU (larger tiles spill the core's 13 registers).
-            drive::<_, _, 2, 2>(super::dsp::Dsp, &p, tokens, out);
+            arm_dsp(&p, tokens, out);
             Ok(())
         }
         #[cfg(all(target_arch = "x86_64", not(miri)))]
@@ -199,7 +197,7 @@ pub fn matmul_accumulate_with<W: Int8>(
     match kernel {
         Kernel::Scalar => super::scalar::matmul_accumulate_scalar(w, x, tokens, x_scale, out),
         Kernel::ArmDsp => {
-            drive::<_, _, 2, 2>(super::dsp::Dsp, &p, tokens, out);
+            arm_dsp(&p, tokens, out);
             Ok(())
         }
         #[cfg(all(target_arch = "x86_64", not(miri)))]
@@ -258,7 +256,13 @@ impl<W: Int8> Product<'_, '_, W> {
     }
 }
 
+/// The DSP kernel ([`super::dsp::product`]) on a checked product.
+fn arm_dsp<W: Int8>(p: &Product<'_, '_, W>, tokens: usize, out: &mut [f32]) {
+    super::dsp::product(p.w, p.x, tokens, p.x_scale, p.bias, p.accumulate, out);
+}
+
 /// Runs a checked product in `R × T` tiles; the edges use `R × 1`, `1 × T` and `1 × 1` tiles.
+#[allow(dead_code)] // unused on targets without SIMD kernels
 fn drive<K: Tiler, W: Int8, const R: usize, const T: usize>(
     k: K,
     p: &Product<'_, '_, W>,

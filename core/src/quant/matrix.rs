@@ -154,6 +154,13 @@ impl<'a, W: Int8> QMatrix<'a, W> {
             .unwrap_or(&[])
     }
 
+    /// The elements and the row stride: row `o` is `data[o · stride ..][.. cols]`, and
+    /// `data.len() == rows · stride` ([`QMatrix::with_stride`] checked it).
+    #[inline]
+    pub(super) fn raw(&self) -> (&'a [W], usize) {
+        (self.data, self.stride)
+    }
+
     /// Scale of row `o`.
     #[inline]
     pub(crate) fn scale(&self, o: usize) -> f32 {

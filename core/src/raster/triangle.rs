@@ -155,7 +155,12 @@ fn draw_painted(
         });
     }
     let listed = only.into_iter().flatten();
-    if let Some(&vertex) = triangles.iter().flatten().chain(listed).find(|&&i| usize::from(i) >= n) {
+    if let Some(&vertex) = triangles
+        .iter()
+        .flatten()
+        .chain(listed)
+        .find(|&&i| usize::from(i) >= n)
+    {
         return Err(Error::VertexOutOfRange {
             vertex: usize::from(vertex),
             vertices: n,
@@ -166,7 +171,10 @@ fn draw_painted(
         if l == [0.0; 3] { [0.0, 0.0, 1.0] } else { l }
     };
     let lambert = |nrm: [f32; 3]| {
-        let d = crate::math::max(nrm[0] * light[0] + nrm[1] * light[1] + nrm[2] * light[2], 0.0);
+        let d = crate::math::max(
+            nrm[0] * light[0] + nrm[1] * light[1] + nrm[2] * light[2],
+            0.0,
+        );
         // `max` already maps a NaN dot product to 0; a NaN ambient or diffuse term would still
         // reach `clamp`, which passes NaN through, so it is mapped to black here.
         let i = shading.ambient + shading.diffuse * d;
@@ -283,8 +291,11 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
             };
             // Most triangles of an avatar at signage size cover no pixel centre: count them as
             // drawn (they were) without setting up their colours and gradients.
-            let Some(bbox) = pixel_box([[a.x, a.y], [b.x, b.y], [c.x, c.y]], self.width, self.height)
-            else {
+            let Some(bbox) = pixel_box(
+                [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
+                self.width,
+                self.height,
+            ) else {
                 stats.drawn += 1;
                 continue;
             };
@@ -325,9 +336,7 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
             stats.pixels += match (self.smooth, paint) {
                 (true, None) => scan::<P, true>(&tri, &lut, self.width, px, depth),
                 (false, None) => scan::<P, false>(&tri, &lut, self.width, px, depth),
-                (smooth, Some(c)) => {
-                    scan_painted::<P>(&tri, smooth, c, self.width, px, depth)
-                }
+                (smooth, Some(c)) => scan_painted::<P>(&tri, smooth, c, self.width, px, depth),
             };
         }
         stats
@@ -506,7 +515,12 @@ fn scan_box<E: EdgeInt>(s: &Setup<E>, b: &PixelBox, mut f: impl FnMut(usize, usi
         for x in b.x0..=b.x1 {
             // All three non-negative ⇔ the OR has a clear sign bit.
             if (e[0] | e[1] | e[2]) >= E::ZERO {
-                f(x, y, (e[1] - s.bias[1]).to_f32(), (e[2] - s.bias[2]).to_f32());
+                f(
+                    x,
+                    y,
+                    (e[1] - s.bias[1]).to_f32(),
+                    (e[2] - s.bias[2]).to_f32(),
+                );
             }
             e = [e[0] + s.step_x[0], e[1] + s.step_x[1], e[2] + s.step_x[2]];
         }
@@ -733,10 +747,28 @@ mod tests {
     #[test]
     fn saturating_casts_match_as() {
         let mut x = 0x5167_0009u32;
-        let specials = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0, 0.0, 255.5, 256.0, -1.0, 65_535.9, 65_536.0, 4.3e9];
+        let specials = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            255.5,
+            256.0,
+            -1.0,
+            65_535.9,
+            65_536.0,
+            4.3e9,
+        ];
         for i in 0..200_000 {
             x = x.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-            let v = if i < specials.len() { specials[i] } else if i % 2 == 0 { f32::from_bits(x) } else { (x >> 8) as f32 / 64.0 - 1000.0 };
+            let v = if i < specials.len() {
+                specials[i]
+            } else if i % 2 == 0 {
+                f32::from_bits(x)
+            } else {
+                (x >> 8) as f32 / 64.0 - 1000.0
+            };
             assert_eq!(sat_u8(v), v as u8, "{v}");
             assert_eq!(sat_u16(v), v as u16, "{v}");
         }

@@ -136,6 +136,17 @@ fn run(
         "stgt-m7: kernels agree: {products} int8 products, ArmDsp (SXTB16/SMLAD) against Scalar, bit for bit"
     )?;
 
+    for (rows, cols, tokens) in [(64, 64, 1), (64, 64, 50), (256, 64, 50), (16, 32, 1)] {
+        let (ticks, macs) = kernel_rate(rows, cols, tokens)?;
+        let n = scale.of(ticks);
+        writeln!(
+            out,
+            "stgt-m7: ArmDsp product {rows}×{cols} × {tokens} tokens: {n} instructions, {}.{:02} a MAC",
+            n / macs,
+            n * 100 / macs % 100
+        )?;
+    }
+
     let (parsed, parse_stack) = paint::peak_stack(PAINT, || timed(|| ModelView::parse(model)));
     let (view, parse) = parsed?;
     let view = view.map_err(Failure::Model)?;
@@ -202,12 +213,19 @@ fn run(
         let mut k = 0;
         let (drawn, stack) = paint::peak_stack(PAINT, || {
             marks[0] = cm::systick();
-            avatar::draw_lod_marked(&av, &avatar::FRAME, lod, &mut state, &mut buffers, &mut || {
-                k += 1;
-                if let Some(m) = marks.get_mut(k) {
-                    *m = cm::systick();
-                }
-            })
+            avatar::draw_lod_marked(
+                &av,
+                &avatar::FRAME,
+                lod,
+                &mut state,
+                &mut buffers,
+                &mut || {
+                    k += 1;
+                    if let Some(m) = marks.get_mut(k) {
+                        *m = cm::systick();
+                    }
+                },
+            )
         });
         let f = drawn.map_err(Failure::Core)?;
         let (start_ticks, frame_ticks) = (
@@ -324,4 +342,33 @@ fn kernels_agree() -> Result<usize, Failure> {
         products += 2;
     }
     Ok(products)
+}
+
+/// Ticks of one `rows × cols` int8 product over `tokens` activation rows with the DSP kernel
+/// (epilogue and argument checks included), and its MACs: the kernel's rate on its own.
+fn kernel_rate(rows: usize, cols: usize, tokens: usize) -> Result<(u32, u64), Failure> {
+    use stgt_core::quant::{Kernel, QMatrix, Scales, matmul_with};
+    const MAX: usize = 256 * 64;
+    let mut w = [0i8; MAX];
+    let mut x = [0i8; 50 * 64];
+    let mut y = [0f32; 50 * 256];
+    let mut rng = stgt_core::hash::SplitMix64::new(0x4D37_0002);
+    #[allow(clippy::cast_possible_truncation)]
+    for v in w.iter_mut().chain(x.iter_mut()) {
+        *v = rng.next_u64() as i8;
+    }
+    let m = QMatrix::new(
+        w.get(..rows * cols).unwrap_or_default(),
+        Scales::PerTensor(0.01),
+        rows,
+        cols,
+    )
+    .map_err(Failure::Core)?;
+    let (x, y) = (
+        x.get(..tokens * cols).unwrap_or_default(),
+        y.get_mut(..tokens * rows).unwrap_or_default(),
+    );
+    let (r, ticks) = timed(|| matmul_with(Kernel::ArmDsp, &m, x, tokens, 0.02, None, y))?;
+    r.map_err(Failure::Core)?;
+    Ok((ticks, (rows * cols * tokens) as u64))
 }
