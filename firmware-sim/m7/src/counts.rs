@@ -153,6 +153,8 @@ fn run(
 
     // Decode: one tick reading after the start and after every frame.
     let mut marks = [0u32; sign::MAX_FRAMES + 1];
+    let mut start_ops = [0u32; stgt_core::profile::OPS];
+    stgt_core::profile::reset();
     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
         let mut last = cm::systick();
         sign::sign_in(&view, None, sign::WORD, f32s, i8s, &mut |k| {
@@ -161,14 +163,16 @@ fn run(
                 *m = cm::elapsed(last, now);
             }
             if k == 0 {
-                // The per-op totals cover the frames, not the start.
+                // The start's per-op totals, then the frames' from zero.
+                start_ops = stgt_core::profile::totals();
                 stgt_core::profile::reset();
             }
             last = now;
         })
     });
     let signed = signed.map_err(Failure::Core)?;
-    print_ops(out, scale, "decode", signed.frames)?;
+    print_ops(out, scale, "start", &start_ops, 1)?;
+    print_ops(out, scale, "decode", &stgt_core::profile::totals(), signed.frames)?;
     if marks.iter().any(|&m| m >= cm::PERIOD / 2) {
         return Err(Failure::TooLong);
     }
@@ -237,7 +241,7 @@ fn run(
         }
         *st = scale.of(start_ticks);
         *d = scale.of(frame_ticks);
-        print_ops(out, scale, "draw", 1)?;
+        print_ops(out, scale, "draw", &stgt_core::profile::totals(), 1)?;
         draw_stack = draw_stack.max(stack);
         writeln!(
             out,
@@ -272,15 +276,20 @@ fn run(
     Ok(())
 }
 
-/// With the `op-profile` feature: the instructions per frame of every op with a nonzero total
-/// since the last reset, over `frames` frames, on one line (`stgt-m7 ops <what>: op=n ...`).
-fn print_ops(out: &mut impl Write, scale: Scale, what: &str, frames: usize) -> Result<(), Failure> {
+/// With the `op-profile` feature: the instructions per frame of every op with a nonzero total in
+/// `totals`, over `frames` frames, on one line (`stgt-m7 ops <what>: op=n ...`).
+fn print_ops(
+    out: &mut impl Write,
+    scale: Scale,
+    what: &str,
+    totals: &[u32; stgt_core::profile::OPS],
+    frames: usize,
+) -> Result<(), Failure> {
     if !cfg!(feature = "op-profile") {
         return Ok(());
     }
     write!(out, "stgt-m7 ops {what}:")?;
-    let totals = stgt_core::profile::totals();
-    for (op, &ticks) in stgt_core::profile::Op::ALL.iter().zip(&totals) {
+    for (op, &ticks) in stgt_core::profile::Op::ALL.iter().zip(totals) {
         if ticks > 0 {
             let per_frame = scale.of(ticks) / (frames.max(1) as u64);
             write!(out, " {}={per_frame}", op.name())?;
