@@ -13,7 +13,8 @@
 //!   overlay into a caller RGB565/RGB888 framebuffer.
 //! - [`avatar`]: the avatar-frame pipeline over [`ik`], [`skin`] and [`raster`] (pose, skin, frame,
 //!   draw), with its buffer plan sized from the avatar file ([`avatar::FramePlan`]).
-//! - [`quant`]: the int8 W8A8 kernels (scalar reference + run-time-dispatched x86-64 SIMD) and the
+//! - [`quant`]: the int8 W8A8 kernels (scalar reference, run-time-dispatched x86-64 SIMD and the
+//!   Armv7E-M DSP kernel of `thumbv7em` builds) and the
 //!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
 //! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).

@@ -97,8 +97,8 @@ pub fn draw(
     draw_lod(avatar, joints, 0, state, b)
 }
 
-/// [`draw`] with the triangles of level of detail `lod` (0: the full mesh; every level skins all
-/// vertices, the levels share them).
+/// [`draw`] with the triangles of level of detail `lod` (0: the full mesh; a level skins only the
+/// vertices its triangles use).
 pub fn draw_lod(
     avatar: &AvatarView<'_>,
     joints: &[Vec3; JOINTS],

@@ -12,7 +12,7 @@ use std::path::PathBuf;
 
 use stgt_core::decode::MemoryPlan;
 use stgt_core::ik::IkState;
-use stgt_core::raster::{DrawStats, ScreenVertex};
+use stgt_core::raster::DrawStats;
 use stgt_weights::ModelView;
 use stgt_weights::avatar::{AvatarView, TRIANGLE_BYTES};
 
@@ -124,10 +124,16 @@ impl Measured {
     }
 }
 
-/// Avatar working memory for `n` vertices and `t` triangles: what [`avatar::Buffers`] holds.
+/// Avatar working memory for `n` vertices and `t` triangles: what [`avatar::Buffers`] holds
+/// (`stgt_core::avatar::FramePlan::mesh_bytes`). Every per-vertex buffer holds the avatar's whole
+/// vertex count, whatever the level: a level skins fewer vertices, not fewer entries.
 fn avatar_ram(n: usize, t: usize) -> usize {
-    let per_vertex = size_of::<[i16; 3]>() + 3 * size_of::<[f32; 3]>() + size_of::<ScreenVertex>();
-    n * per_vertex + t * TRIANGLE_BYTES
+    stgt_core::avatar::FramePlan {
+        vertices: n,
+        triangles: t,
+        pixels: 0,
+    }
+    .mesh_bytes()
 }
 
 /// A built firmware image's code size: the Cortex-M7 image (`m7/`) if built, else the
@@ -296,7 +302,7 @@ pub fn measure(
         avatar_flash: avatar::AVATAR.len().saturating_sub(others),
         plan,
         static_decoder,
-        avatar_ram: avatar_ram(frame.vertices, frame.triangles),
+        avatar_ram: avatar_ram(av.vertex_count(), frame.triangles),
         framebuffer: WIDTH * HEIGHT * 2 * size_of::<u16>(),
         stack: run.stack,
         stack_source: HOST_STACK,
@@ -494,7 +500,7 @@ impl<'a> Estimate<'a> {
             if let Some(o) = overflows.last_mut() {
                 let _ = write!(
                     o.parts,
-                    "; the rest leaves room for {room} of the avatar's {} vertices",
+                    "; the rest leaves room for an avatar of {room} vertices (this level skins {})",
                     m.vertices
                 );
             }
@@ -837,12 +843,10 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
 }
 
 /// Where this build's QEMU instruction count must lie relative to the Cortex-M7 cost model's
-/// cycles (count / estimate), and why (docs/BUDGETS.md, "Estimate against QEMU"): decoding runs
-/// this build's scalar int8 loop (4.5 instructions per MAC where the model assumes one SMLAD cycle)
-/// plus f32 glue the MAC count leaves out; a drawn frame lies between its per-triangle ratio
-/// (~342 instructions against 250 cycles) and its per-vertex ratio (~1,040 against 150), nearer
-/// the second the fewer triangles a level has.
-pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 4.0, 16.0), ("draw", 1.0, 7.0)];
+/// cycles (count / estimate): within a factor of two either way, since the model is fitted to
+/// these counts (docs/BUDGETS.md, "Estimate against QEMU"). A change that moves a count out of
+/// the band must refit the model and say why.
+pub const AGREEMENT: [(&str, f64, f64); 2] = [("decode", 0.5, 2.0), ("draw", 0.5, 2.0)];
 
 /// Whether counts from the Cortex-M7 images apply on `p`.
 fn on_m7(p: &Profile) -> bool {

@@ -2,9 +2,9 @@
 //! MACs, skinned vertices, triangles, pixels) into time on it.
 //!
 //! The cost figures are estimates, not measurements of the part: each states where it comes from
-//! (docs/BUDGETS.md has the reasoning at length). They assume kernels written for the core (SMLAD
-//! on the Cortex-M7, NEON on the Cortex-A53); this build's portable scalar kernels are slower,
-//! which is what the QEMU instruction count beside the estimate shows.
+//! (docs/BUDGETS.md has the reasoning at length). The Cortex-M figures are fitted to this build's
+//! QEMU Cortex-M7 instruction counts at one instruction per cycle (the same code runs on the M4);
+//! the Cortex-A53's assume NEON kernels this build does not have.
 
 /// How counted work turns into cycles on one core.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,37 +47,42 @@ pub struct Profile {
 const KIB: usize = 1024;
 const MIB: usize = 1024 * KIB;
 
-/// Cortex-M7 (Armv7E-M, DSP extension, FPv5 single-precision FPU, dual issue).
+/// Cortex-M7 (Armv7E-M, DSP extension, single-precision FPU, dual issue), fitted to this build's
+/// instruction counts under QEMU (`firmware-sim/m7/run.sh`, docs/BUDGETS.md "Estimate against
+/// QEMU"), read at one instruction per cycle:
 ///
-/// int8: CMSIS-NN widens int8 pairs to int16 with SXTB16 and accumulates with SMLAD, two 16×16
-/// MACs per instruction, single-cycle on the M7 (Lai, Suda, Chandra, "CMSIS-NN", arXiv:1801.06601;
-/// Arm Cortex-M7 TRM, DSP instruction timing). With the loads and the widening around it a
-/// sustained 1 MAC/cycle is assumed, half the SMLAD peak. f32: one add or multiply issued per
-/// cycle (FPv5-SP, no FMA under the numeric contract): a four-influence blend of position and
-/// normal is ~100 flops plus loads, taken as 150 cycles; a pixel ~30 cycles for the edge-function
-/// step (i64 on a 32-bit core), depth compare, Lambert shade and RGB565 store; zeroing, one
-/// word store per cycle.
+/// - decoding: 4.7 instructions per int8 MAC, the products (2.1–2.2 a MAC in the SXTB16/SMLAD
+///   kernel, epilogue included) with the f32 glue around them (quantising, softmax, LayerNorm,
+///   the f64 sincos of the position encoding); the frame-token model measures 4.1 a MAC, the
+///   joint-token one 5.4 (its glue grows with 50 tokens a frame);
+/// - a vertex of the level drawn: 350 (skinning position and normal, the depth fit, projection and
+///   Lambert shade); a triangle: 223 (cull, box, set-up); a pixel written: 207 (the per-pixel
+///   edge tests of its triangle's box and the depth-tested, interpolated colour); a cleared pixel
+///   2.5; fitted on the three levels of the bundled avatar (vertices and triangles fall together
+///   from level to level, so the split between them comes from the per-op counts);
+/// - zeroing the decoder's plan at the start of a word: 0.7 bytes an instruction (the byte-wise
+///   `memset` of this build's i8 region).
+///
+/// A Cortex-M7 issues up to two instructions a cycle, so a part runs this code in fewer cycles
+/// than these; one per cycle is the plain, conservative reading.
 const CORTEX_M7: CostModel = CostModel {
-    macs_per_cycle: 1.0,
-    cycles_per_vertex: 150.0,
-    cycles_per_triangle: 250.0,
-    cycles_per_pixel: 30.0,
-    cycles_per_clear: 2.0,
-    fill_bytes_per_cycle: 4.0,
-    source: "Cortex-M7: SMLAD dual 16-bit MAC/cycle (CMSIS-NN, arXiv:1801.06601; M7 TRM), \
-             1 int8 MAC/cycle sustained assumed; FPv5 1 f32 op/cycle",
+    macs_per_cycle: 1.0 / 4.7,
+    cycles_per_vertex: 350.0,
+    cycles_per_triangle: 223.0,
+    cycles_per_pixel: 207.0,
+    cycles_per_clear: 2.5,
+    fill_bytes_per_cycle: 0.7,
+    source: "Cortex-M7: fitted to this build's QEMU Cortex-M7 instruction counts (SXTB16/SMLAD \
+             int8 kernel with its f32 glue, 4.7 instructions a MAC; 350 a vertex, 223 a triangle, \
+             207 a pixel) at 1 instruction/cycle",
 };
 
-/// Cortex-M4 (Armv7E-M with SMLAD as the M7, single issue, FPv4-SP): the same kernels, fewer
-/// instructions per cycle, so the M7 figures with a slower f32 path.
+/// Cortex-M4 (Armv7E-M like the M7, single issue, FPv4-SP with VSQRT): the same image, so the
+/// same instruction counts; single issue makes one instruction per cycle the expected rate.
 const CORTEX_M4: CostModel = CostModel {
-    macs_per_cycle: 1.0,
-    cycles_per_vertex: 200.0,
-    cycles_per_triangle: 320.0,
-    cycles_per_pixel: 40.0,
-    cycles_per_clear: 2.0,
-    fill_bytes_per_cycle: 4.0,
-    source: "Cortex-M4: SMLAD as on the M7 (CMSIS-NN, arXiv:1801.06601), single issue; FPv4 1 f32 op/cycle",
+    source: "Cortex-M4: the Cortex-M7 image's QEMU instruction counts (same code, Armv7E-M) at \
+             1 instruction/cycle (single issue)",
+    ..CORTEX_M7
 };
 
 /// Cortex-A53 (Armv8.0-A, no SDOT): NEON widens int8 to int16 and accumulates with SMLAL/SMLAL2,
