@@ -16,13 +16,50 @@ use crate::Error;
 /// Quantises one value with a scale already known to be positive and finite.
 ///
 /// Equal to `clamp(libm::roundf(x / scale), −127, 127)` with NaN → 0 for every input (the tests
-/// check it against that form), in integer steps that need no float compares: `k = trunc(2v)` is
-/// exact (doubling is exact, the cast truncates, saturates ±∞ and maps NaN to 0), and for
-/// `k ≤ 2v < k + 1` the half-away-from-zero rounding of `v` is `(k + 1) / 2` for `v ≥ 0` and
-/// `(k − 1) / 2` below (division truncating): a tie `v = m + ½` has `k = 2m + 1` and goes to
-/// `m + 1`. `k` is first limited to ±255, whose halves then saturate to ±127.
+/// check both forms below against that one). Two bit-identical forms, one per kind of core:
+/// [`quantize_one_int`] on Armv7E-M, where float compares are costly and the saturating
+/// conversion is one instruction, [`quantize_one_magic`] elsewhere, whose select-only form
+/// vectorises on x86-64.
 #[inline]
 pub fn quantize_one(x: f32, scale: f32) -> i8 {
+    if cfg!(stgt_armv7em) {
+        quantize_one_int(x, scale)
+    } else {
+        quantize_one_magic(x, scale)
+    }
+}
+
+/// `1.5 · 2^23`: adding it to `|v| < 2^22` leaves an f32 whose unit in the last place is 1, so the
+/// sum is `v` rounded to the nearest integer (ties to even, the IEEE default Rust guarantees) and
+/// its bit pattern is `bits(MAGIC) + n`.
+const MAGIC: f32 = 12_582_912.0;
+
+/// [`quantize_one`] with float selects: after the clamp `|v| ≤ 127`; `n` is `v` rounded
+/// half-to-even through [`MAGIC`]; `d = v − n` is exact, and an exact half (`d = ±0.5`) is moved
+/// away from zero.
+#[inline]
+fn quantize_one_magic(x: f32, scale: f32) -> i8 {
+    let max = f32::from(Q_MAX);
+    let v = (x / scale).clamp(-max, max);
+    // NaN survives `clamp`; make it 0 with a select.
+    let v = if v.is_nan() { 0.0 } else { v };
+    let s = v + MAGIC;
+    let n = s.to_bits().wrapping_sub(MAGIC.to_bits()).cast_signed();
+    let d = v - (s - MAGIC);
+    let r = n + i32::from(d == 0.5 && v > 0.0) - i32::from(d == -0.5 && v < 0.0);
+    // r ∈ [−127, 127] because v is, and ±127 are integers (no tie to move).
+    #[allow(clippy::cast_possible_truncation)]
+    let q = r as i8;
+    q
+}
+
+/// [`quantize_one`] in integer steps: `k = trunc(2v)` is exact (doubling is exact; the cast
+/// truncates, saturates ±∞ and maps NaN to 0), and for `k ≤ 2v < k + 1` the half-away-from-zero
+/// rounding of `v` is `(k + 1) / 2` for `v ≥ 0` and `(k − 1) / 2` below (division truncating): a
+/// tie `v = m + ½` has `k = 2m + 1` and goes to `m + 1`. `k` is first limited to ±255, whose
+/// halves then saturate to ±127.
+#[inline]
+fn quantize_one_int(x: f32, scale: f32) -> i8 {
     #[allow(clippy::cast_possible_truncation)] // saturating by definition of `as`
     let k = ((x / scale) * 2.0) as i32;
     let k = k.clamp(-255, 255);
@@ -119,7 +156,9 @@ mod tests {
                 f32::from_bits(h.to_bits() + 1),
                 f32::from_bits(h.to_bits().wrapping_sub(1)),
             ] {
-                assert_eq!(quantize_one(v, 1.0), reference(v, 1.0), "{v}");
+                for f in [quantize_one_int, quantize_one_magic] {
+                    assert_eq!(f(v, 1.0), reference(v, 1.0), "{v}");
+                }
             }
         }
         let mut s = 0x5167_0005u64;
@@ -129,10 +168,14 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             let x = f32::from_bits((s >> 32) as u32);
             let scale = f32::from_bits(0x3c00_0000 + ((s >> 8) as u32 & 0x00ff_ffff)); // ~[0.008, 0.016)
-            assert_eq!(quantize_one(x, scale), reference(x, scale), "{x} / {scale}");
+            for f in [quantize_one_int, quantize_one_magic] {
+                assert_eq!(f(x, scale), reference(x, scale), "{x} / {scale}");
+            }
             // Also values inside the grid, where rounding matters.
             let y = (s as u32 as f32 / u32::MAX as f32 - 0.5) * 300.0;
-            assert_eq!(quantize_one(y, 1.0), reference(y, 1.0), "{y}");
+            for f in [quantize_one_int, quantize_one_magic] {
+                assert_eq!(f(y, 1.0), reference(y, 1.0), "{y}");
+            }
         }
     }
 
