@@ -501,9 +501,57 @@ fn for_each_pixel(
 #[inline(always)]
 fn scan_in(v: [[i32; 2]; 3], b: &PixelBox, f: impl FnMut(usize, usize, f32, f32)) {
     if b.small {
-        scan_box::<i32>(&setup(v, b), b, f);
+        scan_spans(&setup::<i32>(v, b), b, f);
     } else {
         scan_box::<i64>(&setup(v, b), b, f);
+    }
+}
+
+/// [`scan_box`] for i32 edge values (small triangles) by row spans: per row, the pixels where all three edge values
+/// are non-negative form one run `lo..=hi` of the box, found by one division per edge, so the
+/// pixels outside the triangle cost nothing. The same pixels as the per-pixel test: edge `k` at
+/// box column `j` is `v + j·s`, non-negative from `j = ⌈−v/s⌉` on when `s > 0`, up to
+/// `j = ⌊v/−s⌋` when `s < 0`, and everywhere or nowhere when `s = 0`.
+#[inline(always)]
+fn scan_spans(s: &Setup<i32>, b: &PixelBox, mut f: impl FnMut(usize, usize, f32, f32)) {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_possible_wrap)] // a box is < 2^12 wide
+    let last = (b.x1 - b.x0) as i32;
+    let mut row = s.row;
+    for y in b.y0..=b.y1 {
+        let (mut lo, mut hi) = (0i32, last);
+        for (&v, &st) in row.iter().zip(&s.step_x) {
+            if st > 0 {
+                if v < 0 {
+                    lo = lo.max((st - 1 - v) / st);
+                }
+            } else if v < 0 {
+                hi = -1;
+            } else if st < 0 {
+                hi = hi.min(v / -st);
+            }
+        }
+        if lo <= hi {
+            let mut e = [
+                row[0] + lo * s.step_x[0],
+                row[1] + lo * s.step_x[1],
+                row[2] + lo * s.step_x[2],
+            ];
+            #[allow(clippy::cast_sign_loss)] // 0 ≤ lo ≤ hi ≤ last
+            for x in b.x0 + lo as usize..=b.x0 + hi as usize {
+                f(
+                    x,
+                    y,
+                    (e[1] - s.bias[1]).to_f32(),
+                    (e[2] - s.bias[2]).to_f32(),
+                );
+                e = [e[0] + s.step_x[0], e[1] + s.step_x[1], e[2] + s.step_x[2]];
+            }
+        }
+        row = [
+            row[0] + s.step_y[0],
+            row[1] + s.step_y[1],
+            row[2] + s.step_y[2],
+        ];
     }
 }
 
