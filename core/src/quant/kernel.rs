@@ -128,29 +128,7 @@ pub fn matmul_with<W: Int8>(
         bias,
         accumulate: false,
     };
-    match kernel {
-        Kernel::Scalar => matmul_scalar(w, x, tokens, x_scale, bias, out),
-        Kernel::ArmDsp => {
-            arm_dsp(&p, tokens, out);
-            Ok(())
-        }
-        #[cfg(all(target_arch = "x86_64", not(miri)))]
-        Kernel::Avx2 => {
-            let k = super::x86::avx2().ok_or(Error::KernelUnavailable)?;
-            // 4 × 2 tiles: 8 accumulators + 4 weight + 2 activation vectors fit AVX2's 16 registers.
-            drive::<_, _, 4, 2>(k, &p, tokens, out);
-            Ok(())
-        }
-        #[cfg(all(target_arch = "x86_64", not(miri)))]
-        Kernel::Avx512Vnni => {
-            let k = super::x86::avx512_vnni().ok_or(Error::KernelUnavailable)?;
-            // 4 × 4 tiles: 16 accumulators + 4 activation sums + 4 activation vectors of 32 registers.
-            drive::<_, _, 4, 4>(k, &p, tokens, out);
-            Ok(())
-        }
-        #[cfg(not(all(target_arch = "x86_64", not(miri))))]
-        _ => Err(Error::KernelUnavailable),
-    }
+    run(kernel, &p, tokens, out)
 }
 
 /// A SIMD implementation of the exact integer tile `out[r][t] = Σ_j w[r][j] · x[t][j]` over the
@@ -194,22 +172,39 @@ pub fn matmul_accumulate_with<W: Int8>(
         bias: None,
         accumulate: true,
     };
+    run(kernel, &p, tokens, out)
+}
+
+/// Runs a checked product with `kernel`.
+#[inline(always)]
+fn run<W: Int8>(
+    kernel: Kernel,
+    p: &Product<'_, '_, W>,
+    tokens: usize,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    let (w, x, x_scale) = (p.w, p.x, p.x_scale);
     match kernel {
-        Kernel::Scalar => super::scalar::matmul_accumulate_scalar(w, x, tokens, x_scale, out),
+        Kernel::Scalar if p.accumulate => {
+            super::scalar::matmul_accumulate_scalar(w, x, tokens, x_scale, out)
+        }
+        Kernel::Scalar => matmul_scalar(w, x, tokens, x_scale, p.bias, out),
         Kernel::ArmDsp => {
-            arm_dsp(&p, tokens, out);
+            super::dsp::product(w, x, tokens, x_scale, p.bias, p.accumulate, out);
             Ok(())
         }
         #[cfg(all(target_arch = "x86_64", not(miri)))]
         Kernel::Avx2 => {
             let k = super::x86::avx2().ok_or(Error::KernelUnavailable)?;
-            drive::<_, _, 4, 2>(k, &p, tokens, out);
+            // 4 × 2 tiles: 8 accumulators + 4 weight + 2 activation vectors fit AVX2's 16 registers.
+            drive::<_, _, 4, 2>(k, p, tokens, out);
             Ok(())
         }
         #[cfg(all(target_arch = "x86_64", not(miri)))]
         Kernel::Avx512Vnni => {
             let k = super::x86::avx512_vnni().ok_or(Error::KernelUnavailable)?;
-            drive::<_, _, 4, 4>(k, &p, tokens, out);
+            // 4 × 4 tiles: 16 accumulators + 4 activation sums + 4 activation vectors of 32 registers.
+            drive::<_, _, 4, 4>(k, p, tokens, out);
             Ok(())
         }
         #[cfg(not(all(target_arch = "x86_64", not(miri))))]
@@ -254,11 +249,6 @@ impl<W: Int8> Product<'_, '_, W> {
             }
         }
     }
-}
-
-/// The DSP kernel ([`super::dsp::product`]) on a checked product.
-fn arm_dsp<W: Int8>(p: &Product<'_, '_, W>, tokens: usize, out: &mut [f32]) {
-    super::dsp::product(p.w, p.x, tokens, p.x_scale, p.bias, p.accumulate, out);
 }
 
 /// Runs a checked product in `R × T` tiles; the edges use `R × 1`, `1 × T` and `1 × 1` tiles.

@@ -448,6 +448,17 @@ struct Setup<E> {
     bias: [E; 3],
 }
 
+impl<E: EdgeInt> Setup<E> {
+    /// The unbiased edge values of vertices 1 and 2 at a pixel with biased values `e`, as f32.
+    #[inline(always)]
+    fn weights(&self, e: &[E; 3]) -> (f32, f32) {
+        (
+            (e[1] - self.bias[1]).to_f32(),
+            (e[2] - self.bias[2]).to_f32(),
+        )
+    }
+}
+
 fn setup<E: EdgeInt>(v: [[i32; 2]; 3], b: &PixelBox) -> Setup<E> {
     let p = [b.x0 as i64 * ONE + HALF, b.y0 as i64 * ONE + HALF];
     let p = p.map(E::of);
@@ -531,28 +542,22 @@ fn scan_spans(s: &Setup<i32>, b: &PixelBox, mut f: impl FnMut(usize, usize, f32,
             }
         }
         if lo <= hi {
-            let mut e = [
-                row[0] + lo * s.step_x[0],
-                row[1] + lo * s.step_x[1],
-                row[2] + lo * s.step_x[2],
-            ];
+            let mut e = add3(row, s.step_x.map(|st| lo * st));
             #[allow(clippy::cast_sign_loss)] // 0 ≤ lo ≤ hi ≤ last
             for x in b.x0 + lo as usize..=b.x0 + hi as usize {
-                f(
-                    x,
-                    y,
-                    (e[1] - s.bias[1]).to_f32(),
-                    (e[2] - s.bias[2]).to_f32(),
-                );
-                e = [e[0] + s.step_x[0], e[1] + s.step_x[1], e[2] + s.step_x[2]];
+                let (w1, w2) = s.weights(&e);
+                f(x, y, w1, w2);
+                e = add3(e, s.step_x);
             }
         }
-        row = [
-            row[0] + s.step_y[0],
-            row[1] + s.step_y[1],
-            row[2] + s.step_y[2],
-        ];
+        row = add3(row, s.step_y);
     }
+}
+
+/// `a + b`, per edge.
+#[inline(always)]
+fn add3<E: EdgeInt>(a: [E; 3], b: [E; 3]) -> [E; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
 #[inline(always)]
@@ -563,20 +568,12 @@ fn scan_box<E: EdgeInt>(s: &Setup<E>, b: &PixelBox, mut f: impl FnMut(usize, usi
         for x in b.x0..=b.x1 {
             // All three non-negative ⇔ the OR has a clear sign bit.
             if (e[0] | e[1] | e[2]) >= E::ZERO {
-                f(
-                    x,
-                    y,
-                    (e[1] - s.bias[1]).to_f32(),
-                    (e[2] - s.bias[2]).to_f32(),
-                );
+                let (w1, w2) = s.weights(&e);
+                f(x, y, w1, w2);
             }
-            e = [e[0] + s.step_x[0], e[1] + s.step_x[1], e[2] + s.step_x[2]];
+            e = add3(e, s.step_x);
         }
-        row = [
-            row[0] + s.step_y[0],
-            row[1] + s.step_y[1],
-            row[2] + s.step_y[2],
-        ];
+        row = add3(row, s.step_y);
     }
 }
 
