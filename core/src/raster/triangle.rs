@@ -98,15 +98,16 @@ pub fn draw_mesh_painted(
     shading: &Shading,
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
-    draw_painted(
-        target, camera, positions, normals, colors, triangles, shading, scratch, None,
+    draw_level_painted(
+        target, camera, positions, normals, colors, triangles, None, shading, scratch,
     )
 }
 
-/// [`draw_mesh_painted`] projecting only `vertices` (which must include every index `triangles`
-/// uses: a level of detail's own vertex list; `None` is every vertex), so a coarse level costs its
-/// vertices, not the whole mesh's. Entries of `scratch` for other vertices are left as they were.
-/// An index in `vertices` past `positions` is [`Error::VertexOutOfRange`] before anything is drawn.
+/// [`draw_mesh_painted`] projecting only the vertices listed in `only` (which must include every
+/// index `triangles` uses: a level of detail's own vertex list; `None` is every vertex), so a
+/// coarse level costs its vertices, not the whole mesh's. Entries of `scratch` for other vertices
+/// are left as they were. An index in `only` past `positions` is [`Error::VertexOutOfRange`]
+/// before anything is drawn.
 #[allow(clippy::too_many_arguments)]
 pub fn draw_level_painted(
     target: &mut Target<'_>,
@@ -115,26 +116,9 @@ pub fn draw_level_painted(
     normals: Option<&[[f32; 3]]>,
     colors: Option<&[[u8; 3]]>,
     triangles: &[[u16; 3]],
-    vertices: Option<&[u16]>,
-    shading: &Shading,
-    scratch: &mut [ScreenVertex],
-) -> Result<DrawStats, Error> {
-    draw_painted(
-        target, camera, positions, normals, colors, triangles, shading, scratch, vertices,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn draw_painted(
-    target: &mut Target<'_>,
-    camera: &Camera,
-    positions: &[[f32; 3]],
-    normals: Option<&[[f32; 3]]>,
-    colors: Option<&[[u8; 3]]>,
-    triangles: &[[u16; 3]],
-    shading: &Shading,
-    scratch: &mut [ScreenVertex],
     only: Option<&[u16]>,
+    shading: &Shading,
+    scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
     let n = positions.len();
     for len in [normals.map(<[_]>::len), colors.map(<[_]>::len)]
