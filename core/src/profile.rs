@@ -1,10 +1,10 @@
 //! Where a decoded and a drawn frame spend their instructions, per operation, on a Cortex-M.
 //!
-//! With the `op-profile` feature, [`span`] reads the SysTick current-value register (present on
+//! With the `op-profile` feature, `span` reads the SysTick current-value register (present on
 //! every Armv6-M/Armv7-M core) before and after each operation of the decoder and the draw and adds
 //! the ticks to that operation's total; the caller starts SysTick (reload `2^24 − 1`, free-running)
 //! and converts ticks to instructions (`firmware-sim/m7`, `run.sh --ops`). Without the feature, or
-//! on any other architecture, [`span`] is the bare call and [`totals`] stays zero: the normal
+//! on any other architecture, `span` is the bare call and [`totals`] stays zero: the normal
 //! images and every host build are untouched by it.
 //!
 //! Spans never nest (each op is timed at one level), so the totals add up; what a frame spends

@@ -17,8 +17,8 @@ use crate::Error;
 ///
 /// Equal to `clamp(libm::roundf(x / scale), −127, 127)` with NaN → 0 for every input (the tests
 /// check both forms below against that one). Two bit-identical forms, one per kind of core:
-/// [`quantize_one_int`] on Armv7E-M, where float compares are costly and the saturating
-/// conversion is one instruction, [`quantize_one_magic`] elsewhere, whose select-only form
+/// `quantize_one_int` on Armv7E-M, where float compares are costly and the saturating
+/// conversion is one instruction, `quantize_one_magic` elsewhere, whose select-only form
 /// vectorises on x86-64.
 #[inline]
 pub fn quantize_one(x: f32, scale: f32) -> i8 {
