@@ -7,6 +7,8 @@
 # `run.sh --ops` instead builds both model images with stgt-core's `op-profile` feature (in their
 # own target directory, so the counted images stay as they are) and prints the instructions per
 # frame of every decoder and draw operation (docs/BUDGETS.md, "Where the instructions go").
+# `run.sh --alternatives` counts micromath's and fixed's versions of the core's sqrt and skinning
+# blend (docs/BUDGETS.md, "micromath and fixed").
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -26,6 +28,13 @@ qemu() {
     timeout 300 qemu-system-arm -M mps2-an500 -cpu cortex-m7 -nographic -monitor none -serial none \
         -semihosting-config enable=on,target=native -icount shift=0 -kernel "$1" 2>&1
 }
+
+if [ "${1:-}" = "--alternatives" ]; then
+    cargo build --release --manifest-path "$here/Cargo.toml" --target "$target" \
+        --features alternatives --bin stgt-m7-alternatives
+    qemu "${CARGO_TARGET_DIR:-$here/target}/$target/release/stgt-m7-alternatives"
+    exit 0
+fi
 
 if [ "${1:-}" = "--ops" ]; then
     ops_dir="${CARGO_TARGET_DIR:-$here/target}/op-profile"
