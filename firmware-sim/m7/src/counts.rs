@@ -172,7 +172,13 @@ fn run(
     });
     let signed = signed.map_err(Failure::Core)?;
     print_ops(out, scale, "start", &start_ops, 1)?;
-    print_ops(out, scale, "decode", &stgt_core::profile::totals(), signed.frames)?;
+    print_ops(
+        out,
+        scale,
+        "decode",
+        &stgt_core::profile::totals(),
+        signed.frames,
+    )?;
     if marks.iter().any(|&m| m >= cm::PERIOD / 2) {
         return Err(Failure::TooLong);
     }
