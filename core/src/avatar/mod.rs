@@ -310,7 +310,8 @@ impl<'a> Pipeline<'a> {
         span(Op::Solve, || self.poser.solve(self.view, joints))
     }
 
-    /// The skinning stage alone: every vertex and normal posed by the last [`Pipeline::solve`].
+    /// The skinning stage alone: the level's vertices and normals posed by the last
+    /// [`Pipeline::solve`].
     pub fn skin(&mut self) -> Result<(), Error> {
         let all = self.all_vertices();
         span(Op::Skin, || {
@@ -329,7 +330,7 @@ impl<'a> Pipeline<'a> {
         })
     }
 
-    /// Adds the last posed frame to a camera fit.
+    /// Adds the last posed frame to a camera fit (its depth range over the level's vertices).
     pub fn fit(&self, fit: &mut Fit) {
         span(Op::Fit, || {
             if self.all_vertices() {

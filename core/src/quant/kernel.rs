@@ -22,9 +22,9 @@ pub enum Kernel {
     Avx2,
     /// x86-64 AVX-512 F + BW + VNNI (`vpdpbusd`).
     Avx512Vnni,
-    /// Armv7E-M DSP (`SXTB16` + `SMLAD`), the kernel of `thumbv7em` builds. Off Arm the same tiles
-    /// run over a plain-Rust model of the two instructions, so tests check the tiling everywhere;
-    /// [`Kernel::best`] picks it only where it is [`Kernel::is_native`].
+    /// Armv7E-M DSP (`SXTB16` + `SMLAD` in an assembly loop), the kernel of `thumbv7em` builds.
+    /// Off Arm the same driver runs over a plain-Rust model of the instructions, so the tests check
+    /// it everywhere; [`Kernel::best`] picks it only where it is [`Kernel::is_native`].
     ArmDsp,
 }
 
