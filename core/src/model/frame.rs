@@ -53,12 +53,10 @@ pub(crate) fn frame_step(
     };
     for (layer, l) in layers.iter().enumerate() {
         let a = &l.attn;
-        ctx.linear(&a.q, b.x, 1, b.q)?;
+        ctx.qkv(a, b.x, 1, [&mut *b.q, &mut *b.a, &mut *b.b])?;
         for v in sub_mut(b.q, 0, d)? {
             *v *= inv;
         }
-        ctx.linear(&a.k, b.x, 1, b.a)?;
-        ctx.linear(&a.v, b.x, 1, b.b)?;
         let mut bank = st.cache.part(mul(layer, ring)?, ring)?;
         bank.store(ctx, a, geom, slot, b.a, b.b)?;
         bank.attend(ctx, a, geom, n_keys, b.q, &|_, _| 0.0, b.logits, b.att)?;

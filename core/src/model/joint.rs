@@ -126,12 +126,10 @@ pub(crate) fn joint_step(
         // Spatial sub-layer: S-GSA over the G joints of this frame ‖ σ(gcn(L_sym · Y_t)).
         let sp = &l.spatial;
         if let Some(a) = &sp.attn {
-            ctx.linear(&a.q, b.x, g, b.q)?;
+            ctx.qkv(a, b.x, g, [&mut *b.q, &mut *b.a, &mut *b.b])?;
             for v in sub_mut(b.q, 0, nd)? {
                 *v *= inv;
             }
-            ctx.linear(&a.k, b.x, g, b.a)?;
-            ctx.linear(&a.v, b.x, g, b.b)?;
             for j in 0..g {
                 st.tmp
                     .store(ctx, a, geom(g), j, sub(b.a, j * d, d)?, sub(b.b, j * d, d)?)?;
@@ -166,12 +164,10 @@ pub(crate) fn joint_step(
         // Temporal sub-layer, one token per joint: causal T-GSA over the ring ‖ temporal GCN.
         let tp = &l.temporal;
         if let Some(a) = &tp.attn {
-            ctx.linear(&a.q, b.x, g, b.q)?;
+            ctx.qkv(a, b.x, g, [&mut *b.q, &mut *b.a, &mut *b.b])?;
             for v in sub_mut(b.q, 0, nd)? {
                 *v *= inv;
             }
-            ctx.linear(&a.k, b.x, g, b.a)?;
-            ctx.linear(&a.v, b.x, g, b.b)?;
             let bias = tp.bias;
             let win = dims.window;
             let offsets = w.offsets;

@@ -203,14 +203,42 @@ impl Ctx<'_, '_> {
                 })?;
             }
         }
-        if let Some(b) = l.bias {
-            span(Op::Bias, || {
-                for yt in out.chunks_exact_mut(rows.max(1)) {
-                    for (y, bv) in yt.iter_mut().zip(b.iter()) {
-                        *y += bv;
-                    }
-                }
+        add_bias(l, out);
+        Ok(())
+    }
+
+    /// The query, key and value projections of attention `a` from one input `x` (`tokens` rows)
+    /// into `q`, `k` and `v`: three [`Ctx::linear`]s, with `x` quantised once when the three share
+    /// an input scale (the converter calibrates them on the same tensor, so they do) and none has
+    /// a residual pass (which rewrites the quantised input). The same bits either way.
+    pub fn qkv(
+        &mut self,
+        a: &Attention<'_>,
+        x: &[f32],
+        tokens: usize,
+        [q, k, v]: [&mut [f32]; 3],
+    ) -> Result<(), Error> {
+        let ls = [&a.q, &a.k, &a.v];
+        let xs = a.q.input_scale;
+        let shared = !self.calibrating()
+            && ls.iter().all(|l| {
+                l.input_scale.to_bits() == xs.to_bits()
+                    && l.refine_scale.is_none()
+                    && l.w.cols() == a.q.w.cols()
             });
+        if !shared {
+            for (l, out) in ls.into_iter().zip([q, k, v]) {
+                self.linear(l, x, tokens, out)?;
+            }
+            return Ok(());
+        }
+        let x = sub(x, 0, mul(tokens, a.q.w.cols())?)?;
+        let xq = sub_mut(self.s8.x, 0, x.len())?;
+        span(Op::Quantize, || quantize(x, xs, xq))?;
+        for (l, out) in ls.into_iter().zip([q, k, v]) {
+            let out = sub_mut(out, 0, mul(tokens, l.w.rows())?)?;
+            span(Op::Product, || matmul(&l.w, xq, tokens, xs, None, out))?;
+            add_bias(l, out);
         }
         Ok(())
     }
@@ -245,6 +273,19 @@ impl Ctx<'_, '_> {
             }
             Ok(())
         })
+    }
+}
+
+/// Adds `l`'s bias (if any) to every row of `out`.
+fn add_bias(l: &Linear<'_>, out: &mut [f32]) {
+    if let Some(b) = l.bias {
+        span(Op::Bias, || {
+            for yt in out.chunks_exact_mut(l.w.rows().max(1)) {
+                for (y, bv) in yt.iter_mut().zip(b.iter()) {
+                    *y += bv;
+                }
+            }
+        });
     }
 }
 
