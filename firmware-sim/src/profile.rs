@@ -60,8 +60,10 @@ const MIB: usize = 1024 * KIB;
 ///   edge tests of its triangle's box and the depth-tested, interpolated colour); a cleared pixel
 ///   2.5; fitted on the three levels of the bundled avatar (vertices and triangles fall together
 ///   from level to level, so the split between them comes from the per-op counts);
-/// - zeroing the decoder's plan at the start of a word: 0.7 bytes an instruction (the byte-wise
-///   `memset` of this build's i8 region).
+/// - the start of a word beyond its MACs, priced per byte of the decoder's plan: 0.7 bytes an
+///   instruction, fitted on the two models' starts (`memclr` itself stores a word every two
+///   instructions; the rest is the start's own glue, which grows with the plan: the joint-token
+///   model's 2.6 MB of KV rings).
 ///
 /// A Cortex-M7 issues up to two instructions a cycle, so a part runs this code in fewer cycles
 /// than these; one per cycle is the plain, conservative reading.
