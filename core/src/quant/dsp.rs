@@ -10,6 +10,9 @@
 //! is that value and the shared epilogue makes the result bit-identical to [`super::scalar`].
 //!
 //! On `thumbv7em` targets (`stgt_armv7em`, set by the build script) the loop is inline assembly.
+//! Its word loads are unaligned wherever a row starts at an odd offset of the model file, which
+//! Armv7-M allows unless the firmware sets `CCR.UNALIGN_TRP` (reset value: clear); a firmware that
+//! traps unaligned accesses must leave it clear for this kernel.
 //! Everywhere else the same loop runs over a plain-Rust model of the instructions' semantics, so
 //! the host tests run this very driver (row groups, word loads, pair order, tails) against the
 //! scalar kernel; the Cortex-M7 image checks the real instructions against the scalar kernel under
@@ -39,7 +42,9 @@ mod insn {
         }
         let [mut a0, mut a1, mut a2] = *acc;
         // SAFETY: the caller guarantees the reads; the loop reads 4 · words bytes from each pointer
-        // and nothing else, writes only registers, and leaves the stack alone.
+        // (word loads, unaligned where a row is: allowed on Armv7-M with `CCR.UNALIGN_TRP` clear,
+        // the module doc says so) and nothing else, writes only registers, and leaves the stack
+        // alone.
         unsafe {
             asm!(
                 "2:",
@@ -117,8 +122,8 @@ mod insn {
     /// `p` points into a slice with `off + 4 ≤` its length.
     #[inline(always)]
     unsafe fn word(p: *const u8, off: usize) -> u32 {
-        // SAFETY: the caller keeps the four bytes inside the slice; `read_unaligned` has no alignment
-        // requirement (one `LDR` on the Cortex-M7, which allows unaligned word loads).
+        // SAFETY: the caller keeps the four bytes inside the slice; `read_unaligned` has no
+        // alignment requirement.
         u32::from_le(unsafe { p.add(off).cast::<u32>().read_unaligned() })
     }
 
@@ -142,11 +147,11 @@ mod insn {
 }
 
 /// One checked product (`kernel::check_args` passed) with the DSP kernel: per activation row,
-/// the weight rows three at a time through [`insn::body_3x1`] (one widened activation word serves
-/// three rows), a last one or two with the same instructions in Rust, the fewer-than-four tail
-/// columns in scalar code, then the shared epilogue. Walking rows by pointer keeps the per-group
-/// overhead to the epilogue: the generic tiles' slice bookkeeping cost more than the products
-/// of a short row (docs/BUDGETS.md).
+/// the weight rows three at a time through `insn::body_3x1` (one widened activation word serves
+/// three rows; a last group of one or two repeats its last row and keeps only its own sums), the
+/// fewer-than-four tail columns in scalar code, then the shared epilogue. Walking rows by pointer
+/// keeps the per-group overhead to the epilogue: the generic tiles' slice bookkeeping cost more
+/// than the products of a short row (docs/BUDGETS.md).
 pub(super) fn product<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
