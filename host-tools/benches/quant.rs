@@ -78,7 +78,8 @@ impl Layer {
 fn kernels() -> Vec<Kernel> {
     let ks: Vec<Kernel> = Kernel::ALL
         .into_iter()
-        .filter(|k| k.is_available())
+        // Native only: off Arm the DSP kernel is the emulated test twin, not a speed.
+        .filter(|k| k.is_native())
         .collect();
     eprintln!("kernels available: {ks:?}");
     ks

@@ -155,13 +155,7 @@ impl<'a> Mesh<'a> {
                 scale,
                 offset,
             } => {
-                let deq = q.iter().map(move |q| {
-                    [
-                        f32::from(q[0]) * scale[0] + offset[0],
-                        f32::from(q[1]) * scale[1] + offset[1],
-                        f32::from(q[2]) * scale[2] + offset[2],
-                    ]
-                });
+                let deq = q.iter().map(move |&q| dequantise(q, scale, offset));
                 self.run(matrices, deq, positions, normal_io);
             }
         }
@@ -240,14 +234,7 @@ impl<'a> Mesh<'a> {
                     positions: q,
                     scale,
                     offset,
-                } => {
-                    let q = q.get(v).copied().unwrap_or([0; 3]);
-                    [
-                        f32::from(q[0]) * scale[0] + offset[0],
-                        f32::from(q[1]) * scale[1] + offset[1],
-                        f32::from(q[2]) * scale[2] + offset[2],
-                    ]
-                }
+                } => dequantise(q.get(v).copied().unwrap_or([0; 3]), scale, offset),
             }
         };
         let (rn, mut on) = match normal_io {
@@ -259,21 +246,14 @@ impl<'a> Mesh<'a> {
             let (Some(b), Some(w)) = (self.bones.get(v), self.weights.get(v)) else {
                 continue;
             };
-            let p = rest(v);
             let m = blend(matrices, b, w);
             if let Some(o) = positions.get_mut(v) {
-                *o = match &m {
-                    Some(m) => apply(m, p),
-                    None => p,
-                };
+                *o = pose_position(m.as_ref(), rest(v));
             }
             if let (Some(rn), Some(on)) = (rn, on.as_deref_mut())
                 && let (Some(r), Some(d)) = (rn.get(v), on.get_mut(v))
             {
-                *d = match &m {
-                    Some(m) => normalise(linear(m, *r)),
-                    None => *r,
-                };
+                *d = pose_normal(m.as_ref(), *r);
             }
         }
         Ok(())
@@ -292,10 +272,7 @@ impl<'a> Mesh<'a> {
         match normal_io {
             None => {
                 for ((p, (b, w)), o) in rest.zip(influences).zip(out.iter_mut()) {
-                    *o = match blend(matrices, b, w) {
-                        Some(m) => apply(&m, p),
-                        None => p,
-                    };
+                    *o = pose_position(blend(matrices, b, w).as_ref(), p);
                 }
             }
             Some((rn, on)) => {
@@ -304,20 +281,35 @@ impl<'a> Mesh<'a> {
                     .zip(out.iter_mut())
                     .zip(rn.iter().zip(on.iter_mut()))
                 {
-                    match blend(matrices, b, w) {
-                        Some(m) => {
-                            *o = apply(&m, p);
-                            *d = normalise(linear(&m, *r));
-                        }
-                        None => {
-                            *o = p;
-                            *d = *r;
-                        }
-                    }
+                    let m = blend(matrices, b, w);
+                    *o = pose_position(m.as_ref(), p);
+                    *d = pose_normal(m.as_ref(), *r);
                 }
             }
         }
     }
+}
+
+/// A quantised rest position in the mesh's units.
+#[inline(always)]
+fn dequantise(q: [i16; 3], scale: [f32; 3], offset: [f32; 3]) -> [f32; 3] {
+    [
+        f32::from(q[0]) * scale[0] + offset[0],
+        f32::from(q[1]) * scale[1] + offset[1],
+        f32::from(q[2]) * scale[2] + offset[2],
+    ]
+}
+
+/// Rest position `p` under the blended matrix; a vertex without weights (`None`) keeps it.
+#[inline(always)]
+fn pose_position(m: Option<&Mat3x4>, p: [f32; 3]) -> [f32; 3] {
+    m.map_or(p, |m| apply(m, p))
+}
+
+/// Rest normal `r` under the blended matrix, renormalised; `None` keeps it.
+#[inline(always)]
+fn pose_normal(m: Option<&Mat3x4>, r: [f32; 3]) -> [f32; 3] {
+    m.map_or(r, |m| normalise(linear(m, r)))
 }
 
 /// Rest normals in, posed normals out.
