@@ -6,7 +6,7 @@
 //! bone, and the posed joint anchors), skinning (`skin::Mesh` over the file's quantised positions
 //! and influence bytes, zero-copy), [`Fit`] (the upper-body camera, per frame or over a clip, in a
 //! [`Framing`], from the avatar's [`Landmarks`]) and [`draw_posed`] (clear to [`BACKGROUND`],
-//! `raster::draw_mesh_painted` in [`SHADING`] with the file's per-vertex colours).
+//! `raster::draw_level_painted` in [`SHADING`] with the file's per-vertex colours).
 //!
 //! Contract:
 //! - No heap. [`FramePlan::for_avatar`] gives the length of every buffer for an avatar, a level of
@@ -39,9 +39,7 @@ use crate::Error;
 use crate::graph::JOINTS;
 use crate::math::{Quat, Vec3};
 use crate::profile::{Op, span};
-use crate::raster::{
-    self, Camera, Cull, DrawStats, MAX_DIM, ScreenVertex, Shading, Target, draw_mesh_painted,
-};
+use crate::raster::{self, Camera, Cull, DrawStats, MAX_DIM, ScreenVertex, Shading, Target};
 use crate::skin::{INFLUENCES, Mesh, RestPositions};
 
 /// Background colour of the avatar image.
@@ -345,20 +343,16 @@ impl<'a> Pipeline<'a> {
     /// projecting only its vertices.
     pub fn draw(&mut self, camera: &Camera, target: &mut Target<'_>) -> Result<DrawStats, Error> {
         let only = (!self.all_vertices()).then_some(self.level_vertices);
-        span(Op::Clear, || target.clear(BACKGROUND));
-        span(Op::Raster, || {
-            raster::draw_level_painted(
-                target,
-                camera,
-                self.posed,
-                Some(&*self.posed_normals),
-                self.colors,
-                self.triangles,
-                only,
-                &SHADING,
-                self.scratch,
-            )
-        })
+        draw_level(
+            target,
+            camera,
+            self.posed,
+            Some(&*self.posed_normals),
+            self.colors,
+            self.triangles,
+            only,
+            self.scratch,
+        )
     }
 
     /// Whether the level uses every vertex (the full mesh), so the sequential passes apply.
@@ -437,10 +431,27 @@ pub fn draw_posed(
     triangles: &[[u16; 3]],
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
+    draw_level(
+        target, camera, posed, normals, colors, triangles, None, scratch,
+    )
+}
+
+/// [`draw_posed`] projecting only the vertices in `only` (`None`: all), as a level draws.
+#[allow(clippy::too_many_arguments)]
+fn draw_level(
+    target: &mut Target<'_>,
+    camera: &Camera,
+    posed: &[Vec3],
+    normals: Option<&[Vec3]>,
+    colors: Option<&[[u8; 3]]>,
+    triangles: &[[u16; 3]],
+    only: Option<&[u16]>,
+    scratch: &mut [ScreenVertex],
+) -> Result<DrawStats, Error> {
     span(Op::Clear, || target.clear(BACKGROUND));
     span(Op::Raster, || {
-        draw_mesh_painted(
-            target, camera, posed, normals, colors, triangles, &SHADING, scratch,
+        raster::draw_level_painted(
+            target, camera, posed, normals, colors, triangles, only, &SHADING, scratch,
         )
     })
 }
