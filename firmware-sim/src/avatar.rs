@@ -5,9 +5,11 @@
 //! the German fingerspelled B) are embedded as flash would hold them. [`draw`] runs core's
 //! avatar-frame pipeline (`stgt_core::avatar`) over caller buffers: the pose lifted by
 //! `ik::lift_planar` (the fixture's z is flat), solved, skinned, framed by one frame's
-//! `Framing::DEVICE` fit and drawn into a `WIDTH × HEIGHT` RGB565 framebuffer with a u16 z-buffer.
-//! Every buffer too small for the avatar is a typed `stgt_core::Error` before anything is written;
-//! nothing here can panic.
+//! `Framing::DEVICE` fit and drawn into a `WIDTH × HEIGHT` RGB565 image in bands of [`BAND_ROWS`]
+//! rows with a u16 z-buffer, each band handed on as a display driver's DMA would take it (here:
+//! into the checksum). The avatar's rest mesh, skin, colours and triangles are read in place; RAM
+//! holds the level's posed vertices and one band. Every buffer too small for the avatar is a typed
+//! `stgt_core::Error` before anything is written; nothing here can panic.
 
 use stgt_core::Error;
 use stgt_core::avatar::{self as pipeline, Fit, Framing, Pipeline};
@@ -30,20 +32,24 @@ pub static FRAME: [Vec3; JOINTS] = include!("../frame_gsg_b.rs");
 pub const WIDTH: usize = 320;
 /// See [`WIDTH`].
 pub const HEIGHT: usize = 240;
-/// Vertex capacity of the static buffers: the bundled avatar's 13,524 with headroom.
+/// Rows of a band: 48 rows of RGB565 and depth are 61,440 bytes (five bands a frame), within
+/// the 64 KiB of frame memory a 1 MiB part can spare.
+pub const BAND_ROWS: usize = 48;
+/// Vertex capacity of the static buffers: the bundled avatar's full mesh, 13,524, with headroom
+/// (a firmware that only draws a lower level reserves that level's count).
 pub const MAX_VERTICES: usize = 14_000;
-/// Triangle capacity: the bundled avatar's full mesh has 27,036 (body and eyeballs).
+/// Triangle capacity of the band index: the bundled avatar's full mesh has 27,036.
 pub const MAX_TRIANGLES: usize = 27_500;
 
 /// Every working buffer of [`draw`], caller-owned (a firmware gives each a `static`): the
-/// pipeline's mesh buffers (`stgt_core::avatar::FramePlan` gives their sizes) and the framebuffer.
+/// pipeline's per-frame buffers (`stgt_core::avatar::FramePlan` gives their sizes) and one band.
 #[derive(Debug)]
 pub struct Buffers<'a> {
-    /// Rest and posed mesh, triangles, projected vertices.
+    /// Posed and projected vertices of the level drawn.
     pub mesh: pipeline::Buffers<'a>,
-    /// RGB565 colour, `WIDTH × HEIGHT`.
+    /// RGB565 colour, `WIDTH × BAND_ROWS`.
     pub color: &'a mut [u16],
-    /// Depth, `WIDTH × HEIGHT`.
+    /// Depth, `WIDTH × BAND_ROWS`.
     pub depth: &'a mut [u16],
 }
 
@@ -60,7 +66,7 @@ pub struct Frame {
     pub stats: DrawStats,
     /// Framebuffer pixels that differ from the background.
     pub covered: usize,
-    /// FNV-1a (32-bit) over the framebuffer's RGB565 values, little-endian, row by row.
+    /// FNV-1a (32-bit) over the image's RGB565 values, little-endian, row by row (band by band).
     pub checksum: u32,
 }
 
@@ -97,8 +103,7 @@ pub fn draw(
     draw_lod(avatar, joints, 0, state, b)
 }
 
-/// [`draw`] with the triangles of level of detail `lod` (0: the full mesh; a level skins only the
-/// vertices its triangles use).
+/// [`draw`] at level of detail `lod` (0: the full mesh; each level has its own, fewer vertices).
 pub fn draw_lod(
     avatar: &AvatarView<'_>,
     joints: &[Vec3; JOINTS],
@@ -109,9 +114,8 @@ pub fn draw_lod(
     draw_lod_marked(avatar, joints, lod, state, b, &mut || {})
 }
 
-/// [`draw_lod`], calling `mark` once the pipeline has started (the rest mesh and the level's
-/// triangles decoded into the buffers: once per level on a device) and once the frame is drawn
-/// (before the statistics and checksum): what a counter needs to tell the per-frame work apart.
+/// [`draw_lod`], calling `mark` once the pipeline has started (once per level on a device) and
+/// once the frame is drawn and handed on: what a counter needs to tell the per-frame work apart.
 pub fn draw_lod_marked(
     avatar: &AvatarView<'_>,
     joints: &[Vec3; JOINTS],
@@ -120,9 +124,15 @@ pub fn draw_lod_marked(
     b: &mut Buffers<'_>,
     mark: &mut dyn FnMut(),
 ) -> Result<Frame, Error> {
-    // The framebuffer is checked first: `Target::new` writes nothing, `Pipeline::start` checks all
-    // its buffers before it writes any.
-    let mut target = Target::new(WIDTH, HEIGHT, Color::Rgb565(&mut *b.color), &mut *b.depth)?;
+    // The band is checked first: `Target::band` writes nothing, `Pipeline::start` checks all its
+    // buffers before it writes any.
+    let mut band = Target::band(
+        WIDTH,
+        HEIGHT,
+        BAND_ROWS,
+        Color::Rgb565(&mut *b.color),
+        &mut *b.depth,
+    )?;
     let mut p = Pipeline::start(avatar, lod, b.mesh.reborrow())?;
     mark();
     let mut lifted = [[0.0; 3]; JOINTS];
@@ -133,32 +143,34 @@ pub fn draw_lod_marked(
     posed?;
     let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
     p.fit(&mut fit);
-    let stats = p.draw(&fit.camera(WIDTH, HEIGHT), &mut target)?;
-    mark();
-
     let bg = raster::pack_rgb565(BACKGROUND);
-    let color = b.color.get(..WIDTH * HEIGHT).unwrap_or_default();
     let mut checksum = Fnv1a32::new();
-    for &px in color {
-        checksum.bytes(&px.to_le_bytes());
-    }
+    let mut covered = 0;
+    // The display driver's part: each finished band, in order.
+    let stats = p.draw_banded(&fit.camera(WIDTH, HEIGHT), &mut band, |band| {
+        for &px in band.rgb565().unwrap_or_default() {
+            checksum.bytes(&px.to_le_bytes());
+            covered += usize::from(px != bg);
+        }
+    })?;
+    mark();
     Ok(Frame {
         bones: p.poser().bones(),
         vertices: p.vertices(),
         triangles: p.triangles(),
         stats,
-        covered: color.iter().filter(|&&px| px != bg).count(),
+        covered,
         checksum: checksum.finish(),
     })
 }
 
-/// The static storage behind [`Buffers`] for the bundled avatar, 1,347,984 bytes of zero-initialised
-/// memory (`.bss`): what a firmware reserves at link time.
+/// The static storage behind [`Buffers`] for the bundled avatar, zero-initialised memory (`.bss`):
+/// what a firmware reserves at link time (a file with normals needs no derived-normal buffer).
 #[derive(Debug)]
 pub struct Storage {
-    mesh: pipeline::Storage<MAX_VERTICES, MAX_TRIANGLES>,
-    color: [u16; WIDTH * HEIGHT],
-    depth: [u16; WIDTH * HEIGHT],
+    mesh: pipeline::Storage<MAX_VERTICES, { raster::chunk_count(MAX_TRIANGLES) }, 0>,
+    color: [u16; WIDTH * BAND_ROWS],
+    depth: [u16; WIDTH * BAND_ROWS],
 }
 
 impl Storage {
@@ -166,8 +178,8 @@ impl Storage {
     pub const fn new() -> Self {
         Storage {
             mesh: pipeline::Storage::new(),
-            color: [0; WIDTH * HEIGHT],
-            depth: [0; WIDTH * HEIGHT],
+            color: [0; WIDTH * BAND_ROWS],
+            depth: [0; WIDTH * BAND_ROWS],
         }
     }
 

@@ -1,4 +1,4 @@
-//! What a model, an avatar level of detail and a 320×240 RGB565 framebuffer cost on a device:
+//! What a model, an avatar level of detail and a 320×240 RGB565 image drawn in bands cost on a device:
 //! measured here where it can be (bytes, plans, painted stack, heap calls, MACs, vertices,
 //! pixels), estimated from the profile's cost model where it cannot (time).
 //!
@@ -14,9 +14,9 @@ use stgt_core::decode::MemoryPlan;
 use stgt_core::ik::IkState;
 use stgt_core::raster::DrawStats;
 use stgt_weights::ModelView;
-use stgt_weights::avatar::{AvatarView, TRIANGLE_BYTES};
+use stgt_weights::avatar::AvatarView;
 
-use crate::avatar::{self, HEIGHT, WIDTH};
+use crate::avatar::{self, BAND_ROWS, HEIGHT, WIDTH};
 use crate::macs::{self, Macs};
 use crate::profile::Profile;
 use crate::qemu::Counts;
@@ -124,14 +124,15 @@ impl Measured {
     }
 }
 
-/// Avatar working memory for `n` vertices and `t` triangles: what [`avatar::Buffers`] holds
-/// (`stgt_core::avatar::FramePlan::mesh_bytes`). Every per-vertex buffer holds the avatar's whole
-/// vertex count, whatever the level: a level skins fewer vertices, not fewer entries.
+/// Avatar working memory of a level of `n` vertices and `t` triangles: what [`avatar::Buffers`]
+/// holds per frame (`stgt_core::avatar::FramePlan::mesh_bytes`; the rest mesh stays in flash).
 fn avatar_ram(n: usize, t: usize) -> usize {
     stgt_core::avatar::FramePlan {
         vertices: n,
-        triangles: t,
-        pixels: 0,
+        chunks: stgt_core::raster::chunk_count(t),
+        derived_normals: 0,
+        width: WIDTH,
+        height: HEIGHT,
     }
     .mesh_bytes()
 }
@@ -286,10 +287,6 @@ pub fn measure(
         }
     }
 
-    let others: usize = (0..av.lod_count())
-        .filter(|&l| l != lod)
-        .map(|l| av.triangle_count(l) * TRIANGLE_BYTES)
-        .sum();
     Ok(Measured {
         model,
         lod,
@@ -299,11 +296,12 @@ pub fn measure(
             None => text.to_string(),
         },
         code: code_size(),
-        avatar_flash: avatar::AVATAR.len().saturating_sub(others),
+        // The whole file: every level is in it, and it is read in place.
+        avatar_flash: avatar::AVATAR.len(),
         plan,
         static_decoder,
-        avatar_ram: avatar_ram(av.vertex_count(), frame.triangles),
-        framebuffer: WIDTH * HEIGHT * 2 * size_of::<u16>(),
+        avatar_ram: avatar_ram(frame.vertices, frame.triangles),
+        framebuffer: WIDTH * BAND_ROWS * 2 * size_of::<u16>(),
         stack: run.stack,
         stack_source: HOST_STACK,
         heap_calls,
@@ -391,7 +389,7 @@ pub struct RamParts {
     pub view: usize,
     /// The avatar's per-frame buffers.
     pub avatar: usize,
-    /// Framebuffer and depth buffer.
+    /// One band of colour and depth (the frame is drawn band by band).
     pub framebuffer: usize,
     /// The IK state carried between frames.
     pub ik: usize,
@@ -419,7 +417,7 @@ impl std::fmt::Display for RamParts {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "decoder plan {} + model view {} + avatar buffers {} + framebuffer {} + IK state {} + \
+            "decoder plan {} + model view {} + avatar buffers {} + band buffer {} + IK state {} + \
              stack {}",
             self.decoder, self.view, self.avatar, self.framebuffer, self.ik, self.stack
         )?;
@@ -495,7 +493,7 @@ impl<'a> Estimate<'a> {
                 available: p.ram,
             });
             // What the rest leaves for the avatar: the vertex count a smaller mesh must keep to.
-            let rest = ram - m.avatar_ram + m.triangles * TRIANGLE_BYTES;
+            let rest = ram - m.avatar_ram;
             let room = p.ram.saturating_sub(rest) / avatar_ram(1, 0);
             if let Some(o) = overflows.last_mut() {
                 let _ = write!(
@@ -619,8 +617,8 @@ impl std::fmt::Display for Estimate<'_> {
         )?;
         writeln!(
             f,
-            "  RAM: {} bytes of {} = {} (decoder plan: {} f32 words + {} i8 bytes, {}; framebuffer \
-             320x240 RGB565 + z)",
+            "  RAM: {} bytes of {} = {} (decoder plan: {} f32 words + {} i8 bytes, {}; band buffer \
+             320x{} RGB565 + z, the 320x240 image drawn in {} bands)",
             self.ram,
             p.ram,
             self.ram_parts,
@@ -631,6 +629,8 @@ impl std::fmt::Display for Estimate<'_> {
             } else {
                 "reserved at start-up"
             },
+            BAND_ROWS,
+            HEIGHT.div_ceil(BAND_ROWS),
         )?;
         writeln!(
             f,

@@ -27,14 +27,11 @@ fn the_device_path_makes_no_heap_allocation_and_the_report_says_what_fits() {
         "{json}"
     );
     assert!(json.contains("\"heap_allocations\":0") && json.contains("\"fits\":true"));
-    // The STM32H7's 1 MiB does not hold the avatar's per-vertex buffers: said, not crashed.
+    // The STM32H7's 1 MiB holds the lowest level (its own vertices, read in place, drawn in
+    // bands), even with this host build's larger painted stack.
     let e = Estimate::new(&m, profile::find("stm32h7").unwrap());
-    let line = e.overflow_line().unwrap();
-    assert!(
-        line.contains("RAM needs") && line.contains("avatar buffers"),
-        "{line}"
-    );
-    assert!(!line.contains("flash needs"), "{line}");
+    assert_eq!(e.overflow_line(), None, "{e}");
+    assert!(e.ram <= 1 << 20, "{e}");
 }
 
 #[test]
@@ -60,7 +57,7 @@ fn a_profile_too_small_names_what_overflows() {
         "{line}"
     );
     assert!(
-        line.contains("decoder plan") && line.contains("framebuffer"),
+        line.contains("decoder plan") && line.contains("band buffer"),
         "{line}"
     );
     assert!(

@@ -1,7 +1,8 @@
 //! `AvatarView::parse` on arbitrary bytes must return, never panic; whatever it accepts must keep
 //! every promise the accessors make, re-encode to exactly the input (the format is canonical), and
-//! go through the device path — IK at the rest anchors, forward kinematics, skinning and raster —
-//! without a panic and with finite rotations.
+//! go through the device path — IK at the rest anchors, forward kinematics, and core's pipeline
+//! skinning and drawing every level in place, whole and in bands (the same pixels) — without a
+//! panic and with finite rotations.
 //!
 //! Each input is parsed twice: as it is (the envelope checks), and with bytes 14.. resealed under a
 //! correct header, so that mutations reach postcard and the validation instead of dying at the CRC.
@@ -9,10 +10,10 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
+use stgt_core::avatar::{Buffers, Fit, FramePlan, Framing, Pipeline, Poser};
 use stgt_core::ik::{self, IkState};
-use stgt_core::raster::{Camera, Color, Cull, ScreenVertex, Shading, Target, draw_mesh_painted};
-use stgt_core::skin::{Mesh, RestPositions, rigid};
-use stgt_weights::avatar::{self, AvatarView, INFLUENCES, JOINTS, WEIGHT_SUM};
+use stgt_core::raster::{Color, ScreenVertex, Target};
+use stgt_weights::avatar::{self, AvatarView, INFLUENCES, JOINTS, LevelView, WEIGHT_SUM};
 use stgt_weights::envelope::{HEADER_LEN, seal};
 
 fuzz_target!(|data: &[u8]| {
@@ -29,46 +30,18 @@ fn check(data: &[u8]) {
     let Ok(a) = AvatarView::parse(data) else {
         return;
     };
-    let n = a.vertex_count();
-    assert!(n > 0);
     let _ = a.name();
-
-    let rest: Vec<[f32; 3]> = a.positions().collect();
-    assert_eq!(rest.len(), n);
-    assert!(rest.iter().flatten().all(|c| c.is_finite()));
-    for (v, p) in rest.iter().enumerate() {
-        assert_eq!(a.position(v), Some(*p));
-    }
-    assert_eq!(a.position(n), None);
-    let normals: Option<Vec<[f32; 3]>> = a.normals().map(Iterator::collect);
-    if let Some(nr) = &normals {
-        assert_eq!(nr.len(), n);
-        assert!(nr.iter().flatten().all(|c| c.is_finite()));
-    }
-
     assert!(a.lod_count() > 0);
-    for l in 0..a.lod_count() {
-        let t: Vec<[u16; 3]> = a.triangles(l).collect();
-        assert_eq!(t.len(), a.triangle_count(l));
-        assert!(!t.is_empty());
-        assert!(t.iter().flatten().all(|&i| usize::from(i) < n));
-    }
-    assert_eq!(a.triangles(a.lod_count()).count(), 0);
-
+    assert!(a.level(a.lod_count()).is_none());
     let bones = a.bones();
     assert!(!bones.is_empty());
     for (b, bone) in bones.iter().enumerate() {
         assert!(bone.parent.is_none_or(|p| usize::from(p) < b));
     }
-    let (skin_bones, skin_weights): (Vec<[u8; INFLUENCES]>, Vec<[u8; INFLUENCES]>) =
-        a.skin().unzip();
-    assert_eq!(skin_bones.len(), n);
-    for (b, w) in skin_bones.iter().zip(&skin_weights) {
-        assert!(b.iter().all(|&i| usize::from(i) < bones.len()));
-        assert_eq!(w.iter().map(|&x| u32::from(x)).sum::<u32>(), WEIGHT_SUM);
-    }
     assert_eq!(a.joints().len(), JOINTS);
-
+    for l in 0..a.lod_count() {
+        check_level(&a.level(l).unwrap(), bones.len());
+    }
     assert_eq!(avatar::write(a.repr()).as_deref(), Ok(data));
 
     // The device path: rest anchors as targets, so every drive sees the avatar's own geometry.
@@ -93,51 +66,83 @@ fn check(data: &[u8]) {
     ik::solve(&a, &lifted, &mut state, &mut local).unwrap();
     assert!(local.iter().flatten().all(|c| c.is_finite()));
 
-    let matrices: Vec<_> = bones
-        .iter()
-        .zip(global.iter().zip(&head))
-        .map(|(b, (g, h))| rigid(*g, b.head, *h))
-        .collect();
-    let mesh = Mesh::new(
-        RestPositions::Float(&rest),
-        normals.as_deref(),
-        &skin_bones,
-        &skin_weights,
-    )
-    .unwrap();
-    let mut posed = vec![[0.0f32; 3]; n];
-    let mut posed_n = vec![[0.0f32; 3]; n];
-    let out_n = normals.as_ref().map(|_| &mut posed_n[..]);
-    mesh.skin(&matrices, &mut posed, out_n).unwrap();
+    // Core's pipeline on every level, reading the file in place: whole, and in bands of 5 rows,
+    // which must be the same pixels.
+    let (w, h, rows) = (32, 24, 5);
+    for l in 0..a.lod_count() {
+        let plan = FramePlan::for_avatar(&a, l, w, h).unwrap();
+        let v = plan.vertices;
+        let mut rest_normals = vec![[0.0f32; 3]; plan.derived_normals];
+        let (mut posed, mut posed_normals) = (vec![[0.0f32; 3]; v], vec![[0.0f32; 3]; v]);
+        let mut scratch = vec![ScreenVertex::default(); v];
+        let mut chunk_rows = vec![[0i16; 2]; plan.chunks];
+        let mut poser = Box::new(Poser::new());
+        let mut p = Pipeline::start(
+            &a,
+            l,
+            Buffers {
+                rest_normals: &mut rest_normals,
+                posed: &mut posed,
+                posed_normals: &mut posed_normals,
+                scratch: &mut scratch,
+                chunk_rows: &mut chunk_rows,
+                poser: &mut poser,
+            },
+        )
+        .unwrap();
+        p.pose(&joints).unwrap();
+        let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
+        p.fit(&mut fit);
+        let camera = fit.camera(w, h);
+        let (mut whole, mut depth) = (vec![0u16; w * h], vec![0u16; w * h]);
+        let stats = {
+            let mut t = Target::new(w, h, Color::Rgb565(&mut whole), &mut depth).unwrap();
+            p.draw(&camera, &mut t).unwrap()
+        };
+        assert_eq!(stats.drawn + stats.culled + stats.skipped, p.triangles());
+        assert!(stats.pixels <= w * h * p.triangles());
+        let (mut band, mut bd) = (vec![0u16; w * rows], vec![0u16; w * rows]);
+        let mut joined = vec![0u16; w * h];
+        let banded = {
+            let mut t = Target::band(w, h, rows, Color::Rgb565(&mut band), &mut bd).unwrap();
+            p.draw_banded(&camera, &mut t, |t| {
+                let px = t.rgb565().unwrap();
+                joined[w * t.top()..][..px.len()].copy_from_slice(px);
+            })
+            .unwrap()
+        };
+        assert_eq!(banded, stats);
+        assert_eq!(joined, whole);
+    }
+}
 
-    let (w, h) = (32, 24);
-    let (mut color, mut depth) = (vec![0u16; w * h], vec![0u16; w * h]);
-    let mut target = Target::new(w, h, Color::Rgb565(&mut color), &mut depth).unwrap();
-    target.clear([0, 0, 0]);
-    let b = stgt_core::raster::Bounds::of(&posed);
-    let camera = Camera::frame(&b, &b, w, h, 0.05);
-    let shading = Shading {
-        color: [200, 160, 140],
-        light: [0.3, 0.5, 1.0],
-        ambient: 0.3,
-        diffuse: 0.7,
-        cull: Cull::Back,
-    };
-    let tris: Vec<[u16; 3]> = a.triangles(0).collect();
-    let mut scratch = vec![ScreenVertex::default(); n];
-    let normals_out = normals.as_ref().map(|_| &posed_n[..]);
-    // The file's own vertex colours, when it has them (validated to one per vertex).
-    let stats = draw_mesh_painted(
-        &mut target,
-        &camera,
-        &posed,
-        normals_out,
-        a.colors(),
-        &tris,
-        &shading,
-        &mut scratch,
-    )
-    .unwrap();
-    assert_eq!(stats.drawn + stats.culled + stats.skipped, tris.len());
-    assert!(stats.pixels <= w * h * tris.len());
+/// Every promise of one level's accessors.
+fn check_level(level: &LevelView<'_>, bones: usize) {
+    let n = level.vertex_count();
+    assert!(n > 0);
+    let rest: Vec<[f32; 3]> = level.positions().collect();
+    assert_eq!(rest.len(), n);
+    assert!(rest.iter().flatten().all(|c| c.is_finite()));
+    for (v, p) in rest.iter().enumerate() {
+        assert_eq!(level.position(v), Some(*p));
+    }
+    assert_eq!(level.position(n), None);
+    if let Some(nr) = level.normals() {
+        let nr: Vec<[f32; 3]> = nr.collect();
+        assert_eq!(nr.len(), n);
+        assert!(nr.iter().flatten().all(|c| c.is_finite()));
+    }
+    if let Some(c) = level.colors() {
+        assert_eq!(c.len(), n);
+    }
+    let t: Vec<[u16; 3]> = level.triangles().collect();
+    assert_eq!(t.len(), level.triangle_count());
+    assert!(!t.is_empty());
+    assert!(t.iter().flatten().all(|&i| usize::from(i) < n));
+    let skin: Vec<([u8; INFLUENCES], [u8; INFLUENCES])> = level.skin().collect();
+    assert_eq!(skin.len(), n);
+    for (b, w) in &skin {
+        assert!(b.iter().all(|&i| usize::from(i) < bones));
+        assert_eq!(w.iter().map(|&x| u32::from(x)).sum::<u32>(), WEIGHT_SUM);
+    }
 }

@@ -15,7 +15,7 @@ use std::sync::OnceLock;
 
 use libfuzzer_sys::fuzz_target;
 use stgt_core::ik::{self, IkState};
-use stgt_core::skin::{Mesh, RestPositions, rigid};
+use stgt_core::skin::{Mesh, RestNormals, RestPositions, rigid};
 use stgt_weights::avatar::{AvatarView, INFLUENCES, JOINTS};
 
 static AVATAR: &[u8] = include_bytes!("../../assets/avatar.stga");
@@ -39,9 +39,10 @@ fn fixture() -> Option<&'static Fixture> {
             // The avatar format is being extended beside this target: a bundled file the current
             // parser refuses makes the target a no-op rather than a false crash.
             let avatar = AvatarView::parse(AVATAR).ok()?;
-            let positions = avatar.positions().step_by(VERTEX_STRIDE).collect();
-            let normals = avatar.normals().map(|n| n.step_by(VERTEX_STRIDE).collect());
-            let (bones, weights) = avatar.skin().step_by(VERTEX_STRIDE).unzip();
+            let full = avatar.full();
+            let positions = full.positions().step_by(VERTEX_STRIDE).collect();
+            let normals = full.normals().map(|n| n.step_by(VERTEX_STRIDE).collect());
+            let (bones, weights) = full.skin().step_by(VERTEX_STRIDE).unzip();
             Some(Fixture {
                 avatar,
                 positions,
@@ -66,7 +67,7 @@ fuzz_target!(|data: &[u8]| {
     let positions = &fx.positions;
     let mesh = Mesh::new(
         RestPositions::Float(positions),
-        fx.normals.as_deref(),
+        fx.normals.as_deref().map(RestNormals::Float),
         &fx.bones,
         &fx.weights,
     )

@@ -309,15 +309,14 @@ pub fn bench_mesh(
     }
     let camera = Camera::frame(&bounds, &bounds, a.width, a.height, 0.05);
     let smooth = view.has_normals();
-    let triangles: Vec<usize> = mesh.lods.iter().map(Vec::len).collect();
     bench_loop(
         label,
         mesh.rest.len(),
-        &triangles,
+        &[mesh.triangles.len()],
         a,
-        &mut |i, lod, target| {
+        &mut |i, _, target| {
             let m = &poses[i % poses.len()];
-            let tris = mesh.triangles(lod)?;
+            let tris = &mesh.triangles;
             let t0 = Instant::now();
             scene::skin(&view, m, &mut work)?;
             let t1 = Instant::now();

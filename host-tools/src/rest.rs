@@ -447,9 +447,10 @@ impl Trunk {
             .iter()
             .map(|b| TRUNK_BONES.contains(&b.name))
             .collect();
-        let points: Vec<[f32; 3]> = avatar
+        let full = avatar.full();
+        let points: Vec<[f32; 3]> = full
             .positions()
-            .zip(avatar.skin())
+            .zip(full.skin())
             .filter(|(_, (bones, weights))| {
                 let k = (0..4).max_by_key(|&k| weights[k]).unwrap_or(0);
                 trunk.get(usize::from(bones[k])).copied().unwrap_or(false)

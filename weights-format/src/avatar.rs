@@ -16,9 +16,9 @@ use crate::Error;
 /// File magic: "STGA" (STGT avatar).
 pub const MAGIC: [u8; 4] = crate::envelope::MAGIC_AVATAR;
 /// The avatar format version of a plain file (see SPEC.md, "Stability").
-pub const VERSION: u16 = 2;
+pub const VERSION: u16 = 4;
 /// The same payload sealed (signature, key id, content version: [`crate::signed`]).
-pub const SEALED_VERSION: u16 = 3;
+pub const SEALED_VERSION: u16 = 5;
 /// The versions this reader accepts.
 pub const FORMAT: crate::envelope::Format = crate::envelope::Format {
     magic: MAGIC,
@@ -135,38 +135,46 @@ pub struct JointAnchor {
     pub rest: [f32; 3],
 }
 
-/// The postcard payload of an avatar file. Borrowed fields are raw little-endian arrays, read with
-/// explicit conversions by [`AvatarView`] (never transmuted).
+/// One level of detail: its own vertex set (positions, normals, skin, colours) and the triangles
+/// over it. Level 0 is the full mesh; lower levels are decimated meshes with fewer vertices, so a
+/// device skins and stores only what the level draws. Borrowed fields are raw little-endian arrays.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct AvatarRepr<'a> {
-    /// Free text naming the source (for `host-tools` to print).
-    pub name: &'a str,
-    /// Number of vertices `n`.
+pub struct Level<'a> {
+    /// Number of vertices `n` of this level.
     pub vertex_count: u32,
-    /// Dequantisation: `position = offset + scale · q` per axis.
-    pub position_scale: [f32; 3],
-    /// Dequantisation offset, metres.
-    pub position_offset: [f32; 3],
-    /// `n × 3` little-endian `i16`.
+    /// `n × 3` little-endian `i16`, dequantised with the file's scale and offset.
     pub positions: &'a [u8],
     /// `n × 3` `i8`, optional (the device may derive normals instead).
     pub normals: Option<&'a [u8]>,
-    /// Index lists over the same vertices: `[0]` is the full mesh, later ones lower levels of detail.
-    /// Each is `t × 3` little-endian `u16`.
-    #[serde(borrow)]
-    pub lods: heapless::Vec<&'a [u8], MAX_LODS>,
-    /// Bones, parents first.
-    #[serde(borrow)]
-    pub bones: heapless::Vec<Bone<'a>, MAX_BONES>,
+    /// `t × 3` little-endian `u16` indices into this level's vertices.
+    pub triangles: &'a [u8],
     /// `n × 4` bone indices.
     pub skin_bones: &'a [u8],
     /// `n × 4` weights, each vertex summing to exactly [`WEIGHT_SUM`]; unused slots weigh 0.
     pub skin_weights: &'a [u8],
-    /// One anchor per pose joint, exactly [`JOINTS`].
-    pub joints: heapless::Vec<JointAnchor, JOINTS>,
     /// `n × 3` RGB888 surface colours (skin, clothes, face), optional: without them a renderer
     /// paints one colour. They belong to the vertices, so skinning carries them with the body.
     pub colors: Option<&'a [u8]>,
+}
+
+/// The postcard payload of an avatar file. Borrowed fields are raw little-endian arrays, read with
+/// explicit conversions by [`AvatarView`] and [`LevelView`] (never transmuted).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AvatarRepr<'a> {
+    /// Free text naming the source (for `host-tools` to print).
+    pub name: &'a str,
+    /// Dequantisation of every level's positions: `position = offset + scale · q` per axis.
+    pub position_scale: [f32; 3],
+    /// Dequantisation offset, metres.
+    pub position_offset: [f32; 3],
+    /// `[0]` the full mesh, later ones lower levels of detail, each with its own vertices.
+    #[serde(borrow)]
+    pub levels: heapless::Vec<Level<'a>, MAX_LODS>,
+    /// Bones, parents first.
+    #[serde(borrow)]
+    pub bones: heapless::Vec<Bone<'a>, MAX_BONES>,
+    /// One anchor per pose joint, exactly [`JOINTS`].
+    pub joints: heapless::Vec<JointAnchor, JOINTS>,
 }
 
 /// A validated avatar file. Every accessor is infallible.
@@ -192,10 +200,9 @@ fn finite(v: &[f32]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-/// The vertex positions of `r`, dequantised: `offset + scale · q` per axis.
-fn dequantised<'r>(r: &'r AvatarRepr<'_>) -> impl Iterator<Item = [f32; 3]> + 'r {
-    let (s, o) = (r.position_scale, r.position_offset);
-    r.positions.chunks_exact(POSITION_BYTES).map(move |c| {
+/// Quantised positions `q` (three little-endian `i16` each) dequantised: `offset + scale · q`.
+fn dequantised(positions: &[u8], s: [f32; 3], o: [f32; 3]) -> impl Iterator<Item = [f32; 3]> + '_ {
+    positions.chunks_exact(POSITION_BYTES).map(move |c| {
         let q = |i: usize| f32::from(u16_at(c, i).cast_signed());
         [o[0] + s[0] * q(0), o[1] + s[1] * q(1), o[2] + s[2] * q(2)]
     })
@@ -213,6 +220,66 @@ fn u16_at(chunk: &[u8], i: usize) -> u16 {
     }
 }
 
+/// Checks one level against its own vertex count and the rig's `bones`; `l` names it in errors.
+fn validate_level(
+    r: &AvatarRepr<'_>,
+    l: usize,
+    level: &Level<'_>,
+    bones: usize,
+) -> Result<(), Error> {
+    let n = level.vertex_count as usize;
+    if n == 0 || n > MAX_VERTICES {
+        return Err(invalid("level vertex_count", l));
+    }
+    let sized = |what: &'static str, per: usize, actual: usize| {
+        if actual == n * per {
+            Ok(())
+        } else {
+            Err(Error::Shape {
+                what,
+                index: l,
+                expected: n * per,
+                actual,
+            })
+        }
+    };
+    sized("positions", POSITION_BYTES, level.positions.len())?;
+    // Every dequantised vertex inside the extent (a finite but huge scale would overflow later).
+    if let Some(v) = dequantised(level.positions, r.position_scale, r.position_offset)
+        .position(|p| !in_extent(&p))
+    {
+        return Err(invalid("vertex position extent", v));
+    }
+    if let Some(nrm) = level.normals {
+        sized("normals", NORMAL_BYTES, nrm.len())?;
+    }
+    if let Some(c) = level.colors {
+        sized("colors", COLOR_BYTES, c.len())?;
+    }
+    let t = level.triangles;
+    if t.is_empty() || !t.len().is_multiple_of(TRIANGLE_BYTES) {
+        return Err(invalid("level triangles length", l));
+    }
+    if t.chunks_exact(2).any(|c| usize::from(u16_at(c, 0)) >= n) {
+        return Err(invalid("level vertex index", l));
+    }
+    sized("skin bones", INFLUENCES, level.skin_bones.len())?;
+    sized("skin weights", INFLUENCES, level.skin_weights.len())?;
+    if let Some(i) = level
+        .skin_bones
+        .iter()
+        .position(|&b| usize::from(b) >= bones)
+    {
+        return Err(invalid("skin bone index", i / INFLUENCES));
+    }
+    for (v, w) in level.skin_weights.chunks_exact(INFLUENCES).enumerate() {
+        if w.iter().map(|&x| u32::from(x)).sum::<u32>() != WEIGHT_SUM {
+            return Err(invalid("skin weight sum", v));
+        }
+    }
+    Ok(())
+}
+
 impl<'a> AvatarView<'a> {
     /// Check the envelope and every field of an avatar file.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, Error> {
@@ -227,10 +294,6 @@ impl<'a> AvatarView<'a> {
     }
 
     fn validate(r: &AvatarRepr<'a>) -> Result<(), Error> {
-        let n = r.vertex_count as usize;
-        if n == 0 || n > MAX_VERTICES {
-            return Err(invalid("vertex_count", n));
-        }
         if !finite(&r.position_scale)
             || !finite(&r.position_offset)
             || r.position_scale.iter().any(|&s| s <= 0.0)
@@ -239,34 +302,6 @@ impl<'a> AvatarView<'a> {
                 what: "position scale/offset",
                 index: 0,
             });
-        }
-        if r.positions.len() != n * POSITION_BYTES {
-            return Err(shape("positions", n * POSITION_BYTES, r.positions.len()));
-        }
-        // Every dequantised vertex inside the extent (a finite but huge scale would overflow later).
-        if let Some(v) = dequantised(r).position(|p| !in_extent(&p)) {
-            return Err(invalid("vertex position extent", v));
-        }
-        if let Some(nrm) = r.normals
-            && nrm.len() != n * NORMAL_BYTES
-        {
-            return Err(shape("normals", n * NORMAL_BYTES, nrm.len()));
-        }
-        if let Some(c) = r.colors
-            && c.len() != n * COLOR_BYTES
-        {
-            return Err(shape("colors", n * COLOR_BYTES, c.len()));
-        }
-        if r.lods.is_empty() {
-            return Err(invalid("lods", 0));
-        }
-        for (l, lod) in r.lods.iter().enumerate() {
-            if lod.is_empty() || lod.len() % TRIANGLE_BYTES != 0 {
-                return Err(invalid("lod length", l));
-            }
-            if lod.chunks_exact(2).any(|c| usize::from(u16_at(c, 0)) >= n) {
-                return Err(invalid("lod vertex index", l));
-            }
         }
         let nb = r.bones.len();
         if nb == 0 {
@@ -299,21 +334,11 @@ impl<'a> AvatarView<'a> {
                 return Err(invalid("bone drive joint", b));
             }
         }
-        for (what, s) in [
-            ("skin bones", r.skin_bones),
-            ("skin weights", r.skin_weights),
-        ] {
-            if s.len() != n * INFLUENCES {
-                return Err(shape(what, n * INFLUENCES, s.len()));
-            }
+        if r.levels.is_empty() {
+            return Err(invalid("levels", 0));
         }
-        if let Some(i) = r.skin_bones.iter().position(|&b| usize::from(b) >= nb) {
-            return Err(invalid("skin bone index", i / INFLUENCES));
-        }
-        for (v, w) in r.skin_weights.chunks_exact(INFLUENCES).enumerate() {
-            if w.iter().map(|&x| u32::from(x)).sum::<u32>() != WEIGHT_SUM {
-                return Err(invalid("skin weight sum", v));
-            }
+        for (l, level) in r.levels.iter().enumerate() {
+            validate_level(r, l, level, nb)?;
         }
         if r.joints.len() != JOINTS {
             return Err(shape("joint anchors", JOINTS, r.joints.len()));
@@ -336,55 +361,36 @@ impl<'a> AvatarView<'a> {
         self.repr.name
     }
 
-    /// Number of vertices.
-    pub fn vertex_count(&self) -> usize {
-        self.repr.vertex_count as usize
+    /// Number of levels of detail (1 + lower levels).
+    pub fn lod_count(&self) -> usize {
+        self.repr.levels.len()
     }
 
-    /// Rest positions, metres, dequantised.
-    pub fn positions(&self) -> impl Iterator<Item = [f32; 3]> + '_ {
-        dequantised(&self.repr)
-    }
-
-    /// Rest position of vertex `v`, or `None` past the end.
-    pub fn position(&self, v: usize) -> Option<[f32; 3]> {
-        self.positions().nth(v)
-    }
-
-    /// Rest unit normals, if the file has them.
-    pub fn normals(&self) -> Option<impl Iterator<Item = [f32; 3]> + '_> {
-        self.repr.normals.map(|n| {
-            n.chunks_exact(NORMAL_BYTES).map(|c| {
-                let f = |i: usize| f32::from(c.get(i).map_or(0, |&b| b.cast_signed())) / 127.0;
-                [f(0), f(1), f(2)]
-            })
+    /// Level of detail `lod` (0 = full mesh), or `None` past the last level.
+    pub fn level(&self, lod: usize) -> Option<LevelView<'a>> {
+        self.repr.levels.get(lod).map(|level| LevelView {
+            level: level.clone(),
+            scale: self.repr.position_scale,
+            offset: self.repr.position_offset,
         })
     }
 
-    /// Per-vertex RGB888 colours, if the file has them (zero-copy: one `[r, g, b]` per vertex).
-    pub fn colors(&self) -> Option<&'a [[u8; COLOR_BYTES]]> {
-        self.repr.colors.map(|c| c.as_chunks::<COLOR_BYTES>().0)
-    }
-
-    /// Number of index lists (1 + lower levels of detail).
-    pub fn lod_count(&self) -> usize {
-        self.repr.lods.len()
-    }
-
-    /// Triangles of level `lod` (0 = full mesh); empty past the last level.
-    pub fn triangles(&self, lod: usize) -> impl Iterator<Item = [u16; 3]> + '_ {
-        let bytes: &[u8] = self.repr.lods.get(lod).copied().unwrap_or(&[]);
-        bytes
-            .chunks_exact(TRIANGLE_BYTES)
-            .map(|c| [u16_at(c, 0), u16_at(c, 1), u16_at(c, 2)])
-    }
-
-    /// Triangle count of level `lod`.
-    pub fn triangle_count(&self, lod: usize) -> usize {
-        self.repr
-            .lods
-            .get(lod)
-            .map_or(0, |l| l.len() / TRIANGLE_BYTES)
+    /// The full mesh (level 0, which every valid file has).
+    pub fn full(&self) -> LevelView<'a> {
+        // `validate` refused a file without levels, so this is level 0; the fallback is unreachable.
+        self.level(0).unwrap_or(LevelView {
+            level: Level {
+                vertex_count: 0,
+                positions: &[],
+                normals: None,
+                triangles: &[],
+                skin_bones: &[],
+                skin_weights: &[],
+                colors: None,
+            },
+            scale: [1.0; 3],
+            offset: [0.0; 3],
+        })
     }
 
     /// Bones, parents before children.
@@ -392,22 +398,94 @@ impl<'a> AvatarView<'a> {
         &self.repr.bones
     }
 
-    /// Skin influences per vertex: bone indices and weights (summing to [`WEIGHT_SUM`]).
-    pub fn skin(&self) -> impl Iterator<Item = ([u8; 4], [u8; 4])> + '_ {
-        self.repr
-            .skin_bones
-            .chunks_exact(INFLUENCES)
-            .zip(self.repr.skin_weights.chunks_exact(INFLUENCES))
-            .map(|(b, w)| {
-                let a = |s: &[u8]| core::array::from_fn(|i| s.get(i).copied().unwrap_or(0));
-                (a(b), a(w))
-            })
-    }
-
     /// The anchor of each of the [`JOINTS`] pose joints.
     pub fn joints(&self) -> &[JointAnchor] {
         &self.repr.joints
     }
+}
+
+/// One validated level of detail of an [`AvatarView`]: every accessor is infallible and its
+/// indices are the level's own.
+#[derive(Debug, Clone)]
+pub struct LevelView<'a> {
+    level: Level<'a>,
+    scale: [f32; 3],
+    offset: [f32; 3],
+}
+
+impl<'a> LevelView<'a> {
+    /// The level's arrays as stored (validated).
+    pub fn repr(&self) -> &Level<'a> {
+        &self.level
+    }
+
+    /// Dequantisation step per axis (the file's).
+    pub fn position_scale(&self) -> [f32; 3] {
+        self.scale
+    }
+
+    /// Dequantisation offset per axis (the file's).
+    pub fn position_offset(&self) -> [f32; 3] {
+        self.offset
+    }
+
+    /// Number of vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.level.vertex_count as usize
+    }
+
+    /// Rest positions, metres, dequantised.
+    pub fn positions(&self) -> impl Iterator<Item = [f32; 3]> + 'a {
+        dequantised(self.level.positions, self.scale, self.offset)
+    }
+
+    /// Rest position of vertex `v`, or `None` past the end.
+    pub fn position(&self, v: usize) -> Option<[f32; 3]> {
+        let c = self
+            .level
+            .positions
+            .get(v * POSITION_BYTES..(v + 1) * POSITION_BYTES)?;
+        dequantised(c, self.scale, self.offset).next()
+    }
+
+    /// Rest unit normals, if the level has them.
+    pub fn normals(&self) -> Option<impl Iterator<Item = [f32; 3]> + 'a> {
+        self.level
+            .normals
+            .map(|n| n.as_chunks::<NORMAL_BYTES>().0.iter().map(|&c| normal(c)))
+    }
+
+    /// Per-vertex RGB888 colours, if the level has them (zero-copy: one `[r, g, b]` per vertex).
+    pub fn colors(&self) -> Option<&'a [[u8; COLOR_BYTES]]> {
+        self.level.colors.map(|c| c.as_chunks::<COLOR_BYTES>().0)
+    }
+
+    /// Triangles, as indices into this level's vertices.
+    pub fn triangles(&self) -> impl Iterator<Item = [u16; 3]> + 'a {
+        self.level
+            .triangles
+            .chunks_exact(TRIANGLE_BYTES)
+            .map(|c| [u16_at(c, 0), u16_at(c, 1), u16_at(c, 2)])
+    }
+
+    /// Number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.level.triangles.len() / TRIANGLE_BYTES
+    }
+
+    /// Skin influences per vertex: bone indices and weights (summing to [`WEIGHT_SUM`]).
+    pub fn skin(&self) -> impl Iterator<Item = ([u8; 4], [u8; 4])> + 'a {
+        let bones = self.level.skin_bones.as_chunks::<INFLUENCES>().0;
+        let weights = self.level.skin_weights.as_chunks::<INFLUENCES>().0;
+        bones.iter().copied().zip(weights.iter().copied())
+    }
+}
+
+/// A stored normal (three `i8`, unit length × 127) as f32: what every reader of the file computes,
+/// so a device reading normals in place gets the same bits as one that decoded them at start.
+#[inline(always)]
+pub fn normal(c: [u8; NORMAL_BYTES]) -> [f32; 3] {
+    c.map(|b| f32::from(b.cast_signed()) / 127.0)
 }
 
 /// Serialise and seal an avatar; the result is parsed back before it is returned, so a writer can
@@ -437,9 +515,6 @@ mod tests {
             .flat_map(|i| i.to_le_bytes())
             .collect();
         let low: Vec<u8> = [0u16, 1, 2].iter().flat_map(|i| i.to_le_bytes()).collect();
-        let mut lods = heapless::Vec::new();
-        lods.push(&full[..]).unwrap();
-        lods.push(&low[..]).unwrap();
         let mut bones = heapless::Vec::new();
         bones
             .push(Bone {
@@ -482,19 +557,38 @@ mod tests {
         }
         let skin_bones = [0u8, 1, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 1, 0, 0];
         let skin_weights = [255u8, 0, 0, 0, 200, 55, 0, 0, 128, 127, 0, 0, 85, 85, 85, 0];
+        let colors = [10u8, 20, 30, 40, 50, 60, 70, 80, 90, 255, 0, 128];
+        let mut levels = heapless::Vec::new();
+        levels
+            .push(Level {
+                vertex_count: 4,
+                positions: &positions,
+                normals: Some(&normals),
+                triangles: &full,
+                skin_bones: &skin_bones,
+                skin_weights: &skin_weights,
+                colors: Some(&colors),
+            })
+            .unwrap();
+        // The lower level keeps the first three vertices, without normals or colours.
+        levels
+            .push(Level {
+                vertex_count: 3,
+                positions: &positions[..18],
+                normals: None,
+                triangles: &low,
+                skin_bones: &skin_bones[..12],
+                skin_weights: &skin_weights[..12],
+                colors: None,
+            })
+            .unwrap();
         let repr = AvatarRepr {
             name: "test",
-            vertex_count: 4,
             position_scale: [0.01, 0.005, 0.02],
             position_offset: [0.0, 1.0, -0.5],
-            positions: &positions,
-            normals: Some(&normals),
-            lods,
+            levels,
             bones,
-            skin_bones: &skin_bones,
-            skin_weights: &skin_weights,
             joints,
-            colors: Some(&[10, 20, 30, 40, 50, 60, 70, 80, 90, 255, 0, 128]),
         };
         write(&repr).unwrap()
     }
@@ -505,27 +599,28 @@ mod tests {
         let view = AvatarView::parse(&bytes).unwrap();
         // Re-serialising the parsed payload gives the same bytes.
         assert_eq!(write(view.repr()).unwrap(), bytes);
-        assert_eq!(view.vertex_count(), 4);
-        assert_eq!(view.position(1), Some([1.0, 1.0, -0.5]));
-        assert_eq!(view.position(2), Some([0.0, 2.0, -0.5]));
-        assert_eq!(view.position(3), Some([-0.03, 0.98, -0.4]));
-        assert_eq!(view.position(4), None);
-        let n: Vec<_> = view.normals().unwrap().collect();
+        let full = view.full();
+        assert_eq!(full.vertex_count(), 4);
+        assert_eq!(full.position(1), Some([1.0, 1.0, -0.5]));
+        assert_eq!(full.position(2), Some([0.0, 2.0, -0.5]));
+        assert_eq!(full.position(3), Some([-0.03, 0.98, -0.4]));
+        assert_eq!(full.position(4), None);
+        let n: Vec<_> = full.normals().unwrap().collect();
         assert_eq!(n[2], [-1.0, 0.0, 0.0]);
         assert_eq!(view.lod_count(), 2);
-        assert_eq!(
-            view.triangles(0).collect::<Vec<_>>(),
-            [[0, 1, 2], [0, 2, 3]]
-        );
-        assert_eq!(view.triangle_count(1), 1);
-        assert_eq!(view.triangles(5).count(), 0);
+        assert_eq!(full.triangles().collect::<Vec<_>>(), [[0, 1, 2], [0, 2, 3]]);
+        let low = view.level(1).unwrap();
+        assert_eq!(low.vertex_count(), 3);
+        assert_eq!(low.triangle_count(), 1);
+        assert!(low.normals().is_none() && low.colors().is_none());
+        assert!(view.level(2).is_none());
         assert_eq!(view.bones()[1].name, "arm");
         assert_eq!(view.bones()[1].parent, Some(0));
-        let skin: Vec<_> = view.skin().collect();
+        let skin: Vec<_> = full.skin().collect();
         assert_eq!(skin[3], ([1, 1, 0, 0], [85, 85, 85, 0]));
         assert_eq!(view.joints().len(), JOINTS);
         assert_eq!(view.joints()[1].bone, Some(1));
-        assert_eq!(view.colors().unwrap()[3], [255, 0, 128]);
+        assert_eq!(full.colors().unwrap()[3], [255, 0, 128]);
     }
 
     #[test]
@@ -570,7 +665,7 @@ mod tests {
         let bytes = sample_bytes();
         let view = AvatarView::parse(&bytes).unwrap();
         let mut bad = view.repr().clone();
-        bad.skin_weights = &w;
+        bad.levels[0].skin_weights = &w;
         assert_eq!(
             write(&bad).unwrap_err(),
             Error::InvalidAvatar {
@@ -579,7 +674,7 @@ mod tests {
             }
         );
         let mut bad = view.repr().clone();
-        bad.colors = Some(&w[..9]);
+        bad.levels[0].colors = Some(&w[..9]);
         assert_eq!(
             write(&bad).unwrap_err(),
             Error::Shape {
@@ -618,12 +713,28 @@ mod tests {
             }
         );
         let mut bad = view.repr().clone();
-        bad.lods[1] = &tri;
+        bad.levels[1].triangles = &tri;
         assert_eq!(
             write(&bad).unwrap_err(),
             Error::InvalidAvatar {
-                field: "lod vertex index",
+                field: "level vertex index",
                 index: 1
+            }
+        );
+        // Index 3 is a vertex of the full mesh but not of the three-vertex level.
+        let tri3 = [0u8, 0, 1, 0, 3, 0];
+        let mut bad = view.repr().clone();
+        bad.levels[1].triangles = &tri3;
+        assert!(write(&bad).is_err());
+        let mut bad = view.repr().clone();
+        bad.levels[1].skin_bones = &w[..8];
+        assert_eq!(
+            write(&bad).unwrap_err(),
+            Error::Shape {
+                what: "skin bones",
+                index: 1,
+                expected: 12,
+                actual: 8
             }
         );
         // Every payload byte mutated and re-sealed: Err or a valid view, never a panic.
@@ -634,7 +745,8 @@ mod tests {
                 p[i] ^= x;
                 let sealed = crate::envelope::seal(MAGIC, VERSION, &p);
                 if let Ok(v) = AvatarView::parse(&sealed) {
-                    assert_eq!(v.positions().count(), v.vertex_count());
+                    let full = v.full();
+                    assert_eq!(full.positions().count(), full.vertex_count());
                 }
             }
         }
@@ -644,7 +756,7 @@ mod tests {
     #[cfg(target_pointer_width = "64")]
     fn view_size_is_bounded() {
         // SPEC.md states this (x86-64); a firmware budgets it on its stack or in a static.
-        assert_eq!(size_of::<AvatarView<'_>>(), 5112);
+        assert_eq!(size_of::<AvatarView<'_>>(), 5376);
     }
 
     #[test]

@@ -75,16 +75,17 @@ impl Landmarks {
     /// `offset + scale · q` is monotonic in `q`, so the extreme `q` gives exactly the largest
     /// dequantised y.
     pub fn of(view: &AvatarView<'_>) -> Landmarks {
-        let repr = view.repr();
+        // The full mesh's crown, so every level of detail is framed alike.
+        let full = view.full();
         let (mut lo, mut hi) = (None::<i16>, None::<i16>);
-        for c in repr.positions.chunks_exact(POSITION_BYTES) {
+        for c in full.repr().positions.chunks_exact(POSITION_BYTES) {
             if let (Some(&a), Some(&b)) = (c.get(2), c.get(3)) {
                 let y = i16::from_le_bytes([a, b]);
                 lo = Some(lo.map_or(y, |v| v.min(y)));
                 hi = Some(hi.map_or(y, |v| v.max(y)));
             }
         }
-        let (s, o) = (repr.position_scale[1], repr.position_offset[1]);
+        let (s, o) = (full.position_scale()[1], full.position_offset()[1]);
         let top = if s >= 0.0 { hi } else { lo };
         Landmarks {
             crown: top.map_or(f32::NEG_INFINITY, |q| o + s * f32::from(q)),
@@ -139,19 +140,6 @@ impl Fit {
         if self.nose.is_none() {
             self.nose = anchors.get(NOSE).copied();
         }
-    }
-
-    /// [`Fit::add`] with the depth range taken over `vertices` of `posed` only (a level of
-    /// detail's own vertices, the ones its pipeline poses).
-    pub fn add_vertices(&mut self, anchors: &[Vec3; JOINTS], posed: &[Vec3], vertices: &[u16]) {
-        self.add_anchors(anchors);
-        let mut depth = Bounds::EMPTY;
-        for &v in vertices {
-            if let Some(p) = posed.get(usize::from(v)) {
-                depth.include(*p);
-            }
-        }
-        self.depth = self.depth.union(&depth);
     }
 
     /// The camera for a `width × height` image.

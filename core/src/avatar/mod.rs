@@ -12,18 +12,21 @@
 //! - No heap. [`FramePlan::for_avatar`] gives the length of every buffer for an avatar, a level of
 //!   detail and a framebuffer size before anything runs; [`Pipeline::start`] borrows the caller's
 //!   [`Buffers`] (a firmware's [`Storage`] in a `static`, or host vectors, and a [`Poser`] of
-//!   fixed size) and the framebuffer is a caller `raster::Target`. Longer buffers are fine, their
-//!   tail is unused.
+//!   fixed size) and the framebuffer is a caller `raster::Target`, the whole image or a band of its
+//!   rows ([`Pipeline::draw_banded`]). Longer buffers are fine, their tail is unused.
+//! - Read in place: each level of detail has its own vertices in the file; its rest positions,
+//!   normals, skin, colours and triangles stay there (flash on a device) and RAM holds only what
+//!   changes per frame, for the level's own vertices (posed positions and normals, projected
+//!   vertices) and the pixels of one band.
 //! - Validate once: [`Pipeline::start`] checks every buffer ([`Error::CapacityExceeded`] naming
-//!   what the avatar needs, before anything is written), decodes the rest mesh, normals and the
-//!   level's triangles into them once, and validates the skin. Per frame, [`Pipeline::pose`] and
-//!   [`Pipeline::draw`] only run the stages.
+//!   what the avatar needs, before anything is written) and the level's arrays. Per frame,
+//!   [`Pipeline::pose`] and [`Pipeline::draw`] only run the stages.
 //! - No panic for any avatar that parsed, any pose (NaN joints are missing joints), any buffer.
 //! - Deterministic: a fresh (or [`Pipeline::reset`]) pipeline given the same poses writes the same
-//!   pixels, bit for bit.
+//!   pixels, bit for bit, whole or in bands.
 //!
-//! An avatar file without normals gets area-weighted rest normals from its full mesh at start
-//! (so the plan's triangle buffer holds the full mesh then, whatever the level drawn).
+//! An avatar file without normals gets area-weighted rest normals from the level's triangles at
+//! start, in [`Buffers::rest_normals`].
 
 mod framing;
 mod pose;
@@ -33,14 +36,14 @@ pub use framing::{Fit, Framing, Landmarks, framed};
 pub use pose::Poser;
 pub use storage::Storage;
 
-use stgt_weights::avatar::{AvatarView, POSITION_BYTES};
+use stgt_weights::avatar::{AvatarView, LevelView, NORMAL_BYTES, POSITION_BYTES, TRIANGLE_BYTES};
 
 use crate::Error;
 use crate::graph::JOINTS;
 use crate::math::{Quat, Vec3};
 use crate::profile::{Op, span};
 use crate::raster::{self, Camera, Cull, DrawStats, MAX_DIM, ScreenVertex, Shading, Target};
-use crate::skin::{INFLUENCES, Mesh, RestPositions};
+use crate::skin::{INFLUENCES, Mesh, RestNormals, RestPositions};
 
 /// Background colour of the avatar image.
 pub const BACKGROUND: [u8; 3] = [24, 26, 32];
@@ -59,14 +62,18 @@ pub const SHADING: Shading = Shading {
 /// Element counts of every buffer of one avatar frame.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct FramePlan {
-    /// Entries of each per-vertex buffer of [`Buffers`] (the avatar's vertex count).
+    /// Entries of each per-vertex buffer of [`Buffers`]: the level's own vertex count.
     pub vertices: usize,
-    /// Entries of [`Buffers::triangles`]: the level's triangle count (the full mesh's, if larger,
-    /// when the file has no normals).
-    pub triangles: usize,
-    /// Pixels of the framebuffer: entries of the depth buffer and of an RGB565 colour buffer
-    /// (three bytes each in RGB888), what `raster::Target::new` checks.
-    pub pixels: usize,
+    /// Entries of [`Buffers::chunk_rows`]: one per `raster::CHUNK_TRIANGLES` of the level's
+    /// triangles.
+    pub chunks: usize,
+    /// Entries of [`Buffers::rest_normals`]: the level's vertex count when its file has no
+    /// normals (they are derived at start), else 0 (they are read in place).
+    pub derived_normals: usize,
+    /// Width of the image, pixels.
+    pub width: usize,
+    /// Height of the image, pixels.
+    pub height: usize,
 }
 
 impl FramePlan {
@@ -84,61 +91,76 @@ impl FramePlan {
         if width == 0 || height == 0 || width > MAX_DIM || height > MAX_DIM {
             return Err(Error::FramebufferSize { width, height });
         }
-        let (vertices, triangles) = mesh_plan(view, lod)?;
+        let level = level_of(view, lod)?;
+        let vertices = level.vertex_count();
         Ok(FramePlan {
             vertices,
-            triangles,
-            pixels: width * height,
+            chunks: raster::chunk_count(level.triangle_count()),
+            derived_normals: if level.repr().normals.is_some() {
+                0
+            } else {
+                vertices
+            },
+            width,
+            height,
         })
     }
 
+    /// Pixels of the whole framebuffer: entries of its depth buffer and of an RGB565 colour
+    /// buffer (three bytes each in RGB888), what `raster::Target::new` checks.
+    pub fn pixels(&self) -> usize {
+        self.width.saturating_mul(self.height)
+    }
+
+    /// Bytes of an RGB565 colour buffer and its u16 depth buffer holding `rows` rows (a band, or
+    /// the whole image with `rows = height`), what `raster::Target::band` checks.
+    pub fn band_bytes(&self, rows: usize) -> usize {
+        self.width
+            .saturating_mul(rows)
+            .saturating_mul(size_of::<u16>() + size_of::<u16>())
+    }
+
+    /// The most rows of a band whose [`FramePlan::band_bytes`] fit `bytes` (at least 1, at most
+    /// the image's height).
+    pub fn band_rows(&self, bytes: usize) -> usize {
+        (bytes / self.band_bytes(1).max(1)).clamp(1, self.height)
+    }
+
     /// Bytes of the slices of [`Buffers`] (the fixed-size [`Poser`] and the framebuffer not
-    /// included).
+    /// included): only what changes per frame, for the level's own vertices (the rest mesh,
+    /// skin, colours and triangles are read in place from the avatar file).
     pub fn mesh_bytes(&self) -> usize {
-        let per_vertex = size_of::<[i16; 3]>()
-            + 3 * size_of::<Vec3>()
-            + size_of::<ScreenVertex>()
-            + size_of::<u16>();
+        let per_vertex = 2 * size_of::<Vec3>() + size_of::<ScreenVertex>();
         self.vertices
             .saturating_mul(per_vertex)
-            .saturating_add(self.triangles.saturating_mul(size_of::<[u16; 3]>()))
+            .saturating_add(self.chunks.saturating_mul(size_of::<[i16; 2]>()))
+            .saturating_add(self.derived_normals.saturating_mul(size_of::<Vec3>()))
     }
 }
 
-/// Vertices and triangle-buffer entries for `lod` of `view`.
-fn mesh_plan(view: &AvatarView<'_>, lod: usize) -> Result<(usize, usize), Error> {
-    let lods = view.lod_count();
-    if lod >= lods {
-        return Err(Error::CapacityExceeded {
-            needed: lod.saturating_add(1),
-            max: lods,
-        });
-    }
-    let mut triangles = view.triangle_count(lod);
-    if view.normals().is_none() {
-        triangles = triangles.max(view.triangle_count(0));
-    }
-    Ok((view.vertex_count(), triangles))
+/// Level `lod` of `view`, or the typed error naming the levels there are.
+fn level_of<'a>(view: &AvatarView<'a>, lod: usize) -> Result<LevelView<'a>, Error> {
+    view.level(lod).ok_or(Error::CapacityExceeded {
+        needed: lod.saturating_add(1),
+        max: view.lod_count(),
+    })
 }
 
-/// The caller's buffers, each slice at least as long as [`FramePlan`] says.
+/// The caller's buffers, each slice at least as long as [`FramePlan`] says. All of it changes
+/// per frame except `rest_normals`, which only a file without normals needs.
 #[derive(Debug)]
 pub struct Buffers<'a> {
-    /// Rest positions, quantised as in the file ([`FramePlan::vertices`]).
-    pub rest: &'a mut [[i16; 3]],
-    /// Rest unit normals ([`FramePlan::vertices`]).
+    /// Rest unit normals derived at start ([`FramePlan::derived_normals`]; empty when the file
+    /// has normals).
     pub rest_normals: &'a mut [Vec3],
-    /// Triangles of the level drawn ([`FramePlan::triangles`]).
-    pub triangles: &'a mut [[u16; 3]],
-    /// The vertices the level's triangles use, ascending ([`FramePlan::vertices`] at most): the
-    /// only ones skinned, framed and projected per frame.
-    pub level_vertices: &'a mut [u16],
     /// Posed positions ([`FramePlan::vertices`]).
     pub posed: &'a mut [Vec3],
     /// Posed normals ([`FramePlan::vertices`]).
     pub posed_normals: &'a mut [Vec3],
     /// Projected vertices ([`FramePlan::vertices`]).
     pub scratch: &'a mut [ScreenVertex],
+    /// The rows each chunk of triangles touches, for drawing in bands ([`FramePlan::chunks`]).
+    pub chunk_rows: &'a mut [[i16; 2]],
     /// The pose stage's fixed-size memory (IK state and per-bone arrays).
     pub poser: &'a mut Poser,
 }
@@ -147,40 +169,14 @@ impl Buffers<'_> {
     /// The same buffers, borrowed for a shorter time (to start a pipeline and keep these).
     pub fn reborrow(&mut self) -> Buffers<'_> {
         Buffers {
-            rest: &mut *self.rest,
             rest_normals: &mut *self.rest_normals,
-            triangles: &mut *self.triangles,
-            level_vertices: &mut *self.level_vertices,
             posed: &mut *self.posed,
             posed_normals: &mut *self.posed_normals,
             scratch: &mut *self.scratch,
+            chunk_rows: &mut *self.chunk_rows,
             poser: &mut *self.poser,
         }
     }
-}
-
-/// Writes the vertices `triangles` use into `buf` in ascending order (each once) and returns
-/// them. `buf` holds one entry per vertex of the avatar (checked by the caller, every index of a
-/// parsed file is below that), so it first serves as the marks.
-fn used_vertices<'b>(triangles: &[[u16; 3]], buf: &'b mut [u16]) -> &'b [u16] {
-    buf.fill(0);
-    for &i in triangles.iter().flatten() {
-        if let Some(m) = buf.get_mut(usize::from(i)) {
-            *m = 1;
-        }
-    }
-    // In-place compaction: the write position never passes the read position.
-    let mut used = 0;
-    for v in 0..buf.len() {
-        if buf.get(v) == Some(&1) {
-            if let Some(o) = buf.get_mut(used) {
-                // Vertex indices of a file fit u16 (its triangles index them as u16).
-                *o = u16::try_from(v).unwrap_or(u16::MAX);
-            }
-            used += 1;
-        }
-    }
-    buf.get(..used).unwrap_or_default()
 }
 
 /// The first `n` entries of `buf`, or the typed error saying how many were needed.
@@ -197,18 +193,20 @@ pub struct Pipeline<'a> {
     landmarks: Landmarks,
     poser: &'a mut Poser,
     mesh: Mesh<'a>,
-    triangles: &'a [[u16; 3]],
-    level_vertices: &'a [u16],
+    /// The level's triangles, read in place from the file.
+    triangles: &'a [[u8; TRIANGLE_BYTES]],
     colors: Option<&'a [[u8; 3]]>,
     posed: &'a mut [Vec3],
     posed_normals: &'a mut [Vec3],
     scratch: &'a mut [ScreenVertex],
+    chunk_rows: &'a mut [[i16; 2]],
 }
 
 impl<'a> Pipeline<'a> {
-    /// Checks `buffers` against [`FramePlan::for_avatar`]`(view, lod, ..)`, decodes the rest mesh
-    /// and the triangles of `lod` into them and starts at the rest pose with a fresh IK state
-    /// ([`Poser::reset`]).
+    /// Checks `buffers` against [`FramePlan::for_avatar`]`(view, lod, ..)` and starts level `lod`
+    /// at the rest pose with a fresh IK state ([`Poser::reset`]). The level's rest mesh, normals,
+    /// skin, colours and triangles stay in the file and are read in place every frame; only a file
+    /// without normals has them derived here, from the level's own triangles.
     ///
     /// Errors: those of [`FramePlan::for_avatar`]; [`Error::CapacityExceeded`] for the first
     /// buffer that is too short, before anything is written; the skin's own errors
@@ -218,67 +216,44 @@ impl<'a> Pipeline<'a> {
         lod: usize,
         buffers: Buffers<'a>,
     ) -> Result<Self, Error> {
-        let (n, nt) = mesh_plan(view, lod)?;
-        let rest = part(buffers.rest, n)?;
-        let rest_n = part(buffers.rest_normals, n)?;
-        let tri_buf = part(buffers.triangles, nt)?;
-        let level_buf = part(buffers.level_vertices, n)?;
+        let level = level_of(view, lod)?;
+        let n = level.vertex_count();
+        let arrays = level.repr();
+        let derived = if arrays.normals.is_some() { 0 } else { n };
+        let rest_normals = part(buffers.rest_normals, derived)?;
         let posed = part(buffers.posed, n)?;
         let posed_normals = part(buffers.posed_normals, n)?;
         let scratch = part(buffers.scratch, n)?;
+        let chunk_rows = part(
+            buffers.chunk_rows,
+            raster::chunk_count(level.triangle_count()),
+        )?;
 
-        // The file's positions are little-endian i16 triples; skinning reads them as i16.
-        let repr = view.repr();
-        for (o, c) in rest
-            .iter_mut()
-            .zip(repr.positions.chunks_exact(POSITION_BYTES))
-        {
-            let q = |i: usize| match (c.get(2 * i), c.get(2 * i + 1)) {
-                (Some(&lo), Some(&hi)) => i16::from_le_bytes([lo, hi]),
-                _ => 0,
-            };
-            *o = [q(0), q(1), q(2)];
-        }
-        match view.normals() {
-            Some(it) => rest_n.iter_mut().zip(it).for_each(|(o, v)| *o = v),
+        // `as_chunks` reads the file's arrays per vertex and per triangle, zero-copy.
+        let triangles = arrays.triangles.as_chunks::<TRIANGLE_BYTES>().0;
+        let colors = level.colors();
+        raster::check_vertices(n, colors, triangles)?;
+        let normals = match arrays.normals {
+            Some(packed) => RestNormals::Packed(packed.as_chunks::<NORMAL_BYTES>().0),
             None => {
                 // `posed` holds the dequantised rest mesh until the first frame is skinned.
                 posed
                     .iter_mut()
-                    .zip(view.positions())
+                    .zip(level.positions())
                     .for_each(|(o, p)| *o = p);
-                let full = view.triangle_count(0);
-                tri_buf
-                    .iter_mut()
-                    .zip(view.triangles(0))
-                    .for_each(|(o, t)| *o = t);
-                let full = tri_buf.get(..full).unwrap_or_default();
-                raster::vertex_normals(posed, full, rest_n)?;
+                raster::vertex_normals(posed, triangles, rest_normals)?;
+                RestNormals::Float(rest_normals)
             }
-        }
-        let level = view.triangle_count(lod);
-        tri_buf
-            .iter_mut()
-            .zip(view.triangles(lod))
-            .for_each(|(o, t)| *o = t);
-        let tri_buf: &'a [[u16; 3]] = tri_buf;
-        let triangles = tri_buf.get(..level).unwrap_or_default();
-        let level_vertices = used_vertices(triangles, level_buf);
-        let rest: &'a [[i16; 3]] = rest;
-        let rest_n: &'a [Vec3] = rest_n;
-
-        // `as_chunks` reads the file's n × 4 influence bytes as `[u8; 4]` per vertex, zero-copy.
-        let (bones, _) = repr.skin_bones.as_chunks::<INFLUENCES>();
-        let (weights, _) = repr.skin_weights.as_chunks::<INFLUENCES>();
+        };
         let mesh = Mesh::new(
             RestPositions::Quantised {
-                positions: rest,
-                scale: repr.position_scale,
-                offset: repr.position_offset,
+                positions: arrays.positions.as_chunks::<POSITION_BYTES>().0,
+                scale: level.position_scale(),
+                offset: level.position_offset(),
             },
-            Some(rest_n),
-            bones,
-            weights,
+            Some(normals),
+            arrays.skin_bones.as_chunks::<INFLUENCES>().0,
+            arrays.skin_weights.as_chunks::<INFLUENCES>().0,
         )?;
         let poser = buffers.poser;
         poser.reset();
@@ -288,11 +263,11 @@ impl<'a> Pipeline<'a> {
             poser,
             mesh,
             triangles,
-            level_vertices,
-            colors: view.colors(),
+            colors,
             posed,
             posed_normals,
             scratch,
+            chunk_rows,
         })
     }
 
@@ -311,53 +286,79 @@ impl<'a> Pipeline<'a> {
     /// The skinning stage alone: the level's vertices and normals posed by the last
     /// [`Pipeline::solve`].
     pub fn skin(&mut self) -> Result<(), Error> {
-        let all = self.all_vertices();
         span(Op::Skin, || {
-            let (m, posed, normals) = (
+            self.mesh.skin(
                 self.poser.matrices(),
-                &mut *self.posed,
+                self.posed,
                 Some(&mut *self.posed_normals),
-            );
-            if all {
-                // The same numbers in one sequential pass.
-                self.mesh.skin(m, posed, normals)
-            } else {
-                self.mesh
-                    .skin_vertices(m, self.level_vertices, posed, normals)
-            }
+            )
         })
     }
 
     /// Adds the last posed frame to a camera fit (its depth range over the level's vertices).
     pub fn fit(&self, fit: &mut Fit) {
-        span(Op::Fit, || {
-            if self.all_vertices() {
-                fit.add(self.poser.anchors(), self.posed);
-            } else {
-                fit.add_vertices(self.poser.anchors(), self.posed, self.level_vertices);
-            }
-        });
+        span(Op::Fit, || fit.add(self.poser.anchors(), self.posed));
     }
 
-    /// Clears `target` to [`BACKGROUND`] and draws the posed level (see [`draw_posed`]),
-    /// projecting only its vertices.
+    /// Clears `target` to [`BACKGROUND`] and draws the posed level into it (see [`draw_posed`]).
+    /// `target` is the whole image; for a band of it, see [`Pipeline::draw_banded`].
     pub fn draw(&mut self, camera: &Camera, target: &mut Target<'_>) -> Result<DrawStats, Error> {
-        let only = (!self.all_vertices()).then_some(self.level_vertices);
-        draw_level(
-            target,
-            camera,
-            self.posed,
-            Some(&*self.posed_normals),
-            self.colors,
-            self.triangles,
-            only,
-            self.scratch,
-        )
+        self.draw_banded(camera, target, |_| {})
     }
 
-    /// Whether the level uses every vertex (the full mesh), so the sequential passes apply.
-    fn all_vertices(&self) -> bool {
-        self.level_vertices.len() == self.mesh.vertices()
+    /// Draws the posed level band by band: projects its vertices once, then for each band of
+    /// `target`'s rows from the top (`target.rows()` at a time, the last one shorter) clears it
+    /// to [`BACKGROUND`], draws into it and hands it to `sink` (a display driver's DMA, or a copy
+    /// into a whole image). The bands hold exactly the pixels [`Pipeline::draw`] writes into a
+    /// whole image, and the returned stats are the same. A whole-image `target` is one band.
+    pub fn draw_banded(
+        &mut self,
+        camera: &Camera,
+        target: &mut Target<'_>,
+        mut sink: impl FnMut(&Target<'_>),
+    ) -> Result<DrawStats, Error> {
+        let posed: &[Vec3] = self.posed;
+        span(Op::Raster, || {
+            raster::project_vertices(
+                camera,
+                posed,
+                Some(&*self.posed_normals),
+                &SHADING,
+                self.scratch,
+            )
+        })?;
+        // A band skips the chunks of triangles that miss it (a whole image needs no index).
+        let index = if target.is_whole() {
+            None
+        } else {
+            span(Op::Raster, || {
+                raster::chunk_rows(self.triangles, self.scratch, self.chunk_rows)
+            })?;
+            Some(&*self.chunk_rows)
+        };
+        let mut stats = DrawStats::default();
+        let mut top = 0;
+        while top < target.height() {
+            target.set_top(top);
+            span(Op::Clear, || target.clear(BACKGROUND));
+            let band = span(Op::Raster, || {
+                raster::raster_triangles(
+                    target,
+                    posed,
+                    true,
+                    self.colors,
+                    self.triangles,
+                    &SHADING,
+                    self.scratch,
+                    index,
+                )
+            });
+            stats = stats.plus(&band);
+            sink(target);
+            top += target.rows();
+        }
+        target.set_top(0);
+        Ok(stats)
     }
 
     /// Back to the rest pose with a fresh IK state, as [`Pipeline::start`] left it.
@@ -395,21 +396,14 @@ impl<'a> Pipeline<'a> {
         self.poser.local()
     }
 
-    /// Posed positions from the last [`Pipeline::skin`], one per vertex of the avatar; only the
-    /// level's own vertices ([`Pipeline::level_vertices`]) are posed, the others keep what the
-    /// buffer held.
+    /// Posed positions from the last [`Pipeline::skin`], one per vertex of the level.
     pub fn posed(&self) -> &[Vec3] {
         self.posed
     }
 
-    /// The vertices of the level drawn, ascending: the ones skinned per frame.
-    pub fn level_vertices(&self) -> &[u16] {
-        self.level_vertices
-    }
-
-    /// Vertices skinned per frame (the level's).
+    /// Vertices skinned per frame (the level's own).
     pub fn vertices(&self) -> usize {
-        self.level_vertices.len()
+        self.posed.len()
     }
 
     /// Triangles drawn per frame (the level's).
@@ -431,27 +425,10 @@ pub fn draw_posed(
     triangles: &[[u16; 3]],
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
-    draw_level(
-        target, camera, posed, normals, colors, triangles, None, scratch,
-    )
-}
-
-/// [`draw_posed`] projecting only the vertices in `only` (`None`: all), as a level draws.
-#[allow(clippy::too_many_arguments)]
-fn draw_level(
-    target: &mut Target<'_>,
-    camera: &Camera,
-    posed: &[Vec3],
-    normals: Option<&[Vec3]>,
-    colors: Option<&[[u8; 3]]>,
-    triangles: &[[u16; 3]],
-    only: Option<&[u16]>,
-    scratch: &mut [ScreenVertex],
-) -> Result<DrawStats, Error> {
     span(Op::Clear, || target.clear(BACKGROUND));
     span(Op::Raster, || {
-        raster::draw_level_painted(
-            target, camera, posed, normals, colors, triangles, only, &SHADING, scratch,
+        raster::draw_mesh_painted(
+            target, camera, posed, normals, colors, triangles, &SHADING, scratch,
         )
     })
 }

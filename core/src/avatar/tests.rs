@@ -17,13 +17,11 @@ const H: usize = 240;
 
 /// Heap storage of a plan's sizes, `short` naming one buffer to cut by one entry.
 struct Owned {
-    rest: Vec<[i16; 3]>,
     rest_normals: Vec<Vec3>,
-    triangles: Vec<[u16; 3]>,
     posed: Vec<Vec3>,
     posed_normals: Vec<Vec3>,
     scratch: Vec<ScreenVertex>,
-    level_vertices: Vec<u16>,
+    chunk_rows: Vec<[i16; 2]>,
     poser: Box<Poser>,
 }
 
@@ -32,26 +30,22 @@ impl Owned {
         let len = |k: usize, n: usize| if short == Some(k) { n - 1 } else { n };
         let v = plan.vertices;
         Owned {
-            rest: vec![[0; 3]; len(0, v)],
-            rest_normals: vec![[0.0; 3]; len(1, v)],
-            triangles: vec![[0; 3]; len(2, plan.triangles)],
-            posed: vec![[0.0; 3]; len(3, v)],
-            posed_normals: vec![[0.0; 3]; len(4, v)],
-            scratch: vec![ScreenVertex::default(); len(5, v)],
-            level_vertices: vec![0; len(6, v)],
+            rest_normals: vec![[0.0; 3]; len(0, plan.derived_normals)],
+            posed: vec![[0.0; 3]; len(1, v)],
+            posed_normals: vec![[0.0; 3]; len(2, v)],
+            scratch: vec![ScreenVertex::default(); len(3, v)],
+            chunk_rows: vec![[0; 2]; len(4, plan.chunks)],
             poser: Box::new(Poser::new()),
         }
     }
 
     fn buffers(&mut self) -> Buffers<'_> {
         Buffers {
-            rest: &mut self.rest,
             rest_normals: &mut self.rest_normals,
-            triangles: &mut self.triangles,
-            level_vertices: &mut self.level_vertices,
             posed: &mut self.posed,
             posed_normals: &mut self.posed_normals,
             scratch: &mut self.scratch,
+            chunk_rows: &mut self.chunk_rows,
             poser: &mut self.poser,
         }
     }
@@ -72,11 +66,24 @@ fn the_plan_is_the_bundled_avatars_size() {
         plan,
         FramePlan {
             vertices: 13_524,
-            triangles: 27_036,
-            pixels: W * H
+            chunks: 1_690,
+            derived_normals: 0,
+            width: W,
+            height: H,
         }
     );
-    assert_eq!(plan.mesh_bytes(), 13_524 * 64 + 27_036 * 6);
+    // Posed position and normal, projected vertex, and the band index's rows per 16 triangles:
+    // nothing of the rest mesh is copied.
+    assert_eq!(plan.mesh_bytes(), 13_524 * 44 + 1_690 * 4);
+    assert_eq!(plan.pixels(), W * H);
+    // A band of 48 rows: RGB565 and depth, 61,440 bytes.
+    assert_eq!(plan.band_bytes(48), 61_440);
+    assert_eq!(plan.band_rows(64 * 1024), 51);
+    // Each lower level skins its own, smaller vertex set.
+    let counts: Vec<usize> = (0..view.lod_count())
+        .map(|l| FramePlan::for_avatar(&view, l, W, H).unwrap().vertices)
+        .collect();
+    assert!(counts.windows(2).all(|w| w[1] < w[0]), "{counts:?}");
     let lods = view.lod_count();
     assert_eq!(
         FramePlan::for_avatar(&view, lods, W, H),
@@ -94,7 +101,7 @@ fn the_plan_is_the_bundled_avatars_size() {
     );
     // The owning storage holds exactly the plan's bytes and the poser.
     assert_eq!(
-        size_of::<Storage<13_524, 27_036>>(),
+        size_of::<Storage<13_524, 1_690, 0>>(),
         plan.mesh_bytes() + size_of::<Poser>()
     );
 }
@@ -105,8 +112,11 @@ fn every_short_buffer_is_a_typed_error_before_anything_is_written() {
     for lod in 0..view.lod_count() {
         let plan = FramePlan::for_avatar(&view, lod, W, H).unwrap();
         let v = plan.vertices;
-        let needs = [v, v, plan.triangles, v, v, v, v];
+        let needs = [plan.derived_normals, v, v, v, plan.chunks];
         for (k, needed) in needs.into_iter().enumerate() {
+            if needed == 0 {
+                continue;
+            }
             let mut b = Owned::new(&plan, Some(k));
             let r = Pipeline::start(&view, lod, b.buffers()).map(|_| ());
             assert_eq!(
@@ -117,8 +127,7 @@ fn every_short_buffer_is_a_typed_error_before_anything_is_written() {
                 }),
                 "lod {lod} buffer {k}"
             );
-            assert!(b.rest.iter().all(|p| *p == [0; 3]), "buffer {k}");
-            assert!(b.triangles.iter().all(|t| *t == [0; 3]), "buffer {k}");
+            assert!(b.posed.iter().all(|p| *p == [0.0; 3]), "buffer {k}");
         }
     }
 }
@@ -156,12 +165,13 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
     let m: Vec<Mat3x4> = (0..nb)
         .map(|k| skin::rigid(global[k], view.bones()[k].head, head[k]))
         .collect();
-    let rest: Vec<Vec3> = view.positions().collect();
-    let normals: Vec<Vec3> = view.normals().unwrap().collect();
-    let (bones, weights): (Vec<_>, Vec<_>) = view.skin().unzip();
+    let level = view.level(1).unwrap();
+    let rest: Vec<Vec3> = level.positions().collect();
+    let normals: Vec<Vec3> = level.normals().unwrap().collect();
+    let (bones, weights): (Vec<_>, Vec<_>) = level.skin().unzip();
     let mesh = Mesh::new(
         RestPositions::Float(&rest),
-        Some(&normals),
+        Some(RestNormals::Float(&normals)),
         &bones,
         &weights,
     )
@@ -171,23 +181,12 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
     let mut a = [[0.0; 3]; JOINTS];
     ik::joint_positions(&view, &global, &head, &mut a).unwrap();
     assert_eq!(p.local(), &local[..nb]);
-    // The level's vertices are the ones its triangles use, and only they are posed.
-    let tris: Vec<[u16; 3]> = view.triangles(1).collect();
-    let mut used: Vec<u16> = tris.iter().flatten().copied().collect();
-    used.sort_unstable();
-    used.dedup();
-    assert_eq!(p.level_vertices(), &used[..]);
-    assert!(used.len() < rest.len(), "level 1 drops vertices");
-    for (v, (got, want)) in posed.iter().zip(&pos).enumerate() {
-        if used.binary_search(&(v as u16)).is_ok() {
-            assert!(got == want, "posed vertex {v} differs");
-        } else {
-            assert_eq!(
-                *got, [0.0; 3],
-                "vertex {v} is not the level's, so not posed"
-            );
-        }
-    }
+    // The level has its own vertices, fewer than the full mesh, and all of them are posed.
+    assert!(
+        rest.len() < view.full().vertex_count(),
+        "level 1 drops vertices"
+    );
+    assert!(posed == pos, "posed vertices differ");
     assert!(a == anchors, "anchors differ");
 
     // The device framing of one frame: the framed anchors, up to the crown, depth over the level.
@@ -197,22 +196,27 @@ fn the_pipeline_is_the_stages_bit_for_bit() {
             frame.include(*q);
         }
     }
-    let crown = rest.iter().map(|q| q[1]).fold(f32::NEG_INFINITY, f32::max);
+    // The crown is the full mesh's, so every level is framed alike.
+    let crown = view
+        .full()
+        .positions()
+        .map(|q| q[1])
+        .fold(f32::NEG_INFINITY, f32::max);
     assert_eq!(p.landmarks().crown, crown);
     frame.include([a[0][0], crown, a[0][2]]);
-    let level: Vec<Vec3> = used.iter().map(|&v| pos[usize::from(v)]).collect();
-    let want = Camera::frame(&frame, &Bounds::of(&level), W, H, 0.06);
+    let want = Camera::frame(&frame, &Bounds::of(&pos), W, H, 0.06);
     assert_eq!(camera, want);
 
     let (mut c2, mut d2) = (vec![0u16; W * H], vec![0u16; W * H]);
     let mut t = Target::new(W, H, Color::Rgb565(&mut c2), &mut d2).unwrap();
     let mut scratch = vec![ScreenVertex::default(); rest.len()];
+    let tris: Vec<[u16; 3]> = level.triangles().collect();
     let s2 = draw_posed(
         &mut t,
         &want,
         &pos,
         Some(&nrm),
-        view.colors(),
+        level.colors(),
         &tris,
         &mut scratch,
     )
@@ -251,24 +255,89 @@ fn the_clip_framing_reaches_the_chest_and_centres_the_face() {
     assert!(y <= H as f32 && y > 0.8 * H as f32, "chest line at row {y}");
 }
 
-/// An avatar file without normals is shaded with area-weighted normals of its full mesh, whatever
-/// level is drawn, and the plan's triangle buffer holds that mesh.
+/// An avatar file without normals is shaded with area-weighted normals of the level's own
+/// triangles, held in the plan's rest-normal buffer.
 #[test]
-fn normals_are_derived_from_the_full_mesh_when_the_file_has_none() {
+fn normals_are_derived_from_the_level_when_the_file_has_none() {
     let view = AvatarView::parse(AVATAR).unwrap();
     let mut repr: AvatarRepr<'_> = view.repr().clone();
-    repr.normals = None;
+    for level in repr.levels.iter_mut() {
+        level.normals = None;
+    }
     let bytes = write(&repr).unwrap();
     let bare = AvatarView::parse(&bytes).unwrap();
     let lod = bare.lod_count() - 1;
+    let level = bare.level(lod).unwrap();
     let plan = FramePlan::for_avatar(&bare, lod, W, H).unwrap();
-    assert_eq!(plan.triangles, bare.triangle_count(0));
+    assert_eq!(plan.derived_normals, level.vertex_count());
     let mut b = Owned::new(&plan, None);
     let p = Pipeline::start(&bare, lod, b.buffers()).unwrap();
-    assert_eq!(p.triangles(), bare.triangle_count(lod));
-    let rest: Vec<Vec3> = bare.positions().collect();
-    let full: Vec<[u16; 3]> = bare.triangles(0).collect();
+    assert_eq!(p.triangles(), level.triangle_count());
+    let rest: Vec<Vec3> = level.positions().collect();
+    let tris: Vec<[u16; 3]> = level.triangles().collect();
     let mut want = vec![[0.0; 3]; rest.len()];
-    raster::vertex_normals(&rest, &full, &mut want).unwrap();
+    raster::vertex_normals(&rest, &tris[..], &mut want).unwrap();
     assert!(b.rest_normals == want);
+}
+
+/// Drawing in bands of any height writes exactly the whole image's pixels, band by band, with
+/// the same stats, at every level, in both pixel formats.
+#[test]
+fn bands_are_the_whole_image_byte_for_byte() {
+    let view = AvatarView::parse(AVATAR).unwrap();
+    let joints = lifted();
+    for lod in 0..view.lod_count() {
+        let plan = FramePlan::for_avatar(&view, lod, W, H).unwrap();
+        let mut b = Owned::new(&plan, None);
+        let mut p = Pipeline::start(&view, lod, b.buffers()).unwrap();
+        p.pose(&joints).unwrap();
+        let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
+        p.fit(&mut fit);
+        let camera = fit.camera(W, H);
+        let (mut whole, mut depth) = (vec![0u8; 3 * W * H], vec![0u16; W * H]);
+        let want = {
+            let mut t = Target::new(W, H, Color::Rgb888(&mut whole), &mut depth).unwrap();
+            p.draw(&camera, &mut t).unwrap()
+        };
+        let (mut whole565, mut depth) = (vec![0u16; W * H], vec![0u16; W * H]);
+        let want565 = {
+            let mut t = Target::new(W, H, Color::Rgb565(&mut whole565), &mut depth).unwrap();
+            p.draw(&camera, &mut t).unwrap()
+        };
+        assert_eq!(want, want565);
+        for rows in [1, 7, 48, 51, 239] {
+            let (mut band, mut bd) = (vec![0u8; 3 * W * rows], vec![0u16; W * rows]);
+            let mut out = vec![0u8; 3 * W * H];
+            let mut next = 0;
+            let got = {
+                let mut t = Target::band(W, H, rows, Color::Rgb888(&mut band), &mut bd).unwrap();
+                p.draw_banded(&camera, &mut t, |t| {
+                    assert_eq!(t.top(), next, "bands in order");
+                    let px = t.rgb888().unwrap();
+                    out[3 * W * t.top()..][..px.len()].copy_from_slice(px);
+                    next = t.top() + t.rows();
+                })
+                .unwrap()
+            };
+            assert_eq!(next, H, "lod {lod}, {rows} rows: every row handed over");
+            assert_eq!(got, want, "lod {lod}, {rows} rows: stats");
+            assert!(out == whole, "lod {lod}, {rows} rows: pixels differ");
+
+            let (mut band, mut bd) = (vec![0u16; W * rows], vec![0u16; W * rows]);
+            let mut out = vec![0u16; W * H];
+            let got = {
+                let mut t = Target::band(W, H, rows, Color::Rgb565(&mut band), &mut bd).unwrap();
+                p.draw_banded(&camera, &mut t, |t| {
+                    let px = t.rgb565().unwrap();
+                    out[W * t.top()..][..px.len()].copy_from_slice(px);
+                })
+                .unwrap()
+            };
+            assert_eq!(got, want, "lod {lod}, {rows} rows: RGB565 stats");
+            assert!(
+                out == whole565,
+                "lod {lod}, {rows} rows: RGB565 pixels differ"
+            );
+        }
+    }
 }

@@ -4,7 +4,7 @@
 use super::*;
 use crate::graph::{L_ELBOW, L_HAND, L_SHOULDER, L_WRIST, NECK};
 use crate::math::{angle, angle_between, from_rodrigues, normalize_or, qconj, qmul, shortest_arc};
-use stgt_weights::avatar::{AvatarRepr, Bone, JointAnchor, write};
+use stgt_weights::avatar::{AvatarRepr, Bone, JointAnchor, Level, write};
 use stgt_weights::heapless;
 
 const W: Vec3 = [0.45, 1.15, 0.12];
@@ -144,19 +144,22 @@ fn sample_avatar() -> Vec<u8> {
     let tri = [0u8; 6];
     let skin_bones = [0u8; 4];
     let skin_weights = [255u8, 0, 0, 0];
-    let repr = AvatarRepr {
-        name: "synthetic arm",
+    let level = Level {
         vertex_count: 1,
-        position_scale: [1.0; 3],
-        position_offset: [0.0; 3],
         positions: &positions,
         normals: None,
-        lods: heapless::Vec::from_slice(&[&tri[..]]).unwrap(),
-        bones: heapless::Vec::from_slice(&bones).unwrap(),
+        triangles: &tri,
         skin_bones: &skin_bones,
         skin_weights: &skin_weights,
-        joints: heapless::Vec::from_slice(&anchors).unwrap(),
         colors: None,
+    };
+    let repr = AvatarRepr {
+        name: "synthetic arm",
+        position_scale: [1.0; 3],
+        position_offset: [0.0; 3],
+        levels: heapless::Vec::from_slice(&[level]).unwrap(),
+        bones: heapless::Vec::from_slice(&bones).unwrap(),
+        joints: heapless::Vec::from_slice(&anchors).unwrap(),
     };
     write(&repr).unwrap()
 }

@@ -91,27 +91,37 @@ fn screen(camera: &Camera, p: [f32; 3]) -> Option<[i64; 2]> {
 
 /// Runs `body` with a plotter that fills a radius-`r` square in the target's pixel format.
 fn with_pixels(target: &mut Target<'_>, rgb: [u8; 3], r: i64, body: &mut dyn FnMut(&mut Plot<'_>)) {
-    fn square<P: Pixels>(px: &mut P, packed: u32, w: usize, h: usize, r: i64, x: i64, y: i64) {
-        let (x0, x1) = ((x - r).max(0), (x + r).min(w as i64 - 1));
-        let (y0, y1) = ((y - r).max(0), (y + r).min(h as i64 - 1));
+    /// The held rows are image rows `top..top + rows`.
+    struct Rows {
+        w: usize,
+        top: i64,
+        bottom: i64,
+    }
+    fn square<P: Pixels>(px: &mut P, packed: u32, rows: &Rows, r: i64, x: i64, y: i64) {
+        let (x0, x1) = ((x - r).max(0), (x + r).min(rows.w as i64 - 1));
+        let (y0, y1) = ((y - r).max(rows.top), (y + r).min(rows.bottom));
         for yy in y0..=y1 {
             for xx in x0..=x1 {
-                // Non-negative and below w, h by the clamps above.
-                px.put(yy as usize * w + xx as usize, packed);
+                // Non-negative and inside the held rows by the clamps above.
+                px.put((yy - rows.top) as usize * rows.w + xx as usize, packed);
             }
         }
     }
-    let (w, h) = (target.width, target.height);
+    let rows = Rows {
+        w: target.width,
+        top: target.top as i64,
+        bottom: (target.top + target.rows) as i64 - 1,
+    };
     match &mut target.color {
         Color::Rgb565(c) => {
             let mut px = P565(c);
             let packed = P565::pack(rgb);
-            body(&mut |x, y| square(&mut px, packed, w, h, r, x, y));
+            body(&mut |x, y| square(&mut px, packed, &rows, r, x, y));
         }
         Color::Rgb888(c) => {
             let mut px = P888(c);
             let packed = P888::pack(rgb);
-            body(&mut |x, y| square(&mut px, packed, w, h, r, x, y));
+            body(&mut |x, y| square(&mut px, packed, &rows, r, x, y));
         }
     }
 }

@@ -42,7 +42,8 @@ pub use camera::{Bounds, Camera};
 pub use line::{draw_lines, draw_points};
 pub use target::{Color, Target, pack_rgb565, pack_rgb888};
 pub use triangle::{
-    Cull, DrawStats, ScreenVertex, Shading, draw_level_painted, draw_mesh, draw_mesh_painted,
+    CHUNK_TRIANGLES, Cull, DrawStats, ScreenVertex, Shading, Triangles, check_vertices,
+    chunk_count, chunk_rows, draw_mesh, draw_mesh_painted, project_vertices, raster_triangles,
     vertex_normals,
 };
 

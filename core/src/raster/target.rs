@@ -11,11 +11,21 @@ pub enum Color<'a> {
     Rgb888(&'a mut [u8]),
 }
 
-/// A framebuffer whose sizes have been checked against `width × height`.
+/// A framebuffer whose sizes have been checked: a whole `width × height` image, or a band of its
+/// rows (for drawing a frame in horizontal bands where RAM holds only a band, handing each finished
+/// band to a display driver). Drawing into a band writes exactly the pixels the whole image would
+/// have in those rows.
 #[derive(Debug)]
 pub struct Target<'a> {
     pub(super) width: usize,
+    /// Rows of the image.
     pub(super) height: usize,
+    /// The image row held at row 0 of the buffers.
+    pub(super) top: usize,
+    /// Rows held, from `top` (`height − top` at most).
+    pub(super) rows: usize,
+    /// Rows the buffers have room for.
+    capacity: usize,
     pub(super) color: Color<'a>,
     pub(super) depth: &'a mut [u16],
 }
@@ -29,10 +39,29 @@ impl<'a> Target<'a> {
         color: Color<'a>,
         depth: &'a mut [u16],
     ) -> Result<Self, Error> {
+        Self::band(width, height, height, color, depth)
+    }
+
+    /// Wraps caller buffers for bands of `rows` rows of a `width × height` image, starting with the
+    /// top band (image rows `0..rows`); `color` and `depth` need room for `width·rows` pixels as in
+    /// [`Target::new`]. `rows` is at least 1 and at most `height`.
+    pub fn band(
+        width: usize,
+        height: usize,
+        rows: usize,
+        color: Color<'a>,
+        depth: &'a mut [u16],
+    ) -> Result<Self, Error> {
         if width == 0 || height == 0 || width > MAX_DIM || height > MAX_DIM {
             return Err(Error::FramebufferSize { width, height });
         }
-        let pixels = width * height;
+        if rows == 0 || rows > height {
+            return Err(Error::FramebufferSize {
+                width,
+                height: rows,
+            });
+        }
+        let pixels = width * rows;
         let (needed, max) = match &color {
             Color::Rgb565(c) => (pixels, c.len()),
             Color::Rgb888(c) => (3 * pixels, c.len()),
@@ -49,6 +78,9 @@ impl<'a> Target<'a> {
         Ok(Target {
             width,
             height,
+            top: 0,
+            rows,
+            capacity: rows,
             color,
             depth,
         })
@@ -59,14 +91,52 @@ impl<'a> Target<'a> {
         self.width
     }
 
-    /// Height in pixels.
+    /// Height of the image in pixels (of the whole image, also for a band).
     pub fn height(&self) -> usize {
         self.height
     }
 
-    /// Fills the colour buffer with `rgb` and resets depth to [`DEPTH_FAR`].
+    /// The image row the buffers' first row holds (0 for a whole image).
+    pub fn top(&self) -> usize {
+        self.top
+    }
+
+    /// Image rows the buffers hold now, from [`Target::top`] (the last band may be shorter).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Whether the buffers hold the whole image.
+    pub fn is_whole(&self) -> bool {
+        self.rows == self.height
+    }
+
+    /// Moves the band to start at image row `top` (below the last row: an empty band), holding
+    /// as many rows as fit. The pixels are left as they were; clear before drawing.
+    pub fn set_top(&mut self, top: usize) {
+        self.top = top.min(self.height);
+        self.rows = self.capacity.min(self.height - self.top);
+    }
+
+    /// The held rows' colours when the buffer is RGB565 (`width · rows` entries, top row first).
+    pub fn rgb565(&self) -> Option<&[u16]> {
+        match &self.color {
+            Color::Rgb565(c) => c.get(..self.width * self.rows),
+            Color::Rgb888(_) => None,
+        }
+    }
+
+    /// The held rows' colours when the buffer is RGB888 (`3 · width · rows` bytes, top row first).
+    pub fn rgb888(&self) -> Option<&[u8]> {
+        match &self.color {
+            Color::Rgb888(c) => c.get(..3 * self.width * self.rows),
+            Color::Rgb565(_) => None,
+        }
+    }
+
+    /// Fills the held rows' colours with `rgb` and resets their depth to [`DEPTH_FAR`].
     pub fn clear(&mut self, rgb: [u8; 3]) {
-        let pixels = self.width * self.height;
+        let pixels = self.width * self.rows;
         match &mut self.color {
             Color::Rgb565(c) => c
                 .iter_mut()
@@ -85,7 +155,7 @@ impl<'a> Target<'a> {
 
     /// Clears only the depth buffer (for drawing a second mesh that must not be hidden by the first).
     pub fn clear_depth(&mut self) {
-        let pixels = self.width * self.height;
+        let pixels = self.width * self.rows;
         self.depth
             .iter_mut()
             .take(pixels)

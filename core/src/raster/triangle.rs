@@ -3,6 +3,7 @@
 
 use super::target::{P565, P888, Pixels};
 use super::{Camera, Color, Error, GUARD_PX, SUBPIXEL_BITS, Target};
+use stgt_weights::avatar::TRIANGLE_BYTES;
 
 /// A vertex after projection: 28.4 fixed-point pixel position, depth in `0..=65534`, Lambert shade
 /// in `0..=255` (used only with vertex normals). `valid` is false for non-finite or out-of-band input.
@@ -58,6 +59,18 @@ pub struct DrawStats {
     pub pixels: usize,
 }
 
+impl DrawStats {
+    /// Both counts together (two bands of one image, two meshes).
+    pub fn plus(&self, other: &DrawStats) -> DrawStats {
+        DrawStats {
+            drawn: self.drawn + other.drawn,
+            culled: self.culled + other.culled,
+            skipped: self.skipped + other.skipped,
+            pixels: self.pixels + other.pixels,
+        }
+    }
+}
+
 const ONE: i64 = 1 << SUBPIXEL_BITS;
 const HALF: i64 = ONE / 2;
 const FIXED: f32 = ONE as f32;
@@ -98,39 +111,191 @@ pub fn draw_mesh_painted(
     shading: &Shading,
     scratch: &mut [ScreenVertex],
 ) -> Result<DrawStats, Error> {
-    draw_level_painted(
-        target, camera, positions, normals, colors, triangles, None, shading, scratch,
-    )
+    check_vertices(positions.len(), colors, triangles)?;
+    project_vertices(camera, positions, normals, shading, scratch)?;
+    Ok(raster_triangles(
+        target,
+        positions,
+        normals.is_some(),
+        colors,
+        triangles,
+        shading,
+        scratch,
+        None,
+    ))
 }
 
-/// [`draw_mesh_painted`] projecting only the vertices listed in `only` (which must include every
-/// index `triangles` uses: a level of detail's own vertex list; `None` is every vertex), so a
-/// coarse level costs its vertices, not the whole mesh's. Entries of `scratch` for other vertices
-/// are left as they were. An index in `only` past `positions` is [`Error::VertexOutOfRange`]
-/// before anything is drawn.
-#[allow(clippy::too_many_arguments)]
-pub fn draw_level_painted(
-    target: &mut Target<'_>,
+/// A triangle index list as the rasterizer reads it: in memory (`[[u16; 3]]`) or in place in an
+/// avatar file (`[[u8; 6]]`, three little-endian `u16` each, any alignment).
+pub trait Triangles {
+    /// Number of triangles.
+    fn count(&self) -> usize;
+    /// Triangle `i`, or `None` past the end.
+    fn at(&self, i: usize) -> Option<[u16; 3]>;
+    /// The triangles, in drawing order.
+    fn each(&self) -> impl Iterator<Item = [u16; 3]> + '_ {
+        (0..self.count()).filter_map(|i| self.at(i))
+    }
+}
+
+impl Triangles for [[u16; 3]] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> Option<[u16; 3]> {
+        self.get(i).copied()
+    }
+}
+
+impl Triangles for [[u8; TRIANGLE_BYTES]] {
+    #[inline(always)]
+    fn count(&self) -> usize {
+        self.len()
+    }
+    #[inline(always)]
+    fn at(&self, i: usize) -> Option<[u16; 3]> {
+        self.get(i).map(|&[a0, a1, b0, b1, c0, c1]| {
+            [
+                u16::from_le_bytes([a0, a1]),
+                u16::from_le_bytes([b0, b1]),
+                u16::from_le_bytes([c0, c1]),
+            ]
+        })
+    }
+}
+
+/// Triangles per chunk of a banded draw's row index ([`chunk_rows`]): a band walks only the
+/// chunks whose rows meet it, so the four of five bands a triangle misses cost a compare per
+/// chunk instead of one per triangle.
+pub const CHUNK_TRIANGLES: usize = 16;
+
+/// Entries of a row index for `triangles` triangles: one per [`CHUNK_TRIANGLES`].
+pub const fn chunk_count(triangles: usize) -> usize {
+    triangles.div_ceil(CHUNK_TRIANGLES)
+}
+
+/// The row index of a banded draw, once per frame after [`project_vertices`]: for each chunk of
+/// [`CHUNK_TRIANGLES`] triangles, the image rows `[first, last]` its triangles can touch or be
+/// counted in (the first pixel-centre row of each, and the last; a triangle with an invalid or
+/// missing vertex counts as row −1, which the top band holds). Rows outside the image belong to
+/// the top and bottom bands.
+///
+/// Errors: [`Error::CapacityExceeded`] for an `out` shorter than [`chunk_count`].
+pub fn chunk_rows<T: Triangles + ?Sized>(
+    triangles: &T,
+    scratch: &[ScreenVertex],
+    out: &mut [[i16; 2]],
+) -> Result<(), Error> {
+    let n = triangles.count();
+    let chunks = chunk_count(n);
+    let max = out.len();
+    let out = out.get_mut(..chunks).ok_or(Error::CapacityExceeded {
+        needed: chunks,
+        max,
+    })?;
+    for (k, o) in out.iter_mut().enumerate() {
+        let (mut first, mut last) = (i64::MAX, i64::MIN);
+        let end = (k * CHUNK_TRIANGLES + CHUNK_TRIANGLES).min(n);
+        for i in k * CHUNK_TRIANGLES..end {
+            let vertices = triangles.at(i).and_then(|t| {
+                let get = |v: u16| scratch.get(usize::from(v)).filter(|s| s.valid);
+                Some([get(t[0])?, get(t[1])?, get(t[2])?])
+            });
+            let (top, bottom) = match vertices {
+                Some([a, b, c]) => {
+                    let top = first_centre(a.y.min(b.y).min(c.y));
+                    (top, top.max(last_centre(a.y.max(b.y).max(c.y))))
+                }
+                None => (-1, -1),
+            };
+            first = first.min(top);
+            last = last.max(bottom);
+        }
+        // Rows of valid vertices are within the guard band (±2¹³ px), so they fit i16.
+        let row = |r: i64| r.clamp(i64::from(i16::MIN), i64::from(i16::MAX)) as i16;
+        *o = [row(first), row(last)];
+    }
+    Ok(())
+}
+
+/// Checks `colors` (one per vertex) and every triangle index against `n` vertices.
+pub fn check_vertices<T: Triangles + ?Sized>(
+    n: usize,
+    colors: Option<&[[u8; 3]]>,
+    triangles: &T,
+) -> Result<(), Error> {
+    if let Some(len) = colors.map(<[_]>::len)
+        && len != n
+    {
+        return Err(Error::LengthMismatch {
+            expected: n,
+            actual: len,
+        });
+    }
+    if let Some(vertex) = triangles.each().flatten().find(|&i| usize::from(i) >= n) {
+        return Err(Error::VertexOutOfRange {
+            vertex: usize::from(vertex),
+            vertices: n,
+        });
+    }
+    Ok(())
+}
+
+/// The lighting of [`Shading`]: the light direction normalised once.
+struct Lambert {
+    light: [f32; 3],
+    ambient: f32,
+    diffuse: f32,
+}
+
+impl Lambert {
+    fn new(shading: &Shading) -> Self {
+        let l = unit(shading.light);
+        Lambert {
+            light: if l == [0.0; 3] { [0.0, 0.0, 1.0] } else { l },
+            ambient: shading.ambient,
+            diffuse: shading.diffuse,
+        }
+    }
+
+    /// Shade level `0..=255` of a unit normal.
+    #[inline(always)]
+    fn shade(&self, nrm: [f32; 3]) -> f32 {
+        let l = self.light;
+        let d = crate::math::max(nrm[0] * l[0] + nrm[1] * l[1] + nrm[2] * l[2], 0.0);
+        // `max` already maps a NaN dot product to 0; a NaN ambient or diffuse term would still
+        // reach `clamp`, which passes NaN through, so it is mapped to black here.
+        let i = self.ambient + self.diffuse * d;
+        if i.is_nan() {
+            0.0
+        } else {
+            255.0 * i.clamp(0.0, 1.0)
+        }
+    }
+}
+
+/// The first half of [`draw_mesh_painted`]: projects every vertex into `scratch` (with its smooth
+/// shade when `normals` are given). Once per frame, however many bands the frame is drawn in.
+///
+/// Errors: [`Error::LengthMismatch`] for `normals` of another length than `positions`,
+/// [`Error::CapacityExceeded`] for a `scratch` shorter than it; nothing is written then.
+pub fn project_vertices(
     camera: &Camera,
     positions: &[[f32; 3]],
     normals: Option<&[[f32; 3]]>,
-    colors: Option<&[[u8; 3]]>,
-    triangles: &[[u16; 3]],
-    only: Option<&[u16]>,
     shading: &Shading,
     scratch: &mut [ScreenVertex],
-) -> Result<DrawStats, Error> {
+) -> Result<(), Error> {
     let n = positions.len();
-    for len in [normals.map(<[_]>::len), colors.map(<[_]>::len)]
-        .into_iter()
-        .flatten()
+    if let Some(len) = normals.map(<[_]>::len)
+        && len != n
     {
-        if len != n {
-            return Err(Error::LengthMismatch {
-                expected: n,
-                actual: len,
-            });
-        }
+        return Err(Error::LengthMismatch {
+            expected: n,
+            actual: len,
+        });
     }
     if scratch.len() < n {
         return Err(Error::CapacityExceeded {
@@ -138,75 +303,63 @@ pub fn draw_level_painted(
             max: scratch.len(),
         });
     }
-    let listed = only.into_iter().flatten();
-    if let Some(&vertex) = triangles
-        .iter()
-        .flatten()
-        .chain(listed)
-        .find(|&&i| usize::from(i) >= n)
-    {
-        return Err(Error::VertexOutOfRange {
-            vertex: usize::from(vertex),
-            vertices: n,
-        });
-    }
-    let light = {
-        let l = unit(shading.light);
-        if l == [0.0; 3] { [0.0, 0.0, 1.0] } else { l }
-    };
-    let lambert = |nrm: [f32; 3]| {
-        let d = crate::math::max(
-            nrm[0] * light[0] + nrm[1] * light[1] + nrm[2] * light[2],
-            0.0,
-        );
-        // `max` already maps a NaN dot product to 0; a NaN ambient or diffuse term would still
-        // reach `clamp`, which passes NaN through, so it is mapped to black here.
-        let i = shading.ambient + shading.diffuse * d;
-        if i.is_nan() {
-            0.0
-        } else {
-            255.0 * i.clamp(0.0, 1.0)
+    let lambert = Lambert::new(shading);
+    match normals {
+        Some(nr) => {
+            for ((p, nrm), s) in positions.iter().zip(nr).zip(scratch.iter_mut()) {
+                *s = project(camera, p, lambert.shade(*nrm));
+            }
         }
-    };
-
-    let shade_of = |k: usize| match normals.and_then(|nr| nr.get(k)) {
-        Some(nrm) => lambert(*nrm),
-        None => 0.0,
-    };
-    match only {
         None => {
-            for (k, (p, s)) in positions.iter().zip(scratch.iter_mut()).enumerate() {
-                *s = project(camera, p, shade_of(k));
-            }
-        }
-        Some(vertices) => {
-            for &v in vertices {
-                let k = usize::from(v);
-                if let (Some(p), Some(s)) = (positions.get(k), scratch.get_mut(k)) {
-                    *s = project(camera, p, shade_of(k));
-                }
+            for (p, s) in positions.iter().zip(scratch.iter_mut()) {
+                *s = project(camera, p, 0.0);
             }
         }
     }
+    Ok(())
+}
 
-    let (w, h) = (target.width, target.height);
+/// The second half of [`draw_mesh_painted`]: scans `triangles` of the projected `scratch` into
+/// the rows `target` holds (a whole image, or one band of it: the same pixels either way), smooth
+/// shaded when the projection had normals (`smooth`), flat from `positions` otherwise. Indices
+/// past `scratch` or `colors` are skipped (check them once with [`check_vertices`]). Counts each
+/// triangle in the band holding its top row, so the bands' [`DrawStats`] add up to the whole
+/// image's. `chunk_rows` ([`chunk_rows`] of this frame) lets a band skip the chunks that miss it;
+/// without it a band tests every triangle, with the same result.
+#[allow(clippy::too_many_arguments)]
+pub fn raster_triangles<T: Triangles + ?Sized>(
+    target: &mut Target<'_>,
+    positions: &[[f32; 3]],
+    smooth: bool,
+    colors: Option<&[[u8; 3]]>,
+    triangles: &T,
+    shading: &Shading,
+    scratch: &[ScreenVertex],
+    chunk_rows: Option<&[[i16; 2]]>,
+) -> DrawStats {
+    let lambert = Lambert::new(shading);
     let ctx = Ctx {
-        width: w,
-        height: h,
+        width: target.width,
+        height: target.height,
+        top: target.top,
+        bottom: (target.top + target.rows).saturating_sub(1),
         positions,
-        scratch: &*scratch,
+        scratch,
         triangles,
         shading,
         colors,
-        smooth: normals.is_some(),
+        smooth,
         lambert: &lambert,
+        chunk_rows,
     };
+    if target.rows == 0 {
+        return DrawStats::default();
+    }
     let depth = &mut *target.depth;
-    let stats = match &mut target.color {
+    match &mut target.color {
         Color::Rgb565(c) => ctx.run(&mut P565(c), depth),
         Color::Rgb888(c) => ctx.run(&mut P888(c), depth),
-    };
-    Ok(stats)
+    }
 }
 
 /// One vertex on screen: 28.4 position, depth, its shade; invalid (and zero) outside the guard
@@ -226,19 +379,24 @@ fn project(camera: &Camera, p: &[f32; 3], shade: f32) -> ScreenVertex {
     }
 }
 
-struct Ctx<'c, L: Fn([f32; 3]) -> f32> {
+struct Ctx<'c, T: Triangles + ?Sized> {
     width: usize,
+    /// Rows of the image.
     height: usize,
+    /// Image rows held by the buffers: `top..=bottom`.
+    top: usize,
+    bottom: usize,
     positions: &'c [[f32; 3]],
     scratch: &'c [ScreenVertex],
-    triangles: &'c [[u16; 3]],
+    triangles: &'c T,
     shading: &'c Shading,
     colors: Option<&'c [[u8; 3]]>,
     smooth: bool,
-    lambert: &'c L,
+    lambert: &'c Lambert,
+    chunk_rows: Option<&'c [[i16; 2]]>,
 }
 
-impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
+impl<T: Triangles + ?Sized> Ctx<'_, T> {
     fn run<P: Pixels>(&self, px: &mut P, depth: &mut [u16]) -> DrawStats {
         // Shade level → packed colour, so the inner loop does one table load per pixel.
         let mut lut = [0u32; 256];
@@ -247,17 +405,70 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
             let [r, g, b] = self.shading.color;
             *e = P::pack([scale(r), scale(g), scale(b)]);
         }
+        let rows = BandRows::new(self.top, self.bottom, self.height);
         let mut stats = DrawStats::default();
-        for t in self.triangles {
-            let get = |i: u16| self.scratch.get(usize::from(i)).copied();
+        let n = self.triangles.count();
+        // A whole image, or a band without a row index, is one chunk of every triangle.
+        let (chunk, index) = match (&rows, self.chunk_rows) {
+            (BandRows::Band(_), Some(index)) => (CHUNK_TRIANGLES, index),
+            _ => (n.max(1), &[][..]),
+        };
+        for (k, start) in (0..n).step_by(chunk).enumerate() {
+            if let (BandRows::Band(band), Some(&[first, last])) = (&rows, index.get(k))
+                && !band.visits(first, last)
+            {
+                continue;
+            }
+            self.chunk(
+                start..(start + chunk).min(n),
+                &rows,
+                &lut,
+                px,
+                depth,
+                &mut stats,
+            );
+        }
+        stats
+    }
+
+    /// The triangles `range` of a pass over `rows`, counted into `stats`.
+    #[inline(always)]
+    fn chunk<P: Pixels>(
+        &self,
+        range: core::ops::Range<usize>,
+        rows: &BandRows,
+        lut: &[u32; 256],
+        px: &mut P,
+        depth: &mut [u16],
+        stats: &mut DrawStats,
+    ) {
+        for i in range {
+            let Some(t) = self.triangles.at(i) else {
+                continue;
+            };
+            let get = |i: u16| self.scratch.get(usize::from(i));
             let (Some(a), Some(b), Some(c)) = (get(t[0]), get(t[1]), get(t[2])) else {
-                stats.skipped += 1;
+                stats.skipped += usize::from(self.top == 0);
                 continue;
             };
             if !(a.valid && b.valid && c.valid) {
-                stats.skipped += 1;
+                // Counted by the top band.
+                stats.skipped += usize::from(self.top == 0);
                 continue;
             }
+            let home = match rows {
+                BandRows::Whole => true,
+                BandRows::Band(band) => {
+                    let min_y = a.y.min(b.y).min(c.y);
+                    let home = band.holds_top(min_y);
+                    if !home && !band.meets(min_y, a.y.max(b.y).max(c.y)) {
+                        continue;
+                    }
+                    home
+                }
+            };
+            let (a, b, c) = (*a, *b, *c);
+            let count = usize::from(home);
             let area = edge([a.x, a.y], [b.x, b.y], [c.x, c.y]);
             // Front faces are counter-clockwise in the world (y up), hence negative area in screen
             // coordinates (y down); the scan wants positive area, so front faces swap b and c.
@@ -265,22 +476,23 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 ([a, c, b], -area, false)
             } else if area > 0 {
                 if self.shading.cull == Cull::Back {
-                    stats.culled += 1;
+                    stats.culled += count;
                     continue;
                 }
                 ([a, b, c], area, true)
             } else {
-                stats.skipped += 1;
+                stats.skipped += count;
                 continue;
             };
-            // Most triangles of an avatar at signage size cover no pixel centre: count them as
-            // drawn (they were) without setting up their colours and gradients.
+            stats.drawn += count;
+            // Most triangles of an avatar at signage size cover no pixel centre: they were drawn,
+            // without setting up their colours and gradients.
             let Some(bbox) = pixel_box(
                 [[a.x, a.y], [b.x, b.y], [c.x, c.y]],
                 self.width,
-                self.height,
+                self.top,
+                self.bottom,
             ) else {
-                stats.drawn += 1;
                 continue;
             };
             // The vertex colours in the scan's vertex order (front faces swapped b and c).
@@ -305,9 +517,8 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 };
                 let nrm = unit(cross(sub(p(t[1]), p(t[0])), sub(p(t[2]), p(t[0]))));
                 let nrm = if back { nrm.map(|x| -x) } else { nrm };
-                (self.lambert)(nrm)
+                self.lambert.shade(nrm)
             };
-            stats.drawn += 1;
             // `1 / area` as f32: through i32 where it fits, the same rounded value without the
             // 64-bit conversion a 32-bit core calls a routine for.
             let area_f = i32::try_from(area).map_or(area as f32, |a| a as f32);
@@ -316,14 +527,78 @@ impl<L: Fn([f32; 3]) -> f32> Ctx<'_, L> {
                 inv: 1.0 / area_f,
                 bbox,
                 flat,
+                top: self.top,
             };
             stats.pixels += match (self.smooth, paint) {
-                (true, None) => scan::<P, true>(&tri, &lut, self.width, px, depth),
-                (false, None) => scan::<P, false>(&tri, &lut, self.width, px, depth),
+                (true, None) => scan::<P, true>(&tri, lut, self.width, px, depth),
+                (false, None) => scan::<P, false>(&tri, lut, self.width, px, depth),
                 (smooth, Some(c)) => scan_painted::<P>(&tri, smooth, c, self.width, px, depth),
             };
         }
-        stats
+    }
+}
+
+/// The rows a raster pass covers: the whole image, or a band of it.
+enum BandRows {
+    Whole,
+    Band(Band),
+}
+
+/// A band's rows as 28.4 thresholds on vertex y, so that the per-triangle band tests are i32
+/// compares: pixel row `r` has its centre at `16·r + 8`.
+struct Band {
+    /// A triangle whose top row is in the band has its least y above this (`None`: the band is
+    /// the image's top, which also holds the rows above the image).
+    above: Option<i32>,
+    /// … and at or below this (`None`: the band is the image's bottom, which also holds the rows
+    /// below it).
+    below: Option<i32>,
+    /// The band's first and last pixel centres.
+    first: i32,
+    last: i32,
+    /// The band's first and last image rows.
+    top: i16,
+    bottom: i16,
+}
+
+impl BandRows {
+    fn new(top: usize, bottom: usize, height: usize) -> BandRows {
+        if top == 0 && bottom + 1 >= height {
+            return BandRows::Whole;
+        }
+        // Rows are below MAX_DIM = 2048, so every threshold fits i32 easily.
+        let centre = |r: usize| (r as i32) * ONE as i32 + HALF as i32;
+        BandRows::Band(Band {
+            above: (top > 0).then(|| centre(top) - ONE as i32),
+            below: (bottom + 1 < height).then(|| centre(bottom)),
+            first: centre(top),
+            last: centre(bottom),
+            top: top as i16,
+            bottom: bottom as i16,
+        })
+    }
+}
+
+impl Band {
+    /// Whether a triangle with least y `min_y` has its top row (the first pixel centre at or
+    /// below `min_y`, clamped to the image) in this band: `⌈(min_y − 8) / 16⌉` in `top..=bottom`.
+    #[inline(always)]
+    fn holds_top(&self, min_y: i32) -> bool {
+        self.above.is_none_or(|t| min_y > t) && self.below.is_none_or(|b| min_y <= b)
+    }
+
+    /// Whether a chunk of [`chunk_rows`] `[first, last]` has a triangle to scan or count here:
+    /// rows meeting the band's, or rows above (below) the image when the band is its top
+    /// (bottom).
+    #[inline(always)]
+    fn visits(&self, first: i16, last: i16) -> bool {
+        (self.below.is_none() || first <= self.bottom) && (self.above.is_none() || last >= self.top)
+    }
+
+    /// Whether pixel centres of the band lie between `min_y` and `max_y`.
+    #[inline(always)]
+    fn meets(&self, min_y: i32, max_y: i32) -> bool {
+        min_y <= self.last && max_y >= self.first
     }
 }
 
@@ -398,28 +673,39 @@ struct PixelBox {
     small: bool,
 }
 
-fn pixel_box(v: [[i32; 2]; 3], width: usize, height: usize) -> Option<PixelBox> {
-    let xs = v.map(|p| i64::from(p[0]));
-    let ys = v.map(|p| i64::from(p[1]));
-    let lo = |c: [i64; 3]| c[0].min(c[1]).min(c[2]);
-    let hi = |c: [i64; 3]| c[0].max(c[1]).max(c[2]);
-    // Pixel i has its centre at 16·i + 8; the first centre ≥ min is ceil((min − 8) / 16) and the
-    // last ≤ max is floor((max − 8) / 16); `>>` floors for negative values too.
-    let first = |m: i64| (m - HALF + ONE - 1) >> SUBPIXEL_BITS;
-    let last = |m: i64| (m - HALF) >> SUBPIXEL_BITS;
-    let x0 = first(lo(xs)).max(0);
-    let y0 = first(lo(ys)).max(0);
-    let x1 = last(hi(xs)).min(width as i64 - 1);
-    let y1 = last(hi(ys)).min(height as i64 - 1);
+/// The first pixel row or column whose centre is at or after the 28.4 coordinate `m`: pixel `i`
+/// has its centre at `16·i + 8`, so this is `ceil((m − 8) / 16)` (`>>` floors negative values too).
+#[inline(always)]
+fn first_centre(m: i32) -> i64 {
+    (i64::from(m) - HALF + ONE - 1) >> SUBPIXEL_BITS
+}
+
+/// The last pixel row or column whose centre is at or before `m`: `floor((m − 8) / 16)`.
+#[inline(always)]
+fn last_centre(m: i32) -> i64 {
+    (i64::from(m) - HALF) >> SUBPIXEL_BITS
+}
+
+/// [`PixelBox`] of `v` in the image rows `top..=bottom` of a `width`-pixel-wide target.
+fn pixel_box(v: [[i32; 2]; 3], width: usize, top: usize, bottom: usize) -> Option<PixelBox> {
+    let xs = v.map(|p| p[0]);
+    let ys = v.map(|p| p[1]);
+    let lo = |c: [i32; 3]| c[0].min(c[1]).min(c[2]);
+    let hi = |c: [i32; 3]| c[0].max(c[1]).max(c[2]);
+    let x0 = first_centre(lo(xs)).max(0);
+    let y0 = first_centre(lo(ys)).max(top as i64);
+    let x1 = last_centre(hi(xs)).min(width as i64 - 1);
+    let y1 = last_centre(hi(ys)).min(bottom as i64);
     if x0 > x1 || y0 > y1 {
         return None;
     }
+    let span = |c: [i32; 3]| i64::from(hi(c)) - i64::from(lo(c));
     Some(PixelBox {
         x0: x0 as usize,
         x1: x1 as usize,
         y0: y0 as usize,
         y1: y1 as usize,
-        small: hi(xs) - lo(xs) < SMALL_SPAN && hi(ys) - lo(ys) < SMALL_SPAN,
+        small: span(xs) < SMALL_SPAN && span(ys) < SMALL_SPAN,
     })
 }
 
@@ -487,7 +773,7 @@ fn for_each_pixel(
     height: usize,
     f: impl FnMut(usize, usize, f32, f32),
 ) {
-    if let Some(b) = pixel_box(v, width, height) {
+    if let Some(b) = pixel_box(v, width, 0, height - 1) {
         scan_in(v, &b, f);
     }
 }
@@ -586,6 +872,8 @@ struct Tri {
     /// Its pixel-centre box, known non-empty.
     bbox: PixelBox,
     flat: f32,
+    /// The image row at row 0 of the buffers.
+    top: usize,
 }
 
 /// The depth-tested fill shared by every shading mode: for each pixel centre inside `tri`,
@@ -609,7 +897,8 @@ fn fill<P: Pixels>(
         &tri.bbox,
         |x, y, w1, w2| {
             let z = a.depth + w1 * dz1 + w2 * dz2;
-            let i = y * width + x;
+            // `y ≥ top`: the box was clipped to the held rows.
+            let i = (y - tri.top) * width + x;
             if let Some(d) = depth.get_mut(i) {
                 // Saturating cast: rounding overshoot past 0 or 65534 cannot wrap.
                 let zq = sat_u16(z);
@@ -685,9 +974,9 @@ fn scan_painted<P: Pixels>(
 
 /// Area-weighted vertex normals of a triangle mesh (rest normals for skinning), unit length or zero
 /// for vertices on no finite, non-degenerate triangle. `out` needs `positions.len()` entries.
-pub fn vertex_normals(
+pub fn vertex_normals<T: Triangles + ?Sized>(
     positions: &[[f32; 3]],
-    triangles: &[[u16; 3]],
+    triangles: &T,
     out: &mut [[f32; 3]],
 ) -> Result<(), Error> {
     let n = positions.len();
@@ -697,21 +986,21 @@ pub fn vertex_normals(
             max: out.len(),
         });
     }
-    if let Some(&vertex) = triangles.iter().flatten().find(|&&i| usize::from(i) >= n) {
+    if let Some(vertex) = triangles.each().flatten().find(|&i| usize::from(i) >= n) {
         return Err(Error::VertexOutOfRange {
             vertex: usize::from(vertex),
             vertices: n,
         });
     }
     out.iter_mut().take(n).for_each(|o| *o = [0.0; 3]);
-    for t in triangles {
+    for t in triangles.each() {
         let p = |i: u16| positions.get(usize::from(i)).copied().unwrap_or([0.0; 3]);
         // The unnormalised cross product is twice the area times the unit normal: area weighting.
         let fnrm = cross(sub(p(t[1]), p(t[0])), sub(p(t[2]), p(t[0])));
         if !fnrm.iter().all(|v| v.is_finite()) {
             continue;
         }
-        for &i in t {
+        for i in t {
             if let Some(o) = out.get_mut(usize::from(i)) {
                 *o = [o[0] + fnrm[0], o[1] + fnrm[1], o[2] + fnrm[2]];
             }
@@ -1216,11 +1505,11 @@ mod tests {
             [5.0; 3],
         ];
         let mut out = [[9.0; 3]; 5];
-        vertex_normals(&p, &[[0, 1, 2], [0, 2, 3]], &mut out).unwrap();
+        vertex_normals(&p, &[[0u16, 1, 2], [0, 2, 3]][..], &mut out).unwrap();
         assert_eq!(&out[..4], &[[0.0, 0.0, 1.0]; 4]);
         assert_eq!(out[4], [0.0; 3], "unused vertex");
         assert_eq!(
-            vertex_normals(&p, &[[0, 1, 5]], &mut out).unwrap_err(),
+            vertex_normals(&p, &[[0u16, 1, 5]][..], &mut out).unwrap_err(),
             Error::VertexOutOfRange {
                 vertex: 5,
                 vertices: 5

@@ -23,6 +23,7 @@
 //! across runs and targets (no FMA contraction in Rust unless asked for).
 
 use crate::Error;
+use stgt_weights::avatar::{NORMAL_BYTES, POSITION_BYTES};
 
 /// A skinning matrix: rows are the output x, y, z; column 3 is the translation.
 pub type Mat3x4 = [[f32; 4]; 3];
@@ -42,10 +43,11 @@ pub const INFLUENCES: usize = 4;
 pub enum RestPositions<'a> {
     /// Already dequantised positions.
     Float(&'a [[f32; 3]]),
-    /// Quantised positions; the rest position is `q * scale + offset` per axis.
+    /// Quantised positions read in place from an avatar file (three little-endian `i16` each,
+    /// any alignment); the rest position is `q * scale + offset` per axis.
     Quantised {
-        /// Quantised coordinates.
-        positions: &'a [[i16; 3]],
+        /// Quantised coordinates, as stored.
+        positions: &'a [[u8; POSITION_BYTES]],
         /// Per-axis step.
         scale: [f32; 3],
         /// Per-axis offset (the value of `q = 0`).
@@ -68,11 +70,35 @@ impl RestPositions<'_> {
     }
 }
 
+/// Rest normals in one of the two forms a caller holds them.
+#[derive(Debug, Clone, Copy)]
+pub enum RestNormals<'a> {
+    /// Unit vectors.
+    Float(&'a [[f32; 3]]),
+    /// Packed as an avatar file stores them, read in place (`stgt_weights::avatar::normal`).
+    Packed(&'a [[u8; NORMAL_BYTES]]),
+}
+
+impl RestNormals<'_> {
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        match self {
+            RestNormals::Float(n) => n.len(),
+            RestNormals::Packed(n) => n.len(),
+        }
+    }
+
+    /// Whether there are no vertices.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
 /// A validated skinned mesh: rest geometry and influences, borrowed.
 #[derive(Debug, Clone, Copy)]
 pub struct Mesh<'a> {
     rest: RestPositions<'a>,
-    normals: Option<&'a [[f32; 3]]>,
+    normals: Option<RestNormals<'a>>,
     bones: &'a [[u8; INFLUENCES]],
     weights: &'a [[u8; INFLUENCES]],
     bones_needed: usize,
@@ -83,14 +109,14 @@ impl<'a> Mesh<'a> {
     /// skinning matrices [`Mesh::skin`] will need (largest bone index with a non-zero weight, plus one).
     pub fn new(
         rest: RestPositions<'a>,
-        normals: Option<&'a [[f32; 3]]>,
+        normals: Option<RestNormals<'a>>,
         bones: &'a [[u8; INFLUENCES]],
         weights: &'a [[u8; INFLUENCES]],
     ) -> Result<Self, Error> {
         let n = rest.len();
         for found in [bones.len(), weights.len()]
             .into_iter()
-            .chain(normals.map(<[_]>::len))
+            .chain(normals.map(|r| r.len()))
         {
             if found != n {
                 return Err(Error::LengthMismatch {
@@ -145,21 +171,46 @@ impl<'a> Mesh<'a> {
         normals: Option<&mut [[f32; 3]]>,
     ) -> Result<(), Error> {
         let normal_io = self.check(matrices, positions, normals)?;
-        // One monomorphised loop per position form, so the inner loop has no per-vertex match.
+        // One monomorphised loop per input form, so the inner loop has no per-vertex match.
         match self.rest {
             RestPositions::Float(p) => {
-                self.run(matrices, p.iter().copied(), positions, normal_io);
+                self.run_normals(matrices, p.iter().copied(), positions, normal_io);
             }
             RestPositions::Quantised {
                 positions: q,
                 scale,
                 offset,
             } => {
-                let deq = q.iter().map(move |&q| dequantise(q, scale, offset));
-                self.run(matrices, deq, positions, normal_io);
+                let deq = q.iter().map(move |q| dequantise(q, scale, offset));
+                self.run_normals(matrices, deq, positions, normal_io);
             }
         }
         Ok(())
+    }
+
+    /// [`Mesh::run`] for the form of the rest normals.
+    fn run_normals(
+        &self,
+        matrices: &[Mat3x4],
+        rest: impl Iterator<Item = [f32; 3]>,
+        out: &mut [[f32; 3]],
+        normal_io: NormalIo<'_>,
+    ) {
+        match normal_io {
+            None => self.run(
+                matrices,
+                rest,
+                out,
+                None::<(core::iter::Empty<_>, &mut [_])>,
+            ),
+            Some((RestNormals::Float(rn), on)) => {
+                self.run(matrices, rest, out, Some((rn.iter().copied(), on)));
+            }
+            Some((RestNormals::Packed(rn), on)) => {
+                let unpacked = rn.iter().map(|&c| stgt_weights::avatar::normal(c));
+                self.run(matrices, rest, out, Some((unpacked, on)));
+            }
+        }
     }
 
     /// The checks of a skinning pass: enough matrices, outputs at least the vertex count long.
@@ -206,70 +257,17 @@ impl<'a> Mesh<'a> {
         Ok(normal_io)
     }
 
-    /// [`Mesh::skin`] for the listed vertices only (a level of detail's): `positions[v]` and
-    /// `normals[v]` for each `v` in `vertices`, every other entry untouched. Same numbers as the
-    /// full pass for those vertices.
-    ///
-    /// Errors as [`Mesh::skin`], and [`Error::VertexOutOfRange`] for an index past the mesh
-    /// (before anything is written).
-    pub fn skin_vertices(
-        &self,
-        matrices: &[Mat3x4],
-        vertices: &[u16],
-        positions: &mut [[f32; 3]],
-        normals: Option<&mut [[f32; 3]]>,
-    ) -> Result<(), Error> {
-        let n = self.vertices();
-        if let Some(&v) = vertices.iter().find(|&&v| usize::from(v) >= n) {
-            return Err(Error::VertexOutOfRange {
-                vertex: usize::from(v),
-                vertices: n,
-            });
-        }
-        let normal_io = self.check(matrices, positions, normals)?;
-        let rest = |v: usize| -> [f32; 3] {
-            match self.rest {
-                RestPositions::Float(p) => p.get(v).copied().unwrap_or([0.0; 3]),
-                RestPositions::Quantised {
-                    positions: q,
-                    scale,
-                    offset,
-                } => dequantise(q.get(v).copied().unwrap_or([0; 3]), scale, offset),
-            }
-        };
-        let (rn, mut on) = match normal_io {
-            Some((rn, on)) => (Some(rn), Some(on)),
-            None => (None, None),
-        };
-        for &v in vertices {
-            let v = usize::from(v);
-            let (Some(b), Some(w)) = (self.bones.get(v), self.weights.get(v)) else {
-                continue;
-            };
-            let m = blend(matrices, b, w);
-            if let Some(o) = positions.get_mut(v) {
-                *o = pose_position(m.as_ref(), rest(v));
-            }
-            if let (Some(rn), Some(on)) = (rn, on.as_deref_mut())
-                && let (Some(r), Some(d)) = (rn.get(v), on.get_mut(v))
-            {
-                *d = pose_normal(m.as_ref(), *r);
-            }
-        }
-        Ok(())
-    }
-
-    fn run(
+    fn run<N: Iterator<Item = [f32; 3]>>(
         &self,
         matrices: &[Mat3x4],
         rest: impl Iterator<Item = [f32; 3]>,
         out: &mut [[f32; 3]],
-        normal_io: NormalIo<'_>,
+        normals: Option<(N, &mut [[f32; 3]])>,
     ) {
         let influences = self.bones.iter().zip(self.weights);
         // Two loops rather than a per-vertex `Option` test: the position-only one is what a flat
         // shaded device runs.
-        match normal_io {
+        match normals {
             None => {
                 for ((p, (b, w)), o) in rest.zip(influences).zip(out.iter_mut()) {
                     *o = pose_position(blend(matrices, b, w).as_ref(), p);
@@ -279,24 +277,26 @@ impl<'a> Mesh<'a> {
                 for (((p, (b, w)), o), (r, d)) in rest
                     .zip(influences)
                     .zip(out.iter_mut())
-                    .zip(rn.iter().zip(on.iter_mut()))
+                    .zip(rn.zip(on.iter_mut()))
                 {
                     let m = blend(matrices, b, w);
                     *o = pose_position(m.as_ref(), p);
-                    *d = pose_normal(m.as_ref(), *r);
+                    *d = pose_normal(m.as_ref(), r);
                 }
             }
         }
     }
 }
 
-/// A quantised rest position in the mesh's units.
+/// A quantised rest position (three little-endian `i16`) in the mesh's units.
 #[inline(always)]
-fn dequantise(q: [i16; 3], scale: [f32; 3], offset: [f32; 3]) -> [f32; 3] {
+fn dequantise(q: &[u8; POSITION_BYTES], scale: [f32; 3], offset: [f32; 3]) -> [f32; 3] {
+    let &[x0, x1, y0, y1, z0, z1] = q;
+    let c = |lo: u8, hi: u8| f32::from(i16::from_le_bytes([lo, hi]));
     [
-        f32::from(q[0]) * scale[0] + offset[0],
-        f32::from(q[1]) * scale[1] + offset[1],
-        f32::from(q[2]) * scale[2] + offset[2],
+        c(x0, x1) * scale[0] + offset[0],
+        c(y0, y1) * scale[1] + offset[1],
+        c(z0, z1) * scale[2] + offset[2],
     ]
 }
 
@@ -313,7 +313,7 @@ fn pose_normal(m: Option<&Mat3x4>, r: [f32; 3]) -> [f32; 3] {
 }
 
 /// Rest normals in, posed normals out.
-type NormalIo<'n> = Option<(&'n [[f32; 3]], &'n mut [[f32; 3]])>;
+type NormalIo<'n> = Option<(RestNormals<'n>, &'n mut [[f32; 3]])>;
 
 /// `Σ (wᵢ / Σw) Mᵢ` over the non-zero weights, or `None` when all weights are zero. Bones were
 /// range-checked against `matrices` by [`Mesh::skin`]; a missing one (unreachable) contributes
@@ -457,7 +457,7 @@ mod tests {
         let weights = [[255, 0, 0, 0]; 2];
         let mesh = Mesh::new(
             RestPositions::Float(&rest),
-            Some(&normals),
+            Some(RestNormals::Float(&normals)),
             &bones,
             &weights,
         )
@@ -500,7 +500,13 @@ mod tests {
         let rest = [[0.0; 3]];
         let n = [[1.0, 0.0, 0.0]];
         let weights = [[100, 100, 0, 0]];
-        let mesh = Mesh::new(RestPositions::Float(&rest), Some(&n), &bones, &weights).unwrap();
+        let mesh = Mesh::new(
+            RestPositions::Float(&rest),
+            Some(RestNormals::Float(&n)),
+            &bones,
+            &weights,
+        )
+        .unwrap();
         let m = [
             IDENTITY,
             rot_z_about(core::f32::consts::FRAC_PI_2, [0.0; 3]),
@@ -512,7 +518,7 @@ mod tests {
     }
 
     #[test]
-    fn quantised_matches_float() {
+    fn file_forms_match_float() {
         let q = [[100i16, -200, 300], [-32768, 32767, 0]];
         let scale = [0.001, 0.002, 0.0005];
         let offset = [1.0, -1.0, 0.5];
@@ -527,22 +533,36 @@ mod tests {
             IDENTITY,
             rot_z_about(1.1, [-1.0, 0.0, 0.0]),
         ];
+        // As an avatar file stores them: little-endian bytes, and normals packed × 127.
+        let bytes = q.map(|p| {
+            let [a, b, c] = p.map(i16::to_le_bytes);
+            [a[0], a[1], b[0], b[1], c[0], c[1]]
+        });
+        let packed = [[127u8, 0, 0], [0, 129, 90]];
+        let unpacked = packed.map(stgt_weights::avatar::normal);
         let mq = Mesh::new(
             RestPositions::Quantised {
-                positions: &q,
+                positions: &bytes,
                 scale,
                 offset,
             },
-            None,
+            Some(RestNormals::Packed(&packed)),
             &bones,
             &weights,
         )
         .unwrap();
-        let mf = Mesh::new(RestPositions::Float(&deq), None, &bones, &weights).unwrap();
+        let mf = Mesh::new(
+            RestPositions::Float(&deq),
+            Some(RestNormals::Float(&unpacked)),
+            &bones,
+            &weights,
+        )
+        .unwrap();
         let (mut a, mut b) = ([[0.0; 3]; 2], [[0.0; 3]; 2]);
-        mq.skin(&m, &mut a, None).unwrap();
-        mf.skin(&m, &mut b, None).unwrap();
-        assert_eq!(a, b);
+        let (mut an, mut bn) = ([[0.0; 3]; 2], [[0.0; 3]; 2]);
+        mq.skin(&m, &mut a, Some(&mut an)).unwrap();
+        mf.skin(&m, &mut b, Some(&mut bn)).unwrap();
+        assert_eq!((a, an), (b, bn));
     }
 
     #[test]
@@ -552,7 +572,13 @@ mod tests {
         // Bone 200 has weight 0, so it is never looked up and needs no matrix.
         let bones = [[200, 0, 0, 0]];
         let weights = [[0, 0, 0, 0]];
-        let mesh = Mesh::new(RestPositions::Float(&rest), Some(&n), &bones, &weights).unwrap();
+        let mesh = Mesh::new(
+            RestPositions::Float(&rest),
+            Some(RestNormals::Float(&n)),
+            &bones,
+            &weights,
+        )
+        .unwrap();
         assert_eq!(mesh.bones_needed(), 0);
         let (mut o, mut on) = ([[0.0; 3]], [[0.0; 3]]);
         mesh.skin(&[], &mut o, Some(&mut on)).unwrap();
@@ -574,7 +600,13 @@ mod tests {
         );
         let n2 = [[0.0; 3]; 2];
         assert_eq!(
-            Mesh::new(RestPositions::Float(&rest), Some(&n2), &bones, &weights).unwrap_err(),
+            Mesh::new(
+                RestPositions::Float(&rest),
+                Some(RestNormals::Float(&n2)),
+                &bones,
+                &weights
+            )
+            .unwrap_err(),
             Error::LengthMismatch {
                 expected: 3,
                 actual: 2,
@@ -609,7 +641,13 @@ mod tests {
         let n = [[0.0, 1.0, 0.0]];
         let bones = [[0, 0, 0, 0]];
         let weights = [[255, 0, 0, 0]];
-        let mesh = Mesh::new(RestPositions::Float(&rest), Some(&n), &bones, &weights).unwrap();
+        let mesh = Mesh::new(
+            RestPositions::Float(&rest),
+            Some(RestNormals::Float(&n)),
+            &bones,
+            &weights,
+        )
+        .unwrap();
         let m = [[[f32::NAN; 4]; 3]];
         let (mut o, mut on) = ([[0.0; 3]], [[1.0; 3]]);
         mesh.skin(&m, &mut o, Some(&mut on)).unwrap();

@@ -78,7 +78,7 @@ pub fn top4_cost(imported: &Imported, view: &AvatarView<'_>) -> Result<Top4Cost>
         .positions
         .iter()
         .zip(&imported.influences)
-        .zip(view.skin())
+        .zip(view.full().skin())
     {
         let total: f32 = inf.iter().map(|x| x.1).sum();
         let full = skin_point(
@@ -378,12 +378,13 @@ mod tests {
         let bytes = avatar();
         let v = AvatarView::parse(&bytes).unwrap();
         // The body's 13,380 vertices and the two eyeballs' 72 each.
-        assert_eq!(v.vertex_count(), 13_524);
-        assert_eq!(v.triangle_count(0), 27_036);
+        let full = v.full();
+        assert_eq!(full.vertex_count(), 13_524);
+        assert_eq!(full.triangle_count(), 27_036);
         // Clothed in the default look (measured: shirt 16 %, trousers 10 %, skin 53 % of the vertices,
         // the face and the hands being the most finely meshed parts).
         let look = super::super::look::Look::default();
-        let colors = v.colors().expect("the committed avatar is painted");
+        let colors = full.colors().expect("the committed avatar is painted");
         let share = |c: [u8; 3]| colors.iter().filter(|&&x| x == c).count() as f32 / 13_524.0;
         let (shirt, trousers, skin) = (share(look.shirt), share(look.trousers), share(look.skin));
         assert!(
@@ -394,9 +395,45 @@ mod tests {
         assert_eq!(v.lod_count(), 3);
         assert_eq!(v.bones().len(), 53);
         assert!(
-            v.skin()
+            full.skin()
                 .all(|(_, w)| w.iter().map(|&x| u32::from(x)).sum::<u32>() == 255)
         );
+        // Each lower level has its own vertex set, within issue 22's targets (LOD 1 ≤ 7,000,
+        // LOD 2 ≤ 3,500 vertices), and every one of its vertices is a full-mesh vertex carried
+        // over whole: position, normal, skin and colour.
+        let counts: Vec<usize> = (0..3).map(|l| v.level(l).unwrap().vertex_count()).collect();
+        assert!(counts[1] <= 7_000 && counts[2] <= 3_500, "{counts:?}");
+        let record = |l: &stgt_weights::avatar::LevelView<'_>, k: usize| {
+            let r = l.repr();
+            let at = |b: &[u8], per: usize| b[k * per..(k + 1) * per].to_vec();
+            [
+                at(r.positions, 6),
+                at(r.normals.unwrap(), 3),
+                at(r.skin_bones, 4),
+                at(r.skin_weights, 4),
+                at(r.colors.unwrap(), 3),
+            ]
+            .concat()
+        };
+        let whole: std::collections::HashSet<Vec<u8>> =
+            (0..full.vertex_count()).map(|k| record(&full, k)).collect();
+        for l in 1..3 {
+            let level = v.level(l).unwrap();
+            assert!(
+                (0..level.vertex_count()).all(|k| whole.contains(&record(&level, k))),
+                "level {l} has a vertex the full mesh lacks"
+            );
+            // Every vertex of the level is used by one of its triangles.
+            let mut used = vec![false; level.vertex_count()];
+            level
+                .triangles()
+                .flatten()
+                .for_each(|i| used[usize::from(i)] = true);
+            assert!(
+                used.iter().all(|&u| u),
+                "level {l} carries an unused vertex"
+            );
+        }
         // Signer's left is the avatar's +x; the nose is in front of and above the neck.
         let j = v.joints();
         assert!(j[L_SHOULDER].rest[0] > 0.1 && j[R_SHOULDER].rest[0] < -0.1);

@@ -1,7 +1,7 @@
 //! Base mesh + rig + weights → the device avatar file (DESIGN §7, §8).
 
 use anyhow::{Context, Result, bail};
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 use stgt_core::graph::{self, HAND_POINTS, JOINTS};
 use stgt_core::math::{self, Quat, Vec3};
@@ -28,6 +28,8 @@ pub struct Stats {
     pub source_faces: usize,
     /// Triangles per level of detail, full mesh first.
     pub triangles: Vec<usize>,
+    /// Vertices per level of detail (each level keeps the ones its triangles use).
+    pub level_vertices: Vec<usize>,
     /// meshopt's relative error per lower level of detail.
     pub lod_error: Vec<f32>,
     /// Bones.
@@ -203,6 +205,88 @@ fn lod(positions: &[Vec3], tris: &[[u16; 3]], fraction: f32) -> (Vec<[u16; 3]>, 
         .map(|c| [c[0] as u16, c[1] as u16, c[2] as u16])
         .collect();
     (tris, error)
+}
+
+/// The full mesh's per-vertex arrays as the file stores them (bytes per vertex: 6, 3, 4, 4, 3).
+struct LevelArrays<'a> {
+    positions: &'a [u8],
+    normals: &'a [u8],
+    skin_bones: &'a [u8],
+    skin_weights: &'a [u8],
+    colors: &'a [u8],
+}
+
+/// One level's arrays, owned until the file is written.
+struct OwnedLevel {
+    vertex_count: usize,
+    positions: Vec<u8>,
+    normals: Vec<u8>,
+    triangles: Vec<u8>,
+    skin_bones: Vec<u8>,
+    skin_weights: Vec<u8>,
+    colors: Vec<u8>,
+}
+
+fn tri_bytes(t: &[[u16; 3]]) -> Vec<u8> {
+    t.iter().flatten().flat_map(|i| i.to_le_bytes()).collect()
+}
+
+impl LevelArrays<'_> {
+    /// Every vertex, with `triangles` as they are.
+    fn all(&self, triangles: &[[u16; 3]]) -> OwnedLevel {
+        OwnedLevel {
+            vertex_count: self.positions.len() / fmt::POSITION_BYTES,
+            positions: self.positions.to_vec(),
+            normals: self.normals.to_vec(),
+            triangles: tri_bytes(triangles),
+            skin_bones: self.skin_bones.to_vec(),
+            skin_weights: self.skin_weights.to_vec(),
+            colors: self.colors.to_vec(),
+        }
+    }
+
+    /// The vertices `triangles` use, in ascending order of their full-mesh index, and the
+    /// triangles renumbered onto them (same order, same winding).
+    fn subset(&self, triangles: &[[u16; 3]]) -> OwnedLevel {
+        let mut used: Vec<u16> = triangles.iter().flatten().copied().collect();
+        used.sort_unstable();
+        used.dedup();
+        let local: HashMap<u16, u16> = used
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| (v, k as u16))
+            .collect();
+        let pick = |bytes: &[u8], per: usize| -> Vec<u8> {
+            used.iter()
+                .flat_map(|&v| &bytes[usize::from(v) * per..(usize::from(v) + 1) * per])
+                .copied()
+                .collect()
+        };
+        let renumbered: Vec<[u16; 3]> = triangles.iter().map(|t| t.map(|v| local[&v])).collect();
+        OwnedLevel {
+            vertex_count: used.len(),
+            positions: pick(self.positions, fmt::POSITION_BYTES),
+            normals: pick(self.normals, fmt::NORMAL_BYTES),
+            triangles: tri_bytes(&renumbered),
+            skin_bones: pick(self.skin_bones, fmt::INFLUENCES),
+            skin_weights: pick(self.skin_weights, fmt::INFLUENCES),
+            colors: pick(self.colors, fmt::COLOR_BYTES),
+        }
+    }
+}
+
+impl OwnedLevel {
+    fn level(&self) -> fmt::Level<'_> {
+        fmt::Level {
+            vertex_count: self.vertex_count as u32,
+            positions: &self.positions,
+            normals: Some(&self.normals),
+            triangles: &self.triangles,
+            skin_bones: &self.skin_bones,
+            skin_weights: &self.skin_weights,
+            colors: Some(&self.colors),
+        }
+    }
 }
 
 fn joint_of(name: &str) -> Result<usize> {
@@ -527,30 +611,44 @@ pub fn convert(
     let (scale, offset, qpos, qerr) = quantise_positions(&positions);
     stats.quant_error = qerr;
     let nrm = normals(&positions, &triangles);
-    let tri_bytes =
-        |t: &[[u16; 3]]| -> Vec<u8> { t.iter().flatten().flat_map(|i| i.to_le_bytes()).collect() };
-    let mut lod_bytes = vec![tri_bytes(&triangles)];
-    stats.triangles.push(triangles.len());
+    let mut level_meshes = vec![triangles.clone()];
     for &f in lods {
         if !(f > 0.0 && f < 1.0) {
             bail!("--lod {f}: expected a fraction of the full mesh's triangles in (0, 1)");
         }
         let (t, e) = lod(&positions, &triangles, f);
-        stats.triangles.push(t.len());
         stats.lod_error.push(e);
-        lod_bytes.push(tri_bytes(&t));
+        level_meshes.push(t);
     }
-    if lod_bytes.len() > fmt::MAX_LODS {
+    if level_meshes.len() > fmt::MAX_LODS {
         bail!(
             "{} levels of detail; the file holds at most {}",
-            lod_bytes.len(),
+            level_meshes.len(),
             fmt::MAX_LODS
         );
     }
-    let mut lods_v = heapless::Vec::new();
-    for l in &lod_bytes {
-        lods_v
-            .push(&l[..])
+    // Each level keeps only the vertices its triangles use, with their data carried over.
+    let full = LevelArrays {
+        positions: &qpos,
+        normals: &nrm,
+        skin_bones: &skin_bones,
+        skin_weights: &skin_weights,
+        colors: &color_bytes,
+    };
+    let owned: Vec<OwnedLevel> = level_meshes
+        .iter()
+        .enumerate()
+        .map(|(l, t)| {
+            let level = if l == 0 { full.all(t) } else { full.subset(t) };
+            stats.triangles.push(t.len());
+            stats.level_vertices.push(level.vertex_count);
+            level
+        })
+        .collect();
+    let mut levels = heapless::Vec::new();
+    for o in &owned {
+        levels
+            .push(o.level())
             .map_err(|_| anyhow::anyhow!("too many levels of detail"))?;
     }
     let name = format!(
@@ -563,17 +661,11 @@ pub fn convert(
     );
     let repr = AvatarRepr {
         name: &name,
-        vertex_count: positions.len() as u32,
         position_scale: scale,
         position_offset: offset,
-        positions: &qpos,
-        normals: Some(&nrm),
-        lods: lods_v,
+        levels,
         bones,
-        skin_bones: &skin_bones,
-        skin_weights: &skin_weights,
         joints: heapless::Vec::from_slice(&anchors).map_err(|_| anyhow::anyhow!("joint table"))?,
-        colors: Some(&color_bytes),
     };
     let bytes = fmt::write(&repr)
         .map_err(|e| anyhow::anyhow!("avatar file rejected by its own reader: {e}"))?;

@@ -136,7 +136,10 @@ pub fn run(args: Args) -> Result<()> {
         "look     body {}, skin {:?}, shirt {:?}, trousers {:?}, hair {:?}",
         args.body, look.skin, look.shirt, look.trousers, look.hair
     );
-    println!("vertices {}", s.vertices);
+    println!(
+        "vertices {:?} (full mesh, then levels of detail: each level keeps its own)",
+        s.level_vertices
+    );
     println!(
         "triangles {:?} (full mesh, then levels of detail)",
         s.triangles

@@ -10,31 +10,35 @@ use stgt_weights::avatar::AvatarView;
 
 use super::scene::SkinnedMesh;
 
-/// Host copy of the avatar's mesh: dequantised positions, rest normals (from the file, else
-/// area-weighted from the full mesh), influences and every level of detail.
-pub fn mesh_from_avatar(view: &AvatarView<'_>) -> Result<SkinnedMesh> {
-    let rest: Vec<[f32; 3]> = view.positions().collect();
-    let lods: Vec<Vec<[u16; 3]>> = (0..view.lod_count())
-        .map(|l| view.triangles(l).collect())
-        .collect();
-    anyhow::ensure!(!lods.is_empty(), "avatar has no triangle list");
-    let normals = match view.normals() {
+/// Host copy of level of detail `lod` of the avatar (each level has its own vertices):
+/// dequantised positions, rest normals (from the file, else area-weighted from the level's
+/// triangles), influences, colours and triangles.
+pub fn mesh_from_avatar(view: &AvatarView<'_>, lod: usize) -> Result<SkinnedMesh> {
+    let level = view.level(lod).with_context(|| {
+        format!(
+            "level of detail {lod} requested, the avatar has {}",
+            view.lod_count()
+        )
+    })?;
+    let rest: Vec<[f32; 3]> = level.positions().collect();
+    let triangles: Vec<[u16; 3]> = level.triangles().collect();
+    let normals = match level.normals() {
         Some(n) => n.collect(),
         None => {
             let mut n = vec![[0.0; 3]; rest.len()];
-            stgt_core::raster::vertex_normals(&rest, &lods[0], &mut n)
+            stgt_core::raster::vertex_normals(&rest, &triangles[..], &mut n)
                 .context("deriving avatar normals")?;
             n
         }
     };
-    let (bones, weights) = view.skin().unzip();
+    let (bones, weights) = level.skin().unzip();
     Ok(SkinnedMesh {
         rest,
         normals,
         bones,
         weights,
-        lods,
-        colors: view.colors().map(<[_]>::to_vec).unwrap_or_default(),
+        triangles,
+        colors: level.colors().map(<[_]>::to_vec).unwrap_or_default(),
     })
 }
 
@@ -81,7 +85,7 @@ impl<'v, 'a> Poser<'v, 'a> {
 mod tests {
     use super::*;
     use std::path::Path;
-    use stgt_weights::avatar::{AvatarRepr, Bone, Drive, JointAnchor, write};
+    use stgt_weights::avatar::{AvatarRepr, Bone, Drive, JointAnchor, Level, write};
     use stgt_weights::heapless;
 
     /// A three-bone arm (root, upper arm driven as a hinge by joints 2 → 3 → 4, forearm swung by
@@ -113,10 +117,7 @@ mod tests {
                 .flat_map(|i| i.to_le_bytes())
                 .collect()
         };
-        let (full, low) = (quads(1), quads(3));
-        let mut lods = heapless::Vec::new();
-        lods.push(&full[..]).unwrap();
-        lods.push(&low[..]).unwrap();
+        let full = quads(1);
         let bone = |name, parent, head: [f32; 3], tail: [f32; 3], drive| Bone {
             name,
             parent,
@@ -177,19 +178,51 @@ mod tests {
             };
             joints.push(JointAnchor { bone, rest }).unwrap();
         }
+        // The lower level: the end quad's vertices 0, 1, 6 and 7 of the full mesh, as its own.
+        let keep = [0usize, 1, 6, 7];
+        let pick = |bytes: &[u8], per: usize| -> Vec<u8> {
+            keep.iter()
+                .flat_map(|&v| bytes[v * per..(v + 1) * per].to_vec())
+                .collect()
+        };
+        let low_positions = pick(&positions, 6);
+        let low_normals = pick(&normals, 3);
+        let low_bones = pick(&skin_bones, 4);
+        let low_weights = pick(&skin_weights, 4);
+        let low: Vec<u8> = [0u16, 2, 1, 1, 2, 3]
+            .iter()
+            .flat_map(|i| i.to_le_bytes())
+            .collect();
+        let mut levels = heapless::Vec::new();
+        for level in [
+            Level {
+                vertex_count: 8,
+                positions: &positions,
+                normals: Some(&normals),
+                triangles: &full,
+                skin_bones: &skin_bones,
+                skin_weights: &skin_weights,
+                colors: None,
+            },
+            Level {
+                vertex_count: 4,
+                positions: &low_positions,
+                normals: Some(&low_normals),
+                triangles: &low,
+                skin_bones: &low_bones,
+                skin_weights: &low_weights,
+                colors: None,
+            },
+        ] {
+            levels.push(level).unwrap();
+        }
         write(&AvatarRepr {
             name: "fuzz seed: three-bone arm",
-            vertex_count: 8,
             position_scale: [0.001; 3],
             position_offset: [0.0; 3],
-            positions: &positions,
-            normals: Some(&normals),
-            lods,
+            levels,
             bones,
-            skin_bones: &skin_bones,
-            skin_weights: &skin_weights,
             joints,
-            colors: None,
         })
         .unwrap()
     }
@@ -208,7 +241,7 @@ mod tests {
         let mut poser = Poser::new(&view);
         let mut m = Vec::new();
         poser.pose(&frame, &mut m).unwrap();
-        let mesh = mesh_from_avatar(&view).unwrap();
+        let mesh = mesh_from_avatar(&view, 0).unwrap();
         let mut work = super::super::scene::Work::new(mesh.rest.len());
         super::super::scene::skin(&mesh.view().unwrap(), &m, &mut work).unwrap();
         let tip = work.posed[6];
@@ -236,7 +269,7 @@ mod tests {
             if let Ok(view) = AvatarView::parse(&bytes) {
                 let mut m = Vec::new();
                 Poser::new(&view).pose(&frame, &mut m).unwrap();
-                let mesh = mesh_from_avatar(&view).unwrap();
+                let mesh = mesh_from_avatar(&view, 0).unwrap();
                 let mut work = super::super::scene::Work::new(mesh.rest.len());
                 super::super::scene::skin(&mesh.view().unwrap(), &m, &mut work).unwrap();
             }

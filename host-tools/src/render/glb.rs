@@ -73,8 +73,8 @@ pub fn export(
         "frame rate {} is not positive",
         clip.fps
     );
-    let mesh = mesh_from_avatar(view)?;
-    let tris = mesh.triangles(lod)?;
+    let mesh = mesh_from_avatar(view, lod)?;
+    let tris = &mesh.triangles;
     let bones = view.bones();
     anyhow::ensure!(!bones.is_empty(), "the avatar has no bones");
 
@@ -719,9 +719,10 @@ mod tests {
         let positions: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
         assert_eq!(positions.len(), e.vertices);
         let indices = reader.read_indices().unwrap().into_u32().count();
-        assert_eq!(indices, 3 * view.triangles(lod).count());
+        let level = view.level(lod).unwrap();
+        assert_eq!(indices, 3 * level.triangle_count());
         assert!(
-            e.vertices < view.vertex_count(),
+            e.vertices < view.full().vertex_count(),
             "a lower LOD keeps fewer vertices"
         );
         let weights: Vec<[f32; 4]> = reader.read_weights(0).unwrap().into_f32().collect();
@@ -730,7 +731,7 @@ mod tests {
                 .iter()
                 .all(|w| (w.iter().sum::<f32>() - 1.0).abs() < 1e-5)
         );
-        assert!(reader.read_colors(0).is_some() == view.colors().is_some());
+        assert!(reader.read_colors(0).is_some() == level.colors().is_some());
 
         // Bind pose: every bone node sits at its rest head, and world × inverse bind is identity.
         let ibm: Vec<M4> = skin
@@ -822,10 +823,10 @@ mod tests {
             normals: vec![[0.0, 0.0, 2.0]; 4],
             bones: vec![[1, 0, 0, 0]; 4],
             weights: vec![[255, 0, 0, 0], [0; 4], [100, 0, 0, 0], [255, 0, 0, 0]],
-            lods: vec![vec![[2, 1, 0]]],
+            triangles: vec![[2, 1, 0]],
             colors: Vec::new(),
         };
-        let g = Geometry::new(&mesh, &mesh.lods[0], 2).unwrap();
+        let g = Geometry::new(&mesh, &mesh.triangles, 2).unwrap();
         // Vertex 3 is in no triangle; the others are renumbered in first-use order.
         assert_eq!(g.positions, [[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0; 3]]);
         assert_eq!(g.indices, [[0, 1, 2]]);
@@ -835,10 +836,10 @@ mod tests {
         assert_eq!(g.normals[0], [0.0, 0.0, 1.0]);
         assert!(g.colors.is_none());
         let bad = scene::SkinnedMesh {
-            lods: vec![vec![[0, 1, 9]]],
+            triangles: vec![[0, 1, 9]],
             ..mesh
         };
-        assert!(Geometry::new(&bad, &bad.lods[0], 2).is_err());
+        assert!(Geometry::new(&bad, &bad.triangles, 2).is_err());
     }
 
     #[test]

@@ -525,7 +525,7 @@ mod tests {
             let mut panel = Panel::new(160, 120);
             {
                 let mut t = panel.target().unwrap();
-                let s = draw_avatar(&mut t, &cam, &mesh.lods[0], true, &mesh.colors, &mut work)
+                let s = draw_avatar(&mut t, &cam, &mesh.triangles, true, &mesh.colors, &mut work)
                     .unwrap();
                 assert_eq!(s.skipped, 0);
                 assert!(s.culled > 0 && s.drawn > 0);

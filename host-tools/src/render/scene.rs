@@ -7,7 +7,7 @@ use stgt_core::avatar::{Buffers, FramePlan, Poser, draw_posed};
 use stgt_core::raster::{
     Bounds, Camera, Color, DrawStats, ScreenVertex, Target, draw_lines, draw_points,
 };
-use stgt_core::skin::{Mat3x4, Mesh, RestPositions};
+use stgt_core::skin::{Mat3x4, Mesh, RestNormals, RestPositions};
 
 pub use stgt_core::avatar::{BACKGROUND, SHADING, SKIN};
 
@@ -15,13 +15,11 @@ pub use stgt_core::avatar::{BACKGROUND, SHADING, SKIN};
 /// `static`s (`stgt_core::avatar::Storage`).
 #[derive(Debug)]
 pub struct AvatarBuffers {
-    rest: Vec<[i16; 3]>,
     rest_normals: Vec<[f32; 3]>,
-    triangles: Vec<[u16; 3]>,
     posed: Vec<[f32; 3]>,
     posed_normals: Vec<[f32; 3]>,
     scratch: Vec<ScreenVertex>,
-    level_vertices: Vec<u16>,
+    chunk_rows: Vec<[i16; 2]>,
     poser: Box<Poser>,
 }
 
@@ -30,13 +28,11 @@ impl AvatarBuffers {
     pub fn new(plan: &FramePlan) -> AvatarBuffers {
         let v = plan.vertices;
         AvatarBuffers {
-            rest: vec![[0; 3]; v],
-            rest_normals: vec![[0.0; 3]; v],
-            triangles: vec![[0; 3]; plan.triangles],
+            rest_normals: vec![[0.0; 3]; plan.derived_normals],
             posed: vec![[0.0; 3]; v],
             posed_normals: vec![[0.0; 3]; v],
             scratch: vec![ScreenVertex::default(); v],
-            level_vertices: vec![0; v],
+            chunk_rows: vec![[0; 2]; plan.chunks],
             poser: Box::default(),
         }
     }
@@ -44,20 +40,18 @@ impl AvatarBuffers {
     /// The core's view of these buffers.
     pub fn buffers(&mut self) -> Buffers<'_> {
         Buffers {
-            rest: &mut self.rest,
             rest_normals: &mut self.rest_normals,
-            triangles: &mut self.triangles,
-            level_vertices: &mut self.level_vertices,
             posed: &mut self.posed,
             posed_normals: &mut self.posed_normals,
             scratch: &mut self.scratch,
+            chunk_rows: &mut self.chunk_rows,
             poser: &mut self.poser,
         }
     }
 }
 
-/// A skinned mesh held by the host: dequantised rest positions, rest normals, influences and one
-/// triangle list per level of detail (0 = full mesh). What the glTF export writes, and the shape of
+/// A skinned mesh held by the host: dequantised rest positions, rest normals, influences and the
+/// triangles of one level of detail. What the glTF export writes, and the shape of
 /// the procedural test arm; avatar files are drawn by `stgt_core::avatar::Pipeline`.
 #[derive(Debug, Clone, Default)]
 pub struct SkinnedMesh {
@@ -69,8 +63,8 @@ pub struct SkinnedMesh {
     pub bones: Vec<[u8; 4]>,
     /// Weights per vertex (sum 255).
     pub weights: Vec<[u8; 4]>,
-    /// Triangle lists, full mesh first.
-    pub lods: Vec<Vec<[u16; 3]>>,
+    /// Triangles.
+    pub triangles: Vec<[u16; 3]>,
     /// Surface colour per vertex (clothes, face); empty paints [`SKIN`] everywhere.
     pub colors: Vec<[u8; 3]>,
 }
@@ -78,7 +72,7 @@ pub struct SkinnedMesh {
 impl SkinnedMesh {
     /// The validated core view (done once; skinning afterwards only checks matrix count).
     pub fn view(&self) -> Result<Mesh<'_>> {
-        let normals = (!self.normals.is_empty()).then_some(&self.normals[..]);
+        let normals = (!self.normals.is_empty()).then_some(RestNormals::Float(&self.normals));
         Mesh::new(
             RestPositions::Float(&self.rest),
             normals,
@@ -86,16 +80,6 @@ impl SkinnedMesh {
             &self.weights,
         )
         .context("skinned mesh: inconsistent per-vertex arrays")
-    }
-
-    /// Triangles of `lod`, or an error naming the levels there are.
-    pub fn triangles(&self, lod: usize) -> Result<&[[u16; 3]]> {
-        self.lods.get(lod).map(Vec::as_slice).with_context(|| {
-            format!(
-                "level of detail {lod} requested, the mesh has {}",
-                self.lods.len()
-            )
-        })
     }
 }
 

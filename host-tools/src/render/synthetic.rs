@@ -56,7 +56,7 @@ pub fn arm(rings: usize, segments: usize) -> SkinnedMesh {
             tris.push([id(j, i + 1), id(j + 1, i + 1), id(j + 1, i)]);
         }
     }
-    mesh.lods.push(tris);
+    mesh.triangles = tris;
     mesh
 }
 
