@@ -56,9 +56,10 @@ const MIB: usize = 1024 * KIB;
 ///   the f64 sincos of the position encoding); the frame-token model measures 4.1 a MAC, the
 ///   joint-token one 5.4 (its glue grows with 50 tokens a frame);
 /// - a vertex of the level drawn: 350 (skinning position and normal, the depth fit, projection and
-///   Lambert shade); a triangle: 223 (cull, box, set-up); a pixel written: 207 (the per-pixel
-///   edge tests of its triangle's box and the depth-tested, interpolated colour); a cleared pixel
-///   2.5; fitted on the three levels of the bundled avatar (vertices and triangles fall together
+///   Lambert shade); a triangle: 420 (cull, box, set-up, and its share of the five 48-row
+///   band passes: the chunk row index, and the set-up again where it spans two bands); a pixel
+///   written: 207 (the per-pixel edge tests of its triangle's box and the depth-tested,
+///   interpolated colour); a cleared pixel 2.5; fitted on the three levels of the bundled avatar (vertices and triangles fall together
 ///   from level to level, so the split between them comes from the per-op counts);
 /// - the start of a word beyond its MACs, priced per byte of the decoder's plan: 0.7 bytes an
 ///   instruction, fitted on the two models' starts (`memclr` itself stores a word every two
@@ -70,12 +71,12 @@ const MIB: usize = 1024 * KIB;
 const CORTEX_M7: CostModel = CostModel {
     macs_per_cycle: 1.0 / 4.7,
     cycles_per_vertex: 350.0,
-    cycles_per_triangle: 223.0,
+    cycles_per_triangle: 420.0,
     cycles_per_pixel: 207.0,
     cycles_per_clear: 2.5,
     fill_bytes_per_cycle: 0.7,
     source: "Cortex-M7: fitted to this build's QEMU Cortex-M7 instruction counts (SXTB16/SMLAD \
-             int8 kernel with its f32 glue, 4.7 instructions a MAC; 350 a vertex, 223 a triangle, \
+             int8 kernel with its f32 glue, 4.7 instructions a MAC; 350 a vertex, 420 a triangle, \
              207 a pixel) at 1 instruction/cycle",
 };
 

@@ -400,6 +400,66 @@ mod tests {
         }
     }
 
+    /// Issue 22's banded drawing on every fixture clip, every level and every frame: the 48-row
+    /// bands a 1 MiB device draws hold exactly the pixels of the whole image, with the same stats.
+    #[test]
+    fn bands_draw_every_fixture_clip_and_level_as_the_whole_image() {
+        use stgt_core::raster::{Color, Target};
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let (w, h, rows) = (320usize, 240usize, 48usize);
+        let mut clips = 0;
+        for language in std::fs::read_dir(root.join("tests/fixtures/lexicon")).unwrap() {
+            let dir = language.unwrap().path();
+            if !dir.is_dir() {
+                continue;
+            }
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.extension().is_none_or(|e| e != "pose") {
+                    continue;
+                }
+                clips += 1;
+                let clip = Clip::read(&path).unwrap();
+                let (targets, _) = lift_clip(&view, &clip.frames, Lift::Auto);
+                for lod in 0..view.lod_count() {
+                    let plan = stgt_core::avatar::FramePlan::for_avatar(&view, lod, w, h).unwrap();
+                    let mut buffers = AvatarBuffers::new(&plan);
+                    let mut avatar =
+                        stgt_core::avatar::Pipeline::start(&view, lod, buffers.buffers()).unwrap();
+                    let camera = pipeline::fit_clip(&mut avatar, &targets, w, h).unwrap();
+                    let (mut whole, mut depth) = (vec![0u16; w * h], vec![0u16; w * h]);
+                    let (mut band, mut band_depth) = (vec![0u16; w * rows], vec![0u16; w * rows]);
+                    let mut joined = vec![0u16; w * h];
+                    for (f, t) in targets.iter().enumerate() {
+                        avatar.pose(t).unwrap();
+                        let want = {
+                            let mut t =
+                                Target::new(w, h, Color::Rgb565(&mut whole), &mut depth).unwrap();
+                            avatar.draw(&camera, &mut t).unwrap()
+                        };
+                        let got = {
+                            let mut t =
+                                Target::band(w, h, rows, Color::Rgb565(&mut band), &mut band_depth)
+                                    .unwrap();
+                            avatar
+                                .draw_banded(&camera, &mut t, |b| {
+                                    let px = b.rgb565().unwrap();
+                                    joined[w * b.top()..][..px.len()].copy_from_slice(px);
+                                })
+                                .unwrap()
+                        };
+                        let what = format!("{} LOD {lod} frame {f}", path.display());
+                        assert_eq!(got, want, "{what}: stats");
+                        assert!(joined == whole, "{what}: pixels");
+                    }
+                }
+            }
+        }
+        assert_eq!(clips, 5, "the fixture lexicon's clips");
+    }
+
     #[test]
     fn real_avatar_shows_the_raised_flat_hand_of_a_b() {
         // German fingerspelled B: the right hand raised beside the face, fingers extended.
