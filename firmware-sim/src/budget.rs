@@ -229,15 +229,16 @@ pub fn measure(
     let mut state = IkState::new();
     // Frames each word decoded (allocated here: the decode is counted for heap calls).
     let mut word_frames = vec![0usize; words.len()];
+    // The view is parsed in place, as a firmware parses into its `static` slot.
+    let mut slot = Box::new(stgt_weights::ModelSlot::new());
 
     let (run, heap_calls) = std::thread::scope(|s| {
         std::thread::Builder::new()
             .stack_size(THREAD_STACK)
             .spawn_scoped(s, || {
                 // Parsing is start-up (outside the count), but its stack is part of the budget.
-                let (_, parse_stack) = paint::peak_stack(PAINT, || {
-                    ModelView::parse(model.bytes).map(|v| v.tensors().len())
-                });
+                let (_, parse_stack) =
+                    paint::peak_stack(PAINT, || slot.parse(model.bytes).map(|v| v.tensors().len()));
                 heap::count(|| {
                     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
                         let mut ended = true;

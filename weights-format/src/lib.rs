@@ -31,7 +31,7 @@ pub use error::{Decode, Error};
 /// The `heapless` the schemas' bounded sequences use, so writers build them with the same version.
 pub use heapless;
 pub use model::{
-    Branches, DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelView,
+    Branches, DType, DecoderVariant, F32Le, GraphKind, I32Le, ModelConfig, ModelSlot, ModelView,
     NormPlacement, TensorView,
 };
 #[cfg(any(test, feature = "std"))]

@@ -412,9 +412,34 @@ struct Payload<'a> {
     #[serde(borrow)]
     vocab: heapless::Vec<&'a str, MAX_VOCAB>,
     edges: heapless::Vec<(u8, u8), MAX_EDGES>,
-    laplacian_pe: &'a [u8],
+    #[serde(borrow)]
+    laplacian_pe: Bytes<'a>,
     #[serde(borrow)]
     tensors: heapless::Vec<Entry<'a>, MAX_TENSORS>,
+}
+
+/// A borrowed byte string, serialised exactly as `&[u8]`, whose empty value is all zero bytes
+/// (`None`, not a dangling pointer), so an empty [`ModelSlot`] in a `static` is `.bss`, not a
+/// 43.5 KB image in flash.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Bytes<'a>(Option<&'a [u8]>);
+
+impl<'a> Bytes<'a> {
+    fn get(&self) -> &'a [u8] {
+        self.0.unwrap_or(&[])
+    }
+}
+
+impl Serialize for Bytes<'_> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.get().serialize(s)
+    }
+}
+
+impl<'de: 'a, 'a> Deserialize<'de> for Bytes<'a> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        <&'de [u8]>::deserialize(d).map(|b| Bytes(Some(b)))
+    }
 }
 
 /// A validated tensor: borrowed data plus its quantisation parameters.
@@ -504,21 +529,172 @@ pub struct ModelView<'a> {
     p: Payload<'a>,
 }
 
+/// Caller storage for a [`ModelView`], so a firmware parses its model into a `static` and the
+/// stack never holds the view (43.5 KB on a 32-bit core): [`ModelSlot::parse`] fills it in place,
+/// tensor by tensor, and lends the view out only once it is whole and valid.
+#[derive(Debug)]
+pub struct ModelSlot<'a> {
+    view: ModelView<'a>,
+    parsed: bool,
+}
+
+impl<'a> ModelSlot<'a> {
+    /// Empty (all zero apart from empty tables: `.bss` in a `static`).
+    pub const fn new() -> Self {
+        ModelSlot {
+            view: ModelView {
+                p: Payload {
+                    config: ModelConfig {
+                        variant: DecoderVariant::Pt,
+                        graph: GraphKind::C,
+                        norm: NormPlacement::Pre,
+                        d_model: 0,
+                        heads: 0,
+                        encoder_layers: 0,
+                        decoder_layers: 0,
+                        ffn_dim: 0,
+                        vocab_size: 0,
+                        joints: 0,
+                        pe_k: 0,
+                        max_glosses: 0,
+                        max_frames: 0,
+                        window: 0,
+                        fps: 0.0,
+                        layer_norm_eps: 0.0,
+                        counter_stop: 0.0,
+                    },
+                    vocab: heapless::Vec::new(),
+                    edges: heapless::Vec::new(),
+                    laplacian_pe: Bytes(None),
+                    tensors: heapless::Vec::new(),
+                },
+            },
+            parsed: false,
+        }
+    }
+
+    /// Checks the envelope and every invariant of `bytes` (as [`ModelView::parse`], with the same
+    /// errors), building the view in this slot; on error the slot is left empty.
+    pub fn parse(&mut self, bytes: &'a [u8]) -> Result<&ModelView<'a>, Error> {
+        self.parsed = false;
+        let p = &mut self.view.p;
+        let result = parse_payload(bytes, p);
+        if result.is_err() {
+            p.vocab.clear();
+            p.edges.clear();
+            p.tensors.clear();
+            p.laplacian_pe = Bytes(None);
+        }
+        result?;
+        self.parsed = true;
+        Ok(&self.view)
+    }
+
+    /// The view of the last successful [`ModelSlot::parse`], if any.
+    pub fn view(&self) -> Option<&ModelView<'a>> {
+        self.parsed.then_some(&self.view)
+    }
+}
+
+impl Default for ModelSlot<'_> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Opens `bytes`, deserialises its payload into `p` in place and validates it.
+fn parse_payload<'a>(bytes: &'a [u8], p: &mut Payload<'a>) -> Result<(), Error> {
+    let payload = envelope::open_file(bytes, &FORMAT)?.payload;
+    let mut de = postcard::Deserializer::from_bytes(payload);
+    serde::de::DeserializeSeed::deserialize(in_place::PayloadSeed(p), &mut de)?;
+    let rest = de.finalize()?;
+    if !rest.is_empty() {
+        return Err(Error::TrailingBytes {
+            offset: envelope::HEADER_LEN + (payload.len() - rest.len()),
+            extra: rest.len(),
+        });
+    }
+    validate(p)?;
+    if !is_canonical(&*p, payload) {
+        return Err(Error::Postcard(crate::Decode::NonCanonical));
+    }
+    Ok(())
+}
+
+/// Serde seeds that deserialise the payload into existing storage: the tables are filled entry
+/// by entry, so no table is ever a value on the stack. Postcard reads a struct as a tuple of its
+/// fields and a `heapless::Vec` as a length and its elements, so these read exactly the bytes the
+/// derived `Deserialize` would, with the same errors (a table past its capacity is
+/// `invalid_length`, as `heapless` reports it).
+mod in_place {
+    use core::fmt;
+    use serde::de::{DeserializeSeed, Deserializer, Error as _, SeqAccess, Visitor};
+
+    use super::Payload;
+
+    pub(super) struct PayloadSeed<'p, 'a>(pub &'p mut Payload<'a>);
+
+    impl<'de: 'a, 'a> DeserializeSeed<'de> for PayloadSeed<'_, 'a> {
+        type Value = ();
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_tuple(5, self)
+        }
+    }
+
+    impl<'de: 'a, 'a> Visitor<'de> for PayloadSeed<'_, 'a> {
+        type Value = ();
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            f.write_str("a model payload")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            let p = self.0;
+            let missing = |i| A::Error::invalid_length(i, &"the payload's five fields");
+            p.config = seq.next_element()?.ok_or_else(|| missing(0))?;
+            seq.next_element_seed(VecSeed(&mut p.vocab))?
+                .ok_or_else(|| missing(1))?;
+            seq.next_element_seed(VecSeed(&mut p.edges))?
+                .ok_or_else(|| missing(2))?;
+            p.laplacian_pe = seq.next_element()?.ok_or_else(|| missing(3))?;
+            seq.next_element_seed(VecSeed(&mut p.tensors))?
+                .ok_or_else(|| missing(4))?;
+            Ok(())
+        }
+    }
+
+    /// Fills a `heapless::Vec` from a serialised sequence.
+    struct VecSeed<'p, T, const N: usize>(&'p mut heapless::Vec<T, N>);
+
+    impl<'de, T: serde::Deserialize<'de>, const N: usize> DeserializeSeed<'de> for VecSeed<'_, T, N> {
+        type Value = ();
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_seq(self)
+        }
+    }
+
+    impl<'de, T: serde::Deserialize<'de>, const N: usize> Visitor<'de> for VecSeed<'_, T, N> {
+        type Value = ();
+        fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+            write!(f, "a sequence of at most {N} elements")
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            self.0.clear();
+            while let Some(x) = seq.next_element()? {
+                if self.0.push(x).is_err() {
+                    return Err(A::Error::invalid_length(N + 1, &self));
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
 impl<'a> ModelView<'a> {
-    /// Checks the envelope and every invariant the accessors rely on.
+    /// Checks the envelope and every invariant the accessors rely on. The view is returned by
+    /// value (43.5 KB on a 32-bit core, on the stack while it is built): a firmware parses into
+    /// a [`ModelSlot`] instead.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, Error> {
-        let payload = envelope::open_file(bytes, &FORMAT)?.payload;
-        let (p, rest): (Payload<'a>, _) = postcard::take_from_bytes(payload)?;
-        if !rest.is_empty() {
-            return Err(Error::TrailingBytes {
-                offset: envelope::HEADER_LEN + (payload.len() - rest.len()),
-                extra: rest.len(),
-            });
-        }
-        validate(&p)?;
-        if !is_canonical(&p, payload) {
-            return Err(Error::Postcard(crate::Decode::NonCanonical));
-        }
+        let mut p = ModelSlot::new().view.p;
+        parse_payload(bytes, &mut p)?;
         Ok(Self { p })
     }
     /// Hyper-parameters and capacities.
@@ -544,13 +720,13 @@ impl<'a> ModelView<'a> {
     }
     /// Spatial Laplacian PE, `joints × pe_k` f32 values row-major by joint (every value finite).
     pub fn laplacian_pe(&self) -> F32Le<'a> {
-        F32Le(self.p.laplacian_pe)
+        F32Le(self.p.laplacian_pe.get())
     }
     /// The PE row of one joint (`pe_k` values).
     pub fn pe_row(&self, joint: u8) -> Option<F32Le<'a>> {
         let k = usize::from(self.p.config.pe_k) * 4;
         let at = usize::from(joint).checked_mul(k)?;
-        let row = self.p.laplacian_pe.get(at..at.checked_add(k)?)?;
+        let row = self.p.laplacian_pe.get().get(at..at.checked_add(k)?)?;
         (usize::from(joint) < usize::from(self.p.config.joints)).then_some(F32Le(row))
     }
     /// The tensor called `name` (binary search: the table is sorted by name bytes).
@@ -679,15 +855,16 @@ fn validate(p: &Payload<'_>) -> Result<(), Error> {
     }
 
     let pe_len = usize::from(c.joints) * usize::from(c.pe_k) * 4;
-    if p.laplacian_pe.len() != pe_len {
+    let laplacian_pe = p.laplacian_pe.get();
+    if laplacian_pe.len() != pe_len {
         return Err(Error::Shape {
             what: "laplacian_pe bytes (joints * pe_k * 4)",
             index: 0,
             expected: pe_len,
-            actual: p.laplacian_pe.len(),
+            actual: laplacian_pe.len(),
         });
     }
-    check_finite("laplacian_pe", 0, p.laplacian_pe, false)?;
+    check_finite("laplacian_pe", 0, laplacian_pe, false)?;
 
     let mut previous: Option<&str> = None;
     for (i, t) in p.tensors.iter().enumerate() {
@@ -885,7 +1062,7 @@ mod writer {
                 config: self.config,
                 vocab: bounded(self.vocab.iter().map(String::as_str))?,
                 edges: bounded(self.edges.iter().copied())?,
-                laplacian_pe: &pe,
+                laplacian_pe: Bytes(Some(&pe)),
                 tensors: bounded(entries.into_iter())?,
             };
             let bytes = postcard::to_stdvec(&payload)?;
@@ -1208,7 +1385,7 @@ mod tests {
             })
         );
         assert!(matches!(
-            crafted(|p| p.laplacian_pe = &p.laplacian_pe[..36]),
+            crafted(|p| p.laplacian_pe = Bytes(Some(&p.laplacian_pe.get()[..36]))),
             Err(Error::Shape {
                 expected: 40,
                 actual: 36,
@@ -1217,7 +1394,7 @@ mod tests {
         ));
         let nan = f32::NAN.to_le_bytes().repeat(10).leak();
         assert!(matches!(
-            crafted(|p| p.laplacian_pe = nan),
+            crafted(|p| p.laplacian_pe = Bytes(Some(nan))),
             Err(Error::NonFinite {
                 what: "laplacian_pe",
                 ..

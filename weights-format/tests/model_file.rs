@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use stgt_weights::envelope::{self, HEADER_LEN};
 use stgt_weights::model::{self, MAX_TENSORS, MAX_VOCAB};
-use stgt_weights::{Error, ModelFile, ModelView, TensorData};
+use stgt_weights::{Error, ModelFile, ModelSlot, ModelView, TensorData};
 
 fn sample() -> Vec<u8> {
     ModelFile::sample().to_bytes().expect("the sample is valid")
@@ -22,6 +22,41 @@ fn round_trip_is_byte_exact() {
     let mut original = ModelFile::sample();
     original.tensors.sort_by(|a, b| a.name.cmp(&b.name));
     assert_eq!(ModelFile::from_view(&view), original);
+}
+
+/// A slot parses the same view in place; one reused after a rejected file lends nothing until a
+/// good file parses again, and the bundled models parse in it too.
+#[test]
+fn a_slot_parses_in_place_what_parse_returns() {
+    // Declared before the slot, which borrows whatever it parsed.
+    let bytes = sample();
+    let mut flipped = bytes.clone();
+    let last = flipped.len() - 1;
+    flipped[last] ^= 1;
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let bundled: Vec<Vec<u8>> = ["default", "multi", "stgt"]
+        .iter()
+        .map(|name| std::fs::read(root.join(format!("models/{name}.stgt"))).unwrap())
+        .collect();
+    let mut slot = ModelSlot::new();
+    assert!(slot.view().is_none());
+    assert_eq!(
+        slot.parse(&bytes).unwrap(),
+        &ModelView::parse(&bytes).unwrap()
+    );
+    assert_eq!(
+        slot.parse(&flipped).unwrap_err(),
+        ModelView::parse(&flipped).unwrap_err()
+    );
+    assert!(
+        slot.view().is_none(),
+        "a rejected file leaves the slot empty"
+    );
+    for file in &bundled {
+        let want = ModelView::parse(file).unwrap();
+        assert_eq!(slot.parse(file).unwrap(), &want);
+        assert_eq!(slot.view(), Some(&want));
+    }
 }
 
 #[test]

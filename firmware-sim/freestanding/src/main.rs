@@ -52,7 +52,7 @@ mod sign;
 
 use core::fmt::{self, Write};
 use rt::Fd;
-use stgt_weights::ModelView;
+use stgt_weights::{ModelSlot, ModelView};
 
 /// The model file, in the binary's read-only data as it would be in flash.
 static MODEL: &[u8] = include!("../../embedded_model.rs");
@@ -79,6 +79,7 @@ enum Failure {
     Sign(stgt_core::Error),
     /// The decoder storage was already taken.
     SignStorageTaken,
+    ModelStorageTaken,
     /// The embedded avatar was rejected.
     Avatar(stgt_weights::Error),
     /// Posing or drawing the avatar failed.
@@ -96,6 +97,7 @@ impl fmt::Display for Failure {
             Failure::AcceptedTruncated => f.write_str("a truncated copy of the model was accepted"),
             Failure::Sign(e) => write!(f, "decoding {} failed: {e}", sign::WORD),
             Failure::SignStorageTaken => f.write_str("decoder storage taken twice"),
+            Failure::ModelStorageTaken => f.write_str("model slot taken twice"),
             Failure::Avatar(e) => write!(f, "embedded avatar rejected: {e}"),
             Failure::Frame(e) => write!(f, "avatar frame failed: {e}"),
             Failure::StorageTaken => f.write_str("avatar storage taken twice"),
@@ -123,10 +125,11 @@ impl fmt::Display for Bytes {
 }
 
 fn run(out: &mut impl Write) -> Result<(), Failure> {
-    // On the stack (8 MiB on Linux); a firmware would give it a `static`. Its size is fixed by the
-    // `MAX_*` capacities of stgt-weights, and with the stack the parse needs it is the RAM a device
-    // must have for loading a model, hence both are printed.
-    let (parsed, stack) = paint::peak_stack(PAINT, || ModelView::parse(MODEL));
+    // Parsed in place into a `static` slot, so the stack holds none of the view. Its size is fixed
+    // by the `MAX_*` capacities of stgt-weights, and with the stack the parse needs it is the RAM a
+    // device must have for loading a model, hence both are printed.
+    let slot = MODEL_SLOT.take().ok_or(Failure::ModelStorageTaken)?;
+    let (parsed, stack) = paint::peak_stack(PAINT, move || slot.parse(MODEL));
     let view = parsed.map_err(Failure::Parse)?;
     let c = view.config();
     let tensor_bytes: usize = view.tensors().map(|t| t.data().len()).sum();
@@ -155,9 +158,13 @@ fn run(out: &mut impl Write) -> Result<(), Failure> {
         Ok(_) => return Err(Failure::AcceptedTruncated),
         Err(e) => writeln!(out, "stgt-freestanding: truncated copy rejected: {e}")?,
     }
-    sign_word(out, &view)?;
+    sign_word(out, view)?;
     draw_avatar(out)
 }
+
+/// The parsed model view, built in place (`.bss`).
+static MODEL_SLOT: reserved::Reserved<ModelSlot<'static>> =
+    reserved::Reserved::new(ModelSlot::new());
 
 /// The decoder's working memory (`sign::Storage`, all zero: `.bss`).
 static SIGN_STORAGE: reserved::Reserved<sign::Storage> =

@@ -7,7 +7,7 @@ use core::fmt::{self, Write};
 
 use crate::cm::{self, Semihost};
 use crate::{avatar, paint, reserved, sign};
-use stgt_weights::ModelView;
+use stgt_weights::ModelSlot;
 use stgt_weights::avatar::{AvatarView, MAX_LODS};
 
 /// Iterations of the calibration loop (two instructions each).
@@ -17,6 +17,9 @@ const PAINT: usize = 512 << 10;
 
 static AVATAR_STORAGE: reserved::Reserved<avatar::Storage> =
     reserved::Reserved::new(avatar::Storage::new());
+/// The parsed model view, built in place (`.bss`), so the parse's stack holds none of it.
+static MODEL_SLOT: reserved::Reserved<ModelSlot<'static>> =
+    reserved::Reserved::new(ModelSlot::new());
 
 /// Why the run failed.
 #[derive(Debug)]
@@ -85,7 +88,7 @@ impl fmt::Display for Bytes {
 }
 
 /// Runs [`run`] on the semihosting console; the exit status.
-pub fn report(model: &[u8], decoder: Option<(&mut [f32], &mut [i8])>) -> i32 {
+pub fn report(model: &'static [u8], decoder: Option<(&mut [f32], &mut [i8])>) -> i32 {
     let Some((f32s, i8s)) = decoder else {
         let _ = writeln!(Semihost, "stgt-m7: {}", Failure::Taken);
         return 1;
@@ -114,7 +117,7 @@ fn timed<R>(f: impl FnOnce() -> R) -> Result<(R, u32), Failure> {
 /// level of detail, and prints them.
 fn run(
     out: &mut impl Write,
-    model: &[u8],
+    model: &'static [u8],
     f32s: &mut [f32],
     i8s: &mut [i8],
 ) -> Result<(), Failure> {
@@ -147,7 +150,8 @@ fn run(
         )?;
     }
 
-    let (parsed, parse_stack) = paint::peak_stack(PAINT, || timed(|| ModelView::parse(model)));
+    let slot = MODEL_SLOT.take().ok_or(Failure::Taken)?;
+    let (parsed, parse_stack) = paint::peak_stack(PAINT, move || timed(move || slot.parse(model)));
     let (view, parse) = parsed?;
     let view = view.map_err(Failure::Model)?;
 
@@ -157,7 +161,7 @@ fn run(
     stgt_core::profile::reset();
     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
         let mut last = cm::systick();
-        sign::sign_in(&view, None, sign::WORD, f32s, i8s, &mut |k| {
+        sign::sign_in(view, None, sign::WORD, f32s, i8s, &mut |k| {
             let now = cm::systick();
             if let Some(m) = marks.get_mut(k) {
                 *m = cm::elapsed(last, now);
