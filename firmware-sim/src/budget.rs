@@ -229,8 +229,10 @@ pub fn measure(
     let mut state = IkState::new();
     // Frames each word decoded (allocated here: the decode is counted for heap calls).
     let mut word_frames = vec![0usize; words.len()];
-    // The view is parsed in place, as a firmware parses into its `static` slot.
+    // The view is parsed in place, as a firmware parses into its `static` slot, and the decoder's
+    // blocks are bound into storage of their own, as into a firmware's `static`.
     let mut slot = Box::new(stgt_weights::ModelSlot::new());
+    let mut blocks = Box::new(stgt_core::decode::DecoderStorage::new());
 
     let (run, heap_calls) = std::thread::scope(|s| {
         std::thread::Builder::new()
@@ -243,9 +245,16 @@ pub fn measure(
                     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
                         let mut ended = true;
                         for (word, frames) in words.iter().zip(word_frames.iter_mut()) {
-                            let signed =
-                                sign::sign_in(&view, language, word, f32s, i8s, &mut |_| {})
-                                    .map_err(|e| (*word, e))?;
+                            let signed = sign::sign_in(
+                                &view,
+                                &mut blocks,
+                                language,
+                                word,
+                                f32s,
+                                i8s,
+                                &mut |_| {},
+                            )
+                            .map_err(|e| (*word, e))?;
                             *frames = signed.frames;
                             ended &= signed.ended;
                         }

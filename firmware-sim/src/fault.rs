@@ -308,7 +308,9 @@ fn words_are_spelled_in_a_language_of_a_model_of_several() {
     ));
     let mut storage = Box::new(crate::sign::Storage::new());
     let (f, i) = storage.parts();
-    let signed = crate::sign::sign_in(&view, Some("ase"), "ROMA", f, i, &mut |_| {}).unwrap();
+    let mut blocks = stgt_core::decode::DecoderStorage::new();
+    let signed =
+        crate::sign::sign_in(&view, &mut blocks, Some("ase"), "ROMA", f, i, &mut |_| {}).unwrap();
     assert_eq!(signed.glosses, 5);
     assert!(signed.ended && signed.frames > 4);
 }

@@ -8,7 +8,7 @@
 //! firmware is a typed error before anything runs.
 
 use stgt_core::Error;
-use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_core::decode::{Decoder, DecoderStorage, MemoryPlan};
 use stgt_core::graph::JOINTS;
 use stgt_core::hash::Fnv1a32;
 use stgt_core::math;
@@ -210,12 +210,14 @@ fn prefix_ignoring_case(text: &str, letter: &str, turkish: bool) -> Option<usize
 }
 
 /// Spells `word` into letter glosses of `model` (a model of one language) and decodes it in
-/// `storage`.
+/// `storage`, with the decoder's blocks on the stack (a firmware with a small stack calls
+/// [`sign_in`] with a `static` [`DecoderStorage`]).
 ///
 /// Errors: those of [`glosses`] and [`sign_in`].
 pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<Signed, Error> {
     sign_in(
         model,
+        &mut DecoderStorage::new(),
         None,
         word,
         &mut storage.f32s,
@@ -228,10 +230,13 @@ pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<
 /// `mark(k)` after the decoder started (`k = 0`) and after frame `k` (from 1): where a firmware
 /// reads its clock to time the start and each frame.
 ///
+/// The decoder's blocks are bound into `blocks` in place (`Decoder::start_in`).
+///
 /// Errors: those of [`glosses`]; [`Error::CapacityExceeded`] for a model whose plan does not fit
 /// the buffers; the decoder's own errors.
-pub fn sign_in(
-    model: &ModelView<'_>,
+pub fn sign_in<'m>(
+    model: &'m ModelView<'m>,
+    blocks: &mut DecoderStorage<'m>,
     language: Option<&str>,
     word: &str,
     f32s: &mut [f32],
@@ -240,7 +245,8 @@ pub fn sign_in(
 ) -> Result<Signed, Error> {
     let mut ids = [0u16; MAX_GLOSSES];
     let n = glosses(model, language, word, &mut ids)?;
-    let plan = MemoryPlan::for_model(model, MAX_GLOSSES)?;
+    // From the config: the decoder binds (and checks) the tensors once, as it starts.
+    let plan = MemoryPlan::for_config(model, MAX_GLOSSES)?;
     for (needed, max) in [(plan.f32_words, f32s.len()), (plan.i8_bytes, i8s.len())] {
         if needed > max {
             return Err(Error::CapacityExceeded { needed, max });
@@ -248,7 +254,7 @@ pub fn sign_in(
     }
     let glosses = ids.get(..n).unwrap_or(&[]);
     let capacity = size_of_val(f32s) + size_of_val(i8s);
-    let mut dec = Decoder::start(model, glosses, f32s, i8s)?;
+    let mut dec = Decoder::start_in(blocks, model, glosses, f32s, i8s)?;
     mark(0);
     let rest = *dec.rest_frame();
     let mut frame = [[0f32; 3]; JOINTS];

@@ -19,7 +19,7 @@ use host_tools::convert::{self, Limits, calibrate::InputScale};
 use host_tools::model::checkpoint::{self, Meta};
 use host_tools::model::{BiasInit, Buffers, DecoderVariant, GraphKind, ModelConfig};
 use host_tools::rng::Rng;
-use stgt_core::decode::{Decoder, MemoryPlan};
+use stgt_core::decode::{Decoder, DecoderStorage, MemoryPlan};
 use stgt_core::graph::JOINTS;
 use stgt_weights::model::{DType, ModelView};
 
@@ -132,12 +132,29 @@ fn model_file(variant: DecoderVariant) -> Vec<u8> {
 fn decode_hash(bytes: &[u8]) -> (usize, u64) {
     let view = ModelView::parse(bytes).unwrap();
     let plan = MemoryPlan::for_model(&view, GLOSSES.len()).unwrap();
+    // The plan from the config alone is the same (the device checks its buffers with it).
+    assert_eq!(MemoryPlan::for_config(&view, GLOSSES.len()).unwrap(), plan);
     let mut f = vec![0f32; plan.f32_words];
     let mut i = vec![0i8; plan.i8_bytes];
     let mut dec = Decoder::start(&view, &GLOSSES, &mut f, &mut i).unwrap();
+    hash_frames(|out| dec.next_frame(out).unwrap())
+}
+
+/// [`decode_hash`] with the blocks bound into caller storage (`Decoder::start_in`), which the
+/// caller reuses from model to model.
+fn decode_hash_in<'m>(view: &'m ModelView<'m>, storage: &mut DecoderStorage<'m>) -> (usize, u64) {
+    let plan = MemoryPlan::for_model(view, GLOSSES.len()).unwrap();
+    let mut f = vec![0f32; plan.f32_words];
+    let mut i = vec![0i8; plan.i8_bytes];
+    let mut dec = Decoder::start_in(storage, view, &GLOSSES, &mut f, &mut i).unwrap();
+    hash_frames(|out| dec.next_frame(out).unwrap())
+}
+
+/// Frames from `next` until it returns `None`, and their hash.
+fn hash_frames(mut next: impl FnMut(&mut [[f32; 3]; JOINTS]) -> Option<f32>) -> (usize, u64) {
     let mut out = [[0f32; 3]; JOINTS];
     let (mut h, mut frames) = (golden::Fnv1a::default(), 0);
-    while let Some(counter) = dec.next_frame(&mut out).unwrap() {
+    while let Some(counter) = next(&mut out) {
         h.f32s(out.iter().flatten().copied());
         h.f32s([counter]);
         frames += 1;
@@ -159,18 +176,23 @@ fn decoded_frames_match_the_committed_hashes() {
 
 fn goldens() {
     let mut actual = String::new();
-    for v in DecoderVariant::ALL {
-        let bytes = model_file(v);
-        let mut fh = golden::Fnv1a::default();
-        fh.bytes(&bytes);
-        let fh = fh.finish();
-        let (frames, h) = decode_hash(&bytes);
-        // Across runs within one process: a second decode from fresh buffers is identical.
+    let files: Vec<Vec<u8>> = DecoderVariant::ALL.iter().map(|&v| model_file(v)).collect();
+    let views: Vec<ModelView<'_>> = files.iter().map(|b| ModelView::parse(b).unwrap()).collect();
+    // One storage for every variant, in order: frame-token and joint-token blocks bound in turn.
+    let mut storage = DecoderStorage::new();
+    for (k, v) in DecoderVariant::ALL.into_iter().enumerate() {
+        let bytes = &files[k];
         assert_eq!(
-            decode_hash(&bytes),
-            (frames, h),
-            "{v:?}: second run differs"
+            decode_hash_in(&views[k], &mut storage),
+            decode_hash(bytes),
+            "{v:?}: decoding in caller storage differs"
         );
+        let mut fh = golden::Fnv1a::default();
+        fh.bytes(bytes);
+        let fh = fh.finish();
+        let (frames, h) = decode_hash(bytes);
+        // Across runs within one process: a second decode from fresh buffers is identical.
+        assert_eq!(decode_hash(bytes), (frames, h), "{v:?}: second run differs");
         let name = v.name();
         writeln!(
             actual,

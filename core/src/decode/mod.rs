@@ -58,6 +58,13 @@ impl MemoryPlan {
         Sizes::new(&checked_dims(model, max_glosses)?, false)?.plan()
     }
 
+    /// [`for_model`](Self::for_model) from the model's config alone, without binding its tensors
+    /// (the decoder checks them as it binds them, once): what a firmware checks its static
+    /// buffers against before starting a decoder.
+    pub fn for_config(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
+        Sizes::new(&dims_for(model, max_glosses)?, false)?.plan()
+    }
+
     /// Buffers for [`Decoder::start_calibrating`]: as [`for_model`](Self::for_model) plus the
     /// attention caches in f32.
     pub fn for_calibration(model: &ModelView<'_>, max_glosses: usize) -> Result<MemoryPlan, Error> {
@@ -286,11 +293,57 @@ fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result
 /// One frame of 50 joints × (x, y, z), in shoulder widths.
 pub type Frame = [[f32; 3]; JOINTS];
 
-/// A decoding in progress: borrows the model and the caller's buffers.
-pub struct Decoder<'m, 'b> {
+/// Caller storage for a decoder's bound blocks, the largest part of a decoder (13 KB on a 32-bit
+/// core: the layers' tensor views in an inline `heapless::Vec`). A firmware keeps one in a
+/// `static` (all zero until bound: `.bss`) and starts its decoders in it with
+/// [`Decoder::start_in`], so neither is built on the stack nor moved; [`Decoder::start`] holds one
+/// inline, which is simpler where the stack is large.
+pub struct DecoderStorage<'m> {
+    blocks: Blocks<'m>,
+}
+
+impl DecoderStorage<'_> {
+    /// Nothing bound yet.
+    pub const fn new() -> Self {
+        DecoderStorage {
+            blocks: Blocks::Unbound,
+        }
+    }
+}
+
+impl Default for DecoderStorage<'_> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl core::fmt::Debug for DecoderStorage<'_> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("DecoderStorage")
+            .field("bytes", &size_of::<Self>())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'m> AsRef<DecoderStorage<'m>> for DecoderStorage<'m> {
+    fn as_ref(&self) -> &DecoderStorage<'m> {
+        self
+    }
+}
+
+impl<'m> AsMut<DecoderStorage<'m>> for DecoderStorage<'m> {
+    fn as_mut(&mut self) -> &mut DecoderStorage<'m> {
+        self
+    }
+}
+
+/// A decoding in progress: borrows the model and the caller's buffers, and holds its blocks in
+/// `S`: a [`DecoderStorage`] of its own ([`Decoder::start`]) or one borrowed from the caller
+/// ([`Decoder::start_in`]).
+pub struct Decoder<'m, 'b, S = DecoderStorage<'m>> {
     dims: Dims,
     weights: Weights<'m>,
-    blocks: Blocks<'m>,
+    storage: S,
     sizes: Sizes,
     hooks: Hooks<'b>,
     f32_buf: &'b mut [f32],
@@ -303,7 +356,7 @@ pub struct Decoder<'m, 'b> {
     observed: [bool; JOINTS],
 }
 
-impl core::fmt::Debug for Decoder<'_, '_> {
+impl<S> core::fmt::Debug for Decoder<'_, '_, S> {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         f.debug_struct("Decoder")
             .field("dims", &self.dims)
@@ -312,6 +365,21 @@ impl core::fmt::Debug for Decoder<'_, '_> {
             .field("done", &self.done)
             .field("hooks", &self.hooks)
             .finish_non_exhaustive()
+    }
+}
+
+impl<'m, 'b> Decoder<'m, 'b, &'b mut DecoderStorage<'m>> {
+    /// [`Decoder::start`] with the blocks bound into the caller's `storage`, in place: the
+    /// decoder itself is then a few kilobytes, and the stack of a start holds no copy of the
+    /// blocks. `storage` may be reused for the next word (it is bound anew).
+    pub fn start_in(
+        storage: &'b mut DecoderStorage<'m>,
+        model: &'m ModelView<'m>,
+        glosses: &[u16],
+        f32_buf: &'b mut [f32],
+        i8_buf: &'b mut [i8],
+    ) -> Result<Self, Error> {
+        Self::start_with_storage(storage, model, glosses, f32_buf, i8_buf, None, None)
     }
 }
 
@@ -351,6 +419,29 @@ impl<'m, 'b> Decoder<'m, 'b> {
         observer: Option<&'b mut dyn Observer>,
         tap: Option<&'b mut dyn Tap>,
     ) -> Result<Self, Error> {
+        Self::start_with_storage(
+            DecoderStorage::new(),
+            model,
+            glosses,
+            f32_buf,
+            i8_buf,
+            observer,
+            tap,
+        )
+    }
+}
+
+impl<'m, 'b, S: AsRef<DecoderStorage<'m>> + AsMut<DecoderStorage<'m>>> Decoder<'m, 'b, S> {
+    /// Every start: checks, binds the blocks into `storage` in place, encodes.
+    fn start_with_storage(
+        storage: S,
+        model: &'m ModelView<'m>,
+        glosses: &[u16],
+        f32_buf: &'b mut [f32],
+        i8_buf: &'b mut [i8],
+        observer: Option<&'b mut dyn Observer>,
+        tap: Option<&'b mut dyn Tap>,
+    ) -> Result<Self, Error> {
         let calib = observer.is_some();
         let dims = dims_for(model, glosses.len())?;
         if glosses.is_empty() {
@@ -372,7 +463,7 @@ impl<'m, 'b> Decoder<'m, 'b> {
         let mut dec = Decoder {
             dims,
             weights: Weights::bind(model, &dims)?,
-            blocks: Blocks::inputs(model, &dims)?,
+            storage,
             sizes,
             hooks: Hooks { observer, tap },
             f32_buf,
@@ -396,7 +487,9 @@ impl<'m, 'b> Decoder<'m, 'b> {
             }
         }
         dec.prev = dec.rest;
-        dec.blocks.bind_layers(model, &dims)?;
+        let blocks = &mut dec.storage.as_mut().blocks;
+        blocks.bind_inputs(model, &dims)?;
+        blocks.bind_layers(model, &dims)?;
         dec.encode(model, glosses)?;
         Ok(dec)
     }
@@ -446,7 +539,8 @@ impl<'m, 'b> Decoder<'m, 'b> {
             let mut bank = cross.part(cap(layer, stride)?, sd)?;
             cross_kv(&mut ctx, &dims, a, s, b.x, b.k, b.v, &mut bank)
         };
-        match &self.blocks {
+        match &self.storage.as_ref().blocks {
+            Blocks::Unbound => {}
             Blocks::Frame { layers, .. } => {
                 for (i, l) in layers.iter().enumerate() {
                     project(i, &l.rest.cross)?;
@@ -493,7 +587,12 @@ impl<'m, 'b> Decoder<'m, 'b> {
             *o = *v;
         }
         let mut joints = [0f32; 3 * JOINTS];
-        let counter = match &self.blocks {
+        let counter = match &self.storage.as_ref().blocks {
+            Blocks::Unbound => {
+                return Err(Error::UnsupportedModel {
+                    what: "a decoder whose blocks were never bound",
+                });
+            }
             Blocks::Joint { input, layers } => {
                 let mut st = crate::model::JointState {
                     pe_g,

@@ -486,7 +486,11 @@ impl<'m> JointLayer<'m> {
 #[derive(Debug)]
 // One per decoder, held in place; without a heap the smaller variant cannot be boxed.
 #[allow(clippy::large_enum_variant)]
+// A one-byte tag first, `Unbound` = 0: an unbound storage is all zero (`.bss` in a `static`).
+#[repr(u8)]
 pub(crate) enum Blocks<'m> {
+    /// Nothing bound yet (a fresh `DecoderStorage`).
+    Unbound,
     /// `pt`: `decoder.frame_in` (`3·G → d`) and the frame-token blocks.
     Frame {
         frame_in: Linear<'m>,
@@ -511,21 +515,41 @@ fn check_layer_count(dims: &Dims) -> Result<(), Error> {
 }
 
 impl<'m> Blocks<'m> {
-    /// The variant's input layers, bound; no blocks yet ([`Blocks::bind_layers`] adds them).
-    pub fn inputs(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
+    /// Binds the variant's input layers in place; no blocks yet ([`Blocks::bind_layers`] adds
+    /// them). Only the small inputs are values here: the layer storage is written where it is.
+    pub fn bind_inputs(&mut self, m: &ModelView<'m>, dims: &Dims) -> Result<(), Error> {
         check_layer_count(dims)?;
-        Ok(if dims.joint {
-            Blocks::Joint {
-                input: JointInput::bind(m, dims)?,
-                layers: heapless::Vec::new(),
+        if dims.joint {
+            let bound = JointInput::bind(m, dims)?;
+            match self {
+                Blocks::Joint { input, layers } => {
+                    *input = bound;
+                    layers.clear();
+                }
+                _ => {
+                    *self = Blocks::Joint {
+                        input: bound,
+                        layers: heapless::Vec::new(),
+                    }
+                }
             }
         } else {
-            let frame_in = TensorName::top("decoder.frame_in");
-            Blocks::Frame {
-                frame_in: Linear::bind(m, frame_in, dims.d, 3 * JOINTS, true)?,
-                layers: heapless::Vec::new(),
+            let name = TensorName::top("decoder.frame_in");
+            let bound = Linear::bind(m, name, dims.d, 3 * JOINTS, true)?;
+            match self {
+                Blocks::Frame { frame_in, layers } => {
+                    *frame_in = bound;
+                    layers.clear();
+                }
+                _ => {
+                    *self = Blocks::Frame {
+                        frame_in: bound,
+                        layers: heapless::Vec::new(),
+                    }
+                }
             }
-        })
+        }
+        Ok(())
     }
 
     /// Binds every decoder block, one at a time into the storage already in place (a decoder's
@@ -536,6 +560,7 @@ impl<'m> Blocks<'m> {
             max: MAX_DECODER_LAYERS,
         };
         match self {
+            Blocks::Unbound => {}
             Blocks::Frame { layers, .. } => {
                 layers.clear();
                 for i in 0..dims.dec_layers {

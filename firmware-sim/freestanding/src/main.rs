@@ -170,9 +170,17 @@ static MODEL_SLOT: reserved::Reserved<ModelSlot<'static>> =
 static SIGN_STORAGE: reserved::Reserved<sign::Storage> =
     reserved::Reserved::new(sign::Storage::new());
 
-fn sign_word(out: &mut impl Write, view: &ModelView<'_>) -> Result<(), Failure> {
+/// The decoder's bound blocks (all zero: `.bss`).
+static DECODER_STORAGE: reserved::Reserved<stgt_core::decode::DecoderStorage<'static>> =
+    reserved::Reserved::new(stgt_core::decode::DecoderStorage::new());
+
+fn sign_word(out: &mut impl Write, view: &'static ModelView<'static>) -> Result<(), Failure> {
     let storage = SIGN_STORAGE.take().ok_or(Failure::SignStorageTaken)?;
-    let (signed, stack) = paint::peak_stack(PAINT, || sign::sign(view, sign::WORD, storage));
+    let blocks = DECODER_STORAGE.take().ok_or(Failure::SignStorageTaken)?;
+    let (f32s, i8s) = storage.parts();
+    let (signed, stack) = paint::peak_stack(PAINT, || {
+        sign::sign_in(view, blocks, None, sign::WORD, f32s, i8s, &mut |_| {})
+    });
     let s = signed.map_err(Failure::Sign)?;
     writeln!(
         out,

@@ -17,6 +17,9 @@ const PAINT: usize = 512 << 10;
 
 static AVATAR_STORAGE: reserved::Reserved<avatar::Storage> =
     reserved::Reserved::new(avatar::Storage::new());
+/// The decoder's bound blocks (`.bss`), so starting a decoder builds none of them on the stack.
+static DECODER_STORAGE: reserved::Reserved<stgt_core::decode::DecoderStorage<'static>> =
+    reserved::Reserved::new(stgt_core::decode::DecoderStorage::new());
 /// The parsed model view, built in place (`.bss`), so the parse's stack holds none of it.
 static MODEL_SLOT: reserved::Reserved<ModelSlot<'static>> =
     reserved::Reserved::new(ModelSlot::new());
@@ -151,6 +154,7 @@ fn run(
     }
 
     let slot = MODEL_SLOT.take().ok_or(Failure::Taken)?;
+    let blocks = DECODER_STORAGE.take().ok_or(Failure::Taken)?;
     let (parsed, parse_stack) = paint::peak_stack(PAINT, move || timed(move || slot.parse(model)));
     let (view, parse) = parsed?;
     let view = view.map_err(Failure::Model)?;
@@ -161,7 +165,7 @@ fn run(
     stgt_core::profile::reset();
     let (signed, decode_stack) = paint::peak_stack(PAINT, || {
         let mut last = cm::systick();
-        sign::sign_in(view, None, sign::WORD, f32s, i8s, &mut |k| {
+        sign::sign_in(view, blocks, None, sign::WORD, f32s, i8s, &mut |k| {
             let now = cm::systick();
             if let Some(m) = marks.get_mut(k) {
                 *m = cm::elapsed(last, now);
