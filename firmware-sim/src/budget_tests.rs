@@ -81,7 +81,7 @@ fn a_profile_too_small_names_what_overflows() {
 
 #[test]
 fn the_joint_token_model_is_measured_outside_the_static_storage() {
-    // Its plan (2.6 MB, mostly KV caches) exceeds this build's static decoder storage: the buffers are
+    // Its plan (1.13 MB, mostly KV caches) exceeds this build's static decoder storage: the buffers are
     // reserved once at start-up, and the device path still makes no allocation.
     let m = budget::measure(MODELS[1], None, "BERLIN", smallest_lod()).unwrap();
     assert!(!m.static_decoder);
@@ -89,6 +89,12 @@ fn the_joint_token_model_is_measured_outside_the_static_storage() {
     // 50 tokens per frame against one: far more work per frame than the frame-token decoder.
     let frame_token = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
     assert!(m.macs.mean() > 10 * frame_token.macs.mean());
+    // Its int8 KV ring of 160 frames keeps the plan within 1.25 MiB, so the RT1170's 2 MiB holds
+    // it with the full avatar (issue 22).
+    assert!(m.decoder_ram() <= 5 << 18, "{}", m.decoder_ram());
+    let full = budget::measure(MODELS[1], None, "BERLIN", 0).unwrap();
+    let e = Estimate::new(&full, profile::find("imxrt1170").unwrap());
+    assert_eq!(e.overflow_line(), None, "{e}");
 }
 
 #[test]

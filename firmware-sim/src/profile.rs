@@ -64,7 +64,7 @@ const MIB: usize = 1024 * KIB;
 /// - the start of a word beyond its MACs, priced per byte of the decoder's plan: 0.7 bytes an
 ///   instruction, fitted on the two models' starts (`memclr` itself stores a word every two
 ///   instructions; the rest is the start's own glue, which grows with the plan: the joint-token
-///   model's 2.6 MB of KV rings).
+///   model's 1.0 MB of KV rings).
 ///
 /// A Cortex-M7 issues up to two instructions a cycle, so a part runs this code in fewer cycles
 /// than these; one per cycle is the plain, conservative reading.

@@ -24,8 +24,9 @@ pub const MAX_FRAMES: usize = 64;
 pub const F32_WORDS: usize = 1 << 15;
 /// Static int8 working memory, bytes: mostly the KV caches (the frame-token decoder keeps one
 /// key and one value of d bytes per frame of its 400-frame window and layer): the bundled model
-/// needs 118,224. A joint-token STGT model keeps 50 tokens per frame and needs about 50× more
-/// (2,573,104 for `models/stgt.stgt`); its plan says so before anything runs.
+/// needs 118,224. A joint-token STGT model keeps 50 tokens per frame and needs far more
+/// (1,036,992 for `models/stgt.stgt` and its 160-frame window); its plan says so before
+/// anything runs.
 pub const I8_BYTES: usize = 1 << 17;
 
 /// The decoder's working memory, caller-owned (a firmware gives it a `static`).

@@ -1,7 +1,8 @@
 //! The same counts as `stgt-m7` for the joint-token STGT (`models/stgt.stgt`): 50 tokens per
-//! frame and a KV cache for its whole 400-frame window, 2.6 MB of decoder buffers, more than the
-//! board's 4 MiB SRAM holds beside the avatar's, so they live in the AN500's 16 MiB PSRAM
-//! (`.psram`, zeroed by `cm::reset`).
+//! frame and an int8 KV cache for its 160-frame window, 1.13 MB of decoder buffers, which live
+//! in the AN500's 16 MiB PSRAM (`.psram`, zeroed by `cm::reset`) beside the board's 4 MiB SRAM
+//! (an RT1170 holds them in its own 2 MiB: `firmware-sim --profile imxrt1170 --model
+//! models/stgt.stgt`).
 #![no_std]
 #![no_main]
 
@@ -30,8 +31,8 @@ static MODEL: &[u8] = include_bytes!("../../../../models/stgt.stgt");
 
 /// f32 words of the decoder buffers: the joint-token plan for 24 glosses is 23,296.
 const F32_WORDS: usize = 1 << 15;
-/// int8 bytes: the plan is 2,573,104 (keys and values of 50 joints × 400 frames × 2 layers).
-const I8_BYTES: usize = 2_600_000;
+/// int8 bytes: the plan is 1,036,992 (keys and values of 50 joints × 160 frames × 2 layers).
+const I8_BYTES: usize = 1_040_000;
 
 /// The decoder's working memory for this model.
 struct Decoder {
