@@ -504,6 +504,77 @@ mod tests {
         }
     }
 
+    /// Issue 22: the coarsest level keeps the signing hand readable. In the B's frame 12 at
+    /// 320 × 240, the hand's drawn pixels (inside the box of its 21 anchors, 3 px around) span at
+    /// least 40 rows at LOD 0 and at LOD 2, every finger's joints lie on drawn skin at both, and
+    /// LOD 2 covers at least 90 % of LOD 0's hand pixels.
+    #[test]
+    fn the_lowest_level_keeps_the_signing_hand() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let clip = Clip::read(
+            &root.join("tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose"),
+        )
+        .unwrap();
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let (w, h) = (320usize, 240usize);
+        let (targets, _) = lift_clip(&view, &clip.frames, Lift::Auto);
+        let camera = pipeline::camera_for(&view, &targets, w, h).unwrap();
+        let lowest = view.lod_count() - 1;
+        let mut measured = Vec::new();
+        for lod in [0, lowest] {
+            let plan = stgt_core::avatar::FramePlan::for_avatar(&view, lod, w, h).unwrap();
+            let mut buffers = AvatarBuffers::new(&plan);
+            let mut avatar =
+                stgt_core::avatar::Pipeline::start(&view, lod, buffers.buffers()).unwrap();
+            for t in &targets[..=12] {
+                avatar.pose(t).unwrap();
+            }
+            let mut panel = Panel::new(w, h);
+            avatar.draw(&camera, &mut panel.target().unwrap()).unwrap();
+            let hand = &avatar.anchors()[stgt_core::graph::R_HAND..stgt_core::graph::R_HAND + 21];
+            let px: Vec<[f32; 2]> = hand.iter().map(|&p| camera.project(p).0).collect();
+            let (x0, x1) = px
+                .iter()
+                .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p[0]), b.max(p[0])));
+            let (y0, y1) = px
+                .iter()
+                .fold((f32::MAX, f32::MIN), |(a, b), p| (a.min(p[1]), b.max(p[1])));
+            let clampx = |v: f32| (v.max(0.0) as usize).min(w - 1);
+            let clampy = |v: f32| (v.max(0.0) as usize).min(h - 1);
+            let covered =
+                |x: usize, y: usize| &panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3] != BACKGROUND;
+            let (mut rows, mut pixels) = (Vec::new(), 0usize);
+            for y in clampy(y0 - 3.0)..=clampy(y1 + 3.0) {
+                let n = (clampx(x0 - 3.0)..=clampx(x1 + 3.0))
+                    .filter(|&x| covered(x, y))
+                    .count();
+                if n > 0 {
+                    rows.push(y);
+                }
+                pixels += n;
+            }
+            let span = rows.last().unwrap() - rows.first().unwrap() + 1;
+            // Every finger's knuckle, PIP and DIP (5–7, 9–11, 13–15, 17–19; a tip anchor sits on
+            // the skin's edge, where a pixel centre may miss it).
+            for (k, p) in px.iter().enumerate().skip(5).filter(|(k, _)| k % 4 != 0) {
+                assert!(
+                    covered(clampx(p[0]), clampy(p[1])),
+                    "LOD {lod}: hand point {k} not drawn"
+                );
+            }
+            eprintln!("LOD {lod}: hand spans {span} rows, {pixels} pixels");
+            assert!(span >= 40, "LOD {lod}: the hand spans {span} rows");
+            measured.push(pixels);
+        }
+        assert!(
+            measured[1] * 10 >= measured[0] * 9,
+            "LOD {lowest} keeps {} of LOD 0's {} hand pixels",
+            measured[1],
+            measured[0]
+        );
+    }
+
     /// Every fixture clip is planar (their z carries no depth), and a lifted clip is not: `auto`
     /// lifts the recordings once and would leave data with real depth alone.
     #[test]
