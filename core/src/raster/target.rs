@@ -234,6 +234,44 @@ mod tests {
     }
 
     #[test]
+    fn a_band_holds_its_rows_and_moves_down_the_image() {
+        let (mut c, mut d) = ([0u16; 4 * 3], [0u16; 4 * 3]);
+        for rows in [0, 11] {
+            assert_eq!(
+                Target::band(4, 10, rows, Color::Rgb565(&mut c), &mut d).unwrap_err(),
+                Error::FramebufferSize {
+                    width: 4,
+                    height: rows
+                }
+            );
+        }
+        assert_eq!(
+            Target::band(4, 10, 4, Color::Rgb565(&mut c), &mut d).unwrap_err(),
+            Error::CapacityExceeded {
+                needed: 16,
+                max: 12
+            }
+        );
+        let mut t = Target::band(4, 10, 3, Color::Rgb565(&mut c), &mut d).unwrap();
+        assert_eq!(
+            (t.top(), t.rows(), t.height(), t.is_whole()),
+            (0, 3, 10, false)
+        );
+        t.set_top(9);
+        assert_eq!((t.top(), t.rows()), (9, 1), "the last band is shorter");
+        t.clear([255, 0, 0]);
+        assert_eq!(t.rgb565().unwrap(), &[0xF800; 4]);
+        t.set_top(12);
+        assert_eq!((t.top(), t.rows()), (10, 0), "past the image: empty");
+        assert!(
+            c[4..].iter().all(|&p| p == 0),
+            "only the held row was cleared"
+        );
+        let whole = Target::new(4, 3, Color::Rgb565(&mut c), &mut d).unwrap();
+        assert!(whole.is_whole() && whole.rgb888().is_none());
+    }
+
+    #[test]
     fn sizes_are_checked() {
         let mut c = [0u16; 12];
         let mut d = [0u16; 12];
