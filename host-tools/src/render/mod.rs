@@ -543,7 +543,7 @@ mod tests {
             let clampx = |v: f32| (v.max(0.0) as usize).min(w - 1);
             let clampy = |v: f32| (v.max(0.0) as usize).min(h - 1);
             let covered =
-                |x: usize, y: usize| &panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3] != BACKGROUND;
+                |x: usize, y: usize| panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3] != BACKGROUND;
             let (mut rows, mut pixels) = (Vec::new(), 0usize);
             for y in clampy(y0 - 3.0)..=clampy(y1 + 3.0) {
                 let n = (clampx(x0 - 3.0)..=clampx(x1 + 3.0))
