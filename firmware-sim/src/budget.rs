@@ -124,12 +124,12 @@ impl Measured {
     }
 }
 
-/// Avatar working memory of a level of `n` vertices and `t` triangles: what [`avatar::Buffers`]
-/// holds per frame (`stgt_core::avatar::FramePlan::mesh_bytes`; the rest mesh stays in flash).
-fn avatar_ram(n: usize, t: usize) -> usize {
+/// Avatar working memory per vertex of a level (`FramePlan::mesh_bytes` of one vertex), for
+/// saying how many vertices the rest of a part's RAM leaves room for.
+fn bytes_per_vertex() -> usize {
     stgt_core::avatar::FramePlan {
-        vertices: n,
-        chunks: stgt_core::raster::chunk_count(t),
+        vertices: 1,
+        chunks: 0,
         derived_normals: 0,
         width: WIDTH,
         height: HEIGHT,
@@ -207,6 +207,9 @@ pub fn measure(
             av.lod_count().saturating_sub(1)
         ));
     }
+    // What `avatar::Buffers` and the band hold per frame (the rest mesh stays in flash).
+    let frame_plan = stgt_core::avatar::FramePlan::for_avatar(&av, lod, WIDTH, HEIGHT)
+        .map_err(|e| format!("avatar buffers: {e}"))?;
     // Start-up: take the static storage, or reserve buffers of the plan's size once.
     let mut sign_storage = crate::SIGN_STORAGE
         .lock()
@@ -310,8 +313,8 @@ pub fn measure(
         avatar_flash: avatar::AVATAR.len(),
         plan,
         static_decoder,
-        avatar_ram: avatar_ram(frame.vertices, frame.triangles),
-        framebuffer: WIDTH * BAND_ROWS * 2 * size_of::<u16>(),
+        avatar_ram: frame_plan.mesh_bytes(),
+        framebuffer: frame_plan.band_bytes(BAND_ROWS),
         stack: run.stack,
         stack_source: HOST_STACK,
         heap_calls,
@@ -504,7 +507,7 @@ impl<'a> Estimate<'a> {
             });
             // What the rest leaves for the avatar: the vertex count a smaller mesh must keep to.
             let rest = ram - m.avatar_ram;
-            let room = p.ram.saturating_sub(rest) / avatar_ram(1, 0);
+            let room = p.ram.saturating_sub(rest) / bytes_per_vertex();
             if let Some(o) = overflows.last_mut() {
                 let _ = write!(
                     o.parts,

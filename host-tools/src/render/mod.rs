@@ -460,15 +460,23 @@ mod tests {
         assert_eq!(clips, 5, "the fixture lexicon's clips");
     }
 
-    #[test]
-    fn real_avatar_shows_the_raised_flat_hand_of_a_b() {
-        // German fingerspelled B: the right hand raised beside the face, fingers extended.
+    /// The German fingerspelled B (right hand raised beside the face) and the bundled avatar.
+    fn gsg_b_and_avatar() -> (Clip, Vec<u8>) {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let clip = Clip::read(
             &root.join("tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose"),
         )
         .unwrap();
-        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        (
+            clip,
+            std::fs::read(root.join("assets/avatar.stga")).unwrap(),
+        )
+    }
+
+    #[test]
+    fn real_avatar_shows_the_raised_flat_hand_of_a_b() {
+        // German fingerspelled B: the right hand raised beside the face, fingers extended.
+        let (clip, bytes) = gsg_b_and_avatar();
         let view = AvatarView::parse(&bytes).unwrap();
         let (w, h) = (320usize, 240usize);
         let (targets, lifted) = lift_clip(&view, &clip.frames, Lift::Auto);
@@ -510,12 +518,7 @@ mod tests {
     /// LOD 2 covers at least 90 % of LOD 0's hand pixels.
     #[test]
     fn the_lowest_level_keeps_the_signing_hand() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        let clip = Clip::read(
-            &root.join("tests/fixtures/lexicon/gsg/fs-sts86d87f59bbff3a98936e97b0f0f78a4c.pose"),
-        )
-        .unwrap();
-        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let (clip, bytes) = gsg_b_and_avatar();
         let view = AvatarView::parse(&bytes).unwrap();
         let (w, h) = (320usize, 240usize);
         let (targets, _) = lift_clip(&view, &clip.frames, Lift::Auto);
