@@ -1,22 +1,36 @@
 //! Host side of STGT. Each command of the `host-tools` binary is one module here; `main.rs` only
 //! parses arguments and calls `run`.
+//!
+//! The float model (candle: training, float inference, evaluation, conversion, checks and
+//! benchmarks) is the `float` feature. Without it the crate is the lean front door: `sign`,
+//! `render`, data sets, the avatar and signed files build in a fraction of the time, since
+//! `sign` needs only the int8 device path.
 
 pub mod avatar;
+#[cfg(feature = "float")]
 pub mod backtranslate;
+#[cfg(feature = "float")]
 pub mod bench;
+#[cfg(feature = "float")]
 pub mod check;
+#[cfg(feature = "float")]
 pub mod convert;
 pub mod data;
 pub mod dataset;
 pub mod device;
+#[cfg(feature = "float")]
 pub mod eval;
+#[cfg(feature = "float")]
 pub mod forward;
 pub mod graph_stats;
+#[cfg(feature = "float")]
 pub mod infer;
 pub mod input;
+#[cfg(feature = "float")]
 pub mod model;
 pub mod output;
 pub mod pose;
+#[cfg(feature = "float")]
 pub mod process;
 pub mod render;
 pub mod rest;
@@ -25,4 +39,5 @@ pub mod seal;
 pub mod sign;
 pub mod spectral;
 pub mod spell;
+#[cfg(feature = "float")]
 pub mod train;

@@ -94,7 +94,7 @@ pub struct Args {
     #[arg(long)]
     pub language: Option<String>,
     /// Decode with this float checkpoint (candle) instead of the int8 device model, for
-    /// comparison.
+    /// comparison (needs host-tools built with `--features float`).
     #[arg(long, value_name = "CHECKPOINT")]
     pub float: Option<PathBuf>,
     /// Also write the 50-joint sequence as a `.pose` (pose-format v0.2).
@@ -445,18 +445,71 @@ pub fn to_pose(frames: &[Joints], fps: f32) -> Pose {
 /// What decodes one word piece: the int8 device model or the float checkpoint.
 enum Model<'a> {
     Int8(&'a ModelView<'a>),
-    Float(&'a crate::model::Stgt, usize),
+    Float(&'a Float),
 }
 
 impl Model<'_> {
     fn decode(&self, glosses: &[String]) -> Result<(Vec<Joints>, Vec<f32>)> {
         match self {
             Model::Int8(v) => decode_int8(v, glosses),
-            Model::Float(m, max_frames) => {
-                let (frames, _) = crate::infer::decode(m, glosses, *max_frames, 0.97)?;
-                Ok((frames, Vec::new()))
-            }
+            Model::Float(f) => f.decode(glosses),
         }
+    }
+}
+
+/// The float checkpoint of `--float`: candle's model, in builds with the `float` feature.
+#[cfg(feature = "float")]
+struct Float {
+    model: crate::model::Stgt,
+    fps: f32,
+}
+
+/// Builds without the `float` feature (the lean `sign` and `render`) have no float model, so no
+/// value of this type exists and every use of one is unreachable.
+#[cfg(not(feature = "float"))]
+enum Float {}
+
+#[cfg(feature = "float")]
+impl Float {
+    fn load(dir: &Path) -> Result<Float> {
+        let (model, _, meta) =
+            crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
+                .with_context(|| format!("loading checkpoint {}", dir.display()))?;
+        Ok(Float {
+            model,
+            fps: meta.fps,
+        })
+    }
+
+    /// Vocabulary, frame rate and rest frame, as `ModelView` gives them for the int8 model.
+    fn header(&self) -> Result<(Vec<String>, f32, Joints)> {
+        let r: Vec<f32> = self.model.buffers.rest_frame.flatten_all()?.to_vec1()?;
+        let rest = std::array::from_fn(|j| std::array::from_fn(|k| r[3 * j + k]));
+        Ok((self.model.vocab.clone(), self.fps, rest))
+    }
+
+    fn decode(&self, glosses: &[String]) -> Result<(Vec<Joints>, Vec<f32>)> {
+        let (frames, _) = crate::infer::decode(&self.model, glosses, FLOAT_MAX_FRAMES, 0.97)?;
+        Ok((frames, Vec::new()))
+    }
+}
+
+#[cfg(not(feature = "float"))]
+impl Float {
+    fn load(dir: &Path) -> Result<Float> {
+        bail!(
+            "--float {}: this host-tools is built without the float model (candle); \
+             build it with `cargo build --release -p host-tools --features float`",
+            dir.display()
+        )
+    }
+
+    fn header(&self) -> Result<(Vec<String>, f32, Joints)> {
+        match *self {}
+    }
+
+    fn decode(&self, _: &[String]) -> Result<(Vec<Joints>, Vec<f32>)> {
+        match *self {}
     }
 }
 
@@ -521,19 +574,12 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
     let avatar = AvatarView::parse(&avatar_bytes)
         .map_err(|e| anyhow::anyhow!("{}: not a valid avatar file: {e}", args.avatar.display()))?;
 
-    let float = match &args.float {
-        Some(dir) => Some(
-            crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
-                .with_context(|| format!("loading checkpoint {}", dir.display()))?,
-        ),
-        None => None,
-    };
+    let float = args.float.as_deref().map(Float::load).transpose()?;
     let (vocab, model_fps, model_rest, max_glosses): (Vec<String>, f32, Joints, usize) =
         match &float {
-            Some((m, _, meta)) => {
-                let r: Vec<f32> = m.buffers.rest_frame.flatten_all()?.to_vec1()?;
-                let rest = std::array::from_fn(|j| std::array::from_fn(|k| r[3 * j + k]));
-                (m.vocab.clone(), meta.fps, rest, FLOAT_MAX_GLOSSES)
+            Some(f) => {
+                let (vocab, fps, rest) = f.header()?;
+                (vocab, fps, rest, FLOAT_MAX_GLOSSES)
             }
             None => {
                 let c = view.config();
@@ -549,7 +595,7 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
     let vocab_refs: Vec<&str> = vocab.iter().map(String::as_str).collect();
     let words = words(&args.text, &vocab_refs, args.language.as_deref())?;
     let model = match &float {
-        Some((m, _, _)) => Model::Float(m, FLOAT_MAX_FRAMES),
+        Some(f) => Model::Float(f),
         None => Model::Int8(&view),
     };
 
