@@ -15,7 +15,7 @@
 //!   draw), with its buffer plan sized from the avatar file ([`avatar::FramePlan`]).
 //! - [`quant`]: the int8 W8A8 kernels (scalar reference, run-time-dispatched x86-64 SIMD and the
 //!   Armv7E-M DSP kernel of `thumbv7em` builds) and the
-//!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (DESIGN §5).
+//!   f32 glue of the decoder: LayerNorm, softmax, sigmoid, ReLU/GELU (docs/DESIGN.md §5).
 //! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
 //! - [`profile`]: per-operation instruction counts for the Cortex-M images (feature `op-profile`).

@@ -1,4 +1,4 @@
-//! Link arguments for a binary without libc (DESIGN §11).
+//! Link arguments for a binary without libc (docs/DESIGN.md §11).
 //!
 //! `rustc-link-arg-bins` applies the arguments to this package's binary only: put into RUSTFLAGS they
 //! would also reach every build script (this one included), which then has no `_start` and fails to link.

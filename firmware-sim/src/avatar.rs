@@ -28,7 +28,8 @@ pub static AVATAR: &[u8] = include_bytes!("../../assets/avatar.stga");
 /// The embedded pose: frame 12 of the German fingerspelled B in avatar axes (NaN: not tracked).
 pub static FRAME: [Vec3; JOINTS] = include!("../frame_gsg_b.rs");
 
-/// Framebuffer size: the 320×240 signage panel of the device budget (DESIGN, docs/BUDGETS.md).
+/// Framebuffer size: the 320×240 signage panel of the device budget (docs/DESIGN.md §8,
+/// docs/BUDGETS.md).
 pub const WIDTH: usize = 320;
 /// See [`WIDTH`].
 pub const HEIGHT: usize = 240;

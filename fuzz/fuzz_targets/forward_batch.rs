@@ -1,6 +1,6 @@
 //! The batch file of `host-tools forward` (the PyTorch trainer's agreement check): arbitrary bytes
 //! as safetensors, then `forward::batch` (names, dtypes, shapes, token ids, the B/S/T bounds),
-//! then, for a batch it accepts, the float model of `configs/tiny.json` teacher-forced on it.
+//! then, for a batch it accepts, the float model of `configs/models/tiny.json` teacher-forced on it.
 //! Never a panic: the loader or the check refuses with an error, or the outputs have the batch's
 //! shape, `joints (B, T, 50, 3)` and `counter (B, T)`.
 //! Memory: the input bounds the batch (every frame of `inputs` is 600 bytes of it)
@@ -15,8 +15,8 @@ use libfuzzer_sys::fuzz_target;
 /// The tiny model, built once per thread (seeded weights: the batch, not the weights, is under
 /// test; candle's parameter store is not `Sync`).
 fn tiny_model() -> Stgt {
-    let config: Config = serde_json::from_str(include_str!("../../configs/tiny.json"))
-        .expect("configs/tiny.json parses");
+    let config: Config = serde_json::from_str(include_str!("../../configs/models/tiny.json"))
+        .expect("configs/models/tiny.json parses");
     let vocab = ["<pad>", "A", "B", "C"].map(String::from).to_vec();
     let buffers = Buffers::from_graph(&config.model, &Device::Cpu).expect("graph buffers");
     Stgt::new(&config.model, vocab, buffers, 1, &Device::Cpu).expect("the tiny model")

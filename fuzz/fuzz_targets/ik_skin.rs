@@ -90,7 +90,7 @@ fuzz_target!(|data: &[u8]| {
         let mut lifted = [[0.0f32; 3]; JOINTS];
         ik::lift_planar(&a, &joints, &mut lifted);
         for target in [&joints, &lifted] {
-            // DESIGN §6: NaN/∞ joints give an `Err` or a defined, finite result.
+            // docs/DESIGN.md §6: NaN/∞ joints give an `Err` or a defined, finite result.
             if ik::solve(&a, target, &mut state, &mut local).is_err() {
                 continue;
             }

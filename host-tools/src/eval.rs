@@ -427,7 +427,7 @@ pub struct Args {
     #[arg(long)]
     pub backtranslate: bool,
     /// The recogniser of --backtranslate: a directory written by `python -m stgt_train.recognise
-    /// train` (config.json, model.safetensors) [default: runs/recogniser].
+    /// train` (config.json, model.safetensors) [default: models/recogniser].
     #[arg(long, value_name = "DIR", requires = "backtranslate")]
     pub recogniser: Option<PathBuf>,
     /// The fingerspelling lexicon of the clip-stitching row (a folder holding data.csv)
@@ -438,7 +438,7 @@ pub struct Args {
 }
 
 /// The recogniser of --backtranslate when none is named.
-pub const DEFAULT_RECOGNISER: &str = "runs/recogniser";
+pub const DEFAULT_RECOGNISER: &str = "models/recogniser";
 
 /// Scores both baselines, fitted on `data.train`, on the chosen split.
 pub fn baseline_rows(

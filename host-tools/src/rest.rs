@@ -22,7 +22,8 @@ use stgt_core::graph::{
 use crate::sign::Joints;
 
 /// Seconds from rest to the first letter: the median rise of the signing wrist in the 592 lexicon
-/// clips where it rises (quartiles 0.12 and 0.20 s), measured by `scripts/rest_timing.py`.
+/// clips where it rises (quartiles 0.12 and 0.20 s), measured by
+/// `train/stgt_train/experiments/rest_timing.py`.
 pub const RISE_SECONDS: f32 = 0.16;
 /// Seconds from the last letter back to rest: the median fall in the same clips (quartiles 0.17
 /// and 0.52 s).
@@ -207,8 +208,9 @@ pub struct Hands {
 }
 
 /// How the lexicon's alphabets are signed where it is not one-handed with the right hand:
-/// measured on its clips by `scripts/rest_timing.py` (a hand signs in a clip when it is tracked in
-/// most frames and its wrist rises above the lower chest). Irish: all 40 clips with the left hand;
+/// measured on its clips by `train/stgt_train/experiments/rest_timing.py` (a hand signs in a clip
+/// when it is tracked in most frames and its wrist rises above the lower chest). Irish: all 40
+/// clips with the left hand;
 /// Czech 25 of 34 clips with both hands, Croatian 20 of 34, Turkish 21 of 29. (Estonian has 2
 /// two-handed letters of 32 and Jordanian 1 of 38: counted one-handed.)
 pub const LEXICON_HANDS: [(&str, Hands); 4] = [

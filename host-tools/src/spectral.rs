@@ -1,6 +1,7 @@
 //! Spectra of the joint graph on the host, in f64 with nalgebra: the Laplacian positional
-//! encoding (DESIGN §3, Dwivedi & Bresson 2020) that the checkpoint and the model file store, so
-//! the device never solves an eigenproblem, and the eigenvalue ranges `host-tools graph` reports.
+//! encoding (docs/DESIGN.md §3, Dwivedi & Bresson 2020) that the checkpoint and the model file
+//! store, so the device never solves an eigenproblem, and the eigenvalue ranges `host-tools graph`
+//! reports.
 
 use anyhow::{bail, ensure};
 use nalgebra::{DMatrix, DVector, SymmetricEigen};

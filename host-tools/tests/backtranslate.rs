@@ -594,15 +594,15 @@ fn eval_refuses_a_recogniser_that_cannot_judge_and_bad_inputs() {
 }
 
 /// The one-off check of the port on the real corpus and recogniser (not part of the suite: it
-/// needs data/gsg-12.5 and runs/recogniser): the letter error rate of the test words' recordings
+/// needs data/gsg-12.5 and models/recogniser): the letter error rate of the test words' recordings
 /// and of the recogniser's fallback frame held for each word's true length, recognise.py's
 /// `score` and `score --mean-pose`. Run with
 /// `cargo test --release -p host-tools --test backtranslate -- --ignored --nocapture`.
 #[test]
-#[ignore = "needs data/gsg-12.5 and runs/recogniser"]
+#[ignore = "needs data/gsg-12.5 and models/recogniser"]
 fn the_real_recogniser_on_the_real_test_words() {
     let ds = Dataset::load(&root().join("data/gsg-12.5")).unwrap();
-    let rec = Recogniser::open(&root().join("runs/recogniser")).unwrap();
+    let rec = Recogniser::open(&root().join("models/recogniser")).unwrap();
     let refs: Vec<Vec<String>> = ds.test.iter().map(|s| s.glosses.clone()).collect();
     let truth: Vec<Vec<String>> = ds
         .test

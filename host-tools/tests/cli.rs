@@ -424,7 +424,7 @@ fn train_sets_its_fast_settings_and_reports_the_first_step() {
         c.args([
             "train", "--data", "data", "--steps", "2", "--out", out, "--config",
         ])
-        .arg(root().join("configs/tiny.json"))
+        .arg(root().join("configs/models/tiny.json"))
         .current_dir(&d)
         .env_remove("RAYON_NUM_THREADS")
         .env_remove("GLIBC_TUNABLES");

@@ -189,7 +189,7 @@ fn forward_batch_corpus() {
     );
     let config: Config = serde_json::from_str(
         &std::fs::read_to_string(
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/tiny.json"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/models/tiny.json"),
         )
         .unwrap(),
     )

@@ -417,7 +417,7 @@ fn huge_weights_fail_the_decode_instead_of_writing_nan_or_1e30() {
 #[test]
 fn train_with_no_steps_is_refused_instead_of_reporting_a_checkpoint_it_never_wrote() {
     let dir = scratch_with_checkpoint("hostile-train");
-    let config = bundled("configs/tiny.json");
+    let config = bundled("configs/models/tiny.json");
     fails(
         &dir,
         &[

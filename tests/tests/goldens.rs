@@ -1,4 +1,4 @@
-//! Goldens of the device decoder (DESIGN §5): fixed-seed model files of the
+//! Goldens of the device decoder (docs/DESIGN.md §5): fixed-seed model files of the
 //! default shape, one per decoder variant, decoded free-running from fixed glosses; an FNV-1a 64
 //! hash over the f32 bits of every output frame and counter must equal the committed value in
 //! `tests/goldens/decode.txt`, in debug and in release (`cargo test -p stgt-tests --test goldens`
@@ -28,7 +28,7 @@ const GLOSSES: [u16; 8] = [3, 1, 4, 1, 5, 9, 2, 6];
 /// Frames cap (the header's `max_frames`): small so that the debug build stays fast.
 const MAX_FRAMES: u16 = 12;
 
-/// The default config's shape (configs/default.json at the time of writing), fixed here so that
+/// The default config's shape (configs/models/default.json at the time of writing), fixed here so that
 /// tuning the default model does not move the goldens.
 fn config(variant: DecoderVariant) -> ModelConfig {
     ModelConfig {

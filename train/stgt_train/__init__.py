@@ -1,2 +1,2 @@
-"""stgt_train: the PyTorch trainer of the STGT (DESIGN §2). Same configs, corpus and checkpoint
-directory as `host-tools train`; one process or many with torchrun."""
+"""stgt_train: the PyTorch trainer of the STGT (docs/DESIGN.md §2). Same configs, corpus and
+checkpoint directory as `host-tools train`; one process or many with torchrun."""

@@ -15,9 +15,9 @@ from .trainer import Options, TrainError, train
 
 EPILOG = """\
 examples:
-  python -m stgt_train --data data/gsg-12.5 --config configs/stgt.json --out runs/stgt
-  python -m stgt_train --data data/gsg-12.5 --config configs/stgt.json --out runs/stgt --resume --steps 20000
-  torchrun --nproc-per-node 2 -m stgt_train --data data/gsg-12.5 --config configs/stgt.json --out runs/stgt
+  python -m stgt_train --data data/gsg-12.5 --config configs/models/stgt.json --out runs/stgt
+  python -m stgt_train --data data/gsg-12.5 --config configs/models/stgt.json --out runs/stgt --resume --steps 20000
+  torchrun --nproc-per-node 2 -m stgt_train --data data/gsg-12.5 --config configs/models/stgt.json --out runs/stgt
 
 The output directory is the checkpoint directory of docs/TENSORS.md: host-tools infer, eval,
 convert-weights and check read it as it is, and `host-tools train --resume` continues it.
@@ -32,7 +32,7 @@ def parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--data", type=Path, required=True, help="corpus directory written by `host-tools data build`")
-    p.add_argument("--config", type=Path, required=True, help="model + train config JSON (configs/*.json)")
+    p.add_argument("--config", type=Path, required=True, help="model + train config JSON (configs/models/*.json, configs/experiments/*.json)")
     p.add_argument("--out", type=Path, required=True, help="checkpoint directory to create (or continue with --resume)")
     p.add_argument("--steps", type=int, help="total optimiser steps (overrides train.steps)")
     p.add_argument("--batch", type=int, help="global samples per step (overrides train.batch)")

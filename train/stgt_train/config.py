@@ -1,5 +1,6 @@
-"""The model + train config JSON of `configs/*.json`, read with the rules of
-`host-tools/src/model/config.rs`: unknown fields are rejected, defaults match, ranges are checked."""
+"""The model + train config JSON of `configs/models/*.json` and `configs/experiments/*.json`, read
+with the rules of `host-tools/src/model/config.rs`: unknown fields are rejected, defaults match,
+ranges are checked."""
 
 from __future__ import annotations
 
@@ -137,7 +138,7 @@ def _build(cls, obj, where: str):
 def from_json(obj, origin: str = "config") -> Config:
     """A validated config from parsed JSON; `origin` names the file in errors."""
     if not isinstance(obj, dict) or set(obj) != {"model", "train"}:
-        raise ConfigError(f"{origin}: expected {{\"model\": ..., \"train\": ...}} (see configs/default.json)")
+        raise ConfigError(f"{origin}: expected {{\"model\": ..., \"train\": ...}} (see configs/models/default.json)")
     cfg = Config(_build(ModelConfig, obj["model"], f"{origin}: model"), _build(TrainConfig, obj["train"], f"{origin}: train"))
     try:
         cfg.model.validate()

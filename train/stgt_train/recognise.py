@@ -25,8 +25,8 @@ The network: two 1D convolutions over time, a bidirectional GRU and a linear lay
 of the training vocabulary plus the CTC blank (Graves et al. 2006); greedy decoding (best path,
 repeats collapsed, blanks removed).
 
-    python -m stgt_train.recognise train --data ../data/gsg-12.5 --out ../runs/recogniser
-    python -m stgt_train.recognise score --data ../data/gsg-12.5 --recogniser ../runs/recogniser \
+    python -m stgt_train.recognise train --data ../data/gsg-12.5 --out ../models/recogniser
+    python -m stgt_train.recognise score --data ../data/gsg-12.5 --recogniser ../models/recogniser \
         --split test [--poses DIR | --mean-pose] [--json]
 """
 

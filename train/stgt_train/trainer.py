@@ -207,7 +207,7 @@ def init_checkpoint(opts: Options) -> None:
         r = subprocess.run(cmd, capture_output=True, text=True)
     except FileNotFoundError:
         raise TrainError(
-            f"cannot run {opts.host_tools!r}: build it (`cargo build --release -p host-tools`) and pass "
+            f"cannot run {opts.host_tools!r}: build it (`cargo build --release -p host-tools --features float`) and pass "
             "--host-tools target/release/host-tools"
         ) from None
     if r.returncode != 0:

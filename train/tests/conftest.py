@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def tiny_config(variant: str = "st-gsa+gcn", graph: str = "c+m", **train) -> config_mod.Config:
-    cfg = config_mod.load(ROOT / "configs" / "tiny.json")
+    cfg = config_mod.load(ROOT / "configs" / "models" / "tiny.json")
     model = config_mod.ModelConfig(**{**cfg.model.__dict__, "variant": variant, "graph": graph})
     return config_mod.Config(model, cfg.train).with_train(**train)
 
@@ -64,7 +64,7 @@ def host_tools_binary() -> Path | None:
 def host_tools() -> Path:
     path = host_tools_binary()
     if path is None:
-        pytest.fail("host-tools is not built: run `cargo build --release -p host-tools` (or set STGT_HOST_TOOLS)")
+        pytest.fail("host-tools is not built: run `cargo build --release -p host-tools --features float` (or set STGT_HOST_TOOLS)")
     return path
 
 

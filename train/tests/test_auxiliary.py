@@ -22,7 +22,7 @@ from stgt_train.loss import objective
 from stgt_train.model import JOINTS, Stgt
 from stgt_train.trainer import Options, train
 
-JUDGE = ROOT / "runs" / "recogniser"
+JUDGE = ROOT / "models" / "recogniser"
 
 
 def batch_of(samples, vocab):
@@ -192,7 +192,7 @@ def test_the_back_translation_loss_prefers_the_recording_and_leaves_the_recognis
 
 
 def test_the_weights_default_to_zero_round_trip_and_are_checked():
-    base = json.loads((ROOT / "configs" / "default.json").read_text())
+    base = json.loads((ROOT / "configs" / "models" / "default.json").read_text())
     plain = config_mod.from_json(base)
     assert (plain.train.hand_bones, plain.train.letter_head, plain.train.back_translation) == (0, 0, 0)
     assert "hand_bones" not in plain.to_json()["train"]  # a plain run's config.json is unchanged
@@ -206,7 +206,7 @@ def test_the_weights_default_to_zero_round_trip_and_are_checked():
             obj["train"][name] = bad
             with pytest.raises(config_mod.ConfigError, match=name):
                 config_mod.from_json(obj)
-    for path in sorted((ROOT / "configs").glob("*.json")):
+    for path in sorted((ROOT / "configs").glob("*/*.json")):
         config_mod.load(path)
 
 

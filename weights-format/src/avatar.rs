@@ -1,5 +1,5 @@
-//! The avatar file (DESIGN §7): a skinned rest mesh, its bones, top-4 skin weights and the map from the
-//! 50 pose joints to bones.
+//! The avatar file (docs/DESIGN.md §7): a skinned rest mesh, its bones, top-4 skin weights and the
+//! map from the 50 pose joints to bones.
 //!
 //! Contract: [`AvatarView::parse`] checks the envelope (magic, version, length, CRC32) and every field
 //! once — lengths, vertex and bone indices, weight sums, parent order, finite floats — so that every
@@ -55,7 +55,7 @@ pub const TRIANGLE_BYTES: usize = 6;
 /// Bytes per vertex colour (RGB888).
 pub const COLOR_BYTES: usize = 3;
 
-/// How a bone's rotation is found from the pose joints (DESIGN §8).
+/// How a bone's rotation is found from the pose joints (docs/DESIGN.md §8).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum Drive {

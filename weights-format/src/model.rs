@@ -71,7 +71,7 @@ const _: () = assert!(512 <= MAX_D_MODEL && 8 <= MAX_HEADS && 4 <= MAX_LAYERS &&
 const _: () = assert!(4 * 64 + 4 * 32 + 64 <= MAX_TENSORS);
 // PHOENIX-2014T's 1,066 glosses plus special tokens; ids must fit the `u16` that `gloss_id` returns.
 const _: () = assert!(1066 + 8 <= MAX_VOCAB && MAX_VOCAB <= u16::MAX as usize + 1);
-// The 50-joint layout (DESIGN §3).
+// The 50-joint layout (docs/DESIGN.md §3).
 const _: () = assert!(50 <= MAX_JOINTS && (MAX_PE_K as usize) < MAX_JOINTS as usize);
 // On-disk scalars: f32 and i32 are four little-endian bytes, i8 one.
 const _: () = assert!(size_of::<f32>() == 4 && size_of::<i32>() == 4 && size_of::<i8>() == 1);
@@ -79,7 +79,7 @@ const _: () = assert!(size_of::<f32>() == 4 && size_of::<i32>() == 4 && size_of:
 // 64 bits, and on 32-bit targets the checked multiplication reports the overflow.
 const _: () = assert!(size_of::<usize>() >= 4);
 
-/// Decoder variant (DESIGN §4; paper Table 2).
+/// Decoder variant (docs/DESIGN.md §4; paper Table 2).
 ///
 /// The one definition for every crate: in the model file it is the `u8` discriminant (serde's
 /// declaration index, pinned by `repr`); in JSON configs (host-tools, the PyTorch trainer) it is
@@ -170,7 +170,7 @@ impl DecoderVariant {
     }
 }
 
-/// Which spatial edge set the graph terms use (DESIGN §3; paper eq. 1).
+/// Which spatial edge set the graph terms use (docs/DESIGN.md §3; paper eq. 1).
 ///
 /// As [`DecoderVariant`]: the discriminant on disk, the [`name`](Self::name) in JSON configs.
 /// The edges themselves are `stgt_core::graph::edges`.
@@ -260,7 +260,7 @@ pub struct ModelConfig {
     pub ffn_dim: u16,
     /// Number of glosses; equals the vocabulary's length.
     pub vocab_size: u16,
-    /// Skeleton joints per frame (50 for the layout of DESIGN §3); each has x, y, z.
+    /// Skeleton joints per frame (50 for the layout of docs/DESIGN.md §3); each has x, y, z.
     pub joints: u8,
     /// Laplacian eigenvectors per joint in the spatial PE; 0 for `pt`, which has no joint tokens.
     pub pe_k: u8,

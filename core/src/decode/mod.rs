@@ -1,5 +1,5 @@
 //! The streaming decoder: gloss ids in, one 50-joint frame per call out, until the predicted
-//! counter ends the sequence (DESIGN §4–§6).
+//! counter ends the sequence (docs/DESIGN.md §4–§6).
 //!
 //! Contract:
 //! - No heap. All working memory is the caller's two buffers; [`MemoryPlan::for_model`] gives
@@ -17,12 +17,12 @@
 //! - Honest decoding: [`Decoder::next_frame`] starts from the model's rest frame
 //!   (`buffers.rest_frame`) and feeds back its own output; it never sees a ground-truth length.
 //!
-//! Numerics (DESIGN §5) and the tensor conventions are in `crate::model` and weights-format/SPEC.md
-//! ("Tensor conventions"). It computes the float model's incremental `Stgt::step`; like host-tools
-//! `infer::decode`, [`Decoder::next_frame`] replaces joints never observed in training
-//! (`buffers.joint_observed` = 0) by the rest frame, in the output and in what it feeds back, and
-//! stops after the first frame whose counter reaches `config.counter_stop`, or after
-//! `config.max_frames` frames.
+//! Numerics (docs/DESIGN.md §5) and the tensor conventions are in `crate::model` and
+//! weights-format/SPEC.md ("Tensor conventions"). It computes the float model's incremental
+//! `Stgt::step`; like host-tools `infer::decode`, [`Decoder::next_frame`] replaces joints never
+//! observed in training (`buffers.joint_observed` = 0) by the rest frame, in the output and in what
+//! it feeds back, and stops after the first frame whose counter reaches `config.counter_stop`, or
+//! after `config.max_frames` frames.
 //!
 //! Calibration keeps its attention caches in f32, so it needs the larger buffers of
 //! [`MemoryPlan::for_calibration`]; taps (per-block outputs) and the observer are passed together

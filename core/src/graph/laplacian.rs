@@ -1,11 +1,11 @@
 //! Adjacency, degree and symmetric normalised Laplacian of the spatial graph (paper eq. 1–3).
 //!
 //! `L_sym = I − D^-1/2 A D^-1/2`. The paper prints `D^1/2` on the right of eq. 2; that is a typo (with it
-//! the matrix is not symmetric and its spectrum is not bounded), and DESIGN §3 fixes it as above.
-//! Entries are `1` on the diagonal and `−1/√(dᵢdⱼ)` for neighbours `i, j`, computed as one `sqrtf` of
-//! the exact degree product, so every entry is correctly rounded and the matrix is exactly symmetric.
-//! A node without neighbours keeps `1` on the diagonal (`D^-1/2` taken as 0 there), so `L_sym` stays
-//! `I − (normalised adjacency)` and its eigenvalues stay in `[0, 2]`.
+//! the matrix is not symmetric and its spectrum is not bounded), and docs/DESIGN.md §3 fixes it as
+//! above. Entries are `1` on the diagonal and `−1/√(dᵢdⱼ)` for neighbours `i, j`, computed as one
+//! `sqrtf` of the exact degree product, so every entry is correctly rounded and the matrix is
+//! exactly symmetric. A node without neighbours keeps `1` on the diagonal (`D^-1/2` taken as 0
+//! there), so `L_sym` stays `I − (normalised adjacency)` and its eigenvalues stay in `[0, 2]`.
 //!
 //! Matrices are returned by value (`[[f32; JOINTS]; JOINTS]` is 10 KB); nothing allocates or panics.
 
@@ -76,7 +76,7 @@ pub fn normalized_laplacian<const N: usize>(a: &[[f32; N]; N]) -> [[f32; N]; N] 
 }
 
 /// `L_sym` of the whole graph of `set`, ignoring the partition; the host's Laplacian positional
-/// encoding (DESIGN §3) is computed from this matrix.
+/// encoding (docs/DESIGN.md §3) is computed from this matrix.
 pub fn graph_lsym(set: GraphKind) -> JointMatrix {
     normalized_laplacian(&adjacency(set))
 }

@@ -1,4 +1,4 @@
-//! The 50-joint sign skeleton and its graphs (paper §III-A, eq. 1–3; DESIGN §3).
+//! The 50-joint sign skeleton and its graphs (paper §III-A, eq. 1–3; docs/DESIGN.md §3).
 //!
 //! - [`joints`]: the layout (Progressive Transformers' 50 joints);
 //! - [`edges`]: the edge sets C and C&M as `const` data;

@@ -1,5 +1,6 @@
 //! Inverse kinematics (50 pose joints → local bone rotations) and forward kinematics (rotations →
-//! posed bones and joints) for the avatar of `stgt_weights::avatar` (DESIGN §8, paper §III-D).
+//! posed bones and joints) for the avatar of `stgt_weights::avatar` (docs/DESIGN.md §8,
+//! paper §III-D).
 //!
 //! Conventions. Every rotation is expressed in the avatar's rest axes (SMPL style): the local rotation
 //! `q_b` of bone `b` turns it about its head relative to its parent, the global rotation is

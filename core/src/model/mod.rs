@@ -1,15 +1,17 @@
 //! The quantized STGT network: gloss encoder, joint-token decoder blocks (S-GSA ‖ GCN, T-GSA ‖ GCN,
-//! gated fusion, cross-attention, FFN), the frame-token `pt` decoder, and the heads (DESIGN §4).
+//! gated fusion, cross-attention, FFN), the frame-token `pt` decoder, and the heads
+//! (docs/DESIGN.md §4).
 //!
 //! It computes the same function as the float model's incremental `Stgt::step` (host-tools
 //! `model/`): same tensor names (docs/TENSORS.md), same operations in the same order, post-LN,
 //! ReLU FFN, PyTorch head split, logits `(q kᵀ + B)/√d_k`, sinusoidal PE (eq. 4) from f64 `libm`.
 //!
-//! Numerics (DESIGN §5): every matrix product takes int8 activations quantised with a static scale
-//! (a Linear's `input_scale`; for attention products the `q_scale`, `k_scale`, `v_scale`, `p_scale`
-//! tensors), accumulates in i32 through [`crate::quant`], and everything between products is f32.
-//! Calibration mode (an [`Observer`] is present) runs the same graph in f32 with the int8 weights
-//! dequantised, reporting each product's input where the device would quantise it.
+//! Numerics (docs/DESIGN.md §5): every matrix product takes int8 activations quantised with a
+//! static scale (a Linear's `input_scale`; for attention products the `q_scale`, `k_scale`,
+//! `v_scale`, `p_scale` tensors), accumulates in i32 through [`crate::quant`], and everything
+//! between products is f32. Calibration mode (an [`Observer`] is present) runs the same graph in
+//! f32 with the int8 weights dequantised, reporting each product's input where the device would
+//! quantise it.
 //!
 //! Contract: no heap, no panic. Every tensor is looked up by name once, checked against the config
 //! and kept as a view ([`bind`]) before anything runs; decoding steps only index those views. Every

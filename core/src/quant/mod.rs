@@ -1,4 +1,4 @@
-//! Int8 kernels and f32 glue of the device decoder (DESIGN §5, the numeric contract).
+//! Int8 kernels and f32 glue of the device decoder (docs/DESIGN.md §5, the numeric contract).
 //!
 //! Static W8A8: weights are int8, symmetric, with one f32 scale per output channel
 //! ([`quantize_per_channel`]); activations are int8 with a static per-tensor scale ([`quantize`]);

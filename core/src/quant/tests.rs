@@ -324,8 +324,8 @@ fn pipeline_golden_is_stable() {
     }
     let mut q = vec![0i8; tokens * d];
     quantize(&h, 4.0 / 127.0, &mut q).unwrap();
-    // The hash must not change between debug and release, runs, kernels or targets (DESIGN §5);
-    // it changes only when a numeric rule here changes on purpose.
+    // The hash must not change between debug and release, runs, kernels or targets
+    // (docs/DESIGN.md §5); it changes only when a numeric rule here changes on purpose.
     let mut hashes = Vec::new();
     for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
         let mut y = vec![0f32; tokens * d];

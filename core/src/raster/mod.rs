@@ -1,7 +1,7 @@
-//! Software rasterizer for the skinned avatar (DESIGN §8): fixed-point edge functions, a 16-bit
-//! z-buffer, Lambert shading with one directional light plus ambient, of one surface colour or of
-//! colours per vertex (clothes, face), into a caller framebuffer in RGB565 or RGB888; an optional
-//! skeleton overlay drawn as lines on top.
+//! Software rasterizer for the skinned avatar (docs/DESIGN.md §8): fixed-point edge functions, a
+//! 16-bit z-buffer, Lambert shading with one directional light plus ambient, of one surface colour
+//! or of colours per vertex (clothes, face), into a caller framebuffer in RGB565 or RGB888; an
+//! optional skeleton overlay drawn as lines on top.
 //!
 //! Contract:
 //! - All memory is the caller's: a colour buffer (`&mut [u16]` RGB565 or `&mut [u8]` RGB888), a depth

@@ -1,4 +1,4 @@
-//! Linear blend skinning (paper §III-D, DESIGN §8) with at most four influences per vertex.
+//! Linear blend skinning (paper §III-D, docs/DESIGN.md §8) with at most four influences per vertex.
 //!
 //! Contract:
 //! - Inputs are plain slices: rest positions (f32, or i16 with a per-axis scale and offset as an
@@ -12,15 +12,16 @@
 //!   entries are left untouched). No heap, no panic.
 //!
 //! Numerics: per vertex the four matrices are blended first, `M = Σ wᵢ Mᵢ / Σ wᵢ`, and `M` is applied
-//! once. Weights are divided by their actual sum, so an avatar whose weights sum to 255 (DESIGN §7)
-//! gets exactly `wᵢ / 255`, and any other sum is still a convex blend; a vertex whose weights are all
-//! zero keeps its rest position and normal. Normals are transformed by the linear 3×3 part of the same
-//! blended matrix and renormalised: exact for rigid bone transforms (rotation + translation, which is
-//! what IK and forward kinematics produce), the usual LBS approximation in between. A normal that
-//! blends to zero length (opposing rotations) or to a non-finite value is written as `[0, 0, 0]`,
-//! which the rasterizer shades with ambient light only. Non-finite matrices give non-finite
-//! positions, which the rasterizer skips. The summation order is fixed, so results are bit-identical
-//! across runs and targets (no FMA contraction in Rust unless asked for).
+//! once. Weights are divided by their actual sum, so an avatar whose weights sum to 255
+//! (docs/DESIGN.md §7) gets exactly `wᵢ / 255`, and any other sum is still a convex blend; a vertex
+//! whose weights are all zero keeps its rest position and normal. Normals are transformed by the
+//! linear 3×3 part of the same blended matrix and renormalised: exact for rigid bone transforms
+//! (rotation + translation, which is what IK and forward kinematics produce), the usual LBS
+//! approximation in between. A normal that blends to zero length (opposing rotations) or to a
+//! non-finite value is written as `[0, 0, 0]`, which the rasterizer shades with ambient light only.
+//! Non-finite matrices give non-finite positions, which the rasterizer skips. The summation order
+//! is fixed, so results are bit-identical across runs and targets (no FMA contraction in Rust
+//! unless asked for).
 
 use crate::Error;
 use stgt_weights::avatar::{NORMAL_BYTES, POSITION_BYTES};

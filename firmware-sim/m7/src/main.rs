@@ -5,8 +5,8 @@
 //!
 //! Under QEMU with `-icount shift=0` every executed instruction advances virtual time by 1 ns,
 //! and SysTick counts that virtual time at the board's clock, so ticks are instructions times a
-//! constant. The constant is measured first on a loop of known length (DESIGN §11), so every
-//! count printed is in instructions. The last line, `stgt-m7 counts: key=value ...`, is what
+//! constant. The constant is measured first on a loop of known length (docs/DESIGN.md §11), so
+//! every count printed is in instructions. The last line, `stgt-m7 counts: key=value ...`, is what
 //! `firmware-sim --qemu` reads.
 #![no_std]
 #![no_main]

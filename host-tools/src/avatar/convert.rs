@@ -1,4 +1,4 @@
-//! Base mesh + rig + weights → the device avatar file (DESIGN §7, §8).
+//! Base mesh + rig + weights → the device avatar file (docs/DESIGN.md §7, §8).
 
 use anyhow::{Context, Result, bail};
 use std::collections::{BTreeMap, HashMap};

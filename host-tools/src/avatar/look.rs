@@ -1,8 +1,8 @@
-//! How the imported avatar looks on a public screen (DESIGN §8): a body shape from MakeHuman's
-//! macrodetail targets, and per-vertex colours that dress it — a shirt with long sleeves, trousers,
-//! shoes, hair — and draw a face that reads at kiosk size: eyeballs with iris and pupil, brows and
-//! lips. MakeHuman ships no garment meshes in the wheel, so clothes are regions of the body painted
-//! per vertex; being vertex attributes, they deform with the skin.
+//! How the imported avatar looks on a public screen (docs/DESIGN.md §8): a body shape from
+//! MakeHuman's macrodetail targets, and per-vertex colours that dress it — a shirt with long
+//! sleeves, trousers, shoes, hair — and draw a face that reads at kiosk size: eyeballs with iris
+//! and pupil, brows and lips. MakeHuman ships no garment meshes in the wheel, so clothes are
+//! regions of the body painted per vertex; being vertex attributes, they deform with the skin.
 //!
 //! Regions come from the rig, not from a texture: each vertex's strongest bone (shirt on the
 //! spine, clavicles and arms, trousers on the pelvis and legs, shoes on the feet), cut by planes

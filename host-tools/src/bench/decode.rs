@@ -41,7 +41,8 @@ use crate::model::{Buffers, Config, DecoderVariant, ModelConfig, Stgt};
 /// Arguments of `bench decode`.
 #[derive(Debug, clap::Args)]
 pub struct DecodeArgs {
-    /// Named config (`configs/<name>.json`: `default`, `stgt`, `paper`, ...). Ignored with --checkpoint.
+    /// Named config (`configs/models/<name>.json`: `default`, `stgt`, `paper`, `tiny`). Ignored
+    /// with --checkpoint.
     #[arg(long, default_value = "default")]
     pub config: String,
     /// Benchmark a trained checkpoint's weights instead of seeded random ones.
@@ -127,9 +128,12 @@ pub fn run(a: DecodeArgs) -> Result<()> {
             (m, format!("checkpoint {}", dir.display()))
         }
         None => {
-            let path = PathBuf::from(format!("configs/{}.json", a.config));
+            let path = PathBuf::from(format!("configs/models/{}.json", a.config));
             let cfg = Config::load(&path).with_context(|| {
-                format!("--config {}: expected configs/{}.json", a.config, a.config)
+                format!(
+                    "--config {}: expected configs/models/{}.json",
+                    a.config, a.config
+                )
             })?;
             let mut vocab = vec![crate::model::PAD.to_string()];
             vocab.extend((0..a.glosses.max(1)).map(|i| format!("G{i}")));

@@ -1,5 +1,5 @@
 //! `host-tools check`: the int8 device decoder (a model file) against the float reference (the
-//! candle checkpoint it was converted from) on the same glosses (DESIGN §5 "fidelity").
+//! candle checkpoint it was converted from) on the same glosses (docs/DESIGN.md §5 "fidelity").
 //!
 //! - Teacher-forced: both get the same previous frames (the rest frame, then the sequence's
 //!   ground truth with never-observed joints at rest) and their raw outputs are compared frame by

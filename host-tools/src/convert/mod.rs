@@ -1,5 +1,5 @@
 //! `host-tools convert-weights`: a float checkpoint (docs/TENSORS.md) → the device model file
-//! (weights-format/SPEC.md) under the numeric contract of DESIGN §5.
+//! (weights-format/SPEC.md) under the numeric contract of docs/DESIGN.md §5.
 //!
 //! Steps: read `config.json`, `meta.json`, `model.safetensors`; reject a tensor set that is not exactly
 //! the config's (naming the tensor and both shapes); quantise every linear weight per output channel;

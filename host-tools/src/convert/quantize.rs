@@ -1,7 +1,7 @@
-//! Float checkpoint tensors → model-file tensors (DESIGN §5): every linear weight (rank 2, `[out, in]`,
-//! including the gloss embedding) becomes `I8` with one symmetric scale per output channel
-//! (`stgt_core::quant::quantize_per_channel`); biases, LayerNorm parameters, graph biases and buffers
-//! stay `F32`. Names are kept exactly as in docs/TENSORS.md.
+//! Float checkpoint tensors → model-file tensors (docs/DESIGN.md §5): every linear weight (rank 2,
+//! `[out, in]`, including the gloss embedding) becomes `I8` with one symmetric scale per output
+//! channel (`stgt_core::quant::quantize_per_channel`); biases, LayerNorm parameters, graph biases
+//! and buffers stay `F32`. Names are kept exactly as in docs/TENSORS.md.
 
 use anyhow::{Context, Result};
 use stgt_weights::model::TensorData;

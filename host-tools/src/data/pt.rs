@@ -3,8 +3,8 @@
 //! A split is three line-aligned text files sharing a prefix (`train.skels`, `train.gloss`,
 //! `train.files`): line i of each describes sequence i.
 //! - `.skels`: all frames of a sequence on one line, space-separated; each frame is 151 values, the
-//!   50 joints × (x, y, z) in our joint order (DESIGN §3 took the layout from PT) followed by PT's
-//!   counter (progress through the sequence, 0 → 1).
+//!   50 joints × (x, y, z) in our joint order (docs/DESIGN.md §3 took the layout from PT) followed
+//!   by PT's counter (progress through the sequence, 0 → 1).
 //! - `.gloss`: the gloss tokens, space-separated. `.files`: the sequence's name.
 //!
 //! The 1e-8 padding trick: PT's loader adds 1e-8 to every value it reads (`float(joint) + 1e-8`)

@@ -1,9 +1,11 @@
-//! The one JSON configuration of a model and its training run (DESIGN §4).
+//! The one JSON configuration of a model and its training run (docs/DESIGN.md §4).
 //!
-//! `configs/default.json` is the bundled device model (the frame-token decoder: the one that trains
-//! to a useful model within 45 minutes on a 2-core CPU, docs/RESULTS.md), `configs/stgt.json` the
-//! small joint-token STGT, `configs/paper.json` the paper's hyper-parameters (§IV-A-3), `pt.json`
-//! the 3,000-step recipe of the ablations and `tiny.json` the CI smoke run. Unknown fields are rejected so that a typo never silently falls back to a default.
+//! `configs/models/default.json` is the bundled device model (the frame-token decoder: the one
+//! that trains to a useful model within 45 minutes on a 2-core CPU, docs/RESULTS.md),
+//! `configs/models/stgt.json` the small joint-token STGT, `configs/models/paper.json` the paper's
+//! hyper-parameters (§IV-A-3) and `tiny.json` the CI smoke run; `configs/experiments/` holds the
+//! experiments' configs (`pt.json`, the 3,000-step recipe of the ablations, and the bases of the
+//! drivers in `train/stgt_train/experiments/`). Unknown fields are rejected so that a typo never silently falls back to a default.
 
 use std::path::Path;
 
@@ -14,7 +16,7 @@ use serde::{Deserialize, Serialize};
 /// the JSON spells them as [`DecoderVariant::name`] and [`GraphKind::name`] (`"st-gsa+gcn"`, `"c+m"`).
 pub use stgt_weights::{DecoderVariant, GraphKind};
 
-/// How the learnable attention biases start (DESIGN §4 on the sign of `L_sym`).
+/// How the learnable attention biases start (docs/DESIGN.md §4 on the sign of `L_sym`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum BiasInit {
     /// `L_sym` as eq. 6 and eq. 8 say: favours the token itself, disfavours its neighbours.
@@ -205,7 +207,7 @@ impl Config {
         let text = crate::input::text(path, crate::input::MAX_CONFIG_BYTES, "config")?;
         let config: Config = serde_json::from_str(&text).with_context(|| {
             format!(
-                "{}: expected a model+train config JSON (see configs/default.json)",
+                "{}: expected a model+train config JSON (see configs/models/default.json)",
                 path.display()
             )
         })?;
@@ -266,7 +268,7 @@ mod tests {
     }
 
     fn with_train_field(field: &str, value: &str) -> anyhow::Result<Config> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs/models");
         let text = std::fs::read_to_string(dir.join("default.json")).unwrap();
         let mut json: serde_json::Value = serde_json::from_str(&text).unwrap();
         json["train"][field] = serde_json::from_str(value).unwrap();
@@ -296,11 +298,13 @@ mod tests {
     fn every_bundled_config_still_parses() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
         let mut n = 0;
-        for e in std::fs::read_dir(&dir).unwrap() {
-            let path = e.unwrap().path();
-            if path.extension().is_some_and(|x| x == "json") {
-                Config::load(&path).unwrap();
-                n += 1;
+        for sub in ["models", "experiments"] {
+            for e in std::fs::read_dir(dir.join(sub)).unwrap() {
+                let path = e.unwrap().path();
+                if path.extension().is_some_and(|x| x == "json") {
+                    Config::load(&path).unwrap();
+                    n += 1;
+                }
             }
         }
         assert!(n >= 5, "{n} configs in {}", dir.display());

@@ -1,4 +1,4 @@
-//! The graph matrices the model is built from, each behind one function (DESIGN §3).
+//! The graph matrices the model is built from, each behind one function (docs/DESIGN.md §3).
 //!
 //! Each forwards to the shared definition (`stgt_core::graph`, `crate::spectral`), so the host
 //! model, the converter and the device use the same matrices.

@@ -1,7 +1,7 @@
 //! Fully connected layer `y = x Wᵀ + b`, PyTorch layout (`weight` is out × in).
 //!
 //! Any leading dimensions are flattened into one matrix product: small batched matmuls are
-//! overhead-bound in candle (DESIGN §10), one large one is not.
+//! overhead-bound in candle (docs/DESIGN.md §10), one large one is not.
 
 use candle_core::{Result, Tensor};
 

@@ -2,8 +2,9 @@
 //!
 //! candle's fused `softmax_last_dim` and `layer_norm` have no backward pass, and the differentiable
 //! compositions take five to ten full passes over the largest tensors of the model (the attention
-//! logits), forward and again backward (DESIGN §10: this is where the time goes). Each kernel here is
-//! one pass forward and one pass backward over contiguous f32 rows, in a fixed order (deterministic).
+//! logits), forward and again backward (docs/DESIGN.md §10: this is where the time goes). Each
+//! kernel here is one pass forward and one pass backward over contiguous f32 rows, in a fixed order
+//! (deterministic).
 
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Result, Shape, Tensor};
 

@@ -2,7 +2,7 @@
 //! recorded layouts to the 50 joints of `stgt_core::graph`.
 //!
 //! Contract: everything we write loads in pose-format's own Python reader with identical values
-//! (checked by `scripts/check_pose_python.py`); names are stored with their UTF-8 byte length.
+//! (checked by `.ci/check_pose_python.py`); names are stored with their UTF-8 byte length.
 
 pub mod format;
 pub mod layout;

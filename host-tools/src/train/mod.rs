@@ -1,4 +1,5 @@
-//! `host-tools train`: teacher-forced training of the float STGT (DESIGN §4, §10; paper §IV-A-3).
+//! `host-tools train`: teacher-forced training of the float STGT (docs/DESIGN.md §4, §10;
+//! paper §IV-A-3).
 //!
 //! - AdamW, linear warm-up to `lr_max`, cosine decay to `lr_min` at the last step.
 //! - Decoder input t is frame t−1 (the checkpoint's rest frame before frame 0) plus Gaussian noise
@@ -42,7 +43,7 @@ pub struct Args {
     /// or Progressive Transformers' {train,dev,test}.{skels,gloss,files}.
     #[arg(long)]
     pub data: PathBuf,
-    /// Model and training config JSON (e.g. configs/default.json).
+    /// Model and training config JSON (e.g. configs/models/default.json).
     #[arg(long)]
     pub config: PathBuf,
     /// Output checkpoint directory.
