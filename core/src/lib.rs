@@ -19,6 +19,7 @@
 //! - [`model`]: the quantized STGT network (encoder, decoder variants, heads) on [`quant`].
 //! - [`decode`]: the streaming decoder over caller buffers ([`decode::MemoryPlan`], [`decode::Decoder`]).
 //! - [`profile`]: per-operation instruction counts for the Cortex-M images (feature `op-profile`).
+//! - [`spell`]: a word as the letters of an alphabet, the one speller device and host share.
 //! - [`hash`]: FNV-1a and SplitMix64, the bit mixers every crate's checksums and seeds share.
 #![cfg_attr(not(test), no_std)]
 #![deny(missing_docs)]
@@ -50,5 +51,6 @@ pub mod profile;
 pub mod quant;
 pub mod raster;
 pub mod skin;
+pub mod spell;
 
 pub use error::Error;

@@ -9,6 +9,7 @@
 //! shapes), and the vocabulary then says which letters each language has.
 
 use anyhow::{Result, bail};
+use stgt_core::spell::Spelling;
 
 /// The gloss token of a lexicon letter: upper case where that is one character per character
 /// (`ä` → `Ä`, `ll` → `LL`), the letter itself otherwise (`ß`, whose upper case is `SS`).
@@ -49,63 +50,17 @@ pub fn languages<'a>(vocab: &[&'a str]) -> Vec<&'a str> {
     vocab.iter().filter_map(|g| token_language(g)).collect()
 }
 
-/// Folds `word` for comparison, keeping for every folded character the original it came from:
-/// per character lower case, final sigma as sigma, and in Turkish the dotted and dotless i apart
-/// (`İ`/`i` and `I`/`ı` are two letters there).
-fn fold(word: &str, language: &str) -> Vec<(char, char)> {
-    let mut out = Vec::with_capacity(word.len());
-    for c in word.chars() {
-        match (c, language) {
-            ('I', "tsm") => out.push(('ı', c)),
-            ('İ', "tsm") => out.push(('i', c)),
-            ('ς', _) => out.push(('σ', c)),
-            _ => out.extend(c.to_lowercase().map(|l| (l, c))),
-        }
-    }
-    out
-}
-
-fn folded(letter: &str, language: &str) -> String {
-    fold(letter, language).into_iter().map(|(c, _)| c).collect()
-}
-
 /// The letters of `alphabet` spelling `word` (whitespace skipped), longest case-insensitive match
-/// first, or the first character no letter matches.
+/// first (`stgt_core::spell`, the speller the device runs), or the first character no letter
+/// matches.
 pub fn spell_with<'a>(
     word: &str,
     alphabet: &[&'a str],
     language: &str,
 ) -> Result<Vec<&'a str>, char> {
-    let keys: Vec<(String, &'a str)> = alphabet
-        .iter()
-        .map(|l| (folded(l, language), *l))
-        .filter(|(k, _)| !k.is_empty())
-        .collect();
-    let longest = keys
-        .iter()
-        .map(|(k, _)| k.chars().count())
-        .max()
-        .unwrap_or(0);
-    let text: Vec<(char, char)> = fold(word, language)
-        .into_iter()
-        .filter(|(_, c)| !c.is_whitespace())
-        .collect();
-    let mut letters = Vec::new();
-    let mut i = 0;
-    while i < text.len() {
-        let found = (1..=longest.min(text.len() - i)).rev().find_map(|n| {
-            let s: String = text[i..i + n].iter().map(|(c, _)| *c).collect();
-            keys.iter().find(|(k, _)| *k == s).map(|(_, l)| (n, *l))
-        });
-        match found {
-            Some((n, l)) => {
-                letters.push(l);
-                i += n;
-            }
-            None => return Err(text[i].1),
-        }
-    }
-    Ok(letters)
+    Spelling::new(word, alphabet.iter().copied(), language)
+        .map(|l| l.map(|l| l.name).map_err(|u| u.letter))
+        .collect()
 }
 
 /// The glosses a model with vocabulary `vocab` signs `word` with: its letters, and for a model of

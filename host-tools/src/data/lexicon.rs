@@ -17,6 +17,7 @@
 use anyhow::{Context, Result, bail, ensure};
 use std::collections::BTreeMap;
 use std::path::{Component, Path, PathBuf};
+use stgt_core::spell::{Spelling, Unknown};
 
 /// One letter's clip.
 #[derive(Debug, Clone, PartialEq)]
@@ -176,9 +177,14 @@ impl Lexicon {
     /// The lexicon letters spelling `word` ([`crate::spell::spell_with`]: case-insensitive, longest
     /// letter first), or the first character that has no clip.
     pub fn spell(&self, word: &str) -> Result<Vec<String>, char> {
-        let alphabet: Vec<&str> = self.clips.keys().map(String::as_str).collect();
-        crate::spell::spell_with(word, &alphabet, &self.language)
-            .map(|letters| letters.into_iter().map(str::to_string).collect())
+        self.spell_at(word).map_err(|u| u.letter)
+    }
+
+    /// [`Lexicon::spell`], the missing character with its position in the word.
+    pub fn spell_at(&self, word: &str) -> Result<Vec<String>, Unknown> {
+        Spelling::new(word, self.clips.keys().map(String::as_str), &self.language)
+            .map(|l| l.map(|l| l.name.to_string()))
+            .collect()
     }
 
     /// Full path of a letter's clip, checked to lie inside the lexicon folder (a [`Clip`] may
@@ -210,29 +216,34 @@ fn inside(dir: &Path, rel: &Path) -> Option<PathBuf> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
-    #[test]
-    fn spelling_matches_the_lexicons_letter_names() {
-        let mut clips = BTreeMap::new();
-        for l in ["A", "B", "K", "L", "N", "ö", "ß", "I", "E", "G"] {
-            clips.insert(
-                l.to_string(),
-                Clip {
-                    letter: l.into(),
+    /// A German lexicon of these letters, with clips that exist only by name.
+    pub(crate) fn lexicon(letters: &[&str]) -> Lexicon {
+        let clips = letters
+            .iter()
+            .map(|l| {
+                let clip = Clip {
+                    letter: l.to_string(),
                     path: PathBuf::new(),
                     priority: 0,
                     span_ms: 3000,
-                },
-            );
-        }
-        let lex = Lexicon {
+                };
+                (l.to_string(), clip)
+            })
+            .collect();
+        Lexicon {
             dir: PathBuf::new(),
             language: "gsg".into(),
             clips,
             unusable: Vec::new(),
-        };
+        }
+    }
+
+    #[test]
+    fn spelling_matches_the_lexicons_letter_names() {
+        let lex = lexicon(&["A", "B", "K", "L", "N", "ö", "ß", "I", "E", "G"]);
         assert_eq!(lex.spell("Köln").unwrap(), ["K", "ö", "L", "N"]);
         assert_eq!(lex.spell("KÖLN").unwrap(), ["K", "ö", "L", "N"]);
         assert_eq!(lex.spell("Gießen").unwrap(), ["G", "I", "E", "ß", "E", "N"]);

@@ -8,7 +8,8 @@ pub mod lexicon;
 pub mod motion;
 pub mod pt;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use std::io::{BufRead, Write};
 use std::path::PathBuf;
 
 /// `host-tools data …`
@@ -30,6 +31,18 @@ pub enum Command {
     /// Build a corpus: each word spelled by joining the real clip of each letter, resampled,
     /// mapped to 50 joints, normalised, gaps filled, letters cross-faded; split by word.
     Build(build::Args),
+    /// Spell words in a language's lexicon letters, as `data build` and the device spell them:
+    /// one JSON line per word read from standard input (one word a line), `{"word", "letters"}`
+    /// or `{"word", "unknown", "at"}` for the first character the alphabet lacks
+    /// (`scripts/make_wordlist.py` chooses place names with it).
+    Spell {
+        /// The fingerspelling lexicon folder (holding data.csv), as `data fetch` extracts it.
+        #[arg(long, value_name = "DIR", default_value = "data/raw/fingerspelling_lexicon")]
+        lexicon: PathBuf,
+        /// Signed-language code of the alphabet (e.g. gsg).
+        #[arg(long)]
+        language: String,
+    },
 }
 
 /// Run a `data` subcommand.
@@ -39,5 +52,47 @@ pub fn run(command: Command) -> Result<()> {
             fetch::fetch(&dir, &pip, wheel.as_deref()).map(|_| ())
         }
         Command::Build(args) => build::run(&args),
+        Command::Spell { lexicon, language } => spell(
+            &lexicon::Lexicon::open(&lexicon, &language)?,
+            std::io::stdin().lock(),
+            &mut std::io::stdout().lock(),
+        ),
+    }
+}
+
+/// `data spell`: each line of `words` spelled in the lexicon's letters, a JSON line each.
+fn spell(lex: &lexicon::Lexicon, words: impl BufRead, out: &mut impl Write) -> Result<()> {
+    for (n, line) in words.lines().enumerate() {
+        let word = line.with_context(|| format!("reading line {} of the words", n + 1))?;
+        let json = match lex.spell_at(&word) {
+            Ok(letters) => serde_json::json!({ "word": word, "letters": letters }),
+            Err(u) => serde_json::json!({ "word": word, "unknown": u.letter.to_string(), "at": u.at }),
+        };
+        writeln!(out, "{json}")?;
+    }
+    Ok(out.flush()?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spell_answers_a_json_line_per_word() {
+        let lex = lexicon::tests::lexicon(&["A", "B", "L", "LL"]);
+        let mut out = Vec::new();
+        spell(&lex, "ball\nab7\n".as_bytes(), &mut out).unwrap();
+        let lines: Vec<serde_json::Value> = String::from_utf8(out)
+            .unwrap()
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(
+            lines,
+            [
+                serde_json::json!({ "word": "ball", "letters": ["B", "A", "LL"] }),
+                serde_json::json!({ "word": "ab7", "unknown": "7", "at": 2 }),
+            ]
+        );
     }
 }
