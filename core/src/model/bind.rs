@@ -1,6 +1,7 @@
 //! The model's tensors resolved once, when a decoder starts (or its memory is planned): every
-//! Linear, LayerNorm, attention and buffer a decoding step reads is looked up by name here, its
-//! dtype and shape checked against the config ([`Dims`]), and kept as a borrowed view of the file.
+//! Linear, LayerNorm, attention and buffer a decoding step reads is looked up here by the name,
+//! dtype and shape the network's table gives for the config ([`super::schema`]), and kept as a
+//! borrowed view of the file.
 //! After binding nothing looks a tensor up: decoding steps index these views, and no per-frame
 //! path can find a tensor missing or mis-shaped.
 //!
@@ -12,9 +13,12 @@
 use stgt_weights::{DType, F32Le, ModelView, TensorView, heapless};
 
 use super::Dims;
-use super::name::{Leaf, Part, Scope, TensorName};
+use super::name::{Leaf, Part, TensorName};
+use super::schema::{
+    AttentionSpec, CrossFfnSpec, EncoderLayerSpec, F32Spec, FrameLayerSpec, JointLayerSpec,
+    LinearSpec, NormSpec, SubLayerSpec,
+};
 use crate::Error;
-use crate::graph::JOINTS;
 use crate::quant::{QMatrix, Scales};
 
 /// Most decoder layers a decoder binds (the paper's configuration has 4).
@@ -67,6 +71,11 @@ fn f32s<'m>(m: &ModelView<'m>, name: TensorName, shape: &[usize]) -> Result<F32L
         .ok_or(Error::TensorDType(name))
 }
 
+/// The values of the F32 tensor `spec`.
+fn f32_tensor<'m>(m: &ModelView<'m>, spec: &F32Spec) -> Result<F32Le<'m>, Error> {
+    f32s(m, spec.name, spec.shape.dims())
+}
+
 /// `u8` layer index of a scope (layer counts are far below 256: `MAX_LAYERS` of the file).
 fn layer_index(i: usize) -> Result<u8, Error> {
     u8::try_from(i).map_err(|_| Error::CapacityExceeded {
@@ -91,13 +100,13 @@ pub(crate) struct Linear<'m> {
 
 impl<'m> Linear<'m> {
     /// `<module>.weight` as `I8 [out, inp]` and, if `bias`, `<module>.bias` as `F32 [out]`.
-    fn bind(
-        m: &ModelView<'m>,
-        module: TensorName,
-        out: usize,
-        inp: usize,
-        bias: bool,
-    ) -> Result<Self, Error> {
+    fn bind(m: &ModelView<'m>, spec: &LinearSpec) -> Result<Self, Error> {
+        let &LinearSpec {
+            module,
+            out,
+            inp,
+            bias,
+        } = spec;
         let w = tensor(m, module.leaf(Leaf::Weight), DType::I8, &[out, inp])?;
         let bias = if bias {
             Some(f32s(m, module.leaf(Leaf::Bias), &[out])?)
@@ -134,7 +143,8 @@ pub(crate) struct Norm<'m> {
 }
 
 impl<'m> Norm<'m> {
-    fn bind(m: &ModelView<'m>, module: TensorName, d: usize) -> Result<Self, Error> {
+    fn bind(m: &ModelView<'m>, spec: &NormSpec) -> Result<Self, Error> {
+        let &NormSpec { module, d } = spec;
         Ok(Norm {
             gamma: f32s(m, module.leaf(Leaf::Weight), &[d])?,
             beta: f32s(m, module.leaf(Leaf::Bias), &[d])?,
@@ -165,8 +175,9 @@ pub(crate) struct Attention<'m> {
 }
 
 impl<'m> Attention<'m> {
-    fn bind(m: &ModelView<'m>, module: TensorName, d: usize) -> Result<Self, Error> {
-        let lin = |p| Linear::bind(m, module.part(p), d, d, true);
+    fn bind(m: &ModelView<'m>, spec: &AttentionSpec) -> Result<Self, Error> {
+        let module = spec.module;
+        let lin = |p| Linear::bind(m, &spec.linear(p));
         let (q, k, v, o) = (lin(Part::Q)?, lin(Part::K)?, lin(Part::V)?, lin(Part::O)?);
         // Shape `[1]` is checked, so the value is there.
         let scale = |l| f32s(m, module.leaf(l), &[1]).map(|s| s.get(0).unwrap_or(0.0));
@@ -224,21 +235,15 @@ pub(crate) struct CrossFfn<'m> {
 }
 
 impl<'m> CrossFfn<'m> {
-    fn bind(
-        m: &ModelView<'m>,
-        dims: &Dims,
-        at: Scope,
-        norms: [&'static str; 2],
-    ) -> Result<Self, Error> {
-        let d = dims.d;
+    fn bind(m: &ModelView<'m>, spec: &CrossFfnSpec) -> Result<Self, Error> {
         Ok(CrossFfn {
-            cross: Attention::bind(m, TensorName::in_layer(at, ".cross_attn"), d)?,
-            norm_cross: Norm::bind(m, TensorName::in_layer(at, norms[0]), d)?,
-            fc1: Linear::bind(m, TensorName::in_layer(at, ".ffn.fc1"), dims.ffn, d, true)?,
-            fc2: Linear::bind(m, TensorName::in_layer(at, ".ffn.fc2"), d, dims.ffn, true)?,
-            norm_ffn: Norm::bind(m, TensorName::in_layer(at, norms[1]), d)?,
-            cross_out: TensorName::in_layer(at, ".cross"),
-            layer: TensorName::in_layer(at, ""),
+            cross: Attention::bind(m, &spec.cross)?,
+            norm_cross: Norm::bind(m, &spec.norm_cross)?,
+            fc1: Linear::bind(m, &spec.fc1)?,
+            fc2: Linear::bind(m, &spec.fc2)?,
+            norm_ffn: Norm::bind(m, &spec.norm_ffn)?,
+            cross_out: spec.cross_out,
+            layer: spec.layer,
         })
     }
 }
@@ -258,16 +263,14 @@ pub(crate) struct EncoderLayer<'m> {
 impl<'m> EncoderLayer<'m> {
     /// Encoder block `i`.
     pub fn bind(m: &ModelView<'m>, dims: &Dims, i: usize) -> Result<Self, Error> {
-        let at = Scope::Encoder(layer_index(i)?);
-        let n = |module| TensorName::in_layer(at, module);
-        let d = dims.d;
+        let spec: EncoderLayerSpec = dims.network(0).encoder_layer(layer_index(i)?);
         Ok(EncoderLayer {
-            attn: Attention::bind(m, n(".self_attn"), d)?,
-            norm1: Norm::bind(m, n(".norm1"), d)?,
-            fc1: Linear::bind(m, n(".ffn.fc1"), dims.ffn, d, true)?,
-            fc2: Linear::bind(m, n(".ffn.fc2"), d, dims.ffn, true)?,
-            norm2: Norm::bind(m, n(".norm2"), d)?,
-            name: n(""),
+            attn: Attention::bind(m, &spec.attn)?,
+            norm1: Norm::bind(m, &spec.norm1)?,
+            fc1: Linear::bind(m, &spec.fc1)?,
+            fc2: Linear::bind(m, &spec.fc2)?,
+            norm2: Norm::bind(m, &spec.norm2)?,
+            name: spec.name,
         })
     }
 }
@@ -310,12 +313,13 @@ pub(crate) struct Weights<'m> {
 impl<'m> Weights<'m> {
     /// Binds these tensors and checks the encoder's (names, dtypes, shapes).
     pub fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
-        let (d, g) = (dims.d, JOINTS);
+        let net = dims.network(0);
         let embed_name = TensorName::EMBEDDING;
-        let embed = match tensor(m, embed_name, DType::F32, &[dims.vocab, d]) {
+        let embed_shape = net.embedding();
+        let embed = match tensor(m, embed_name, DType::F32, embed_shape.dims()) {
             Ok(t) => Embed::F32(t.f32s().ok_or(Error::TensorDType(embed_name))?),
             Err(_) => {
-                let t = tensor(m, embed_name, DType::I8, &[dims.vocab, d])?;
+                let t = tensor(m, embed_name, DType::I8, embed_shape.dims())?;
                 Embed::I8 {
                     data: t.data(),
                     scales: t.scales(),
@@ -325,16 +329,14 @@ impl<'m> Weights<'m> {
         for i in 0..dims.enc_layers {
             EncoderLayer::bind(m, dims, i)?;
         }
-        let rest_frame = f32s(m, TensorName::REST_FRAME, &[g, 3])?;
-        let observed_name = TensorName::JOINT_OBSERVED;
-        let observed = match observed_name.text().and_then(|t| m.tensor(&t)) {
-            Some(_) => Some(f32s(m, observed_name, &[g])?),
+        let rest_frame = f32_tensor(m, &net.rest_frame())?;
+        let observed = net.joint_observed();
+        let observed = match observed.name.text().and_then(|t| m.tensor(&t)) {
+            Some(_) => Some(f32_tensor(m, &observed)?),
             None => None,
         };
-        let n_out = if dims.joint { 3 } else { 3 * g };
-        let top = TensorName::top;
-        let joint_out = Linear::bind(m, top("decoder.joint_out"), n_out, d, true)?;
-        let counter_out = Linear::bind(m, top("decoder.counter_out"), 1, d, true)?;
+        let joint_out = Linear::bind(m, &net.joint_out())?;
+        let counter_out = Linear::bind(m, &net.counter_out())?;
         Ok(Weights {
             embed,
             rest_frame,
@@ -362,19 +364,18 @@ pub(crate) struct JointInput<'m> {
 
 impl<'m> JointInput<'m> {
     fn bind(m: &ModelView<'m>, dims: &Dims) -> Result<Self, Error> {
-        let (d, g) = (dims.d, JOINTS);
-        let top = TensorName::top;
-        let joint_in = Linear::bind(m, top("decoder.joint_in"), d, 3, true)?;
-        let pe_proj = Linear::bind(m, top("decoder.pe_proj"), d, dims.pe_k, false)?;
+        let net = dims.network(0);
+        let joint_in = Linear::bind(m, &net.joint_in())?;
+        let pe_proj = Linear::bind(m, &net.pe_proj())?;
         let lsym = if dims.s_gcn {
-            f32s(m, TensorName::LSYM, &[g, g])?
+            f32_tensor(m, &net.lsym())?
         } else {
             F32Le::default()
         };
         // The offset-bias length (`max_offset`) is read from layer 0 and must agree everywhere.
         let mut offsets = 0;
-        if dims.t_attn && dims.dec_layers > 0 {
-            let name = TensorName::in_layer(Scope::Decoder(0), ".temporal.bias");
+        if let (Some(bias), true) = (net.joint_layer(0).temporal.bias, dims.dec_layers > 0) {
+            let name = bias.name;
             let t = name
                 .text()
                 .and_then(|text| m.tensor(&text))
@@ -403,11 +404,11 @@ impl<'m> JointInput<'m> {
 impl<'m> FrameLayer<'m> {
     /// Decoder block `i` of `pt`.
     fn bind(m: &ModelView<'m>, dims: &Dims, i: usize) -> Result<Self, Error> {
-        let at = Scope::Decoder(layer_index(i)?);
+        let spec: FrameLayerSpec = dims.network(0).frame_layer(layer_index(i)?);
         Ok(FrameLayer {
-            attn: Attention::bind(m, TensorName::in_layer(at, ".self_attn"), dims.d)?,
-            norm1: Norm::bind(m, TensorName::in_layer(at, ".norm1"), dims.d)?,
-            rest: CrossFfn::bind(m, dims, at, [".norm2", ".norm3"])?,
+            attn: Attention::bind(m, &spec.attn)?,
+            norm1: Norm::bind(m, &spec.norm1)?,
+            rest: CrossFfn::bind(m, &spec.rest)?,
         })
     }
 }
@@ -415,69 +416,31 @@ impl<'m> FrameLayer<'m> {
 impl<'m> JointLayer<'m> {
     /// Decoder block `i` of a joint-token variant; `offsets` is the temporal bias length.
     fn bind(m: &ModelView<'m>, dims: &Dims, offsets: usize, i: usize) -> Result<Self, Error> {
-        let (d, g) = (dims.d, JOINTS);
-        let at = Scope::Decoder(layer_index(i)?);
-        let n = |module| TensorName::in_layer(at, module);
-        // `s`: the sub-layer (its block output), attention, bias, GCN, gate and LayerNorm.
-        let sub = |attn: bool, gcn: bool, s: [&'static str; 6], bias: &[usize]| {
+        let spec: JointLayerSpec = dims.network(offsets).joint_layer(layer_index(i)?);
+        let sub = |s: &SubLayerSpec| {
             Ok::<_, Error>(SubLayer {
-                attn: if attn {
-                    Some(Attention::bind(m, n(s[1]), d)?)
-                } else {
-                    None
+                attn: s.attn.as_ref().map(|a| Attention::bind(m, a)).transpose()?,
+                bias: match &s.bias {
+                    Some(b) => f32_tensor(m, b)?,
+                    None => F32Le::default(),
                 },
-                bias: if attn {
-                    f32s(m, n(s[2]), bias)?
-                } else {
-                    F32Le::default()
+                gcn: s.gcn.as_ref().map(|g| Linear::bind(m, g)).transpose()?,
+                gate: match &s.gate {
+                    Some(g) => Some(Gate {
+                        w1: Linear::bind(m, &g.linear(Part::W1))?,
+                        w2: Linear::bind(m, &g.linear(Part::W2))?,
+                        w3: Linear::bind(m, &g.linear(Part::W3))?,
+                    }),
+                    None => None,
                 },
-                gcn: if gcn {
-                    Some(Linear::bind(m, n(s[3]), d, d, true)?)
-                } else {
-                    None
-                },
-                gate: if attn && gcn {
-                    let gate = n(s[4]);
-                    Some(Gate {
-                        w1: Linear::bind(m, gate.part(Part::W1), d, d, true)?,
-                        w2: Linear::bind(m, gate.part(Part::W2), d, d, false)?,
-                        w3: Linear::bind(m, gate.part(Part::W3), d, d, false)?,
-                    })
-                } else {
-                    None
-                },
-                norm: Norm::bind(m, n(s[5]), d)?,
-                name: n(s[0]),
+                norm: Norm::bind(m, &s.norm)?,
+                name: s.name,
             })
         };
         Ok(JointLayer {
-            spatial: sub(
-                dims.s_attn,
-                dims.s_gcn,
-                [
-                    ".spatial",
-                    ".spatial.attn",
-                    ".spatial.bias",
-                    ".spatial.gcn",
-                    ".spatial.gate",
-                    ".norm_s",
-                ],
-                &[dims.heads, g, g],
-            )?,
-            temporal: sub(
-                dims.t_attn,
-                dims.t_gcn,
-                [
-                    ".temporal",
-                    ".temporal.attn",
-                    ".temporal.bias",
-                    ".temporal.gcn",
-                    ".temporal.gate",
-                    ".norm_t",
-                ],
-                &[dims.heads, offsets],
-            )?,
-            rest: CrossFfn::bind(m, dims, at, [".norm_c", ".norm_f"])?,
+            spatial: sub(&spec.spatial)?,
+            temporal: sub(&spec.temporal)?,
+            rest: CrossFfn::bind(m, &spec.rest)?,
         })
     }
 }
@@ -534,8 +497,7 @@ impl<'m> Blocks<'m> {
                 }
             }
         } else {
-            let name = TensorName::top("decoder.frame_in");
-            let bound = Linear::bind(m, name, dims.d, 3 * JOINTS, true)?;
+            let bound = Linear::bind(m, &dims.network(0).frame_in())?;
             match self {
                 Blocks::Frame { frame_in, layers } => {
                     *frame_in = bound;
@@ -589,8 +551,7 @@ impl<'m> Blocks<'m> {
                 JointLayer::bind(m, dims, input.offsets, i)?;
             }
         } else {
-            let frame_in = TensorName::top("decoder.frame_in");
-            Linear::bind(m, frame_in, dims.d, 3 * JOINTS, true)?;
+            Linear::bind(m, &dims.network(0).frame_in())?;
             for i in 0..dims.dec_layers {
                 FrameLayer::bind(m, dims, i)?;
             }

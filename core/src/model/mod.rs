@@ -23,6 +23,7 @@ mod frame;
 mod joint;
 mod name;
 mod ops;
+pub mod schema;
 
 pub use bind::MAX_DECODER_LAYERS;
 pub(crate) use bind::{Blocks, EncoderLayer, Weights};
@@ -35,7 +36,7 @@ pub use name::{
 };
 pub(crate) use ops::{Bank, Ctx, Hooks, Scratch8, StepBufs, fill_pe_divisors};
 
-use stgt_weights::{Branches, ModelView, NormPlacement};
+use stgt_weights::{Branches, DecoderVariant, ModelView, NormPlacement};
 
 use crate::Error;
 use crate::graph::JOINTS;
@@ -61,6 +62,7 @@ pub trait Tap {
 /// Sizes of one model, from its config.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Dims {
+    pub variant: DecoderVariant,
     /// Joint-token variant (false: `pt`).
     pub joint: bool,
     pub d: usize,
@@ -112,6 +114,7 @@ impl Dims {
         let t = c.variant.temporal().unwrap_or(none);
         let joint = c.variant.joint_tokens();
         let dims = Dims {
+            variant: c.variant,
             joint,
             d,
             heads,
@@ -139,6 +142,22 @@ impl Dims {
             });
         }
         Ok(dims)
+    }
+
+    /// The network of these sizes (its tensors: [`schema`]), with the temporal offset-bias length
+    /// `max_offset` (read from the file's layer-0 bias; 0 where only its name is needed).
+    pub fn network(&self, max_offset: usize) -> schema::Network {
+        schema::Network {
+            variant: self.variant,
+            d: self.d,
+            heads: self.heads,
+            ffn: self.ffn,
+            encoder_layers: self.enc_layers,
+            decoder_layers: self.dec_layers,
+            vocab: self.vocab,
+            pe_k: self.pe_k,
+            max_offset,
+        }
     }
 
     /// Whether the per-token self/temporal attention has a KV cache (T-GSA, or `pt`'s self-attention).
