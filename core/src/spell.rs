@@ -146,7 +146,11 @@ fn prefix(text: &str, letter: &str, turkish: bool) -> Option<(usize, usize)> {
 mod tests {
     use super::*;
 
-    fn spell<'a>(word: &str, alphabet: &[&'a str], language: &str) -> Result<Vec<&'a str>, Unknown> {
+    fn spell<'a>(
+        word: &str,
+        alphabet: &[&'a str],
+        language: &str,
+    ) -> Result<Vec<&'a str>, Unknown> {
         let mut out = Vec::new();
         for l in Spelling::new(word, alphabet.iter().copied(), language) {
             out.push(l?.name);
@@ -165,7 +169,10 @@ mod tests {
     #[test]
     fn sharp_s_stays_one_letter_and_final_sigma_is_sigma() {
         let gsg = ["S", "T", "R", "A", "E", "ß"];
-        assert_eq!(spell("STRAßE", &gsg, "gsg"), Ok(vec!["S", "T", "R", "A", "ß", "E"]));
+        assert_eq!(
+            spell("STRAßE", &gsg, "gsg"),
+            Ok(vec!["S", "T", "R", "A", "ß", "E"])
+        );
         // ß is never upper-cased to SS first: "SS" is two S, "ß" one ß.
         assert_eq!(spell("SS", &gsg, "gsg"), Ok(vec!["S", "S"]));
         let gss = ["Σ", "Ο"];
@@ -191,7 +198,11 @@ mod tests {
         assert!(s.next().is_some_and(|r| r.is_err()));
         assert_eq!(s.next(), None, "nothing after the error");
         assert_eq!(spell("", &abc, ""), Ok(vec![]));
-        assert_eq!(spell("a", &["", "A"], ""), Ok(vec!["A"]), "an empty name never matches");
+        assert_eq!(
+            spell("a", &["", "A"], ""),
+            Ok(vec!["A"]),
+            "an empty name never matches"
+        );
     }
 
     #[test]

@@ -5,9 +5,8 @@
 use stgt_core::Error;
 use stgt_core::ik::IkState;
 use stgt_core::raster::ScreenVertex;
+use stgt_firmware::avatar::{self, AVATAR, BAND_ROWS, Buffers, FRAME, HEIGHT, WIDTH};
 use stgt_weights::avatar::AvatarView;
-
-use crate::avatar::{self, AVATAR, BAND_ROWS, Buffers, FRAME, HEIGHT, WIDTH};
 
 const VERTICES: usize = 13_524;
 const TRIANGLES: usize = 27_036;

@@ -13,14 +13,15 @@ use std::path::PathBuf;
 use stgt_core::decode::MemoryPlan;
 use stgt_core::ik::IkState;
 use stgt_core::raster::DrawStats;
+use stgt_firmware::avatar::{self, BAND_ROWS, HEIGHT, WIDTH};
+use stgt_firmware::{paint, sign};
 use stgt_weights::ModelView;
 use stgt_weights::avatar::AvatarView;
 
-use crate::avatar::{self, BAND_ROWS, HEIGHT, WIDTH};
+use crate::heap;
 use crate::macs::{self, Macs};
 use crate::profile::Profile;
 use crate::qemu::Counts;
-use crate::{heap, paint, sign};
 
 /// Bytes painted below the stack pointer of the measuring thread.
 const PAINT: usize = 4 << 20;

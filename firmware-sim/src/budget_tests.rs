@@ -6,7 +6,7 @@ use crate::profile::{self, Profile};
 use crate::{cli, heap};
 
 fn smallest_lod() -> usize {
-    let view = stgt_weights::avatar::AvatarView::parse(crate::avatar::AVATAR).unwrap();
+    let view = stgt_weights::avatar::AvatarView::parse(stgt_firmware::avatar::AVATAR).unwrap();
     view.lod_count() - 1
 }
 

@@ -3,9 +3,11 @@
 
 use std::process::ExitCode;
 
+use stgt_firmware::sign;
+
 use crate::budget::{self, Estimate, MODELS, Measured, Model};
 use crate::update::{self, Flash, Layout, SimFlash};
-use crate::{profile, qemu, sign, trust};
+use crate::{profile, qemu, trust};
 
 /// Options of `--profile`.
 struct Report {
@@ -192,7 +194,7 @@ fn budget_table(args: &[String]) -> Result<ExitCode, String> {
             other => return Err(format!("unknown argument {other}\n{BUDGET_USAGE}")),
         }
     }
-    let lods = stgt_weights::avatar::AvatarView::parse(crate::avatar::AVATAR)
+    let lods = stgt_weights::avatar::AvatarView::parse(stgt_firmware::avatar::AVATAR)
         .map_err(|e| format!("avatar rejected: {e}"))?
         .lod_count();
     let mut measured = Vec::new();

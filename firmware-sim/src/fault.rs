@@ -8,6 +8,7 @@
 //! by hand from the envelope layout (SPEC: magic 0..4, version 4..6, payload length 6..10, CRC32
 //! 10..14, payload 14..).
 
+use stgt_firmware::sign;
 use stgt_weights::envelope::{self, HEADER_LEN, SEAL_LEN};
 use stgt_weights::model::{MAGIC, SEALED_VERSION, VERSION};
 use stgt_weights::{Error, ModelView};
@@ -218,28 +219,28 @@ fn undersized_decoder_buffers_are_refused() {
 #[test]
 fn the_firmware_word_signs_deterministically_and_bad_words_are_refused() {
     let view = crate::load(MODEL).unwrap();
-    let mut storage = Box::new(crate::sign::Storage::new());
-    let a = crate::sign::sign(view, crate::sign::WORD, &mut storage).unwrap();
-    let b = crate::sign::sign(view, crate::sign::WORD, &mut storage).unwrap();
+    let mut storage = Box::new(sign::Storage::new());
+    let a = sign::sign(view, sign::WORD, &mut storage).unwrap();
+    let b = sign::sign(view, sign::WORD, &mut storage).unwrap();
     assert_eq!(a, b);
-    assert_eq!(a.glosses, crate::sign::WORD.chars().count());
-    assert!(a.frames >= 1 && a.frames <= crate::sign::MAX_FRAMES);
+    assert_eq!(a.glosses, sign::WORD.chars().count());
+    assert!(a.frames >= 1 && a.frames <= sign::MAX_FRAMES);
     assert!(a.counter.is_finite() && a.wrist_travel.is_finite());
-    let long = "A".repeat(crate::sign::MAX_GLOSSES + 1);
+    let long = "A".repeat(sign::MAX_GLOSSES + 1);
     assert!(matches!(
-        crate::sign::sign(view, &long, &mut storage),
+        sign::sign(view, &long, &mut storage),
         Err(stgt_core::Error::CapacityExceeded { .. })
     ));
     assert_eq!(
-        crate::sign::sign(view, "B@", &mut storage),
+        sign::sign(view, "B@", &mut storage),
         Err(stgt_core::Error::UnknownLetter { letter: '@', at: 1 })
     );
     // Case-insensitive, and ß one letter: the simulator once budgeted STRASSE for Straße.
-    let mut ids = [0u16; crate::sign::MAX_GLOSSES];
-    let n = crate::sign::glosses(view, None, "Straße", &mut ids).unwrap();
+    let mut ids = [0u16; sign::MAX_GLOSSES];
+    let n = sign::glosses(view, None, "Straße", &mut ids).unwrap();
     let names: Vec<&str> = ids[..n].iter().map(|&i| view.gloss(i).unwrap()).collect();
     assert_eq!(names, ["S", "T", "R", "A", "ß", "E"]);
-    let lower = crate::sign::sign(view, "berlin", &mut storage).unwrap();
+    let lower = sign::sign(view, "berlin", &mut storage).unwrap();
     assert_eq!(lower, a);
 }
 
@@ -251,20 +252,20 @@ fn the_firmware_word_signs_deterministically_and_bad_words_are_refused() {
 fn words_are_spelled_in_a_language_of_a_model_of_several() {
     static MULTI: &[u8] = include_bytes!("../../models/multi.stgt");
     let view = ModelView::parse(MULTI).unwrap();
-    let mut ids = [0u16; crate::sign::MAX_GLOSSES];
+    let mut ids = [0u16; sign::MAX_GLOSSES];
     let names =
         |ids: &[u16]| -> Vec<&str> { ids.iter().map(|&i| view.gloss(i).unwrap()).collect() };
-    let n = crate::sign::glosses(&view, Some("ssp"), "Llanes", &mut ids).unwrap();
+    let n = sign::glosses(&view, Some("ssp"), "Llanes", &mut ids).unwrap();
     assert_eq!(
         names(&ids[..n]),
         ["<ssp>", "ssp:LL", "ssp:A", "ssp:N", "ssp:E", "ssp:S"]
     );
-    let n = crate::sign::glosses(&view, Some("gsg"), "köln", &mut ids).unwrap();
+    let n = sign::glosses(&view, Some("gsg"), "köln", &mut ids).unwrap();
     assert_eq!(
         names(&ids[..n]),
         ["<gsg>", "gsg:K", "gsg:Ö", "gsg:L", "gsg:N"]
     );
-    let n = crate::sign::glosses(&view, Some("gss"), "Λαμια", &mut ids).unwrap();
+    let n = sign::glosses(&view, Some("gss"), "Λαμια", &mut ids).unwrap();
     assert_eq!(n, 6);
     // Turkish: i is the dotted İ, ı the dotless I (the host speller's folding); "izmir" was
     // spelled with the dotless I on the device.
@@ -282,7 +283,7 @@ fn words_are_spelled_in_a_language_of_a_model_of_several() {
             ["<tsm>", "tsm:I", "tsm:R", "tsm:M", "tsm:A", "tsm:K"],
         ),
     ] {
-        let n = crate::sign::glosses(&view, Some("tsm"), word, &mut ids).unwrap();
+        let n = sign::glosses(&view, Some("tsm"), word, &mut ids).unwrap();
         assert_eq!(names(&ids[..n]), want, "{word}");
     }
     // Greek Ο is not in the lexicon (its recording is not a letter clip); in "ΛΑΜΙΟ" it is the
@@ -296,21 +297,20 @@ fn words_are_spelled_in_a_language_of_a_model_of_several() {
         (None, "ROMA", unknown('R', 0)),
     ] {
         assert_eq!(
-            crate::sign::glosses(&view, language, word, &mut ids),
+            sign::glosses(&view, language, word, &mut ids),
             error,
             "{language:?} {word}"
         );
     }
-    let long = "A".repeat(crate::sign::MAX_GLOSSES);
+    let long = "A".repeat(sign::MAX_GLOSSES);
     assert!(matches!(
-        crate::sign::glosses(&view, Some("ase"), &long, &mut ids),
+        sign::glosses(&view, Some("ase"), &long, &mut ids),
         Err(stgt_core::Error::CapacityExceeded { .. })
     ));
-    let mut storage = Box::new(crate::sign::Storage::new());
+    let mut storage = Box::new(sign::Storage::new());
     let (f, i) = storage.parts();
     let mut blocks = stgt_core::decode::DecoderStorage::new();
-    let signed =
-        crate::sign::sign_in(&view, &mut blocks, Some("ase"), "ROMA", f, i, &mut |_| {}).unwrap();
+    let signed = sign::sign_in(&view, &mut blocks, Some("ase"), "ROMA", f, i, &mut |_| {}).unwrap();
     assert_eq!(signed.glosses, 5);
     assert!(signed.ended && signed.frames > 4);
 }

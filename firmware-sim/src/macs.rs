@@ -20,9 +20,8 @@ use stgt_core::Error;
 use stgt_core::decode::{Decoder, MemoryPlan, Observer};
 use stgt_core::graph::JOINTS;
 use stgt_core::model::Leaf;
+use stgt_firmware::sign;
 use stgt_weights::ModelView;
-
-use crate::sign;
 
 /// The Linears with the residual pass (ARCHITECTURE.md, "Where to change what").
 const REFINED: [&str; 4] = [

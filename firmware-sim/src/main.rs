@@ -18,9 +18,9 @@
 use std::process::ExitCode;
 use std::sync::OnceLock;
 
+use stgt_firmware::{avatar, sign};
 use stgt_weights::ModelView;
 
-mod avatar;
 #[cfg(test)]
 mod avatar_faults;
 mod budget;
@@ -32,10 +32,8 @@ mod elf;
 mod fault;
 mod heap;
 mod macs;
-mod paint;
 mod profile;
 mod qemu;
-mod sign;
 mod trust;
 mod update;
 #[cfg(test)]

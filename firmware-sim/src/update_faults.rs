@@ -25,7 +25,7 @@ fn model_at(version: u32, seed: &[u8; 32]) -> Vec<u8> {
 
 fn avatar_at(version: u32, seed: &[u8; 32]) -> Vec<u8> {
     signed::seal(
-        crate::avatar::AVATAR,
+        stgt_firmware::avatar::AVATAR,
         &stgt_weights::avatar::FORMAT,
         seed,
         version,
@@ -40,7 +40,7 @@ fn trust() -> Trust {
 fn layout() -> Layout {
     Layout::new(
         crate::MODEL.len() + SEAL_LEN,
-        crate::avatar::AVATAR.len() + SEAL_LEN,
+        stgt_firmware::avatar::AVATAR.len() + SEAL_LEN,
     )
 }
 
@@ -348,7 +348,7 @@ fn an_unverified_build_installs_plain_files_and_boots_them() {
         &layout,
         &Trust::Unverified,
         crate::MODEL,
-        crate::avatar::AVATAR,
+        stgt_firmware::avatar::AVATAR,
     )
     .unwrap();
     assert_eq!((r.model_version, r.avatar_version), (0, 0));

@@ -419,12 +419,18 @@ impl<'m> JointLayer<'m> {
         let spec: JointLayerSpec = dims.network(offsets).joint_layer(layer_index(i)?);
         let sub = |s: &SubLayerSpec| {
             Ok::<_, Error>(SubLayer {
-                attn: s.attn.as_ref().map(|a| Attention::bind(m, a)).transpose()?,
+                attn: match &s.attn {
+                    Some(a) => Some(Attention::bind(m, a)?),
+                    None => None,
+                },
                 bias: match &s.bias {
                     Some(b) => f32_tensor(m, b)?,
                     None => F32Le::default(),
                 },
-                gcn: s.gcn.as_ref().map(|g| Linear::bind(m, g)).transpose()?,
+                gcn: match &s.gcn {
+                    Some(g) => Some(Linear::bind(m, g)?),
+                    None => None,
+                },
                 gate: match &s.gate {
                     Some(g) => Some(Gate {
                         w1: Linear::bind(m, &g.linear(Part::W1))?,

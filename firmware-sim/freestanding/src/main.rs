@@ -11,12 +11,12 @@
 //! a device must meet on top of the view itself.
 //!
 //! Then it signs a word with the real int8 decoder exactly as `firmware-sim` does (the shared
-//! `../src/sign.rs`): the embedded default model, static working memory checked against the model's
-//! own plan, frames pulled until the counter ends the word; it prints the frame count, the last
-//! counter and a checksum of the frames (`check.sh` requires at least one frame).
+//! `stgt_firmware::sign`): the embedded default model, static working memory checked against the
+//! model's own plan, frames pulled until the counter ends the word; it prints the frame count, the
+//! last counter and a checksum of the frames (`check.sh` requires at least one frame).
 //!
-//! Then it draws one avatar frame exactly as `firmware-sim` does (the shared `../src/avatar.rs`, the
-//! embedded avatar, pose and static capacities over core's `stgt_core::avatar::Pipeline`): the
+//! Then it draws one avatar frame exactly as `firmware-sim` does (the shared `stgt_firmware::avatar`,
+//! the embedded avatar, pose and static capacities over core's `stgt_core::avatar::Pipeline`): the
 //! embedded `assets/avatar.stga` parsed by `AvatarView::parse`, the embedded gsg B pose lifted,
 //! solved by IK, skinned and rasterised into a static 320×240 RGB565 framebuffer, and prints the
 //! pixels covered and the framebuffer's checksum (`check.sh` requires the coverage), with the
@@ -29,30 +29,17 @@ extern crate stgt_freestanding_mem;
 
 mod rt;
 
-/// `static` working memory handed out once, shared with the Cortex-M7 image.
-#[path = "../../src/reserved.rs"]
-mod reserved;
-
-/// Stack painting, shared with the std simulator and the Cortex-M7 image.
-#[path = "../../src/paint.rs"]
-mod paint;
+use core::fmt::{self, Write};
+use rt::Fd;
+// Shared with the std simulator and the Cortex-M7 images, so all decode the same word and draw
+// the same frame.
+use stgt_firmware::{avatar, paint, reserved, sign};
+use stgt_weights::{ModelSlot, ModelView};
 
 /// Bytes painted below the stack pointer: far more than any measured call needs in release (debug
 /// builds copy more). Linux maps the main thread's stack on demand down to `RLIMIT_STACK` (8 MiB by
 /// default), so touching it is what grows it.
 const PAINT: usize = 4 << 20;
-
-/// The embedded avatar, pose and buffers, shared with the std simulator so both draw the same frame.
-#[path = "../../src/avatar.rs"]
-mod avatar;
-/// Shared with the std simulator, so both decode the same word (`Storage::parts` is for the others).
-#[allow(dead_code)]
-#[path = "../../src/sign.rs"]
-mod sign;
-
-use core::fmt::{self, Write};
-use rt::Fd;
-use stgt_weights::{ModelSlot, ModelView};
 
 /// The model file, in the binary's read-only data as it would be in flash.
 static MODEL: &[u8] = include!("../../embedded_model.rs");

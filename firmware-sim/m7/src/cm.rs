@@ -1,8 +1,8 @@
 //! The runtime a Cortex-M board support crate would otherwise supply: the vector table, the reset
 //! handler, semihosting output and exit, and SysTick as an instruction counter.
 //!
-//! Everything unsafe in the image lives here (and in the shared `paint.rs` and `reserved.rs`),
-//! each block with its reason.
+//! Everything unsafe in the image lives here (and in `stgt_firmware::paint` and
+//! `stgt_firmware::reserved`), each block with its reason.
 #![allow(unsafe_code)]
 
 use core::arch::{asm, global_asm};
@@ -10,15 +10,15 @@ use core::fmt;
 use core::panic::PanicInfo;
 
 // The vector table (Armv7-M ARM B1.5.3): initial SP, then reset, then the exceptions. Symbols of
-// Thumb functions carry bit 0 set in ELF, which is what the core requires of a vector.
+// Thumb functions carry bit 0 set in ELF, which is what the core requires of a vector. `reset` is
+// the image's own, written by `entry!`.
 global_asm!(
     ".section .vector_table, \"a\", %progbits",
     ".word _stack_top",
-    ".word {reset}",
+    ".word reset",
     ".rept 14",
     ".word {trap}",
     ".endr",
-    reset = sym reset,
     trap = sym trap,
 );
 
@@ -27,6 +27,24 @@ unsafe extern "C" {
     static mut _ebss: u32;
     static mut _spsram: u32;
     static mut _epsram: u32;
+}
+
+/// Writes the image's reset handler around its `main` (a `fn() -> i32`): [`init`], then `main`,
+/// then [`exit`] with its status. In the image itself, not in this crate, so that `main` is a
+/// local function with one caller and inlines into `reset` as it would in a single-crate image.
+#[macro_export]
+macro_rules! entry {
+    ($main:path) => {
+        /// Reset, the vector table's second word (`cm`): the image's `main` after `cm::init`.
+        #[allow(unsafe_code)]
+        #[unsafe(no_mangle)]
+        pub extern "C" fn reset() -> ! {
+            // SAFETY: the reset handler is the first code to run, and runs once.
+            unsafe { $crate::cm::init() };
+            let main: fn() -> i32 = $main;
+            $crate::cm::exit(main())
+        }
+    };
 }
 
 /// Zeroes the words of `[start, end)`.
@@ -46,10 +64,13 @@ unsafe fn zero(start: *mut u32, end: *mut u32) {
 /// Armv7-M coprocessor access control register; CP10 and CP11 are the FPU.
 const CPACR: *mut u32 = 0xE000_ED88 as *mut u32;
 
-/// Reset: enable the FPU (the target is hard-float, so any f32 before this would fault), zero
-/// `.bss` and `.psram`, run `main`, exit with its status.
-#[unsafe(no_mangle)]
-pub extern "C" fn reset() -> ! {
+/// What reset does before `main` ([`entry!`]): enable the FPU (the target is hard-float, so any
+/// f32 before this would fault), zero `.bss` and `.psram`.
+///
+/// # Safety
+/// Only the reset handler may call it, once and before anything else: it zeroes every static
+/// that lives in `.bss` and `.psram`.
+pub unsafe fn init() {
     // SAFETY: CPACR is a word-aligned system register that exists on every Armv7-M core with an
     // FPU; setting CP10/CP11 to full access is what the FPU needs. The barriers make the change
     // visible before the next instruction, as the architecture requires.
@@ -58,13 +79,12 @@ pub extern "C" fn reset() -> ! {
         asm!("dsb", "isb", options(nostack, preserves_flags));
     }
     // SAFETY: [_sbss, _ebss) and [_spsram, _epsram) are the .bss and .psram sections the linker
-    // script lays out, word aligned; no Rust object has been created in them yet, so writing zeros
-    // is what initialises them.
+    // script lays out, word aligned; no Rust object has been created in them yet (the caller's
+    // promise), so writing zeros is what initialises them.
     unsafe {
         zero(&raw mut _sbss, &raw mut _ebss);
         zero(&raw mut _spsram, &raw mut _epsram);
     }
-    exit(crate::main())
 }
 
 /// Any other exception: a fault. Reports it and stops with a failure status.

@@ -6,7 +6,7 @@
 use core::fmt::{self, Write};
 
 use crate::cm::{self, Semihost};
-use crate::{avatar, paint, reserved, sign};
+use stgt_firmware::{avatar, paint, reserved, sign};
 use stgt_weights::ModelSlot;
 use stgt_weights::avatar::{AvatarView, MAX_LODS};
 
@@ -91,6 +91,7 @@ impl fmt::Display for Bytes {
 }
 
 /// Runs [`run`] on the semihosting console; the exit status.
+#[inline]
 pub fn report(model: &'static [u8], decoder: Option<(&mut [f32], &mut [i8])>) -> i32 {
     let Some((f32s, i8s)) = decoder else {
         let _ = writeln!(Semihost, "stgt-m7: {}", Failure::Taken);
@@ -118,6 +119,7 @@ fn timed<R>(f: impl FnOnce() -> R) -> Result<(R, u32), Failure> {
 
 /// Counts parsing `model`, decoding the firmware's word in the decoder buffers and drawing every
 /// level of detail, and prints them.
+#[inline]
 fn run(
     out: &mut impl Write,
     model: &'static [u8],
@@ -292,6 +294,7 @@ fn run(
 
 /// With the `op-profile` feature: the instructions per frame of every op with a nonzero total in
 /// `totals`, over `frames` frames, on one line (`stgt-m7 ops <what>: op=n ...`).
+#[inline]
 fn print_ops(
     out: &mut impl Write,
     scale: Scale,
@@ -316,6 +319,7 @@ fn print_ops(
 /// Runs the DSP and the scalar kernels on the same fixed-seed products (every tail length, the
 /// int8 extremes −128 and 127 mixed in, plain and accumulating) and compares the bits: the real
 /// `SXTB16`/`SMLAD` against the reference, which the host tests cannot do. The count of products.
+#[inline]
 fn kernels_agree() -> Result<usize, Failure> {
     use stgt_core::quant::{Kernel, QMatrix, Scales, matmul_accumulate_with, matmul_with};
     const ROWS: usize = 9;
@@ -369,6 +373,7 @@ fn kernels_agree() -> Result<usize, Failure> {
 
 /// Ticks of one `rows × cols` int8 product over `tokens` activation rows with the DSP kernel
 /// (epilogue and argument checks included), and its MACs: the kernel's rate on its own.
+#[inline]
 fn kernel_rate(rows: usize, cols: usize, tokens: usize) -> Result<(u32, u64), Failure> {
     use stgt_core::quant::{Kernel, QMatrix, Scales, matmul_with};
     const MAX: usize = 256 * 64;

@@ -9,15 +9,14 @@
 #![no_std]
 #![no_main]
 
-#[path = "../cm.rs"]
-mod cm;
-
 use core::fmt::Write;
 use core::hint::black_box;
 
-use cm::Semihost;
 use fixed::types::I16F16;
 use micromath::F32Ext;
+use stgt_m7::cm::{self, Semihost};
+
+stgt_m7::entry!(main);
 
 /// Values per measurement.
 const N: usize = 4096;
@@ -54,7 +53,7 @@ fn blend<T: Copy + core::ops::Add<Output = T> + core::ops::Mul<Output = T>>(
     a
 }
 
-/// Called by `cm::reset`; the return value is the exit status.
+/// Called by the reset handler `stgt_m7::entry!` writes; the return value is the exit status.
 fn main() -> i32 {
     cm::systick_start();
     let cal = ticks(|| cm::known_loop(1_000_000));

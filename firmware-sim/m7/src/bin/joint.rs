@@ -1,30 +1,15 @@
 //! The same counts as `stgt-m7` for the joint-token STGT (`models/stgt.stgt`): 50 tokens per
 //! frame and an int8 KV cache for its 160-frame window, 1.13 MB of decoder buffers, which live
-//! in the AN500's 16 MiB PSRAM (`.psram`, zeroed by `cm::reset`) beside the board's 4 MiB SRAM
-//! (an RT1170 holds them in its own 2 MiB: `firmware-sim --profile imxrt1170 --model
+//! in the AN500's 16 MiB PSRAM (`.psram`, zeroed at reset by `cm::init`) beside the board's 4 MiB
+//! SRAM (an RT1170 holds them in its own 2 MiB: `firmware-sim --profile imxrt1170 --model
 //! models/stgt.stgt`).
 #![no_std]
 #![no_main]
 
-#[path = "../cm.rs"]
-mod cm;
-#[path = "../counts.rs"]
-mod counts;
+use stgt_firmware::reserved;
+use stgt_m7::counts;
 
-/// Shared with the std simulator (this image calls `draw_lod` only).
-#[allow(dead_code)]
-#[path = "../../../src/avatar.rs"]
-mod avatar;
-/// Stack painting, shared with the other builds.
-#[path = "../../../src/paint.rs"]
-mod paint;
-/// `static` working memory handed out once, shared with the other builds.
-#[path = "../../../src/reserved.rs"]
-mod reserved;
-/// Shared with the std simulator (this image calls `sign_in` only).
-#[allow(dead_code)]
-#[path = "../../../src/sign.rs"]
-mod sign;
+stgt_m7::entry!(main);
 
 /// The joint-token model file, in flash.
 static MODEL: &[u8] = include_bytes!("../../../../models/stgt.stgt");
@@ -49,7 +34,7 @@ static DECODER: reserved::Reserved<Decoder> = reserved::Reserved::new(Decoder {
     i8s: [0; I8_BYTES],
 });
 
-/// Called by `cm::reset`; the return value is the exit status.
+/// Called by the reset handler `stgt_m7::entry!` writes; the return value is the exit status.
 fn main() -> i32 {
     counts::report(
         MODEL,

@@ -1,13 +1,12 @@
-//! Counts `stgt_weights::signed::verify` on the sealed default model (see `../verify.rs`).
+//! Counts `stgt_weights::signed::verify` on the sealed default model (see `stgt_m7::verify`).
 #![no_std]
 #![no_main]
 
-#[path = "../cm.rs"]
-mod cm;
-#[path = "../verify.rs"]
-mod verify;
+use stgt_m7::verify;
 
-/// Called by `cm::reset`; the return value is the exit status.
+stgt_m7::entry!(main);
+
+/// Called by the reset handler `stgt_m7::entry!` writes; the return value is the exit status.
 fn main() -> i32 {
     verify::run::<true>()
 }

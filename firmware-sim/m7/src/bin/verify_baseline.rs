@@ -1,14 +1,13 @@
-//! `verify.rs` without the signature check, so that the two images' code sizes differ by the
-//! verifier alone (see `../verify.rs`).
+//! `stgt-m7-verify` without the signature check, so that the two images' code sizes differ by the
+//! verifier alone (see `stgt_m7::verify`).
 #![no_std]
 #![no_main]
 
-#[path = "../cm.rs"]
-mod cm;
-#[path = "../verify.rs"]
-mod verify;
+use stgt_m7::verify;
 
-/// Called by `cm::reset`; the return value is the exit status.
+stgt_m7::entry!(main);
+
+/// Called by the reset handler `stgt_m7::entry!` writes; the return value is the exit status.
 fn main() -> i32 {
     verify::run::<false>()
 }

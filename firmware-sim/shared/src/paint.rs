@@ -1,5 +1,5 @@
-//! Stack painting, the firmware engineer's way to measure the stack a call needs, shared by every
-//! build (this crate, `freestanding/` and `m7/` take this file by `#[path]`): `core` only.
+//! Stack painting, the firmware engineer's way to measure the stack a call needs, in every build
+//! (`firmware-sim`, `freestanding/` and `m7/`): `core` only.
 //!
 //! [`peak_stack`] fills a range below the stack pointer with a pattern, runs the call, then finds
 //! the lowest word it overwrote. The caller guarantees the range is mapped, unused stack: the

@@ -1,9 +1,9 @@
-//! One avatar frame the way a device draws it, shared by every firmware build (this crate,
-//! `freestanding/` and `m7/`, which take this file by `#[path]`): so it uses `core` only and no heap.
+//! One avatar frame the way a device draws it, the same in every firmware build (`firmware-sim`,
+//! `freestanding/` and `m7/`): so it uses `core` only and no heap.
 //!
-//! The avatar file (`assets/avatar.stga`) and one 50-joint pose (`../frame_gsg_b.rs`, frame 12 of
-//! the German fingerspelled B) are embedded as flash would hold them. [`draw`] runs core's
-//! avatar-frame pipeline (`stgt_core::avatar`) over caller buffers: the pose lifted by
+//! The avatar file (`assets/avatar.stga`) and one 50-joint pose (`firmware-sim/frame_gsg_b.rs`,
+//! frame 12 of the German fingerspelled B) are embedded as flash would hold them. [`draw`] runs
+//! core's avatar-frame pipeline (`stgt_core::avatar`) over caller buffers: the pose lifted by
 //! `ik::lift_planar` (the fixture's z is flat), solved, skinned, framed by one frame's
 //! `Framing::DEVICE` fit and drawn into a `WIDTH × HEIGHT` RGB565 image in bands of [`BAND_ROWS`]
 //! rows with a u16 z-buffer, each band handed on as a display driver's DMA would take it (here:
@@ -23,10 +23,10 @@ use stgt_weights::avatar::AvatarView;
 pub use stgt_core::avatar::BACKGROUND;
 
 /// The avatar file, as flash would hold it.
-pub static AVATAR: &[u8] = include_bytes!("../../assets/avatar.stga");
+pub static AVATAR: &[u8] = include_bytes!("../../../assets/avatar.stga");
 
 /// The embedded pose: frame 12 of the German fingerspelled B in avatar axes (NaN: not tracked).
-pub static FRAME: [Vec3; JOINTS] = include!("../frame_gsg_b.rs");
+pub static FRAME: [Vec3; JOINTS] = include!("../../frame_gsg_b.rs");
 
 /// Framebuffer size: the 320×240 signage panel of the device budget (docs/DESIGN.md §8,
 /// docs/BUDGETS.md).
@@ -95,6 +95,7 @@ impl core::fmt::Display for Frame {
 
 /// Poses `avatar` to `joints` (avatar axes; planar input is lifted) and draws it into `b`.
 /// `state` carries IK's unobservable twist to the next frame.
+#[inline]
 pub fn draw(
     avatar: &AvatarView<'_>,
     joints: &[Vec3; JOINTS],
@@ -105,6 +106,7 @@ pub fn draw(
 }
 
 /// [`draw`] at level of detail `lod` (0: the full mesh; each level has its own, fewer vertices).
+#[inline]
 pub fn draw_lod(
     avatar: &AvatarView<'_>,
     joints: &[Vec3; JOINTS],
@@ -117,6 +119,7 @@ pub fn draw_lod(
 
 /// [`draw_lod`], calling `mark` once the pipeline has started (once per level on a device) and
 /// once the frame is drawn and handed on: what a counter needs to tell the per-frame work apart.
+#[inline]
 pub fn draw_lod_marked(
     avatar: &AvatarView<'_>,
     joints: &[Vec3; JOINTS],

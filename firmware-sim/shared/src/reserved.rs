@@ -1,5 +1,5 @@
-//! Working memory reserved at link time, shared by the builds without std (`freestanding/` and
-//! `m7/` take this file by `#[path]`): `core` only.
+//! Working memory reserved at link time, for the builds without std (`freestanding/`, `m7/`), whose
+//! statics cannot sit behind a `std::sync::Mutex`: `core` only.
 #![allow(unsafe_code)]
 
 use core::cell::UnsafeCell;
@@ -48,5 +48,20 @@ impl<T> fmt::Debug for Reserved<T> {
             .field("taken", &self.taken.load(Ordering::Relaxed))
             .field("bytes", &size_of::<T>())
             .finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Reserved;
+
+    #[test]
+    fn the_memory_is_handed_out_once() {
+        static WORDS: Reserved<[u32; 4]> = Reserved::new([1, 2, 3, 4]);
+        let words = WORDS.take().expect("the first take gets the memory");
+        assert_eq!(*words, [1, 2, 3, 4]);
+        words[0] = 9;
+        assert!(WORDS.take().is_none());
+        assert_eq!(words[0], 9);
     }
 }

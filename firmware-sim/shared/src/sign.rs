@@ -1,5 +1,5 @@
-//! Signing a word the way a device does, shared by both firmware builds (this crate and
-//! `freestanding/`, which takes this file by `#[path]`): `core` only, no heap.
+//! Signing a word the way a device does, the same in every firmware build (`firmware-sim`,
+//! `freestanding/` and `m7/`): `core` only, no heap.
 //!
 //! The word is spelled into letter glosses, looked up in the embedded model's vocabulary, and the
 //! int8 decoder of `stgt-core` runs in [`Storage`] (static RAM on a device) from the rest frame,
@@ -12,9 +12,10 @@ use stgt_core::decode::{Decoder, DecoderStorage, MemoryPlan};
 use stgt_core::graph::JOINTS;
 use stgt_core::hash::Fnv1a32;
 use stgt_core::math;
+use stgt_core::spell::Spelling;
 use stgt_weights::ModelView;
 
-/// The word both firmware builds sign (a German place name, spelled letter by letter).
+/// The word every firmware build signs (a German place name, spelled letter by letter).
 pub const WORD: &str = "BERLIN";
 /// Most glosses (letters) of a word this firmware signs.
 pub const MAX_GLOSSES: usize = 24;
@@ -108,15 +109,17 @@ const MAX_NAME: usize = 64;
 
 /// Spells `word` into letter glosses of `model`, ids into `ids`; returns how many.
 ///
-/// Letters are matched against the model's case-insensitively and longest first, so
-/// multi-character letters (Spanish `LL`, Swiss German `SCH`) are one gloss and `ß` stays one letter
-/// (it is never upper-cased to `SS` first). With `language` (a model of several languages, e.g. the
-/// bundled 19-language model) the language token `<ase>` comes first and the letters are those
-/// named `ase:R`; without, a model of one language names its letters plainly (`R`).
+/// The letters are split by `stgt_core::spell` (the host's speller too): case-insensitively and
+/// longest first, so multi-character letters (Spanish `LL`, Swiss German `SCH`) are one gloss and
+/// `ß` stays one letter. With `language` (a model of several languages, e.g. the bundled
+/// 19-language model) the language token `<ase>` comes first and the letters are those named
+/// `ase:R`; without, a model of one language names its letters plainly (`R`).
 ///
 /// Errors: [`Error::CapacityExceeded`] for a word of more than [`MAX_GLOSSES`] letters (or a
 /// language code too long to name); [`Error::UnknownLetter`] for the first letter the model lacks
 /// (the letter and its position); [`Error::UnknownLanguage`] for a language it lacks.
+// `#[inline]`: each firmware image compiles this as its own code (crate docs).
+#[inline]
 pub fn glosses(
     model: &ModelView<'_>,
     language: Option<&str>,
@@ -138,39 +141,29 @@ pub fn glosses(
         let token = concat(&mut name, &["<", language, ">"]).ok_or(too_long)?;
         push(model.gloss_id(token).ok_or(Error::UnknownLanguage)?)?;
     }
-    let (mut rest, mut at) = (word, 0);
-    while !rest.is_empty() {
-        // The longest letter (of this language) that `rest` starts with.
-        let mut best: Option<(u16, usize, usize)> = None; // id, letter chars, bytes of `rest`
-        for (id, gloss) in (0u16..).zip(model.vocab()) {
-            let letter = match language {
-                Some(language) => gloss
-                    .strip_prefix(language)
-                    .and_then(|g| g.strip_prefix(':')),
-                // A model of one language names its letters plainly; `<…>` are tokens.
-                None => (!gloss.starts_with('<')).then_some(*gloss),
-            };
-            let Some(letter) = letter else {
-                continue;
-            };
-            if let Some(bytes) = prefix_ignoring_case(rest, letter, language == Some("tsm")) {
-                let chars = letter.chars().count();
-                if best.is_none_or(|(_, c, _)| chars > c) {
-                    best = Some((id, chars, bytes));
-                }
-            }
-        }
-        let (id, chars, bytes) = best.ok_or_else(|| Error::UnknownLetter {
-            letter: rest.chars().next().unwrap_or(char::REPLACEMENT_CHARACTER),
-            at,
+    // The model's letters of this language, by gloss id: its vocabulary filtered, restartable.
+    let letters = model.vocab().iter().map(move |gloss| match language {
+        Some(language) => gloss
+            .strip_prefix(language)
+            .and_then(|g| g.strip_prefix(':'))
+            .unwrap_or(""),
+        // A model of one language names its letters plainly; `<…>` are tokens.
+        None if gloss.starts_with('<') => "",
+        None => gloss,
+    });
+    for letter in Spelling::new(word, letters, language.unwrap_or("")) {
+        let letter = letter.map_err(|u| Error::UnknownLetter {
+            letter: u.letter,
+            at: u.at,
         })?;
-        push(id)?;
-        (rest, at) = (rest.get(bytes..).unwrap_or(""), at + chars);
+        // The alphabet is the vocabulary in order, so the letter's index is its gloss id.
+        push(u16::try_from(letter.index).map_err(|_| too_long)?)?;
     }
     Ok(n)
 }
 
 /// `parts` joined into `buf`, or `None` if they do not fit.
+#[inline]
 fn concat<'b>(buf: &'b mut [u8; MAX_NAME], parts: &[&str]) -> Option<&'b str> {
     let mut len = 0;
     for p in parts {
@@ -181,40 +174,12 @@ fn concat<'b>(buf: &'b mut [u8; MAX_NAME], parts: &[&str]) -> Option<&'b str> {
     core::str::from_utf8(buf.get(..len)?).ok()
 }
 
-/// If `text` starts with `letter` when both are upper-cased character by character, the bytes of
-/// `text` that matched. In Turkish (`turkish`) the dotted and the dotless i are two letters, each
-/// with its own capital (i/İ, ı/I), as the host speller folds them.
-fn prefix_ignoring_case(text: &str, letter: &str, turkish: bool) -> Option<usize> {
-    let upper = |c: char| {
-        let own = match (turkish, c) {
-            (true, 'i') => Some('İ'),
-            (true, 'ı') => Some('I'),
-            _ => None,
-        };
-        own.into_iter().chain(
-            own.is_none()
-                .then(|| c.to_uppercase())
-                .into_iter()
-                .flatten(),
-        )
-    };
-    let mut bytes = 0;
-    let mut chars = text.chars();
-    for l in letter.chars() {
-        let t = chars.next()?;
-        if t != l && !upper(t).eq(upper(l)) {
-            return None;
-        }
-        bytes += t.len_utf8();
-    }
-    (bytes > 0).then_some(bytes)
-}
-
 /// Spells `word` into letter glosses of `model` (a model of one language) and decodes it in
 /// `storage`, with the decoder's blocks on the stack (a firmware with a small stack calls
 /// [`sign_in`] with a `static` [`DecoderStorage`]).
 ///
 /// Errors: those of [`glosses`] and [`sign_in`].
+#[inline]
 pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<Signed, Error> {
     sign_in(
         model,
@@ -235,6 +200,7 @@ pub fn sign(model: &ModelView<'_>, word: &str, storage: &mut Storage) -> Result<
 ///
 /// Errors: those of [`glosses`]; [`Error::CapacityExceeded`] for a model whose plan does not fit
 /// the buffers; the decoder's own errors.
+#[inline]
 pub fn sign_in<'m>(
     model: &'m ModelView<'m>,
     blocks: &mut DecoderStorage<'m>,
