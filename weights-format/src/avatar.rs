@@ -31,7 +31,7 @@ pub const MAX_BONES: usize = 64;
 pub const MAX_LODS: usize = 4;
 /// Most vertices: triangle indices are `u16`.
 pub const MAX_VERTICES: usize = 1 << 16;
-/// Joints in a pose frame (the layout of `stgt_core::graph`; core asserts they agree).
+/// Joints in a pose frame (the layout of `stgt_core::graph`, which re-exports this one).
 pub const JOINTS: usize = 50;
 /// Skin influences per vertex.
 pub const INFLUENCES: usize = 4;

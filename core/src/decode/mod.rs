@@ -291,7 +291,7 @@ fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result
 }
 
 /// One frame of 50 joints × (x, y, z), in shoulder widths.
-pub type Frame = [[f32; 3]; JOINTS];
+pub use crate::graph::Frame;
 
 /// Caller storage for a decoder's bound blocks, the largest part of a decoder (13 KB on a 32-bit
 /// core: the layers' tensor views in an inline `heapless::Vec`). A firmware keeps one in a

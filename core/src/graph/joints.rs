@@ -8,8 +8,10 @@
 //! MediaPipe/OpenPose order: 0 wrist, 1–4 thumb (CMC, MCP, IP, tip), 5–8 index, 9–12 middle,
 //! 13–16 ring, 17–20 pinky (MCP, PIP, DIP, tip).
 
-/// Number of joints in a frame.
-pub const JOINTS: usize = 50;
+/// Number of joints in a frame: the file formats' (`stgt_weights::avatar::JOINTS`), defined once.
+pub use stgt_weights::avatar::JOINTS;
+/// One frame of joints × (x, y, z), in shoulder widths: the decoder's output, the IK's input.
+pub type Frame = [[f32; DIMS]; JOINTS];
 /// Coordinates per joint.
 pub const DIMS: usize = 3;
 /// Values in one frame of joints.

@@ -42,8 +42,6 @@ mod planar;
 pub use palm::horn_rotation;
 pub use planar::{PLANAR_HAND_FORWARD, lift_planar};
 
-const _: () = assert!(stgt_weights::avatar::JOINTS == JOINTS);
-
 /// A bend whose sine is below this carries the previous twist; above [`TWIST_FULL`] the evidence is
 /// used alone; between, the two are blended so the twist never jumps as an elbow straightens.
 /// sin 6° ≈ 0.10: below that, pose noise of a few millimetres swings the plane by tens of degrees.

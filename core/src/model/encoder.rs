@@ -3,10 +3,9 @@
 //! cross-attention keys and values of every decoder layer are projected into their banks.
 
 use super::bind::{Attention, Embed, EncoderLayer};
-use super::ops::{Bank, Geom, inv_sqrt, sinusoid, sub, sub_mut};
+use super::ops::{Bank, Geom, inv_sqrt, scale_queries, sinusoid, sub, sub_mut};
 use super::{Ctx, Dims};
 use crate::Error;
-use crate::quant::relu_in_place;
 
 /// f32 work areas of the encoder, each `S × d` unless noted.
 #[derive(Debug)]
@@ -99,10 +98,7 @@ pub(crate) fn block(
     let a = &l.attn;
     let sd = s * d;
     ctx.linear(&a.q, b.x, s, b.q)?;
-    let inv = inv_sqrt(dims.dk);
-    for v in sub_mut(b.q, 0, sd)? {
-        *v *= inv;
-    }
+    scale_queries(b.q, sd, inv_sqrt(dims.dk))?;
     ctx.linear(&a.k, b.x, s, b.k)?;
     ctx.linear(&a.v, b.x, s, b.v)?;
     let g = Geom {
@@ -118,24 +114,8 @@ pub(crate) fn block(
         let o = sub_mut(b.att, i * d, d)?;
         bank.attend(ctx, a, g, s, q, &|_, _| 0.0, b.logits, o)?;
     }
-    ctx.linear(&a.o, b.att, s, b.y)?;
-    ctx.add_norm(
-        &l.norm1,
-        sub_mut(b.x, 0, sd)?,
-        sub_mut(b.y, 0, sd)?,
-        d,
-        dims.eps,
-    )?;
-    ctx.linear(&l.fc1, b.x, s, b.hid)?;
-    relu_in_place(sub_mut(b.hid, 0, s * dims.ffn)?);
-    ctx.linear(&l.fc2, b.hid, s, b.y)?;
-    ctx.add_norm(
-        &l.norm2,
-        sub_mut(b.x, 0, sd)?,
-        sub_mut(b.y, 0, sd)?,
-        d,
-        dims.eps,
-    )?;
+    ctx.project_add_norm(dims, &a.o, &l.norm1, s, b.att, b.x, b.y)?;
+    ctx.ffn_add_norm(dims, &l.fc1, &l.fc2, &l.norm2, s, b.x, b.hid, b.y)?;
     ctx.tap(l.name, sub(b.x, 0, sd)?);
     Ok(())
 }

@@ -5,7 +5,7 @@
 use super::bind::{FrameLayer, Linear};
 use super::joint::{counter, cross_ffn};
 use super::name::TensorName;
-use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
+use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, scale_queries, sinusoid, sub, sub_mut};
 use super::{Ctx, Dims};
 use crate::Error;
 use crate::graph::JOINTS;
@@ -54,20 +54,11 @@ pub(crate) fn frame_step(
     for (layer, l) in layers.iter().enumerate() {
         let a = &l.attn;
         ctx.qkv(a, b.x, 1, [&mut *b.q, &mut *b.a, &mut *b.b])?;
-        for v in sub_mut(b.q, 0, d)? {
-            *v *= inv;
-        }
+        scale_queries(b.q, d, inv)?;
         let mut bank = st.cache.part(mul(layer, ring)?, ring)?;
         bank.store(ctx, a, geom, slot, b.a, b.b)?;
         bank.attend(ctx, a, geom, n_keys, b.q, &|_, _| 0.0, b.logits, b.att)?;
-        ctx.linear(&a.o, b.att, 1, b.c)?;
-        ctx.add_norm(
-            &l.norm1,
-            sub_mut(b.x, 0, d)?,
-            sub_mut(b.c, 0, d)?,
-            d,
-            dims.eps,
-        )?;
+        ctx.project_add_norm(dims, &a.o, &l.norm1, 1, b.att, b.x, b.c)?;
         cross_ffn(ctx, dims, &l.rest, layer, s_len, 1, &mut st.cross, b)?;
         ctx.tap(l.rest.layer, sub(b.x, 0, d)?);
     }

@@ -9,12 +9,12 @@
 
 use super::bind::{CrossFfn, Gate, JointInput, JointLayer, Linear, SubLayer};
 use super::name::TensorName;
-use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, sinusoid, sub, sub_mut};
+use super::ops::{Bank, Geom, StepBufs, inv_sqrt, mul, scale_queries, sinusoid, sub, sub_mut};
 use super::{Ctx, Dims};
 use crate::Error;
 use crate::graph::JOINTS;
 use crate::graph::temporal_offset_bias;
-use crate::quant::{relu_in_place, sigmoid_in_place};
+use crate::quant::sigmoid_in_place;
 
 /// Decoder state that lives across frames.
 #[derive(Debug)]
@@ -127,9 +127,7 @@ pub(crate) fn joint_step(
         let sp = &l.spatial;
         if let Some(a) = &sp.attn {
             ctx.qkv(a, b.x, g, [&mut *b.q, &mut *b.a, &mut *b.b])?;
-            for v in sub_mut(b.q, 0, nd)? {
-                *v *= inv;
-            }
+            scale_queries(b.q, nd, inv)?;
             for j in 0..g {
                 st.tmp
                     .store(ctx, a, geom(g), j, sub(b.a, j * d, d)?, sub(b.b, j * d, d)?)?;
@@ -165,9 +163,7 @@ pub(crate) fn joint_step(
         let tp = &l.temporal;
         if let Some(a) = &tp.attn {
             ctx.qkv(a, b.x, g, [&mut *b.q, &mut *b.a, &mut *b.b])?;
-            for v in sub_mut(b.q, 0, nd)? {
-                *v *= inv;
-            }
+            scale_queries(b.q, nd, inv)?;
             let bias = tp.bias;
             let win = dims.window;
             let offsets = w.offsets;
@@ -285,9 +281,7 @@ pub(crate) fn cross_ffn(
     let inv = inv_sqrt(dims.dk);
     let a = &l.cross;
     ctx.linear(&a.q, b.x, n, b.q)?;
-    for v in sub_mut(b.q, 0, nd)? {
-        *v *= inv;
-    }
+    scale_queries(b.q, nd, inv)?;
     let sd = mul(s_len, d)?;
     let bank = cross.part(mul(layer, mul(dims.smax, d)?)?, sd)?;
     let geom = Geom {
@@ -300,23 +294,7 @@ pub(crate) fn cross_ffn(
         let o = sub_mut(b.att, i * d, d)?;
         bank.attend(ctx, a, geom, s_len, q, &|_, _| 0.0, b.logits, o)?;
     }
-    ctx.linear(&a.o, b.att, n, b.c)?;
-    ctx.add_norm(
-        &l.norm_cross,
-        sub_mut(b.x, 0, nd)?,
-        sub_mut(b.c, 0, nd)?,
-        d,
-        dims.eps,
-    )?;
+    ctx.project_add_norm(dims, &a.o, &l.norm_cross, n, b.att, b.x, b.c)?;
     ctx.tap(l.cross_out, sub(b.x, 0, nd)?);
-    ctx.linear(&l.fc1, b.x, n, b.hid)?;
-    relu_in_place(sub_mut(b.hid, 0, mul(n, dims.ffn)?)?);
-    ctx.linear(&l.fc2, b.hid, n, b.c)?;
-    ctx.add_norm(
-        &l.norm_ffn,
-        sub_mut(b.x, 0, nd)?,
-        sub_mut(b.c, 0, nd)?,
-        d,
-        dims.eps,
-    )
+    ctx.ffn_add_norm(dims, &l.fc1, &l.fc2, &l.norm_ffn, n, b.x, b.hid, b.c)
 }

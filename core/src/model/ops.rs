@@ -9,12 +9,12 @@
 
 use super::bind::{Attention, AttnScales, Linear, Norm};
 use super::name::{Leaf, TensorName};
-use super::{Observer, Tap};
+use super::{Dims, Observer, Tap};
 use crate::Error;
 use crate::profile::{Op, span};
 use crate::quant::{
     Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate, matvec, quantize, quantize_one,
-    softmax_in_place,
+    relu_in_place, softmax_in_place,
 };
 
 /// Optional callbacks: with an observer the network runs in f32 (calibration).
@@ -241,6 +241,57 @@ impl Ctx<'_, '_> {
             add_bias(l, out);
         }
         Ok(())
+    }
+
+    /// `x ← LN(x + att·Wₒ + b)` on `n` tokens: an attention's output projection `o`, then the
+    /// residual and LayerNorm; `y` is scratch. Every self- and cross-attention sub-layer ends so.
+    #[allow(clippy::too_many_arguments)]
+    pub fn project_add_norm(
+        &mut self,
+        dims: &Dims,
+        o: &Linear<'_>,
+        norm: &Norm<'_>,
+        n: usize,
+        att: &[f32],
+        x: &mut [f32],
+        y: &mut [f32],
+    ) -> Result<(), Error> {
+        let nd = mul(n, dims.d)?;
+        self.linear(o, att, n, y)?;
+        self.add_norm(
+            norm,
+            sub_mut(x, 0, nd)?,
+            sub_mut(y, 0, nd)?,
+            dims.d,
+            dims.eps,
+        )
+    }
+
+    /// `x ← LN(x + FFN(x))` on `n` tokens: `fc1`, ReLU, `fc2`, then the residual and LayerNorm;
+    /// `hid` and `y` are scratch. The end of every encoder and decoder block.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ffn_add_norm(
+        &mut self,
+        dims: &Dims,
+        fc1: &Linear<'_>,
+        fc2: &Linear<'_>,
+        norm: &Norm<'_>,
+        n: usize,
+        x: &mut [f32],
+        hid: &mut [f32],
+        y: &mut [f32],
+    ) -> Result<(), Error> {
+        let nd = mul(n, dims.d)?;
+        self.linear(fc1, x, n, hid)?;
+        relu_in_place(sub_mut(hid, 0, mul(n, dims.ffn)?)?);
+        self.linear(fc2, hid, n, y)?;
+        self.add_norm(
+            norm,
+            sub_mut(x, 0, nd)?,
+            sub_mut(y, 0, nd)?,
+            dims.d,
+            dims.eps,
+        )
     }
 
     /// `x ← LN(x + f)` per token (post-LN) with `norm`; `f` is overwritten by the sum.
@@ -542,6 +593,15 @@ fn sinusoid_row(divisors: &[i8], p: usize, out: &mut [f32]) {
 }
 
 /// `1/√d_k` rounded once to f32, as candle's `Tensor * f64` does.
+/// The first `len` queries of `q` scaled by `inv` (`1/√d_k`) in place, before their dot products
+/// with the keys.
+pub(crate) fn scale_queries(q: &mut [f32], len: usize, inv: f32) -> Result<(), Error> {
+    for v in sub_mut(q, 0, len)? {
+        *v *= inv;
+    }
+    Ok(())
+}
+
 pub(crate) fn inv_sqrt(dk: usize) -> f32 {
     #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
     {

@@ -36,8 +36,8 @@ pub const IDENTITY: Mat3x4 = [
     [0.0, 0.0, 1.0, 0.0],
 ];
 
-/// Influences per vertex.
-pub const INFLUENCES: usize = 4;
+/// Influences per vertex: the avatar file's (`stgt_weights::avatar::INFLUENCES`), defined once.
+pub use stgt_weights::avatar::INFLUENCES;
 
 /// Rest positions in one of the two forms a caller holds them.
 #[derive(Debug, Clone, Copy)]
