@@ -3,7 +3,8 @@
 //!
 //! Throughput is reported in elements per second with one element = one multiply-accumulate, so
 //! criterion's `Gelem/s` reads as GMAC/s. Shapes are `[out × in]`; 512×2048 is the paper config's
-//! second FFN layer. Run: `cargo bench -p host-tools --bench quant -- --warm-up-time 1 --measurement-time 3`.
+//! second FFN layer. Run:
+//! `cargo bench -p host-tools --features float --bench quant -- --warm-up-time 1 --measurement-time 3`.
 
 use std::hint::black_box;
 

@@ -9,7 +9,6 @@
 //! as docs/PERFORMANCE.md has always reported it; the pose stage is its own column. The process is
 //! single-threaded, so this is one core.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -19,62 +18,25 @@ use stgt_core::raster::{Camera, Color, DrawStats, Target};
 use stgt_core::skin::Mat3x4;
 
 use crate::render::scene::{self, AvatarBuffers, SkinnedMesh, Work};
-use crate::render::{Clip, Lift, lift_clip, synthetic};
+use crate::render::synthetic;
 use stgt_weights::avatar::AvatarView;
 
 pub mod decode;
 pub mod train;
 
-/// Benchmarks.
-#[derive(Debug, clap::Subcommand)]
-pub enum Command {
-    /// Skinning + raster time per frame for the full mesh and each level of detail.
-    Skin(SkinArgs),
-    /// Per-frame decode time: int8 device decoder vs candle f32, one thread each.
-    Decode(decode::DecodeArgs),
-    /// Seconds per candle training step (PyTorch's side: `python -m stgt_train.bench`).
-    Train(train::TrainArgs),
-}
-
-/// Arguments of `bench skin`.
-#[derive(Debug, clap::Args)]
-pub struct SkinArgs {
-    /// Avatar file (`host-tools import-avatar`) to benchmark.
-    #[arg(long, default_value = "assets/avatar.stga")]
-    pub avatar: PathBuf,
-    /// Benchmark the procedural test arm (13,312 vertices, 26,368 triangles) instead of the avatar:
-    /// for tuning the loops only, its figures are not the avatar's.
-    #[arg(long)]
-    pub synthetic: bool,
-    /// Clip whose frames drive the avatar (IK + forward kinematics, before timing); the camera is
-    /// the one `host-tools render` uses for it (upper-body framing).
-    #[arg(
-        long,
-        default_value = "tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"
-    )]
-    pub pose: PathBuf,
-    /// Timed frames per level of detail (at least 1).
-    #[arg(long, default_value_t = 400)]
-    pub frames: usize,
-    /// Untimed warm-up frames per level of detail.
-    #[arg(long, default_value_t = 40)]
-    pub warmup: usize,
+/// What `bench skin` times: the framebuffer, its format and the frames per level of detail.
+#[derive(Debug, Clone, Copy)]
+pub struct Setup {
     /// Framebuffer width in pixels.
-    #[arg(long, default_value_t = 320)]
     pub width: usize,
     /// Framebuffer height in pixels.
-    #[arg(long, default_value_t = 240)]
     pub height: usize,
     /// Framebuffer pixel format.
-    #[arg(long, value_enum, default_value_t = Format::Rgb565)]
     pub format: Format,
-    /// Print one JSON object instead of a table.
-    #[arg(long)]
-    pub json: bool,
-    /// Depth rebuild before IK, as `host-tools render --lift-planar` (`auto`: when the clip is
-    /// planar).
-    #[arg(long, value_enum, default_value_t = Lift::Auto)]
-    pub lift_planar: Lift,
+    /// Timed frames per level of detail.
+    pub frames: usize,
+    /// Untimed warm-up frames per level of detail.
+    pub warmup: usize,
 }
 
 /// Framebuffer formats of `stgt_core::raster`.
@@ -136,90 +98,6 @@ pub struct SkinReport {
     pub lods: Vec<LodTiming>,
 }
 
-/// Runs a benchmark.
-pub fn run(command: Command) -> Result<()> {
-    match command {
-        Command::Decode(a) => decode::run(a),
-        Command::Train(a) => train::run(&a),
-        Command::Skin(a) => {
-            anyhow::ensure!(a.frames >= 1, "--frames must be at least 1");
-            let report = if a.synthetic {
-                let mesh = synthetic::arm(104, 128);
-                let poses: Vec<Vec<Mat3x4>> = (0..120)
-                    .map(|i| {
-                        let t = i as f32 / 120.0 * std::f32::consts::TAU;
-                        synthetic::pose([0.3 * t.sin(), 0.9 * (1.0 - t.cos()), 0.6 * t.sin()])
-                            .0
-                            .to_vec()
-                    })
-                    .collect();
-                bench_mesh("procedural test arm (not the avatar)", &mesh, &poses, &a)?
-            } else {
-                let bytes = std::fs::read(&a.avatar)
-                    .with_context(|| format!("reading avatar {}", a.avatar.display()))?;
-                let view = AvatarView::parse(&bytes).map_err(|e| {
-                    anyhow::anyhow!("{}: not a valid avatar file: {e}", a.avatar.display())
-                })?;
-                let clip = Clip::read(&a.pose)?;
-                anyhow::ensure!(
-                    !clip.frames.is_empty(),
-                    "{}: the clip has no frames",
-                    a.pose.display()
-                );
-                let (targets, lifted) = lift_clip(&view, &clip.frames, a.lift_planar);
-                let label = format!(
-                    "{} ({}) driven by {}{}",
-                    a.avatar.display(),
-                    view.name(),
-                    a.pose.display(),
-                    if lifted {
-                        " (planar, depth lifted)"
-                    } else {
-                        ""
-                    }
-                );
-                bench_avatar(&label, &view, &targets, &a)?
-            };
-            print_report(&report, a.json)
-        }
-    }
-}
-
-fn print_report(r: &SkinReport, json: bool) -> Result<()> {
-    if json {
-        println!("{}", serde_json::to_string_pretty(r)?);
-        return Ok(());
-    }
-    println!(
-        "{}: {} vertices, {}x{} {:?}, median over {} frames after warm-up, one core",
-        r.mesh, r.vertices, r.width, r.height, r.format, r.frames
-    );
-    println!(
-        "lod  triangles  ik_us  skin_us  raster_us  total_us  p95_us  min_us  drawn  culled  skipped  pixels"
-    );
-    for l in &r.lods {
-        let ik = l
-            .ik_us_median
-            .map_or_else(|| "-".to_string(), |v| format!("{v:.0}"));
-        println!(
-            "{:>3}  {:>9}  {:>5}  {:>7.0}  {:>9.0}  {:>8.0}  {:>6.0}  {:>6.0}  {:>5.0}  {:>6.0}  {:>7.0}  {:>6.0}",
-            l.lod,
-            l.triangles,
-            ik,
-            l.skin_us_median,
-            l.raster_us_median,
-            l.total_us_median,
-            l.total_us_p95,
-            l.total_us_min,
-            l.drawn_mean,
-            l.culled_mean,
-            l.skipped_mean,
-            l.pixels_mean
-        );
-    }
-    Ok(())
-}
-
 /// One frame of one level, as timed.
 #[derive(Debug, Clone, Copy)]
 struct Timed {
@@ -240,7 +118,7 @@ pub fn bench_avatar(
     label: &str,
     view: &AvatarView<'_>,
     targets: &[[[f32; 3]; stgt_core::graph::JOINTS]],
-    a: &SkinArgs,
+    a: &Setup,
 ) -> Result<SkinReport> {
     anyhow::ensure!(!targets.is_empty(), "no poses to benchmark");
     let mut stores = (0..view.lod_count())
@@ -291,13 +169,28 @@ pub fn bench_avatar(
     })
 }
 
+/// Times the procedural test arm (13,312 vertices, 26,368 triangles) over a cycle of 120 bent
+/// poses: for tuning the loops only, its figures are not the avatar's.
+pub fn bench_arm(a: &Setup) -> Result<SkinReport> {
+    let mesh = synthetic::arm(104, 128);
+    let poses: Vec<Vec<Mat3x4>> = (0..120)
+        .map(|i| {
+            let t = i as f32 / 120.0 * std::f32::consts::TAU;
+            synthetic::pose([0.3 * t.sin(), 0.9 * (1.0 - t.cos()), 0.6 * t.sin()])
+                .0
+                .to_vec()
+        })
+        .collect();
+    bench_mesh("procedural test arm (not the avatar)", &mesh, &poses, a)
+}
+
 /// Times skinning + raster of a mesh that is not an avatar file over `poses` (cycled) for each
 /// level of detail, with a camera fitted to the mesh over every pose.
-pub fn bench_mesh(
+fn bench_mesh(
     label: &str,
     mesh: &SkinnedMesh,
     poses: &[Vec<Mat3x4>],
-    a: &SkinArgs,
+    a: &Setup,
 ) -> Result<SkinReport> {
     anyhow::ensure!(!poses.is_empty(), "no poses to benchmark");
     let view = mesh.view()?;
@@ -339,7 +232,7 @@ fn bench_loop(
     label: &str,
     vertices: usize,
     triangles: &[usize],
-    a: &SkinArgs,
+    a: &Setup,
     frame: &mut dyn FnMut(usize, usize, &mut Target<'_>) -> Result<Timed>,
 ) -> Result<SkinReport> {
     let pixels_n = a.width * a.height;

@@ -1,4 +1,5 @@
-//! `host-tools forward`: the float model's teacher-forced outputs on a batch given as safetensors.
+//! The batch file of `host-tools forward`, which runs the float model teacher-forced on a batch
+//! given as safetensors.
 //!
 //! This is how another implementation of the same model (the PyTorch trainer in `train/`) is held
 //! to candle's numbers: both run one checkpoint on one batch and the outputs are compared. Input
@@ -6,30 +7,9 @@
 //! `inputs` `(B, T, 50, 3)` (decoder input t is the frame before output t). Output tensors:
 //! `joints` `(B, T, 50, 3)` and `counter` `(B, T)`.
 
-use std::path::PathBuf;
-
 use anyhow::Context;
-use candle_core::{DType, Device, Tensor};
+use candle_core::{DType, Tensor};
 use stgt_core::graph::JOINTS;
-
-use crate::model::checkpoint;
-
-/// Run a checkpoint teacher-forced on one batch.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Checkpoint directory (config.json, meta.json and the weights file).
-    #[arg(long)]
-    pub checkpoint: PathBuf,
-    /// Weights file inside the checkpoint directory.
-    #[arg(long, default_value = "model.safetensors")]
-    pub weights: String,
-    /// Safetensors file with `tokens`, `gloss_mask` and `inputs`.
-    #[arg(long)]
-    pub batch: PathBuf,
-    /// Output safetensors file with `joints` and `counter`, written atomically.
-    #[arg(long)]
-    pub out: PathBuf,
-}
 
 /// Largest batch `forward` takes: agreement batches are a handful of sequences.
 pub const MAX_BATCH: usize = 256;
@@ -38,36 +18,6 @@ pub const MAX_GLOSSES: usize = 256;
 /// Most frames per sequence (the device format's `max_frames` bound); attention over T frames is
 /// T² per head, so T = 20,000 aborted allocating.
 pub const MAX_FRAMES: usize = 2048;
-
-/// Runs the command.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let device = Device::Cpu;
-    let mut inputs = checkpoint::files(&args.checkpoint, &args.weights).to_vec();
-    inputs.push(args.checkpoint.clone());
-    inputs.push(args.batch.clone());
-    crate::output::check_output(&args.out, &inputs)?;
-    let (model, _, _) = checkpoint::load(&args.checkpoint, &args.weights, &device)
-        .with_context(|| format!("loading checkpoint {}", args.checkpoint.display()))?;
-    let tensors = checkpoint::load_tensors(&args.batch, &device)?;
-    let Batch {
-        tokens,
-        mask,
-        inputs,
-    } = batch(
-        &tensors,
-        model.vocab.len(),
-        &args.batch.display().to_string(),
-    )?;
-    let enc = model.encode(&tokens, &mask)?;
-    let (joints, counter) = model.forward(&enc, &inputs)?;
-    checkpoint::save_tensors(
-        &args.out,
-        &[
-            ("joints".to_string(), joints),
-            ("counter".to_string(), counter),
-        ],
-    )
-}
 
 /// A checked batch: gloss ids `(B, S)` as u32, the gloss mask `(B, S)` and the decoder inputs
 /// `(B, T, 50, 3)` as f32.

@@ -1,80 +1,18 @@
-//! `host-tools graph`: the skeleton graph's counts and spectra, and its Laplacian positional
-//! encoding (computed by [`crate::spectral`]).
+//! The skeleton graph's counts and spectra beside the paper's (`host-tools graph --stats`).
 
-use anyhow::{Context, ensure};
+use anyhow::ensure;
 use stgt_core::graph::edges::{C_EDGES, CM_EDGES, M_EDGES};
 use stgt_core::graph::{
-    GraphKind, JOINT_NAMES, JOINTS, JointMatrix, Part, adjacency, graph_lsym, part_adjacency,
-    part_lsym, spatial_lsym,
+    GraphKind, JOINTS, JointMatrix, Part, adjacency, graph_lsym, part_adjacency, part_lsym,
+    spatial_lsym,
 };
 
-use crate::spectral::{laplacian_pe_with_eigenvalues, spectrum_range};
+use crate::spectral::spectrum_range;
 
 /// The paper's edge counts (Table 1): C and C&M. Its motion set has 18 edges (§IV-C-1).
 pub const PAPER_C_EDGES: usize = 55;
 /// See [`PAPER_C_EDGES`].
 pub const PAPER_CM_EDGES: usize = 73;
-
-/// Arguments of `host-tools graph`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Print joints, edge counts (ours beside the paper's 55 C / 73 C&M), part sizes and the
-    /// eigenvalue ranges of every L_sym. The default when no other flag is given.
-    #[arg(long)]
-    pub stats: bool,
-    /// Print the K smallest non-trivial eigenvectors of the whole-graph normalised Laplacian (the
-    /// spatial positional encoding), one row per joint, with their eigenvalues (K in 1..=49).
-    #[arg(long, value_name = "K", value_parser = pe_arg)]
-    pub pe: Option<usize>,
-    /// Edge set for --pe: `c` (connectivity) or `c+m` (connectivity and motion).
-    #[arg(long, value_name = "SET", default_value = "c+m", value_parser = parse_edge_set)]
-    pub set: GraphKind,
-}
-
-/// Parses `c` or `c+m` (as in configs) into an [`GraphKind`].
-pub fn parse_edge_set(s: &str) -> anyhow::Result<GraphKind> {
-    GraphKind::ALL
-        .into_iter()
-        .find(|e| e.name().eq_ignore_ascii_case(s))
-        .with_context(|| format!("unknown edge set {s:?}: expected `c` or `c+m`"))
-}
-
-/// Parses `--pe K`: the graph has `JOINTS − 1` non-trivial eigenvectors, and 0 prints nothing.
-fn pe_arg(s: &str) -> Result<usize, String> {
-    let k: usize = s.parse().map_err(|e| format!("{s:?}: {e}"))?;
-    if (1..JOINTS).contains(&k) {
-        Ok(k)
-    } else {
-        Err(format!("{k} is outside 1..={}", JOINTS - 1))
-    }
-}
-
-/// Runs the command.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    if args.stats || args.pe.is_none() {
-        print!("{}", stats_report()?);
-    }
-    if let Some(k) = args.pe {
-        let pe = laplacian_pe_with_eigenvalues(args.set, k)?;
-        println!(
-            "Laplacian PE, edge set {}: {k} smallest non-trivial eigenvectors of the whole-graph L_sym",
-            args.set.name()
-        );
-        print!("{:>14}", "eigenvalue");
-        for (l, _) in &pe {
-            print!(" {l:>8.5}");
-        }
-        println!();
-        for (j, name) in JOINT_NAMES.iter().enumerate() {
-            print!("{j:>2} {name:<11}");
-            for (_, v) in &pe {
-                print!(" {:>8.5}", v[j]);
-            }
-            println!();
-        }
-    }
-    Ok(())
-}
 
 /// The `--stats` text.
 pub fn stats_report() -> anyhow::Result<String> {
@@ -176,19 +114,5 @@ mod tests {
             s.contains("upper limb  10 joints,  9 C edges,  9 C&M edges"),
             "{s}"
         );
-    }
-
-    #[test]
-    fn pe_counts_parse_within_the_non_trivial_eigenvectors() {
-        assert_eq!(pe_arg("0").unwrap_err(), "0 is outside 1..=49");
-        assert_eq!(pe_arg("50").unwrap_err(), "50 is outside 1..=49");
-        assert_eq!(pe_arg("49"), Ok(49));
-    }
-
-    #[test]
-    fn edge_set_names_parse() {
-        assert_eq!(parse_edge_set("c").unwrap(), GraphKind::C);
-        assert_eq!(parse_edge_set("C+M").unwrap(), GraphKind::CM);
-        assert!(parse_edge_set("m").is_err());
     }
 }

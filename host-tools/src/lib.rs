@@ -1,5 +1,6 @@
-//! Host side of STGT. Each command of the `host-tools` binary is one module here; `main.rs` only
-//! parses arguments and calls `run`.
+//! Host side of STGT. The commands of the `host-tools` binary are [`cmd`], one module each;
+//! everything else is the library they call, which tests, benchmarks and fuzz targets use
+//! directly.
 //!
 //! The float model (candle: training, float inference, evaluation, conversion, checks and
 //! benchmarks) is the `float` feature. Without it the crate is the lean front door: `sign`,
@@ -13,6 +14,7 @@ pub mod backtranslate;
 pub mod bench;
 #[cfg(feature = "float")]
 pub mod check;
+pub mod cmd;
 #[cfg(feature = "float")]
 pub mod convert;
 pub mod data;

@@ -1,6 +1,8 @@
-//! `host-tools`: the operator's command line. Argument parsing only; the work is in the library.
+//! `host-tools`: the operator's command line. The commands and the dispatch into them; each is
+//! in [`host_tools::cmd`].
 
 use clap::{Parser, Subcommand};
+use host_tools::cmd;
 
 /// Host tools for STGT sign-language production on signage devices.
 #[derive(Debug, Parser)]
@@ -21,48 +23,48 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Skeleton graph: joints, edge sets and Laplacians (paper §III-A).
-    Graph(host_tools::graph_stats::Args),
+    Graph(cmd::graph::Args),
     /// Read, inspect and convert pose-format `.pose` files.
     #[command(subcommand)]
-    Pose(host_tools::pose::Command),
+    Pose(cmd::pose::Command),
     /// Fetch real recordings and build training sets.
     #[command(subcommand)]
-    Data(host_tools::data::Command),
+    Data(cmd::data::Command),
     #[cfg(feature = "float")]
     /// Train the float STGT model.
-    Train(host_tools::train::Args),
+    Train(cmd::train::Args),
     #[cfg(feature = "float")]
     /// Decode glosses to a 50-joint `.pose` with a float checkpoint.
-    Infer(host_tools::infer::Args),
+    Infer(cmd::infer::Args),
     #[cfg(feature = "float")]
     /// Score checkpoints, int8 models, references and baselines on a data split (DTW-MJE, length
     /// error; with --backtranslate letter error rate, BLEU, ROUGE-L).
-    Eval(host_tools::eval::Args),
+    Eval(cmd::eval::Args),
     #[cfg(feature = "float")]
     /// Teacher-forced outputs of a float checkpoint on a batch file (compares trainers).
-    Forward(host_tools::forward::Args),
+    Forward(cmd::forward::Args),
     #[cfg(feature = "float")]
     /// Convert a float checkpoint into the int8 device model file (calibrates activation scales).
-    ConvertWeights(host_tools::convert::Args),
+    ConvertWeights(cmd::convert_weights::Args),
     /// Convert the MakeHuman avatar into the device avatar file.
-    ImportAvatar(host_tools::avatar::Args),
+    ImportAvatar(cmd::import_avatar::Args),
     /// Sign text: fingerspell it with the int8 device model and draw the avatar (GIF, .pose, PNG).
-    Sign(host_tools::sign::Args),
+    Sign(cmd::sign::Args),
     /// Render a `.pose` as skeleton and skinned avatar to GIF/PNG.
-    Render(host_tools::render::Args),
+    Render(cmd::render::Args),
     #[cfg(feature = "float")]
     /// Check the int8 model file against its float checkpoint (teacher-forced and free-running).
-    Check(host_tools::check::Args),
+    Check(cmd::check::Args),
     /// Make an Ed25519 key pair for signing model and avatar files (OUT.key secret, OUT.pub).
-    Keygen(host_tools::seal::KeygenArgs),
+    Keygen(cmd::seal::KeygenArgs),
     /// Sign a model or avatar file with a content version, for devices that trust the key.
-    Seal(host_tools::seal::SealArgs),
+    Seal(cmd::seal::SealArgs),
     /// Say whether a device trusting a key would load each file (signature, key, version).
-    Verify(host_tools::seal::VerifyArgs),
+    Verify(cmd::seal::VerifyArgs),
     #[cfg(feature = "float")]
     /// Benchmarks (decode, skin).
     #[command(subcommand)]
-    Bench(host_tools::bench::Command),
+    Bench(cmd::bench::Command),
     /// A command of the float build (train, infer, eval, forward, convert-weights, check, bench),
     /// which this lean build leaves out.
     #[cfg(not(feature = "float"))]
@@ -102,29 +104,29 @@ fn main() {
         eprintln!("warning: {e:#}; an interrupted run may leave hidden .partial files");
     }
     let result = match cli.command {
-        Command::Graph(a) => host_tools::graph_stats::run(a),
-        Command::Pose(c) => host_tools::pose::run(c),
-        Command::Data(c) => host_tools::data::run(c),
+        Command::Graph(a) => cmd::graph::run(a),
+        Command::Pose(c) => cmd::pose::run(c),
+        Command::Data(c) => cmd::data::run(c),
         #[cfg(feature = "float")]
-        Command::Train(a) => host_tools::train::run(a),
+        Command::Train(a) => cmd::train::run(a),
         #[cfg(feature = "float")]
-        Command::Infer(a) => host_tools::infer::run(a),
+        Command::Infer(a) => cmd::infer::run(a),
         #[cfg(feature = "float")]
-        Command::Eval(a) => host_tools::eval::run(a),
+        Command::Eval(a) => cmd::eval::run(a),
         #[cfg(feature = "float")]
-        Command::Forward(a) => host_tools::forward::run(a),
+        Command::Forward(a) => cmd::forward::run(a),
         #[cfg(feature = "float")]
-        Command::ConvertWeights(a) => host_tools::convert::run(a),
-        Command::ImportAvatar(a) => host_tools::avatar::run(a),
-        Command::Sign(a) => host_tools::sign::run(a),
-        Command::Render(a) => host_tools::render::run(a),
+        Command::ConvertWeights(a) => cmd::convert_weights::run(a),
+        Command::ImportAvatar(a) => cmd::import_avatar::run(a),
+        Command::Sign(a) => cmd::sign::run(a),
+        Command::Render(a) => cmd::render::run(a),
         #[cfg(feature = "float")]
-        Command::Check(a) => host_tools::check::run(a),
-        Command::Keygen(a) => host_tools::seal::keygen(a),
-        Command::Seal(a) => host_tools::seal::seal(a),
-        Command::Verify(a) => host_tools::seal::verify(a),
+        Command::Check(a) => cmd::check::run(a),
+        Command::Keygen(a) => cmd::seal::keygen(a),
+        Command::Seal(a) => cmd::seal::seal(a),
+        Command::Verify(a) => cmd::seal::verify(a),
         #[cfg(feature = "float")]
-        Command::Bench(c) => host_tools::bench::run(c),
+        Command::Bench(c) => cmd::bench::run(c),
         #[cfg(not(feature = "float"))]
         Command::Float(words) => Err(lean_build_refusal(&words[0])),
     };

@@ -15,45 +15,6 @@ use stgt_weights::signed::{self, KeyId, PUBLIC_KEY_LEN, Trust, Verified};
 
 use crate::output;
 
-/// Arguments of `keygen`.
-#[derive(Debug, clap::Args)]
-pub struct KeygenArgs {
-    /// Path of the key without extension: writes OUT.key (secret, mode 0600) and OUT.pub.
-    #[arg(long)]
-    pub out: PathBuf,
-}
-
-/// Arguments of `seal`.
-#[derive(Debug, clap::Args)]
-pub struct SealArgs {
-    /// The model (`.stgt`) or avatar (`.stga`) file to seal; a sealed one is sealed anew.
-    pub file: PathBuf,
-    /// The signing key (`keygen`'s `.key` file).
-    #[arg(long)]
-    pub key: PathBuf,
-    /// Content version, monotonic per file kind: a device refuses any file older than the one it
-    /// runs.
-    #[arg(long)]
-    pub content_version: u32,
-    /// Where to write the sealed file.
-    #[arg(long)]
-    pub out: PathBuf,
-}
-
-/// Arguments of `verify`.
-#[derive(Debug, clap::Args)]
-pub struct VerifyArgs {
-    /// Model or avatar files to check.
-    #[arg(required = true)]
-    pub files: Vec<PathBuf>,
-    /// The public key a device trusts (`keygen`'s `.pub` file).
-    #[arg(long)]
-    pub key: PathBuf,
-    /// Refuse content versions below this one, as a device running it would.
-    #[arg(long, default_value_t = 0)]
-    pub min_version: u32,
-}
-
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
@@ -100,12 +61,21 @@ fn create_new(path: &Path, mode: u32, text: &str) -> Result<()> {
     Ok(())
 }
 
-/// `keygen --out NAME`.
-pub fn keygen(args: KeygenArgs) -> Result<()> {
-    let (secret, public) = (
-        with_extension(&args.out, ".key"),
-        with_extension(&args.out, ".pub"),
-    );
+/// A key pair written by [`generate`].
+#[derive(Debug)]
+pub struct KeyFiles {
+    /// Its public key's id.
+    pub id: KeyId,
+    /// `NAME.key`, the secret.
+    pub secret: PathBuf,
+    /// `NAME.pub`, the public key.
+    pub public: PathBuf,
+}
+
+/// Makes a key pair from the operating system's random source and writes `base.key` and
+/// `base.pub`, neither over an existing file (`keygen --out NAME`).
+pub fn generate(base: &Path) -> Result<KeyFiles> {
+    let (secret, public) = (with_extension(base, ".key"), with_extension(base, ".pub"));
     for p in [&secret, &public] {
         anyhow::ensure!(
             !p.exists(),
@@ -129,17 +99,11 @@ pub fn keygen(args: KeygenArgs) -> Result<()> {
         let _ = std::fs::remove_file(&secret);
         return Err(e);
     }
-    println!(
-        "key {}: secret in {} (mode 0600), public key in {}",
-        KeyId::of(&pk),
-        secret.display(),
-        public.display()
-    );
-    println!(
-        "build a device that trusts it with STGT_TRUSTED_KEY=$(cat {})",
-        public.display()
-    );
-    Ok(())
+    Ok(KeyFiles {
+        id: KeyId::of(&pk),
+        secret,
+        public,
+    })
 }
 
 /// The seed in a `.key` file, refusing one that others may read.
@@ -177,7 +141,7 @@ fn read_secret(path: &Path) -> Result<[u8; 32]> {
 }
 
 /// The public key in a `.pub` file.
-fn read_public(path: &Path) -> Result<[u8; PUBLIC_KEY_LEN]> {
+pub fn read_public(path: &Path) -> Result<[u8; PUBLIC_KEY_LEN]> {
     let meta =
         std::fs::metadata(path).with_context(|| format!("reading key {}", path.display()))?;
     anyhow::ensure!(
@@ -207,75 +171,44 @@ fn format_of(bytes: &[u8], path: &Path) -> Result<(Format, &'static str)> {
     }
 }
 
-/// `seal FILE --key K.key --content-version N --out OUT`.
-pub fn seal(args: SealArgs) -> Result<()> {
-    output::check_outputs(&[&args.out], &[&args.file, &args.key])?;
-    let seed = read_secret(&args.key)?;
-    let bytes =
-        std::fs::read(&args.file).with_context(|| format!("reading {}", args.file.display()))?;
-    let (format, kind) = format_of(&bytes, &args.file)?;
-    let sealed = signed::seal(&bytes, &format, &seed, args.content_version)
-        .with_context(|| format!("{} cannot be sealed", args.file.display()))?;
+/// A file [`seal_file`] wrote.
+#[derive(Debug)]
+pub struct Sealed {
+    /// `model` or `avatar`.
+    pub kind: &'static str,
+    /// The signing key's id.
+    pub key: KeyId,
+    /// Size of the sealed file.
+    pub bytes: usize,
+}
+
+/// Seals `file` with the secret in `key` at `content_version` into `out`, after checking that
+/// the result verifies (`seal FILE --key K.key --content-version N --out OUT`).
+pub fn seal_file(file: &Path, key: &Path, content_version: u32, out: &Path) -> Result<Sealed> {
+    output::check_outputs(&[out], &[file, key])?;
+    let seed = read_secret(key)?;
+    let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+    let (format, kind) = format_of(&bytes, file)?;
+    let sealed = signed::seal(&bytes, &format, &seed, content_version)
+        .with_context(|| format!("{} cannot be sealed", file.display()))?;
     // Checked back before writing: what was signed verifies under its own key.
     let pk = signed::public_key(&seed);
     signed::verify(&sealed, &format, &Trust::key(pk))
         .context("the sealed file does not verify (a bug: please report it)")?;
-    output::create_parent(&args.out)?;
-    output::write_atomic(&args.out, &sealed)?;
-    println!(
-        "sealed {} {} as {}: content version {}, key {}, {} bytes",
+    output::create_parent(out)?;
+    output::write_atomic(out, &sealed)?;
+    Ok(Sealed {
         kind,
-        args.file.display(),
-        args.out.display(),
-        args.content_version,
-        KeyId::of(&pk),
-        sealed.len()
-    );
-    Ok(())
+        key: KeyId::of(&pk),
+        bytes: sealed.len(),
+    })
 }
 
-/// `verify FILE... --key K.pub [--min-version N]`: a line per file; an error if any is refused.
-pub fn verify(args: VerifyArgs) -> Result<()> {
-    let pk = read_public(&args.key)?;
-    let trust = Trust::key(pk).at_least(args.min_version);
-    let mut refused = 0;
-    for path in &args.files {
-        let line = std::fs::read(path)
-            .with_context(|| format!("reading {}", path.display()))
-            .and_then(|bytes| {
-                let (format, kind) = format_of(&bytes, path)?;
-                let v = signed::verify(&bytes, &format, &trust)?;
-                Ok((kind, v))
-            });
-        match line {
-            Ok((
-                kind,
-                Verified::Signed {
-                    key_id,
-                    content_version,
-                },
-            )) => println!(
-                "{}: {kind}, signed by key {key_id}, content version {content_version}: loads",
-                path.display()
-            ),
-            // A keyed policy never answers this; counted as refused all the same.
-            Ok((kind, Verified::Unverified)) => {
-                refused += 1;
-                println!("{}: {kind}, not verified", path.display());
-            }
-            Err(e) => {
-                refused += 1;
-                println!("{}: {e:#}", path.display());
-            }
-        }
-    }
-    anyhow::ensure!(
-        refused == 0,
-        "{refused} of {} files would be refused by a device trusting key {}",
-        args.files.len(),
-        KeyId::of(&pk)
-    );
-    Ok(())
+/// Whether a device trusting `trust` would load the file at `path`, and its kind.
+pub fn verify_file(path: &Path, trust: &Trust) -> Result<(&'static str, Verified)> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let (format, kind) = format_of(&bytes, path)?;
+    Ok((kind, signed::verify(&bytes, &format, trust)?))
 }
 
 #[cfg(test)]

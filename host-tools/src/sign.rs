@@ -62,83 +62,41 @@ pub const DEFAULT_MODEL: &str = "models/default.stgt";
 /// The bundled avatar, likewise.
 pub const DEFAULT_AVATAR: &str = "assets/avatar.stga";
 
-/// Arguments of `host-tools sign`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct Args {
-    /// The text to sign, e.g. "Gleis drei, Berlin-Mitte" is signed and "Gleis 3" refused (3 is
-    /// not a letter). Letters match the alphabet case-insensitively, longest first (Spanish LL,
-    /// Swiss SCH are one letter each); a hyphen, dash or slash breaks a word, and , ; : . ! ?
-    /// pause one more `--rest` before the next word. Any other character is refused by name.
-    #[arg(long)]
+/// What `sign` makes and how (the command's flags, whose names the errors use).
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The text to sign.
     pub text: String,
-    /// The animation to write, by its name: `x.gif` (256 colours a frame, plays everywhere) or
-    /// `x.png` / `x.apng` (animated PNG, full colour). Optional with `--gltf`.
-    #[arg(long, required_unless_present = "gltf", value_parser = crate::output::animation_path)]
+    /// The animation to write (GIF or animated PNG, by its name).
     pub out: Option<PathBuf>,
-    /// Also write the signing avatar as a binary glTF 2.0 (`.glb`) for browser and 3D players:
-    /// mesh, skin, vertex colours and the same IK's bone rotations per frame.
-    #[arg(long, value_parser = crate::output::glb_path)]
+    /// Also write the signing avatar as a binary glTF.
     pub gltf: Option<PathBuf>,
-    /// Level of detail of the avatar mesh, in the GIF and the glTF (0 = full mesh).
-    #[arg(long, default_value_t = 0)]
+    /// Level of detail of the avatar mesh (0 = full mesh).
     pub lod: usize,
-    /// Device model file (int8). The bundled default is found from any folder (beside the
-    /// executable's checkout, or under $STGT_HOME).
-    #[arg(long, default_value = DEFAULT_MODEL)]
+    /// The int8 device model file.
     pub model: PathBuf,
-    /// Avatar file; the bundled default is found as `--model`'s is.
-    #[arg(long, default_value = DEFAULT_AVATAR)]
+    /// The avatar file.
     pub avatar: PathBuf,
-    /// The signed language, for a model of several (e.g. ase, gsg, ssp; the error lists the
-    /// model's). Leave it out for a model of one language.
-    #[arg(long)]
+    /// The signed language, for a model of several.
     pub language: Option<String>,
-    /// Decode with this float checkpoint (candle) instead of the int8 device model, for
-    /// comparison (needs host-tools built with `--features float`).
-    #[arg(long, value_name = "CHECKPOINT")]
+    /// Decode with this float checkpoint instead of the int8 model.
     pub float: Option<PathBuf>,
-    /// Also write the 50-joint sequence as a `.pose` (pose-format v0.2).
-    #[arg(long)]
+    /// Also write the 50-joint sequence as a `.pose`.
     pub pose: Option<PathBuf>,
     /// Also write every frame as `DIR/frame_0000.png`, ….
-    #[arg(long)]
     pub png_dir: Option<PathBuf>,
-    /// Print a JSON summary (frames, seconds, each letter and where it starts) instead of the
-    /// one-line report.
-    #[arg(long)]
-    pub json: bool,
-    /// Playback speed: 0.5 is half speed (twice the frames), 2 double speed.
-    #[arg(long, default_value_t = 1.0)]
+    /// Playback speed ([`SPEED_RANGE`]).
     pub speed: f32,
-    /// Hold each letter's clearest frame this many seconds (0: no hold).
-    #[arg(long, default_value_t = 0.0)]
+    /// Seconds each letter's clearest frame is held.
     pub hold: f32,
-    /// Rest between words, seconds: the hands wait at the rest pose.
-    #[arg(long, default_value_t = 0.4)]
+    /// Seconds at rest between words.
     pub rest: f32,
-    /// Sign with the left hand. By default the right hand signs: an alphabet recorded with the
-    /// left hand (ise) is mirrored, and this flag mirrors the others instead.
-    #[arg(long)]
+    /// Sign with the left hand.
     pub left_handed: bool,
-    /// Image size, `WxH`.
-    #[arg(long, default_value = "320x240", value_parser = parse_size)]
+    /// Image size, (width, height).
     pub size: (usize, usize),
-    /// Output frame rate (the model's frames are resampled to it).
-    #[arg(long, default_value_t = 25.0)]
+    /// Output frame rate.
     pub fps: f32,
-}
-
-/// `WxH` → (W, H).
-pub fn parse_size(s: &str) -> std::result::Result<(usize, usize), String> {
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .ok_or_else(|| format!("`{s}`: expected WxH, e.g. 320x240"))?;
-    let n = |t: &str| {
-        t.trim()
-            .parse::<usize>()
-            .map_err(|_| format!("`{s}`: expected WxH, e.g. 320x240"))
-    };
-    Ok((n(w)?, n(h)?))
 }
 
 /// A letter of the signed text and where it starts in the output.
@@ -515,94 +473,146 @@ impl Float {
 
 /// Runs the command; `progress(stage, done, total)` reports decoding (per word piece) and
 /// drawing (per frame).
-pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Summary> {
-    let chars = args.text.chars().count();
+pub fn sign(opts: &Options, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Summary> {
+    let draw = check(opts)?;
+    let model_bytes = read_input(&opts.model, "model")?;
+    let view = ModelView::parse(&model_bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", opts.model.display()))?;
+    let avatar_bytes = read_input(&opts.avatar, "avatar")?;
+    let avatar = AvatarView::parse(&avatar_bytes)
+        .map_err(|e| anyhow::anyhow!("{}: not a valid avatar file: {e}", opts.avatar.display()))?;
+    let float = opts.float.as_deref().map(Float::load).transpose()?;
+    let decoder = Loaded::new(&view, float.as_ref(), &opts.model)?;
+
+    let vocab: Vec<&str> = decoder.vocab.iter().map(String::as_str).collect();
+    let words = words(&opts.text, &vocab, opts.language.as_deref())?;
+    let rest_frames = (opts.rest * decoder.fps).round() as usize;
+    let pieces = pieces(&words, decoder.max_glosses, rest_frames);
+    let decoded = decode_pieces(&decoder.model, &pieces, progress)?;
+    let hand = hand(opts, &decoded);
+    let line = timeline(&pieces, decoded, &hand, &decoder);
+    anyhow::ensure!(!line.frames.is_empty(), "the model decoded no frames");
+    let out = retime(opts, &line, decoder.fps)?;
+    let drawn = write_outputs(opts, &avatar, &draw, &out.frames, progress)?;
+    Ok(summary(opts, &words, &decoder, &line, &out, &drawn, &hand))
+}
+
+/// Refuses options out of range and outputs that would overwrite an input, before anything is
+/// read or written; returns the drawing options.
+fn check(opts: &Options) -> Result<pipeline::Options> {
+    let chars = opts.text.chars().count();
     anyhow::ensure!(
         chars <= MAX_TEXT_CHARS,
         "--text {}: {chars} characters, more than the {MAX_TEXT_CHARS} one call signs; split it",
-        spell::excerpt(&args.text)
+        spell::excerpt(&opts.text)
     );
     anyhow::ensure!(
-        SPEED_RANGE.contains(&args.speed),
+        SPEED_RANGE.contains(&opts.speed),
         "--speed {}: expected {} to {}",
-        args.speed,
+        opts.speed,
         SPEED_RANGE.start(),
         SPEED_RANGE.end()
     );
     anyhow::ensure!(
-        args.hold.is_finite() && (0.0..=10.0).contains(&args.hold),
+        opts.hold.is_finite() && (0.0..=10.0).contains(&opts.hold),
         "--hold {}: expected 0 to 10 seconds",
-        args.hold
+        opts.hold
     );
     anyhow::ensure!(
-        args.rest.is_finite() && (0.0..=10.0).contains(&args.rest),
+        opts.rest.is_finite() && (0.0..=10.0).contains(&opts.rest),
         "--rest {}: expected 0 to 10 seconds",
-        args.rest
+        opts.rest
     );
     anyhow::ensure!(
-        args.fps.is_finite() && (1.0..=100.0).contains(&args.fps),
+        opts.fps.is_finite() && (1.0..=100.0).contains(&opts.fps),
         "--fps {}: expected 1 to 100",
-        args.fps
+        opts.fps
     );
-    let (width, height) = args.size;
-    let opts = pipeline::Options {
+    let (width, height) = opts.size;
+    let draw = pipeline::Options {
         width,
         height,
-        lod: args.lod,
+        lod: opts.lod,
         overlay: false,
         lift: Lift::Auto,
         panels: pipeline::Panels::Avatar,
     };
-    opts.check().context("--size")?;
+    draw.check().context("--size")?;
     // A float checkpoint's folder is an input too: none of its files may be an output.
-    let inputs: Vec<&Path> = [args.model.as_path(), args.avatar.as_path()]
+    let inputs: Vec<&Path> = [opts.model.as_path(), opts.avatar.as_path()]
         .into_iter()
-        .chain(args.float.as_deref())
+        .chain(opts.float.as_deref())
         .collect();
-    let outputs: Vec<&Path> = [&args.pose, &args.out, &args.gltf]
+    let outputs: Vec<&Path> = [&opts.pose, &opts.out, &opts.gltf]
         .into_iter()
         .flatten()
         .map(|p| p.as_path())
         .collect();
     crate::output::check_outputs(&outputs, &inputs)?;
-    let model_bytes = std::fs::read(&args.model)
-        .with_context(|| format!("reading model {}", args.model.display()))?;
-    let view = ModelView::parse(&model_bytes)
-        .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", args.model.display()))?;
-    let avatar_bytes = std::fs::read(&args.avatar)
-        .with_context(|| format!("reading avatar {}", args.avatar.display()))?;
-    let avatar = AvatarView::parse(&avatar_bytes)
-        .map_err(|e| anyhow::anyhow!("{}: not a valid avatar file: {e}", args.avatar.display()))?;
+    Ok(draw)
+}
 
-    let float = args.float.as_deref().map(Float::load).transpose()?;
-    let (vocab, model_fps, model_rest, max_glosses): (Vec<String>, f32, Joints, usize) =
-        match &float {
+/// The bytes of the input file at `path` (`what` it is names it in the error).
+fn read_input(path: &Path, what: &str) -> Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("reading {what} {}", path.display()))
+}
+
+/// The decoder of `sign` and what the timeline needs of it: the same for both models.
+struct Loaded<'a> {
+    model: Model<'a>,
+    vocab: Vec<String>,
+    /// The model's frame rate.
+    fps: f32,
+    /// The rest frame it decodes from.
+    rest: Joints,
+    /// Letters per decoded piece.
+    max_glosses: usize,
+}
+
+impl<'a> Loaded<'a> {
+    /// The float checkpoint where there is one, else the int8 model of `view` (read from `path`).
+    fn new(view: &'a ModelView<'a>, float: Option<&'a Float>, path: &Path) -> Result<Loaded<'a>> {
+        Ok(match float {
             Some(f) => {
                 let (vocab, fps, rest) = f.header()?;
-                (vocab, fps, rest, FLOAT_MAX_GLOSSES)
+                Loaded {
+                    model: Model::Float(f),
+                    vocab,
+                    fps,
+                    rest,
+                    max_glosses: FLOAT_MAX_GLOSSES,
+                }
             }
             None => {
                 let c = view.config();
-                let rest = rest_frame(&view).with_context(|| args.model.display().to_string())?;
-                (
-                    view.vocab().iter().map(|s| s.to_string()).collect(),
-                    c.fps,
+                let rest = rest_frame(view).with_context(|| path.display().to_string())?;
+                Loaded {
+                    model: Model::Int8(view),
+                    vocab: view.vocab().iter().map(|s| s.to_string()).collect(),
+                    fps: c.fps,
                     rest,
-                    usize::from(c.max_glosses),
-                )
+                    max_glosses: usize::from(c.max_glosses),
+                }
             }
-        };
-    let vocab_refs: Vec<&str> = vocab.iter().map(String::as_str).collect();
-    let words = words(&args.text, &vocab_refs, args.language.as_deref())?;
-    let model = match &float {
-        Some(f) => Model::Float(f),
-        None => Model::Int8(&view),
-    };
+        })
+    }
+}
 
-    // Words longer than the decoder's gloss capacity are decoded in pieces, each led by the
-    // language token where the model has one; a word after a phrase's end rests longer first.
-    let rest_frames = (args.rest * model_fps).round() as usize;
-    let pieces: Vec<(usize, usize, Vec<String>)> = words
+/// One decoder input: a word, or a piece of a word longer than the decoder's gloss capacity.
+struct Piece {
+    /// Index of its word in the text.
+    word: usize,
+    /// Frames at rest before it.
+    lead_in: usize,
+    /// Its glosses, led by the language token where the model has one.
+    glosses: Vec<String>,
+}
+
+/// The words as decoder inputs of at most `max_glosses` glosses: a word longer than that is
+/// decoded in pieces, each led by the language token, and a word after a phrase's end rests
+/// longer first.
+fn pieces(words: &[Word], max_glosses: usize, rest_frames: usize) -> Vec<Piece> {
+    words
         .iter()
         .enumerate()
         .flat_map(|(w, word)| {
@@ -614,19 +624,25 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
             } else {
                 rest_frames
             };
-            letters.chunks(room).enumerate().map(move |(i, c)| {
-                (
-                    w,
-                    if i == 0 { lead_in } else { rest_frames },
-                    [head, c].concat(),
-                )
+            letters.chunks(room).enumerate().map(move |(i, c)| Piece {
+                word: w,
+                lead_in: if i == 0 { lead_in } else { rest_frames },
+                glosses: [head, c].concat(),
             })
         })
-        .collect();
-    // Every piece is decoded before any is shaped: which hand signs is decided over the whole
-    // text (by its language where the model names one), so a sentence never changes hands.
+        .collect()
+}
+
+/// Decodes every piece, with each letter's first frame, before any is shaped: which hand signs
+/// is decided over the whole text (by its language where the model names one), so a sentence
+/// never changes hands.
+fn decode_pieces(
+    model: &Model<'_>,
+    pieces: &[Piece],
+    progress: &mut dyn FnMut(&str, u64, u64),
+) -> Result<Vec<(Vec<Joints>, Vec<usize>)>> {
     let mut decoded = Vec::with_capacity(pieces.len());
-    for (done, (_, _, glosses)) in pieces.iter().enumerate() {
+    for (done, Piece { glosses, .. }) in pieces.iter().enumerate() {
         let (frames, counters) = model
             .decode(glosses)
             .with_context(|| format!("decoding {}", glosses.concat()))?;
@@ -635,31 +651,62 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
         decoded.push((frames, starts));
         progress("decode", done as u64 + 1, pieces.len() as u64);
     }
+    Ok(decoded)
+}
+
+/// Which hand signs, decided once for the whole text so that a sentence never changes hands.
+struct Hand {
+    /// The right, or the left with `--left-handed`.
+    signing: Side,
+    /// The model signs the language with the other hand: its motion is mirrored.
+    mirrored: bool,
+    /// Both hands sign (a two-handed alphabet); otherwise the other hand rests.
+    both: bool,
+}
+
+/// The [`Hand`] of `opts` for the decoded pieces (the language's where the model names one), so
+/// every piece is put on the same hand.
+fn hand(opts: &Options, decoded: &[(Vec<Joints>, Vec<usize>)]) -> Hand {
     let hands = rest::hands_of(
-        args.language.as_deref(),
+        opts.language.as_deref(),
         &decoded
             .iter()
             .map(|(f, _)| f.as_slice())
             .collect::<Vec<_>>(),
     );
-    let signing = if args.left_handed {
+    let signing = if opts.left_handed {
         Side::Left
     } else {
         Side::Right
     };
-    let mirrored = hands.dominant != signing;
-    let rest_pose = rest::rest_pose(&model_rest);
-    let blend = |s: f32| ((s * model_fps).round() as usize).max(1);
+    Hand {
+        signing,
+        mirrored: hands.dominant != signing,
+        both: hands.both,
+    }
+}
+
+/// The decoded pieces on one timeline at the model's rate, on the signing hand, the idle hand of
+/// a one-handed alphabet at rest, each piece rising from the rest pose and falling back, joined
+/// by rests; it ends on the rest pose, so a loop meets itself.
+fn timeline(
+    pieces: &[Piece],
+    decoded: Vec<(Vec<Joints>, Vec<usize>)>,
+    hand: &Hand,
+    decoder: &Loaded<'_>,
+) -> Timeline {
+    let rest_pose = rest::rest_pose(&decoder.rest);
+    let blend = |s: f32| ((s * decoder.fps).round() as usize).max(1);
     let (rise, fall) = (blend(rest::RISE_SECONDS), blend(rest::FALL_SECONDS));
     let mut line = Timeline::default();
-    for ((w, rest_frames, glosses), (mut frames, starts)) in pieces.iter().zip(decoded) {
-        if mirrored {
+    for (piece, (mut frames, starts)) in pieces.iter().zip(decoded) {
+        if hand.mirrored {
             frames = frames.iter().map(rest::mirror).collect();
         }
-        if !hands.both {
-            rest::settle_idle(&mut frames, signing.other(), &rest_pose);
+        if !hand.both {
+            rest::settle_idle(&mut frames, hand.signing.other(), &rest_pose);
         }
-        let letters = &glosses[language_head(glosses)..];
+        let letters = &piece.glosses[language_head(&piece.glosses)..];
         let clear = clearest_in(&frames, &starts);
         let (first, last) = (
             clear.first().copied().unwrap_or(0),
@@ -671,59 +718,86 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
             &shaped,
             &starts,
             letters,
-            *w,
+            piece.word,
             &rest_pose,
-            *rest_frames,
+            piece.lead_in,
         );
     }
     // One more frame at rest, so a resampled clip's last frame is the rest pose exactly and a
     // looping GIF's last frame meets its first.
     line.frames.push(rest_pose);
-    let decoded_frames = line.frames.len();
-    anyhow::ensure!(decoded_frames > 0, "the model decoded no frames");
-    let hold_frames = (args.hold * model_fps).round() as usize;
-    let step = args.speed * model_fps / args.fps;
-    let held_frames = decoded_frames + line.letters.len() * hold_frames;
+    line
+}
+
+/// The timeline at the output's rate with `--hold`, `--speed` and `--fps` applied (the module
+/// docs' frame count), refused before any frame is made when it is longer than
+/// [`MAX_OUTPUT_FRAMES`].
+fn retime(opts: &Options, line: &Timeline, model_fps: f32) -> Result<Timeline> {
+    let hold_frames = (opts.hold * model_fps).round() as usize;
+    let step = opts.speed * model_fps / opts.fps;
+    let held_frames = line.frames.len() + line.letters.len() * hold_frames;
     let output_frames = (held_frames as f64 / f64::from(step)).round();
     anyhow::ensure!(
         output_frames <= MAX_OUTPUT_FRAMES as f64,
         "{output_frames} frames at --speed {} --hold {} --fps {}: more than the {MAX_OUTPUT_FRAMES} \
          one call writes",
-        args.speed,
-        args.hold,
-        args.fps
+        opts.speed,
+        opts.hold,
+        opts.fps
     );
-    let held = hold(&line, hold_frames);
-    let out = resample(&held, step);
+    Ok(resample(&hold(line, hold_frames), step))
+}
 
-    let pose = to_pose(&out.frames, args.fps);
+/// Writes the `.pose`, the glTF and the animation (and its PNGs) that `opts` asks for, each
+/// atomically; the animation is drawn as `render` draws the `.pose`.
+fn write_outputs(
+    opts: &Options,
+    avatar: &AvatarView<'_>,
+    draw: &pipeline::Options,
+    frames: &[Joints],
+    progress: &mut dyn FnMut(&str, u64, u64),
+) -> Result<pipeline::Drawn> {
+    let pose = to_pose(frames, opts.fps);
     let clip = Clip::from_pose(&pose)?;
-    if let Some(p) = &args.pose {
+    if let Some(p) = &opts.pose {
         if let Some(dir) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
         pose.write(p)
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    if let Some(g) = &args.gltf {
-        crate::render::glb::write(g, &avatar, &clip, args.lod, opts.lift)?;
+    if let Some(g) = &opts.gltf {
+        crate::render::glb::write(g, avatar, &clip, opts.lod, draw.lift)?;
     }
-    let drawn = match &args.out {
+    Ok(match &opts.out {
         Some(out) => pipeline::write_clip(
             &clip,
-            Some(&avatar),
-            &opts,
+            Some(avatar),
+            draw,
             out,
-            args.png_dir.as_deref(),
+            opts.png_dir.as_deref(),
             &mut |done, total| progress("draw", done, total),
         )?,
         None => pipeline::Drawn {
             frames: clip.frames.len(),
             lifted: false,
         },
-    };
-    Ok(Summary {
-        text: args.text.clone(),
+    })
+}
+
+/// What `sign` reports of the text: its words and letters as signed, where each letter starts in
+/// the output `out`, the frames decoded (`line`) and drawn, and the hand.
+fn summary(
+    opts: &Options,
+    words: &[Word],
+    decoder: &Loaded<'_>,
+    line: &Timeline,
+    out: &Timeline,
+    drawn: &pipeline::Drawn,
+    hand: &Hand,
+) -> Summary {
+    Summary {
+        text: opts.text.clone(),
         words: words
             .iter()
             .map(|Word { glosses: w, .. }| {
@@ -733,12 +807,15 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
                     .collect()
             })
             .collect(),
-        decoder: if float.is_some() { "float" } else { "int8" },
+        decoder: match decoder.model {
+            Model::Float(_) => "float",
+            Model::Int8(_) => "int8",
+        },
         frames: drawn.frames,
-        fps: args.fps,
-        seconds: drawn.frames as f32 / args.fps,
-        decoded_frames,
-        model_fps,
+        fps: opts.fps,
+        seconds: drawn.frames as f32 / opts.fps,
+        decoded_frames: line.frames.len(),
+        model_fps: decoder.fps,
         letters: out
             .letters
             .iter()
@@ -746,17 +823,17 @@ pub fn sign(args: &Args, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<Sum
                 letter: spell::letter_name(g).to_string(),
                 word: *w,
                 frame: *f,
-                seconds: *f as f32 / args.fps,
+                seconds: *f as f32 / opts.fps,
             })
             .collect(),
-        hand: match signing {
+        hand: match hand.signing {
             Side::Right => "right",
             Side::Left => "left",
         },
-        mirrored,
-        two_handed: hands.both,
+        mirrored: hand.mirrored,
+        two_handed: hand.both,
         peak_rss_kib: peak_rss_kib(),
-    })
+    }
 }
 
 /// `VmHWM` of `/proc/self/status`: the peak resident set, KiB.
@@ -766,64 +843,18 @@ pub fn peak_rss_kib() -> Option<u64> {
     line.split_whitespace().nth(1)?.parse().ok()
 }
 
-/// The command: a progress bar on the terminal, then one line (or the JSON summary).
-pub fn run(mut args: Args) -> Result<()> {
-    // The defaults name bundled files, found from any working directory.
-    for (path, default, flag) in [
-        (&mut args.model, DEFAULT_MODEL, "--model"),
-        (&mut args.avatar, DEFAULT_AVATAR, "--avatar"),
-    ] {
-        if path.as_path() == Path::new(default) {
-            *path = crate::input::bundled(path).context(flag)?;
-        }
-    }
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg:>6} [{bar:40}] {pos}/{len}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let s = sign(&args, &mut |stage, done, total| {
-        if bar.length() != Some(total) || bar.message() != stage {
-            bar.set_message(stage.to_string());
-            bar.set_length(total);
-        }
-        bar.set_position(done);
-    })?;
-    bar.finish_and_clear();
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&s)?);
-    } else {
-        println!(
-            "{:?}: {} letters in {} words, {} frames ({:.1} s at {} fps, {} decoder) -> {}",
-            s.text,
-            s.letters.len(),
-            s.words.len(),
-            s.frames,
-            s.seconds,
-            s.fps,
-            s.decoder,
-            [&args.out, &args.gltf]
-                .into_iter()
-                .flatten()
-                .map(|p| p.display().to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
-    }
-    Ok(())
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use std::path::Path;
 
-    fn root() -> PathBuf {
+    pub(crate) fn root() -> PathBuf {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
     }
 
-    fn args(text: &str, dir: &Path) -> Args {
-        Args {
+    /// The bundled model and avatar signing `text` small, writing into `dir`.
+    pub(crate) fn options(text: &str, dir: &Path) -> Options {
+        Options {
             text: text.to_string(),
             out: Some(dir.join("out.gif")),
             gltf: None,
@@ -834,7 +865,6 @@ mod tests {
             float: None,
             pose: Some(dir.join("out.pose")),
             png_dir: None,
-            json: false,
             speed: 1.0,
             hold: 0.0,
             rest: 0.4,
@@ -844,7 +874,8 @@ mod tests {
         }
     }
 
-    fn tmp(name: &str) -> PathBuf {
+    /// A fresh, empty scratch folder.
+    pub(crate) fn tmp(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("stgt-sign-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&d);
         std::fs::create_dir_all(&d).unwrap();
@@ -854,7 +885,7 @@ mod tests {
     #[test]
     fn gltf_alone_writes_the_glb_and_no_gif() {
         let dir = tmp("gltf");
-        let mut a = args("Berlin", &dir);
+        let mut a = options("Berlin", &dir);
         a.out = None;
         // Beside the render tests' exports, which CI runs the glTF-Validator over.
         let glb = root().join("target/gltf-test/sign_berlin_lod2.glb");
@@ -871,7 +902,7 @@ mod tests {
     #[test]
     fn unknown_letters_are_one_error_and_nothing_is_written() {
         let dir = tmp("unknown");
-        let a = args("Gleis 3 (Berlin)!", &dir);
+        let a = options("Gleis 3 (Berlin)!", &dir);
         let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
         assert!(e.contains(r#"cannot sign "3", "(", ")""#), "{e}");
         assert!(e.ends_with("; spell numbers as words"), "{e}");
@@ -904,7 +935,7 @@ mod tests {
         assert_eq!(pauses, [false, false, false, true]);
         // On the bundled model: the pause is exactly one more rest of decoded frames.
         let dir = tmp("pause");
-        let mut a = args("AB AB", &dir);
+        let mut a = options("AB AB", &dir);
         (a.out, a.pose) = (None, Some(dir.join("a.pose")));
         let plain = sign(&a, &mut |_, _, _| {}).unwrap();
         a.text = "AB, AB".into();
@@ -919,7 +950,7 @@ mod tests {
     fn empty_text_is_an_error_and_nothing_is_written() {
         let dir = tmp("empty");
         for text in ["", "  \t ", ", - ."] {
-            let a = args(text, &dir);
+            let a = options(text, &dir);
             let e = format!("{:#}", sign(&a, &mut |_, _, _| {}).unwrap_err());
             assert!(e.contains("nothing to sign"), "{e}");
         }
@@ -930,7 +961,7 @@ mod tests {
     #[test]
     fn speed_and_hold_change_the_frame_count_as_stated() {
         let dir = tmp("timing");
-        let base = sign(&args("Gleis Berlin", &dir), &mut |_, _, _| {}).unwrap();
+        let base = sign(&options("Gleis Berlin", &dir), &mut |_, _, _| {}).unwrap();
         let (n, l, fm) = (base.decoded_frames, base.letters.len(), base.model_fps);
         assert_eq!(l, 11);
         let expect = |hold: f32, speed: f32, fps: f32| {
@@ -945,7 +976,7 @@ mod tests {
             (0.5, 1.0, 25.0),
             (1.0, 0.5, 12.0),
         ] {
-            let mut a = args("Gleis Berlin", &dir);
+            let mut a = options("Gleis Berlin", &dir);
             (a.hold, a.speed, a.fps) = (hold, speed, fps);
             let s = sign(&a, &mut |_, _, _| {}).unwrap();
             assert_eq!(s.decoded_frames, n);
@@ -959,78 +990,10 @@ mod tests {
             assert_eq!(s.letters[5].word, 1);
         }
         // Half speed is twice the frames (within rounding), a hold adds its frames per letter.
-        let mut slow = args("Gleis Berlin", &dir);
+        let mut slow = options("Gleis Berlin", &dir);
         slow.speed = 0.5;
         let slow = sign(&slow, &mut |_, _, _| {}).unwrap();
         assert!(slow.frames.abs_diff(2 * base.frames) <= 1);
-    }
-
-    /// `sign` draws the `.pose` it writes exactly as `render` draws that file: the GIFs are the
-    /// same bytes. And the signing hand spans at least 40 pixels at 320×240.
-    #[test]
-    fn sign_and_render_of_the_same_pose_draw_the_same_frames() {
-        let dir = tmp("same");
-        let mut a = args("Berlin", &dir);
-        a.size = (320, 240);
-        a.png_dir = Some(dir.join("png"));
-        let s = sign(&a, &mut |_, _, _| {}).unwrap();
-        let again = dir.join("render.gif");
-        crate::render::run(crate::render::Args {
-            pose: dir.join("out.pose"),
-            avatar: Some(a.avatar.clone()),
-            out: Some(again.clone()),
-            gltf: None,
-            png_dir: None,
-            width: 320,
-            height: 240,
-            lod: 0,
-            overlay: false,
-            lift_planar: Lift::Auto,
-            panels: pipeline::Panels::Avatar,
-            allow_static: false,
-        })
-        .unwrap();
-        let (x, y) = (
-            std::fs::read(dir.join("out.gif")).unwrap(),
-            std::fs::read(&again).unwrap(),
-        );
-        assert!(x.len() > 10_000);
-        assert!(x == y, "sign and render GIFs differ");
-        assert_eq!(
-            std::fs::read_dir(dir.join("png")).unwrap().count(),
-            s.frames
-        );
-
-        // Hand span: the posed right-hand anchors (wrist to fingertips) projected with the clip's
-        // camera, the largest distance between two of them, median over frames.
-        let bytes = std::fs::read(&a.avatar).unwrap();
-        let view = AvatarView::parse(&bytes).unwrap();
-        let clip = Clip::read(&dir.join("out.pose")).unwrap();
-        let (targets, _) = crate::render::lift_clip(&view, &clip.frames, Lift::Auto);
-        let cam = pipeline::camera_for(&view, &targets, 320, 240).unwrap();
-        let mut poser = crate::render::avatar::Poser::new(&view);
-        let mut m = Vec::new();
-        let mut spans: Vec<f32> = targets
-            .iter()
-            .map(|t| {
-                poser.pose(t, &mut m).unwrap();
-                let j = poser.joints().unwrap();
-                let px: Vec<[f32; 2]> = j[stgt_core::graph::R_HAND..]
-                    .iter()
-                    .map(|p| cam.project(*p).0)
-                    .collect();
-                px.iter()
-                    .flat_map(|a| px.iter().map(move |b| (a[0] - b[0]).hypot(a[1] - b[1])))
-                    .fold(0.0, f32::max)
-            })
-            .collect();
-        spans.sort_by(f32::total_cmp);
-        let median = spans[spans.len() / 2];
-        eprintln!(
-            "right-hand span at 320x240: median {median:.1} px, min {:.1}",
-            spans[0]
-        );
-        assert!(median >= 40.0, "{median}");
     }
 
     /// Hundreds of letters: every piece is decoded and every frame drawn and streamed (progress
@@ -1041,7 +1004,7 @@ mod tests {
         let text = "Gleis drei Berlin Hauptbahnhof Abfahrt München Köln Düsseldorf ".repeat(6);
         let letters = text.chars().filter(|c| c.is_alphabetic()).count();
         assert!(letters >= 300, "{letters}");
-        let mut a = args(&text, &dir);
+        let mut a = options(&text, &dir);
         (a.size, a.fps) = ((32, 24), 5.0);
         let mut seen: Vec<(String, u64, u64)> = Vec::new();
         let s = sign(&a, &mut |stage, done, total| {

@@ -36,8 +36,8 @@ fn test_words(list: &str) -> BTreeMap<String, Vec<String>> {
     by
 }
 
-fn args(model: &str, text: &str, language: Option<&str>, pose: &Path) -> sign::Args {
-    sign::Args {
+fn args(model: &str, text: &str, language: Option<&str>, pose: &Path) -> sign::Options {
+    sign::Options {
         text: text.to_string(),
         out: None,
         gltf: None,
@@ -48,7 +48,6 @@ fn args(model: &str, text: &str, language: Option<&str>, pose: &Path) -> sign::A
         float: None,
         pose: Some(pose.to_path_buf()),
         png_dir: None,
-        json: false,
         speed: 1.0,
         hold: 0.0,
         rest: 0.4,

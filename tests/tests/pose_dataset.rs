@@ -1,7 +1,7 @@
 //! End to end: the fingerspelling corpus builder on the real fixture clips, the data-set directory
 //! round trip, and the Progressive Transformers loader on a tiny synthetic PT split.
 
-use host_tools::data::build::{self, Args};
+use host_tools::data::build::{self, Options as Args};
 use host_tools::dataset::Dataset;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -94,7 +94,7 @@ fn corpus_from_fixture_clips_is_split_by_word_and_round_trips() {
     let baß = all.iter().find(|s| s.id == "Baß").unwrap();
     assert_eq!(baß.glosses, ["B", "A", "ß"]);
 
-    build::run(&a).unwrap();
+    build::write(&a).unwrap();
     let back = Dataset::load(&out).unwrap();
     assert_eq!(back, ds);
     assert!(out.join("manifest.json").exists());
@@ -219,7 +219,7 @@ fn progressive_transformers_split_loads_unchanged() {
     let mut a = args(&words, &out);
     a.words = None;
     a.pt = Some(dir.clone());
-    build::run(&a).unwrap();
+    build::write(&a).unwrap();
     assert_eq!(Dataset::load(&out).unwrap(), ds);
     assert!(
         out.join("train/train_01April_2010_Thursday_heute-6694.pose")

@@ -21,11 +21,10 @@
 //! Laplacian-PE projection (constant per joint, computed once at start), the cross-attention keys and
 //! values of the glosses (once per sequence) and the f32 `L_sym` mixing of the GCN are not counted.
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use candle_core::{Device, Tensor};
+use candle_core::Tensor;
 use serde::Serialize;
 use stgt_core::graph::JOINTS;
 
@@ -36,35 +35,7 @@ use crate::convert::calibrate::{self, Calibration, Method};
 use crate::convert::{self, Limits};
 use crate::dataset::Sample;
 use crate::device::core_err;
-use crate::model::{Buffers, Config, DecoderVariant, ModelConfig, Stgt};
-
-/// Arguments of `bench decode`.
-#[derive(Debug, clap::Args)]
-pub struct DecodeArgs {
-    /// Named config (`configs/models/<name>.json`: `default`, `stgt`, `paper`, `tiny`). Ignored
-    /// with --checkpoint.
-    #[arg(long, default_value = "default")]
-    pub config: String,
-    /// Benchmark a trained checkpoint's weights instead of seeded random ones.
-    #[arg(long)]
-    pub checkpoint: Option<PathBuf>,
-    /// Timed frames.
-    #[arg(long, default_value_t = 100)]
-    pub frames: usize,
-    /// Untimed warm-up frames decoded first.
-    #[arg(long, default_value_t = 10)]
-    pub warmup: usize,
-    /// Input glosses (random weights: synthetic glosses; checkpoint: its first vocabulary entries).
-    #[arg(long, default_value_t = 8)]
-    pub glosses: usize,
-    /// Give every Linear of the int8 file the residual pass (`convert-weights --refine-all`) and
-    /// time that. The MAC count stays that of one pass.
-    #[arg(long)]
-    pub refine_all: bool,
-    /// Print one JSON object instead of text.
-    #[arg(long)]
-    pub json: bool,
-}
+use crate::model::{DecoderVariant, ModelConfig, Stgt};
 
 /// The report.
 #[derive(Debug, Clone, Serialize)]
@@ -103,67 +74,38 @@ pub struct DecodeReport {
     pub kernel: String,
 }
 
-/// Runs `bench decode`.
-pub fn run(a: DecodeArgs) -> Result<()> {
-    // Both decoders keep every frame's keys and values: memory grows with the frames decoded.
-    anyhow::ensure!(
-        (MIN_FRAMES..=MAX_FRAMES).contains(&a.frames),
-        "--frames {}: expected {MIN_FRAMES} to {MAX_FRAMES} (fewer cannot be timed by CPU clock)",
-        a.frames
-    );
-    anyhow::ensure!(
-        a.warmup <= MAX_FRAMES,
-        "--warmup {}: expected 0 to {MAX_FRAMES}",
-        a.warmup
-    );
-    if std::env::var("RAYON_NUM_THREADS").as_deref() != Ok("1") {
-        // candle reads the variable at every matmul; setting it in-process needs `unsafe`
-        // (`set_var`), re-executing does not.
-        crate::process::rerun(&[("RAYON_NUM_THREADS", "1")], "the benchmark")?;
-    }
-    let device = Device::Cpu;
-    let (model, label) = match &a.checkpoint {
-        Some(dir) => {
-            let (m, _, _) = crate::model::checkpoint::load(dir, "model.safetensors", &device)?;
-            (m, format!("checkpoint {}", dir.display()))
-        }
-        None => {
-            let path = PathBuf::from(format!("configs/models/{}.json", a.config));
-            let cfg = Config::load(&path).with_context(|| {
-                format!(
-                    "--config {}: expected configs/models/{}.json",
-                    a.config, a.config
-                )
-            })?;
-            let mut vocab = vec![crate::model::PAD.to_string()];
-            vocab.extend((0..a.glosses.max(1)).map(|i| format!("G{i}")));
-            let buffers = Buffers::from_graph(&cfg.model, &device)?;
-            let m = Stgt::new(&cfg.model, vocab, buffers, 7, &device)?;
-            (m, format!("config {} with seeded random weights", a.config))
-        }
-    };
-    let tokens: Vec<u32> = (0..a.glosses.max(1))
+/// Times `frames` frames of `model` after `warmup` untimed ones, decoding from `glosses` glosses
+/// (at least 1) on the device decoder (its int8 file, every Linear refined with `refine_all`) and
+/// on candle; `label` names the model in the report.
+pub fn measure(
+    model: &Stgt,
+    label: String,
+    glosses: usize,
+    warmup: usize,
+    frames: usize,
+    refine_all: bool,
+) -> Result<DecodeReport> {
+    let tokens: Vec<u32> = (0..glosses.max(1))
         .map(|i| (1 + i % (model.vocab.len() - 1)) as u32)
         .collect();
-    let total = a.warmup + a.frames;
+    let total = warmup + frames;
 
-    let (candle_t, candle_cpu) = candle_times(&model, &tokens, a.warmup, total)?;
-    let (device_t, device_cpu, kernel) =
-        device_times(&model, &tokens, a.warmup, total, a.refine_all)?;
+    let (candle_t, candle_cpu) = candle_times(model, &tokens, warmup, total)?;
+    let (device_t, device_cpu, kernel) = device_times(model, &tokens, warmup, total, refine_all)?;
     let med = |v: &[f64]| {
-        let mut v = v[a.warmup..].to_vec();
+        let mut v = v[warmup..].to_vec();
         median(&mut v)
     };
     let (dev_us, can_us) = (med(&device_t), med(&candle_t));
-    let mean_t = (a.warmup + total - 1) as f64 / 2.0;
+    let mean_t = (warmup + total - 1) as f64 / 2.0;
     let macs = macs_per_frame(&model.config, tokens.len(), mean_t + 1.0);
     let report = DecodeReport {
         model: label,
         config: model.config.clone(),
         glosses: tokens.len(),
-        frames: a.frames,
-        warmup: a.warmup,
-        refine_all: a.refine_all,
+        frames,
+        warmup,
+        refine_all,
         device_us_median: dev_us,
         candle_us_median: can_us,
         speedup: can_us / dev_us,
@@ -185,41 +127,7 @@ pub fn run(a: DecodeArgs) -> Result<()> {
         ratios.iter().all(|r| r.is_finite()),
         "the timings are too short to compare (a CPU time of 0): raise --frames"
     );
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        let r = &report;
-        println!(
-            "{}: {} glosses, median of {} frames after {} warm-up, one thread each",
-            r.model, r.glosses, r.frames, r.warmup
-        );
-        for (what, us, c) in [
-            (
-                format!(
-                    "device int8 ({}{})",
-                    r.kernel,
-                    if r.refine_all { ", refine-all" } else { "" }
-                ),
-                r.device_us_median,
-                r.device_cpu,
-            ),
-            ("candle f32".to_string(), r.candle_us_median, r.candle_cpu),
-        ] {
-            println!(
-                "{what:<24} median {us:>10.1} us/frame wall, {:>10.1} us/frame CPU, cpu/wall {:.2}, {} thread(s)",
-                c.cpu_us_per_frame, c.cpu_per_wall, c.threads
-            );
-        }
-        println!(
-            "speed-up {:.2}x wall median, {:.2}x CPU time; {:.3} M int8 MACs/frame, device {:.2} GMAC/s by wall median, {:.2} by CPU time",
-            r.speedup,
-            r.cpu_speedup,
-            r.macs_per_frame / 1e6,
-            r.device_gmacs,
-            r.device_gmacs_cpu
-        );
-    }
-    Ok(())
+    Ok(report)
 }
 
 /// Process CPU time (user + system) in seconds, from `/proc/self/stat`.

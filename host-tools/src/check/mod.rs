@@ -16,7 +16,6 @@
 //! widths; the stop within ±1 frame of the float model's in ≥ 95% of sequences. A failed bar is an error (exit 1) after the report.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use candle_core::{Device, IndexOp, Tensor};
@@ -25,37 +24,14 @@ use stgt_core::decode::{Decoder, Frame, MemoryPlan, Observer, Tap};
 use stgt_core::graph::JOINTS;
 use stgt_weights::model::ModelView;
 
-use crate::dataset::{Dataset, Sample};
+use crate::dataset::Sample;
 use crate::device::{core_err, decode_to_end, forced_input, observed_joints};
-use crate::model::{Stgt, checkpoint};
+use crate::model::Stgt;
 
 /// Free-running mean joint error bar, shoulder widths.
 pub const MAX_FREE_ERROR: f64 = 0.01;
 /// Share of sequences whose stop must be within ±1 frame of the float model's.
 pub const MIN_STOP_AGREEMENT: f64 = 0.95;
-
-/// Arguments of `check`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Device model file (`host-tools convert-weights`).
-    #[arg(long)]
-    pub model: PathBuf,
-    /// The float checkpoint directory it was converted from.
-    #[arg(long)]
-    pub checkpoint: PathBuf,
-    /// Data-set directory (`host-tools data build`).
-    #[arg(long)]
-    pub data: PathBuf,
-    /// Split to check on.
-    #[arg(long, default_value = "test")]
-    pub split: String,
-    /// Check only the first N sequences of the split (default: all).
-    #[arg(long)]
-    pub samples: Option<usize>,
-    /// Print the figures as JSON.
-    #[arg(long)]
-    pub json: bool,
-}
 
 /// Error of one tapped block, teacher-forced.
 #[derive(Debug, Clone, Serialize)]
@@ -314,34 +290,19 @@ fn check_one(
     Ok(())
 }
 
-/// Runs the command.
-pub fn run(a: Args) -> Result<()> {
-    let bytes =
-        std::fs::read(&a.model).with_context(|| format!("reading {}", a.model.display()))?;
-    let view = ModelView::parse(&bytes)
-        .map_err(|e| anyhow::anyhow!("{}: not a valid model file: {e}", a.model.display()))?;
-    let (model, _, meta) = checkpoint::load(&a.checkpoint, "model.safetensors", &Device::Cpu)?;
-    let data = Dataset::load(&a.data)?;
-    if let Some(w) = checkpoint::fps_mismatch(&meta, &a.checkpoint, data.fps) {
-        eprintln!("{w}");
-    }
-    let split = data.split(&a.split).with_context(|| {
-        format!(
-            "{}: no split {:?} (train, dev, test)",
-            a.data.display(),
-            a.split
-        )
-    })?;
-    let split = &split[..a.samples.unwrap_or(split.len()).min(split.len())];
-    anyhow::ensure!(
-        !split.is_empty(),
-        "{}: split {} holds no sequence to check",
-        a.data.display(),
-        a.split
-    );
+/// Compares the device decoder of `view` with the float reference `model` on every sequence of
+/// `split` (named `split_name`) whose glosses the model file knows, both teacher-forced and
+/// free-running; `progress` is called once per sequence.
+pub fn compare(
+    view: &ModelView<'_>,
+    model: &Stgt,
+    split: &[Sample],
+    split_name: &str,
+    progress: &mut dyn FnMut(),
+) -> Result<Report> {
     let max_glosses = usize::from(view.config().max_glosses);
-    let plan = MemoryPlan::for_model(&view, max_glosses).map_err(core_err)?;
-    let cplan = MemoryPlan::for_calibration(&view, max_glosses).map_err(core_err)?;
+    let plan = MemoryPlan::for_model(view, max_glosses).map_err(core_err)?;
+    let cplan = MemoryPlan::for_calibration(view, max_glosses).map_err(core_err)?;
     let mut bufs = Bufs {
         f: vec![0.0; plan.f32_words],
         i: vec![0; plan.i8_bytes],
@@ -350,30 +311,27 @@ pub fn run(a: Args) -> Result<()> {
     };
     let mut sums = Sums::default();
     let (mut used, mut skipped) = (0, 0);
-    let bar = indicatif::ProgressBar::new(split.len() as u64);
     for s in split {
-        bar.inc(1);
+        progress();
         let ids: Option<Vec<u16>> = s.glosses.iter().map(|g| view.gloss_id(g)).collect();
         match ids {
             Some(ids) if !ids.is_empty() && ids.len() <= max_glosses => {
-                check_one(&model, &view, s, &ids, &mut bufs, &mut sums)
+                check_one(model, view, s, &ids, &mut bufs, &mut sums)
                     .with_context(|| format!("sequence {}", s.id))?;
                 used += 1;
             }
             _ => skipped += 1,
         }
     }
-    bar.finish_and_clear();
     anyhow::ensure!(
         used > 0,
-        "no sequence of split {} uses only known glosses",
-        a.split
+        "no sequence of split {split_name} uses only known glosses"
     );
     let mean = |(s, n): (f64, usize)| if n == 0 { f64::NAN } else { s / n as f64 };
     let free = mean(sums.free);
     let within = sums.within as f64 / used as f64;
     let report = Report {
-        split: a.split.clone(),
+        split: split_name.to_string(),
         sequences: used,
         skipped,
         forced_joint_error: mean(sums.forced),
@@ -406,66 +364,5 @@ pub fn run(a: Args) -> Result<()> {
             .collect(),
         pass: free <= MAX_FREE_ERROR && within >= MIN_STOP_AGREEMENT,
     };
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        let r = &report;
-        println!(
-            "{} sequences of {} ({} skipped): device int8 vs float reference",
-            r.sequences, r.split, r.skipped
-        );
-        println!(
-            "teacher-forced: mean joint error {:.5} shoulder widths, mean |counter diff| {:.5}",
-            r.forced_joint_error, r.forced_counter_error
-        );
-        println!(
-            "                device f32 mode (int8 weights, f32 activations) vs float: {:.5}",
-            r.forced_f32_joint_error
-        );
-        println!(
-            "free-running:   mean joint error {:.5} (bar ≤ {MAX_FREE_ERROR}), worst sequence {:.5}",
-            r.free_joint_error, r.free_joint_error_max
-        );
-        println!(
-            "                device f32 mode vs float: {:.5}",
-            r.free_f32_joint_error
-        );
-        let worst: Vec<String> = r
-            .worst
-            .iter()
-            .map(|q| {
-                format!(
-                    "{} {:.4} ({}/{} frames)",
-                    q.id, q.error, q.frames[0], q.frames[1]
-                )
-            })
-            .collect();
-        println!("                worst: {}", worst.join(", "));
-        println!(
-            "stop:           within ±1 frame in {:.1}% (bar ≥ {:.0}%), mean |diff| {:.2} frames; never stopped: float {}, device {}",
-            100.0 * r.stop_within_1,
-            100.0 * MIN_STOP_AGREEMENT,
-            r.stop_diff_mean,
-            r.float_unstopped,
-            r.device_unstopped
-        );
-        println!(
-            "per block, teacher-forced, int8 vs f32 activations (same int8 weights), relative RMS:"
-        );
-        for l in &r.layers {
-            println!("  {:<32} {:.5}", l.block, l.rel_rms);
-        }
-    }
-    anyhow::ensure!(
-        report.free_joint_error <= MAX_FREE_ERROR,
-        "bar failed: free-running mean joint error {:.5} > {MAX_FREE_ERROR} shoulder widths",
-        report.free_joint_error
-    );
-    anyhow::ensure!(
-        report.stop_within_1 >= MIN_STOP_AGREEMENT,
-        "bar failed: stop within ±1 frame in {:.1}% < {:.0}% of sequences",
-        100.0 * report.stop_within_1,
-        100.0 * MIN_STOP_AGREEMENT
-    );
-    Ok(())
+    Ok(report)
 }

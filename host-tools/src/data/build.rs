@@ -31,56 +31,33 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 use std::ops::RangeInclusive;
 use std::path::PathBuf;
 
-/// `host-tools data build …`
-#[derive(Debug, Clone, clap::Args)]
-pub struct Args {
-    /// Signed-language code as in the lexicon's data.csv (gsg = German Sign Language), several
-    /// comma-separated (gsg,ase,ssp), or all. A corpus of several languages leads every sequence with
-    /// a language token (<ase>) and names letters by language (ase:A), each language split on its own.
-    #[arg(long, default_value = "gsg")]
+/// What `data build` makes: the recipe of a corpus and where it goes (the command's flags, whose
+/// names the errors use).
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Signed-language code of the lexicon, several comma-separated, or `all`.
     pub language: String,
-    /// Word list: one word per line; blank lines and lines starting with `#` are ignored. Words with a
-    /// letter the lexicon lacks are skipped and counted. With several languages the path holds {lang}
-    /// (host-tools/words/{lang}.txt). Shipped: host-tools/words/de_places.txt and <lang>.txt.
-    #[arg(long, value_name = "FILE", required_unless_present = "pt")]
+    /// Word list, one word a line; with several languages the path holds `{lang}`.
     pub words: Option<PathBuf>,
-    /// The fingerspelling lexicon folder (holding data.csv), as `data fetch` extracts it.
-    #[arg(
-        long,
-        value_name = "DIR",
-        default_value = "data/raw/fingerspelling_lexicon"
-    )]
+    /// The fingerspelling lexicon folder (holding data.csv).
     pub lexicon: PathBuf,
-    /// Output data-set directory: manifest.json and {train,dev,test}/<word>.pose. It must be new,
-    /// empty or an earlier corpus (replaced whole once the new one is complete); a folder holding
-    /// anything else is refused.
-    #[arg(long, value_name = "DIR")]
+    /// Output data-set directory: new, empty or an earlier corpus.
     pub out: PathBuf,
-    /// Frame rate every clip is resampled to, in [1, 120] (what a model file can carry).
-    #[arg(long, default_value_t = 25.0)]
+    /// Frame rate every clip is resampled to ([`FPS`]).
     pub fps: f32,
     /// Seed of the split and the jitter.
-    #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Per-letter playback speed drawn uniformly from [1 − X, 1 + X] (0: real speed).
-    #[arg(long, value_name = "X", default_value_t = 0.0)]
+    /// Per-letter playback speed drawn from [1 − X, 1 + X].
     pub speed_jitter: f32,
-    /// Per-word limb scale about the shoulders drawn from [1 − X, 1 + X]: arm and hand lengths
-    /// relative to the (unit) shoulder width vary as between signers (0: off).
-    #[arg(long, value_name = "X", default_value_t = 0.0)]
+    /// Per-word limb scale about the shoulders drawn from [1 − X, 1 + X].
     pub scale_jitter: f32,
-    /// Fractions of words for train, dev, test (summing to 1).
-    #[arg(long, value_name = "TRAIN,DEV,TEST", default_value = "0.8,0.1,0.1")]
+    /// Fractions of words for train, dev, test, as `TRAIN,DEV,TEST`.
     pub split: String,
-    /// Length of the cross-fade between consecutive letters, in seconds, in [0, 2].
-    #[arg(long, value_name = "SECONDS", default_value_t = 0.2)]
+    /// Cross-fade between consecutive letters, seconds ([`BLEND_SECONDS`]).
     pub blend: f32,
-    /// Keep only this many words of each language (the first after the seeded shuffle) before splitting.
-    #[arg(long, value_name = "N")]
+    /// Words kept of each language after the seeded shuffle.
     pub limit: Option<usize>,
-    /// Instead of the lexicon: import Progressive Transformers data from DIR/{train,dev,test}.{skels,
-    /// gloss,files} unchanged (its own splits; --words, --split and jitter do not apply).
-    #[arg(long, value_name = "DIR", conflicts_with = "words")]
+    /// Import Progressive Transformers data from this folder instead of the lexicon.
     pub pt: Option<PathBuf>,
 }
 
@@ -122,24 +99,24 @@ pub const BLEND_SECONDS: RangeInclusive<f32> = 0.0..=2.0;
 
 /// Checks the numeric flags against their ranges, before anything is read or allocated (a frame
 /// rate of 1e9 would ask for gigabytes per letter).
-fn check_bounds(args: &Args) -> Result<()> {
+fn check_bounds(opts: &Options) -> Result<()> {
     ensure!(
-        FPS.contains(&args.fps),
+        FPS.contains(&opts.fps),
         "--fps {}: expected a frame rate in [{}, {}]",
-        args.fps,
+        opts.fps,
         FPS.start(),
         FPS.end()
     );
     ensure!(
-        BLEND_SECONDS.contains(&args.blend),
+        BLEND_SECONDS.contains(&opts.blend),
         "--blend {}: expected seconds in [{}, {}]",
-        args.blend,
+        opts.blend,
         BLEND_SECONDS.start(),
         BLEND_SECONDS.end()
     );
     ensure!(
         // A speed near 0 would stretch a letter without bound, as --fps 1e9 did.
-        (0.0..=0.9).contains(&args.speed_jitter) && (0.0..=0.9).contains(&args.scale_jitter),
+        (0.0..=0.9).contains(&opts.speed_jitter) && (0.0..=0.9).contains(&opts.scale_jitter),
         "--speed-jitter and --scale-jitter must be in [0, 0.9]"
     );
     Ok(())
@@ -282,18 +259,18 @@ impl std::fmt::Display for Stats {
 
 /// Build the data set in memory, with per-sample provenance and the recipe.
 pub fn build(
-    args: &Args,
+    opts: &Options,
 ) -> Result<(
     Dataset,
     HashMap<String, serde_json::Value>,
     serde_json::Value,
     Stats,
 )> {
-    check_bounds(args)?;
-    let fractions = parse_split(&args.split)?;
-    let words_arg = args.words.as_deref().context("--words is required")?;
-    let all = Lexicon::open_all(&args.lexicon)?;
-    let languages = parse_languages(&args.language, &all)?;
+    check_bounds(opts)?;
+    let fractions = parse_split(&opts.split)?;
+    let words_arg = opts.words.as_deref().context("--words is required")?;
+    let all = Lexicon::open_all(&opts.lexicon)?;
+    let languages = parse_languages(&opts.language, &all)?;
     let multi = languages.len() > 1;
     let template = words_arg.to_string_lossy();
     ensure!(
@@ -344,8 +321,8 @@ pub fn build(
             path.display()
         );
         list.sort();
-        Rng::from_state(args.seed).shuffle(&mut list);
-        if let Some(n) = args.limit {
+        Rng::from_state(opts.seed).shuffle(&mut list);
+        if let Some(n) = opts.limit {
             list.truncate(n);
         }
         let (n_dev, n_test) = split_sizes(list.len(), fractions);
@@ -380,7 +357,7 @@ pub fn build(
         }
     }
 
-    let blend = blend_frames(args.blend, args.fps);
+    let blend = blend_frames(opts.blend, opts.fps);
     let bar = ProgressBar::new(words.len() as u64).with_style(
         ProgressStyle::with_template(
             "building {bar:40} {pos}/{len} words {msg} [{elapsed} < {eta}]",
@@ -388,14 +365,14 @@ pub fn build(
         .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut ds = Dataset {
-        fps: args.fps,
+        fps: opts.fps,
         ..Dataset::default()
     };
     let mut meta = HashMap::new();
     for w in &words {
         bar.set_message(w.id.clone());
-        let mut rng = Rng::for_key(args.seed, &w.id);
-        let limb_scale = rng.around_one(args.scale_jitter);
+        let mut rng = Rng::for_key(opts.seed, &w.id);
+        let limb_scale = rng.around_one(opts.scale_jitter);
         let prepared: Vec<&Letter> = w
             .letters
             .iter()
@@ -403,14 +380,14 @@ pub fn build(
             .collect();
         let speeds: Vec<f32> = prepared
             .iter()
-            .map(|_| rng.around_one(args.speed_jitter))
+            .map(|_| rng.around_one(opts.speed_jitter))
             .collect();
         let timed: Vec<(&Letter, f32)> = prepared
             .iter()
             .copied()
             .zip(speeds.iter().copied())
             .collect();
-        let (mut m, ranges) = stitch(&timed, args.fps, blend);
+        let (mut m, ranges) = stitch(&timed, opts.fps, blend);
         if limb_scale != 1.0 {
             m.scale_limbs(limb_scale);
         }
@@ -451,18 +428,18 @@ pub fn build(
 
     let recipe = serde_json::json!({
         "source": "spoken-to-signed 0.4.0 fingerspelling lexicon (MIT)",
-        "lexicon": args.lexicon,
-        "language": args.language,
+        "lexicon": opts.lexicon,
+        "language": opts.language,
         "languages": languages,
         "words": words_arg,
-        "fps": args.fps,
-        "seed": args.seed,
-        "speed_jitter": args.speed_jitter,
-        "scale_jitter": args.scale_jitter,
+        "fps": opts.fps,
+        "seed": opts.seed,
+        "speed_jitter": opts.speed_jitter,
+        "scale_jitter": opts.scale_jitter,
         "split": fractions,
-        "blend_seconds": args.blend,
+        "blend_seconds": opts.blend,
         "blend_frames": blend,
-        "limit": args.limit,
+        "limit": opts.limit,
         "words_skipped": skipped,
         "words_merged": duplicates,
     });
@@ -478,25 +455,25 @@ pub fn build(
                 )
             })
             .collect(),
-        fps: args.fps,
+        fps: opts.fps,
         skipped,
         duplicates,
     };
     Ok((ds, meta, recipe, stats))
 }
 
-/// Run `data build`.
+/// Builds the corpus of `opts` into `opts.out`; returns its counts.
 ///
 /// Holding the lock of `--out`, it checks the folder may be replaced before the (long) build,
 /// then [`Dataset::save_with`] writes the corpus beside it and swaps it in: an interrupted or
 /// failed build leaves the previous corpus as it was.
-pub fn run(args: &Args) -> Result<()> {
-    if args.pt.is_none() {
-        check_bounds(args)?;
+pub fn write(opts: &Options) -> Result<Stats> {
+    if opts.pt.is_none() {
+        check_bounds(opts)?;
     }
-    let _lock = DirLock::take(&args.out)?;
-    crate::dataset::check_replaceable(&args.out)?;
-    let (ds, meta, recipe, stats) = if let Some(pt) = &args.pt {
+    let _lock = DirLock::take(&opts.out)?;
+    crate::dataset::check_replaceable(&opts.out)?;
+    let (ds, meta, recipe, stats) = if let Some(pt) = &opts.pt {
         let ds = super::pt::load(pt)?;
         let stats = Stats {
             splits: SPLITS
@@ -517,15 +494,13 @@ pub fn run(args: &Args) -> Result<()> {
         let recipe = serde_json::json!({ "source": "Progressive Transformers .skels/.gloss/.files", "pt": pt });
         (ds, HashMap::new(), recipe, stats)
     } else {
-        build(args)?
+        build(opts)?
     };
     if ds.train.is_empty() {
         bail!("the training split is empty; use more words or another --split");
     }
-    ds.save_with(&args.out, &recipe, &meta)?;
-    println!("{stats}");
-    println!("-> {}", args.out.join(crate::dataset::MANIFEST).display());
-    Ok(())
+    ds.save_with(&opts.out, &recipe, &meta)?;
+    Ok(stats)
 }
 
 #[cfg(test)]
@@ -541,8 +516,8 @@ mod tests {
         assert!(parse_split("0.8,0.3,0.1").is_err());
     }
 
-    fn args(fps: f32, blend: f32) -> Args {
-        Args {
+    fn opts(fps: f32, blend: f32) -> Options {
+        Options {
             language: "gsg".into(),
             words: Some(PathBuf::from("words.txt")),
             lexicon: PathBuf::from("lexicon"),
@@ -561,7 +536,7 @@ mod tests {
     #[test]
     fn frame_rate_and_blend_are_bounded() {
         for (fps, blend) in [(1.0, 0.0), (120.0, 2.0), (25.0, 0.2)] {
-            check_bounds(&args(fps, blend)).unwrap();
+            check_bounds(&opts(fps, blend)).unwrap();
         }
         for (fps, shown) in [
             (1e9, "1000000000"),
@@ -569,18 +544,18 @@ mod tests {
             (120.5, "120.5"),
             (f32::NAN, "NaN"),
         ] {
-            let e = check_bounds(&args(fps, 0.2)).unwrap_err().to_string();
+            let e = check_bounds(&opts(fps, 0.2)).unwrap_err().to_string();
             assert_eq!(
                 e,
                 format!("--fps {shown}: expected a frame rate in [1, 120]")
             );
         }
         for (blend, shown) in [(1e9, "1000000000"), (-0.1, "-0.1"), (f32::INFINITY, "inf")] {
-            let e = check_bounds(&args(25.0, blend)).unwrap_err().to_string();
+            let e = check_bounds(&opts(25.0, blend)).unwrap_err().to_string();
             assert_eq!(e, format!("--blend {shown}: expected seconds in [0, 2]"));
         }
         // Checked before anything is read: the lexicon and word list here do not exist.
-        let e = build(&args(1e9, 0.2)).unwrap_err().to_string();
+        let e = build(&opts(1e9, 0.2)).unwrap_err().to_string();
         assert!(e.starts_with("--fps"), "{e}");
     }
 }

@@ -786,37 +786,6 @@ mod tests {
     }
 
     #[test]
-    fn render_writes_only_the_glb_when_asked_only_for_it() {
-        let dir = out_dir();
-        let path = dir.join("cse_b_lod0.glb");
-        // `render --pose CSE_B [--avatar assets/avatar.stga] --gltf PATH`, no --out.
-        let args = |avatar: bool, gltf: PathBuf| crate::render::Args {
-            pose: root()
-                .join("tests/fixtures/lexicon/cse/fs-stsdafad7fc279aada048e3402108d3c33f.pose"),
-            avatar: avatar.then(|| root().join("assets/avatar.stga")),
-            out: None,
-            gltf: Some(gltf),
-            png_dir: None,
-            width: 320,
-            height: 240,
-            lod: 0,
-            overlay: false,
-            lift_planar: Lift::Auto,
-            panels: crate::render::pipeline::Panels::Avatar,
-            allow_static: false,
-        };
-        crate::render::run(args(true, path.clone())).unwrap();
-        let g = gltf::Gltf::open(&path).unwrap();
-        assert_eq!(g.animations().count(), 1);
-        let e = format!(
-            "{:#}",
-            crate::render::run(args(false, dir.join("none.glb"))).unwrap_err()
-        );
-        assert!(e.contains("--gltf needs --avatar"), "{e}");
-        assert!(!dir.join("none.glb").exists());
-    }
-
-    #[test]
     fn unweighted_vertices_bind_to_the_armature_and_unused_ones_are_dropped() {
         let mesh = scene::SkinnedMesh {
             rest: vec![[0.0; 3], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [5.0; 3]],
