@@ -11,7 +11,7 @@ use host_tools::cmd;
     not(feature = "float"),
     command(
         after_help = "This is the lean build (sign, render, data, avatar, files): the float \
-        model's commands (train, infer, eval, forward, convert-weights, check, bench) need \
+        model's commands (train, infer, eval, forward, convert-weights, check, schema, bench) need \
         `cargo build --release -p host-tools --features float`."
     )
 )]
@@ -55,6 +55,10 @@ enum Command {
     #[cfg(feature = "float")]
     /// Check the int8 model file against its float checkpoint (teacher-forced and free-running).
     Check(cmd::check::Args),
+    /// The network's tensors for a config (name, dtype, shape), or its variant tables: what the
+    /// PyTorch trainer and the scripts read instead of keeping their own.
+    #[cfg(feature = "float")]
+    Schema(cmd::schema::Args),
     /// Make an Ed25519 key pair for signing model and avatar files (OUT.key secret, OUT.pub).
     Keygen(cmd::seal::KeygenArgs),
     /// Sign a model or avatar file with a content version, for devices that trust the key.
@@ -65,7 +69,7 @@ enum Command {
     /// Benchmarks (decode, skin).
     #[command(subcommand)]
     Bench(cmd::bench::Command),
-    /// A command of the float build (train, infer, eval, forward, convert-weights, check, bench),
+    /// A command of the float build (train, infer, eval, forward, convert-weights, check, schema, bench),
     /// which this lean build leaves out.
     #[cfg(not(feature = "float"))]
     #[command(external_subcommand)]
@@ -74,13 +78,14 @@ enum Command {
 
 /// The commands that need candle's float model, built only with the `float` feature.
 #[cfg(not(feature = "float"))]
-const FLOAT_COMMANDS: [&str; 7] = [
+const FLOAT_COMMANDS: [&str; 8] = [
     "train",
     "infer",
     "eval",
     "forward",
     "convert-weights",
     "check",
+    "schema",
     "bench",
 ];
 
@@ -122,6 +127,8 @@ fn main() {
         Command::Render(a) => cmd::render::run(a),
         #[cfg(feature = "float")]
         Command::Check(a) => cmd::check::run(a),
+        #[cfg(feature = "float")]
+        Command::Schema(a) => cmd::schema::run(a),
         Command::Keygen(a) => cmd::seal::keygen(a),
         Command::Seal(a) => cmd::seal::seal(a),
         Command::Verify(a) => cmd::seal::verify(a),

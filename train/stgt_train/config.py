@@ -9,16 +9,22 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+#: The network's tables as the Rust side defines them (`host-tools schema --variants --json`
+#: writes this file; a host-tools test keeps it equal to the export).
+NETWORK = json.loads(Path(__file__).with_name("network.json").read_text())
+
+
+def _branches(sub):
+    return None if sub is None else (sub["attention"], sub["gcn"])
+
+
 #: Variant -> (spatial branches, temporal branches) as (attention, GCN); `pt` has neither.
 BRANCHES = {
-    "pt": None,
-    "s-gsa+gcn": ((True, False), (False, True)),
-    "gcn+t-gsa": ((False, True), (True, False)),
-    "st-gsa": ((True, False), (True, False)),
-    "st-gsa+gcn": ((True, True), (True, True)),
+    name: None if v["spatial"] is None else (_branches(v["spatial"]), _branches(v["temporal"]))
+    for name, v in NETWORK["variants"].items()
 }
-GRAPHS = ("c", "c+m")
-BIAS_INITS = ("lsym", "adjacency", "zero")
+GRAPHS = tuple(NETWORK["graphs"])
+BIAS_INITS = tuple(NETWORK["bias_inits"])
 #: The optional weights of the training-only hand terms (`auxiliary.py`), all 0 by default.
 AUXILIARY = ("hand_bones", "letter_head", "back_translation")
 

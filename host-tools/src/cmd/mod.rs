@@ -20,6 +20,8 @@ pub mod import_avatar;
 pub mod infer;
 pub mod pose;
 pub mod render;
+#[cfg(feature = "float")]
+pub mod schema;
 pub mod seal;
 pub mod sign;
 #[cfg(feature = "float")]

@@ -15,11 +15,13 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use candle_core::{Device, Tensor};
 use stgt_core::graph::JOINTS;
+use stgt_core::model::schema::Presence;
 use stgt_core::model::{Leaf, TensorName, is_attention_scale, takes_input_scale};
+use stgt_weights::DType;
 use stgt_weights::model::{ModelConfig as FileConfig, ModelFile, NormPlacement, TensorData};
 
 use crate::model::checkpoint::{self, Meta};
-use crate::model::{Config, ModelConfig};
+use crate::model::{Config, ModelConfig, schema};
 use calibrate::Method;
 use quantize::WeightError;
 
@@ -135,31 +137,49 @@ pub fn build_from(
             .flatten_all()?
             .to_vec1()?
     };
-    let mut names: Vec<&String> = tensors_in.keys().collect();
-    names.sort();
-    let mut tensors = Vec::with_capacity(names.len());
+    // The network's table (stgt-core `model::schema`) says which tensors the file holds and how:
+    // the checkpoint's own, int8 where the table says so, and the attention scales it adds.
+    let table = schema::tensors(&schema::network(model, meta.vocab.len()));
+    let mut tensors = Vec::with_capacity(table.len());
     let mut errors = Vec::new();
-    for name in names {
-        let t = &tensors_in[name];
-        let values: Vec<f32> = t.flatten_all()?.to_vec1()?;
-        if let [rows, cols] = *t.dims()
-            && quantize::is_linear_weight(name, t.dims())
-        {
-            let (td, e) = quantize::linear(name, [rows, cols], &values)?;
-            tensors.push(td);
-            errors.push(e);
-        } else {
-            tensors.push(quantize::float(name, t.dims(), &values)?);
-        }
-        // Attention products multiply two activations: their static scales are one-element F32
-        // tensors beside the block's weights (stgt-core `model::name`), 0 until calibrated.
-        if let Some(prefix) = name.strip_suffix(".q.weight") {
-            for leaf in Leaf::ATTENTION_SCALES {
-                let scale = format!("{prefix}{}", leaf.suffix());
-                tensors.push(TensorData::f32(&scale, &[1], &[0.0]));
+    for spec in &table {
+        let name = spec.name.to_string();
+        if !spec.checkpoint() {
+            // Activation scales (and optional refine scales) are written by calibration; the
+            // attention scales are one-element F32 tensors, 0 until calibrated.
+            if spec.presence == Presence::Device {
+                tensors.push(TensorData::f32(&name, &[1], &[0.0]));
             }
+            continue;
+        }
+        let t = tensors_in
+            .get(&name)
+            .with_context(|| format!("missing tensor {name}"))?;
+        anyhow::ensure!(
+            t.dims() == spec.shape.dims(),
+            "tensor {name} has shape {:?}, the network's table {:?}",
+            t.dims(),
+            spec.shape.dims()
+        );
+        let values: Vec<f32> = t.flatten_all()?.to_vec1()?;
+        match (spec.dtype, t.dims()) {
+            (DType::I8, &[rows, cols]) => {
+                let (td, e) = quantize::linear(&name, [rows, cols], &values)?;
+                tensors.push(td);
+                errors.push(e);
+            }
+            _ => tensors.push(quantize::float(&name, t.dims(), &values)?),
         }
     }
+    if let Some(extra) = tensors_in
+        .keys()
+        .filter(|n| !table.iter().any(|t| t.checkpoint() && t.name.is(n)))
+        .min()
+    {
+        anyhow::bail!("tensor {extra} is not in the network's table for this config");
+    }
+    tensors.sort_by(|a, b| a.name.cmp(&b.name));
+    errors.sort_by(|a, b| a.name.cmp(&b.name));
     Ok((
         ModelFile {
             config,
@@ -191,7 +211,7 @@ pub fn correct_biases(
         let Some(prefix) = t.name.strip_suffix(".weight") else {
             continue;
         };
-        if t.dtype != stgt_weights::model::DType::I8 {
+        if t.dtype != DType::I8 {
             continue;
         }
         let (Some(mean), Some(w)) = (cal.input_mean(&t.name), tensors_in.get(&t.name)) else {
@@ -227,7 +247,7 @@ pub fn correct_biases(
             continue;
         };
         anyhow::ensure!(
-            t.dtype == stgt_weights::model::DType::F32 && t.data.len() == 4 * delta.len(),
+            t.dtype == DType::F32 && t.data.len() == 4 * delta.len(),
             "{bias}: expected {} f32 values",
             delta.len()
         );
@@ -469,7 +489,7 @@ mod tests {
         let (file, errors) = build_from(&cfg, &meta, &tensors, LIMITS).unwrap();
         let get = |n: &str| file.tensors.iter().find(|t| t.name == n).unwrap();
         let q = get("decoder.layers.0.temporal.attn.q.weight");
-        assert_eq!(q.dtype, stgt_weights::model::DType::I8);
+        assert_eq!(q.dtype, DType::I8);
         // All ones: scale 1/127, every value 127, no error.
         assert_eq!(q.scales, vec![1.0 / 127.0; 8]);
         assert!(q.data.iter().all(|&b| b as i8 == 127));
@@ -479,10 +499,7 @@ mod tests {
             (p.shape.as_slice(), p.data.as_slice()),
             (&[1u32][..], &[0u8; 4][..])
         );
-        assert_eq!(
-            get("decoder.layers.0.norm_s.weight").dtype,
-            stgt_weights::model::DType::F32
-        );
+        assert_eq!(get("decoder.layers.0.norm_s.weight").dtype, DType::F32);
         assert_eq!(file.config.vocab_size, 3);
         assert_eq!(file.laplacian_pe.len(), 50 * 4);
     }

@@ -17,12 +17,6 @@ pub struct WeightError {
     pub rel_rms: f64,
 }
 
-/// Whether a checkpoint tensor is stored as int8: linear weights, not LayerNorm γ (rank 1) and not
-/// the graph biases or buffers (added to logits or used as constants, kept in float).
-pub fn is_linear_weight(name: &str, dims: &[usize]) -> bool {
-    dims.len() == 2 && name.ends_with(".weight") && !name.starts_with("buffers.")
-}
-
 /// Quantises one linear weight `[out, in]`; the input scale is filled in by calibration.
 pub fn linear(name: &str, dims: [usize; 2], w: &[f32]) -> Result<(TensorData, WeightError)> {
     let [rows, cols] = dims;
@@ -89,18 +83,5 @@ mod tests {
             "{}",
             e.rel_rms
         );
-    }
-
-    #[test]
-    fn only_rank_two_weights_are_int8() {
-        assert!(is_linear_weight("decoder.joint_in.weight", &[64, 3]));
-        assert!(is_linear_weight("encoder.embed.weight", &[10, 64]));
-        assert!(!is_linear_weight("decoder.layers.0.norm_s.weight", &[64]));
-        assert!(!is_linear_weight(
-            "decoder.layers.0.spatial.bias",
-            &[4, 50, 50]
-        ));
-        assert!(!is_linear_weight("buffers.lsym", &[50, 50]));
-        assert!(!is_linear_weight("decoder.joint_in.bias", &[64]));
     }
 }

@@ -182,19 +182,22 @@ pub fn save(
     save_tensors(&dir.join(weights), &named_tensors(model))
 }
 
-/// Name → shape of every tensor a checkpoint of `config` with `vocab` must hold: exactly what the
-/// float model of that config registers (docs/TENSORS.md), so this check and the trainer can never
-/// disagree.
+/// Name → shape of every tensor a checkpoint of `config` with `vocab` must hold: the network's
+/// table (stgt-core `model::schema`), which the float model registers exactly (a test in
+/// [`super::schema`]) and the PyTorch trainer too, so this check and the trainers cannot disagree.
 pub fn expected(
     config: &ModelConfig,
     vocab: &[String],
 ) -> anyhow::Result<BTreeMap<String, Vec<usize>>> {
-    let device = Device::Cpu;
-    let buffers = Buffers::from_graph(config, &device)?;
-    let model = Stgt::new(config, vocab.to_vec(), buffers, 0, &device)?;
-    Ok(shapes(&model))
+    let net = super::schema::network(config, vocab.len());
+    Ok(super::schema::tensors(&net)
+        .iter()
+        .filter(|t| t.checkpoint())
+        .map(|t| (t.name.to_string(), t.shape.dims().to_vec()))
+        .collect())
 }
 
+/// Name → shape of every tensor `model` holds.
 fn shapes(model: &Stgt) -> BTreeMap<String, Vec<usize>> {
     named_tensors(model)
         .into_iter()

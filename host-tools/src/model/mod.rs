@@ -24,6 +24,7 @@ pub mod params;
 pub mod pe;
 pub mod pt;
 pub mod rows;
+pub mod schema;
 pub mod spatial;
 pub mod temporal;
 

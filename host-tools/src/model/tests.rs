@@ -28,7 +28,7 @@ fn vocab() -> Vec<String> {
     [PAD, "A", "B", "C"].iter().map(|s| s.to_string()).collect()
 }
 
-fn model(variant: DecoderVariant) -> Stgt {
+pub(crate) fn model(variant: DecoderVariant) -> Stgt {
     let dev = Device::Cpu;
     let cfg = tiny(variant);
     Stgt::new(
