@@ -326,7 +326,7 @@ impl Observer for MaxAbs {
     }
 }
 
-type Frame = [[f32; 3]; G];
+use stgt_core::graph::Frame;
 
 /// Teacher-forcing inputs: the rest frame, then frames near it.
 fn inputs(view: &ModelView<'_>, n: usize, seed: u64) -> Vec<Frame> {

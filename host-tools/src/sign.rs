@@ -55,7 +55,7 @@ pub const MAX_OUTPUT_FRAMES: usize = 30_000;
 pub const SPEED_RANGE: std::ops::RangeInclusive<f32> = 0.1..=10.0;
 
 /// One frame of 50 joints (image axes, shoulder widths: what the model and `.pose` files hold).
-pub type Joints = [[f32; 3]; JOINTS];
+pub use stgt_core::graph::Frame as Joints;
 
 /// The bundled int8 model, relative to the repository root ([`crate::input::bundled`]).
 pub const DEFAULT_MODEL: &str = "models/default.stgt";

@@ -30,7 +30,7 @@ fn cases() -> serde_json::Value {
     serde_json::from_str(&text).unwrap()
 }
 
-type Frame = [[f32; 3]; JOINTS];
+use stgt_core::graph::Frame;
 
 fn frames(v: &serde_json::Value) -> Vec<Frame> {
     v.as_array()

@@ -19,7 +19,7 @@ pub const BAR_MEAN_DEG: f64 = 3.0;
 pub const BAR_P95_DEG: f64 = 10.0;
 
 /// One pose frame in avatar axes; a missing joint is NaN.
-pub type Frame = [Vec3; JOINTS];
+pub use stgt_core::graph::Frame;
 
 /// The test pose for the top-4 measurement: every bone turned 0.44 rad (25°) about one fixed axis,
 /// a strong, reproducible deformation of every joint at once.

@@ -69,8 +69,7 @@ pub const FORMAT: &str = "stgt-recogniser";
 /// The config version this reader knows.
 pub const VERSION: u32 = 1;
 
-/// One frame of joints (`crate::eval::Frame`).
-type Frame = [[f32; 3]; JOINTS];
+use stgt_core::graph::Frame;
 /// One cleaned frame: (x, y) of each [`USED`] joint.
 pub type Points = [[f32; 2]; USED.len()];
 

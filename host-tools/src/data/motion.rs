@@ -15,7 +15,7 @@ use stgt_core::graph::{
 };
 
 /// Joint positions of one frame.
-pub type Frame = [[f32; 3]; JOINTS];
+pub use stgt_core::graph::Frame;
 
 /// A joint sequence with per-frame, per-joint confidence (1 known, 0 unknown).
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -45,7 +45,7 @@ pub(crate) use models::{Model, model_row};
 pub(crate) use table::{row_json, table};
 
 /// One frame of joints, in shoulder widths.
-pub type Frame = [[f32; 3]; JOINTS];
+pub use stgt_core::graph::Frame;
 
 /// What a method made for one word.
 #[derive(Debug, Clone, PartialEq, Default)]
