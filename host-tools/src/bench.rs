@@ -17,7 +17,7 @@ use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
 use stgt_core::raster::{Camera, Color, DrawStats, Target};
 use stgt_core::skin::Mat3x4;
 
-use crate::render::scene::{self, AvatarBuffers, SkinnedMesh, Work};
+use crate::render::scene::{self, SkinnedMesh, Work};
 use crate::render::synthetic;
 use stgt_weights::avatar::AvatarView;
 
@@ -125,7 +125,7 @@ pub fn bench_avatar(
         .map(|lod| {
             let plan = FramePlan::for_avatar(view, lod, a.width, a.height)
                 .with_context(|| format!("level of detail {lod} at {}x{}", a.width, a.height))?;
-            Ok(AvatarBuffers::new(&plan))
+            Ok(scene::avatar_buffers(&plan))
         })
         .collect::<Result<Vec<_>>>()?;
     let mut pipes = stores

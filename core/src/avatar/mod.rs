@@ -34,7 +34,7 @@ mod storage;
 
 pub use framing::{Fit, Framing, Landmarks, framed};
 pub use pose::Poser;
-pub use storage::Storage;
+pub use storage::{StaticStorage, Storage};
 
 use stgt_weights::avatar::{AvatarView, LevelView, NORMAL_BYTES, POSITION_BYTES, TRIANGLE_BYTES};
 

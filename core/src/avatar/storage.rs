@@ -1,4 +1,5 @@
-//! Owned, fixed-capacity memory behind [`Buffers`], for a firmware's `static`.
+//! Owned memory behind [`Buffers`]: the one owning type, for a firmware's `static` (fixed arrays,
+//! [`StaticStorage`]) and for a host (vectors sized by a [`super::FramePlan`]) alike.
 
 use super::{Buffers, Poser};
 use crate::math::Vec3;
@@ -12,23 +13,28 @@ const BLANK: ScreenVertex = ScreenVertex {
     valid: false,
 };
 
-/// The buffers of a [`super::Pipeline`] for a level of at most `V` vertices and `C` chunks of
-/// triangles (`raster::chunk_count` of its triangle count), with room for `N` derived rest
-/// normals (0 for an avatar file with normals), all zero, so a `static` of it lands
-/// in `.bss` and costs no flash. Check the capacities against [`super::FramePlan::for_avatar`] at
-/// start-up: [`super::Pipeline::start`] rejects buffers that are too small with a typed error
-/// either way.
+/// The buffers of a [`super::Pipeline`], owned: derived rest normals `R`, posed positions and
+/// normals `P`, projected vertices `S` and the triangle chunks' row ranges `C`, each anything
+/// that lends a mutable slice (an array, a `Vec`), and the IK state. Check the capacities against
+/// [`super::FramePlan::for_avatar`] at start-up: [`super::Pipeline::start`] rejects buffers that
+/// are too small with a typed error either way.
 #[derive(Debug)]
-pub struct Storage<const V: usize, const C: usize, const N: usize> {
-    rest_normals: [Vec3; N],
-    posed: [Vec3; V],
-    posed_normals: [Vec3; V],
-    scratch: [ScreenVertex; V],
-    chunk_rows: [[i16; 2]; C],
+pub struct Storage<R, P, S, C> {
+    rest_normals: R,
+    posed: P,
+    posed_normals: P,
+    scratch: S,
+    chunk_rows: C,
     poser: Poser,
 }
 
-impl<const V: usize, const C: usize, const N: usize> Storage<V, C, N> {
+/// [`Storage`] in fixed arrays for a level of at most `V` vertices and `C` chunks of triangles
+/// (`raster::chunk_count` of its triangle count), with room for `N` derived rest normals (0 for
+/// an avatar file with normals), all zero, so a `static` of it lands in `.bss` and costs no flash.
+pub type StaticStorage<const V: usize, const C: usize, const N: usize> =
+    Storage<[Vec3; N], [Vec3; V], [ScreenVertex; V], [[i16; 2]; C]>;
+
+impl<const V: usize, const C: usize, const N: usize> StaticStorage<V, C, N> {
     /// All zero.
     pub const fn new() -> Self {
         Storage {
@@ -40,22 +46,48 @@ impl<const V: usize, const C: usize, const N: usize> Storage<V, C, N> {
             poser: Poser::new(),
         }
     }
+}
+
+impl<const V: usize, const C: usize, const N: usize> Default for StaticStorage<V, C, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<R, P, S, C> Storage<R, P, S, C>
+where
+    R: AsMut<[Vec3]>,
+    P: AsMut<[Vec3]>,
+    S: AsMut<[ScreenVertex]>,
+    C: AsMut<[[i16; 2]]>,
+{
+    /// Storage over these arrays (a host's vectors of a plan's sizes) with a fresh IK state.
+    pub fn from_parts(
+        rest_normals: R,
+        posed: P,
+        posed_normals: P,
+        scratch: S,
+        chunk_rows: C,
+    ) -> Self {
+        Storage {
+            rest_normals,
+            posed,
+            posed_normals,
+            scratch,
+            chunk_rows,
+            poser: Poser::new(),
+        }
+    }
 
     /// The buffers, borrowed from this storage.
     pub fn buffers(&mut self) -> Buffers<'_> {
         Buffers {
-            rest_normals: &mut self.rest_normals,
-            posed: &mut self.posed,
-            posed_normals: &mut self.posed_normals,
-            scratch: &mut self.scratch,
-            chunk_rows: &mut self.chunk_rows,
+            rest_normals: self.rest_normals.as_mut(),
+            posed: self.posed.as_mut(),
+            posed_normals: self.posed_normals.as_mut(),
+            scratch: self.scratch.as_mut(),
+            chunk_rows: self.chunk_rows.as_mut(),
             poser: &mut self.poser,
         }
-    }
-}
-
-impl<const V: usize, const C: usize, const N: usize> Default for Storage<V, C, N> {
-    fn default() -> Self {
-        Self::new()
     }
 }

@@ -101,7 +101,7 @@ fn the_plan_is_the_bundled_avatars_size() {
     );
     // The owning storage holds exactly the plan's bytes and the poser.
     assert_eq!(
-        size_of::<Storage<13_524, 1_690, 0>>(),
+        size_of::<StaticStorage<13_524, 1_690, 0>>(),
         plan.mesh_bytes() + size_of::<Poser>()
     );
 }

@@ -172,7 +172,7 @@ pub fn draw_lod_marked(
 /// what a firmware reserves at link time (a file with normals needs no derived-normal buffer).
 #[derive(Debug)]
 pub struct Storage {
-    mesh: pipeline::Storage<MAX_VERTICES, { raster::chunk_count(MAX_TRIANGLES) }, 0>,
+    mesh: pipeline::StaticStorage<MAX_VERTICES, { raster::chunk_count(MAX_TRIANGLES) }, 0>,
     color: [u16; WIDTH * BAND_ROWS],
     depth: [u16; WIDTH * BAND_ROWS],
 }
@@ -181,7 +181,7 @@ impl Storage {
     /// All zero, so a `static` of it costs no flash.
     pub const fn new() -> Self {
         Storage {
-            mesh: pipeline::Storage::new(),
+            mesh: pipeline::StaticStorage::new(),
             color: [0; WIDTH * BAND_ROWS],
             depth: [0; WIDTH * BAND_ROWS],
         }

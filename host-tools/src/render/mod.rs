@@ -276,7 +276,7 @@ mod tests {
                 let (targets, _) = lift_clip(&view, &clip.frames, Lift::Auto);
                 for lod in 0..view.lod_count() {
                     let plan = stgt_core::avatar::FramePlan::for_avatar(&view, lod, w, h).unwrap();
-                    let mut buffers = AvatarBuffers::new(&plan);
+                    let mut buffers = avatar_buffers(&plan);
                     let mut avatar =
                         stgt_core::avatar::Pipeline::start(&view, lod, buffers.buffers()).unwrap();
                     let camera = pipeline::fit_clip(&mut avatar, &targets, w, h).unwrap();
@@ -333,7 +333,7 @@ mod tests {
         let (targets, lifted) = lift_clip(&view, &clip.frames, Lift::Auto);
         assert!(lifted);
         let plan = stgt_core::avatar::FramePlan::for_avatar(&view, 0, w, h).unwrap();
-        let mut buffers = AvatarBuffers::new(&plan);
+        let mut buffers = avatar_buffers(&plan);
         let mut avatar = stgt_core::avatar::Pipeline::start(&view, 0, buffers.buffers()).unwrap();
         let camera = pipeline::fit_clip(&mut avatar, &targets, w, h).unwrap();
         let f = 12;
@@ -378,7 +378,7 @@ mod tests {
         let mut measured = Vec::new();
         for lod in [0, lowest] {
             let plan = stgt_core::avatar::FramePlan::for_avatar(&view, lod, w, h).unwrap();
-            let mut buffers = AvatarBuffers::new(&plan);
+            let mut buffers = avatar_buffers(&plan);
             let mut avatar =
                 stgt_core::avatar::Pipeline::start(&view, lod, buffers.buffers()).unwrap();
             for t in &targets[..=12] {

@@ -18,7 +18,7 @@ use stgt_weights::avatar::AvatarView;
 
 use crate::output::{AnimationSink, PngSink};
 
-use super::scene::{self, AvatarBuffers, Panel, Skeleton, draw_skeleton};
+use super::scene::{self, Panel, Skeleton, draw_skeleton};
 use super::{Clip, Lift, compose, framing_bounds, lift_clip, skeleton_groups};
 
 /// Which panels each image holds, left to right.
@@ -124,7 +124,7 @@ pub fn draw(
         view.lod_count()
     );
     let plan = FramePlan::for_avatar(view, opts.lod, w, h).context("avatar buffers")?;
-    let mut buffers = AvatarBuffers::new(&plan);
+    let mut buffers = scene::avatar_buffers(&plan);
     let mut avatar = Pipeline::start(view, opts.lod, buffers.buffers()).context("avatar")?;
     let camera = fit_clip(&mut avatar, &targets, w, h)?;
     // Pass 2: the same poses from a fresh IK state (deterministic), drawn.
@@ -178,7 +178,7 @@ pub fn camera_for(
     height: usize,
 ) -> Result<Camera> {
     let plan = FramePlan::for_avatar(view, 0, width, height).context("avatar buffers")?;
-    let mut buffers = AvatarBuffers::new(&plan);
+    let mut buffers = scene::avatar_buffers(&plan);
     let mut avatar = Pipeline::start(view, 0, buffers.buffers()).context("avatar")?;
     fit_clip(&mut avatar, targets, width, height)
 }

@@ -3,7 +3,7 @@
 //! skeleton panel, drawn exactly as a device would, into RGB888 buffers.
 
 use anyhow::{Context, Result};
-use stgt_core::avatar::{Buffers, FramePlan, Poser, draw_posed};
+use stgt_core::avatar::{FramePlan, Storage, draw_posed};
 use stgt_core::raster::{
     Bounds, Camera, Color, DrawStats, ScreenVertex, Target, draw_lines, draw_points,
 };
@@ -11,43 +11,20 @@ use stgt_core::skin::{Mat3x4, Mesh, RestNormals, RestPositions};
 
 pub use stgt_core::avatar::{BACKGROUND, SHADING, SKIN};
 
-/// Host memory for one `stgt_core::avatar::Pipeline`, sized by its plan: what a firmware puts in
-/// `static`s (`stgt_core::avatar::Storage`).
-#[derive(Debug)]
-pub struct AvatarBuffers {
-    rest_normals: Vec<[f32; 3]>,
-    posed: Vec<[f32; 3]>,
-    posed_normals: Vec<[f32; 3]>,
-    scratch: Vec<ScreenVertex>,
-    chunk_rows: Vec<[i16; 2]>,
-    poser: Box<Poser>,
-}
+/// Host memory for one `stgt_core::avatar::Pipeline`: core's owning [`Storage`] over vectors
+/// (a firmware puts the same type over fixed arrays in a `static`).
+pub type AvatarBuffers = Storage<Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<ScreenVertex>, Vec<[i16; 2]>>;
 
-impl AvatarBuffers {
-    /// Buffers of exactly the plan's sizes.
-    pub fn new(plan: &FramePlan) -> AvatarBuffers {
-        let v = plan.vertices;
-        AvatarBuffers {
-            rest_normals: vec![[0.0; 3]; plan.derived_normals],
-            posed: vec![[0.0; 3]; v],
-            posed_normals: vec![[0.0; 3]; v],
-            scratch: vec![ScreenVertex::default(); v],
-            chunk_rows: vec![[0; 2]; plan.chunks],
-            poser: Box::default(),
-        }
-    }
-
-    /// The core's view of these buffers.
-    pub fn buffers(&mut self) -> Buffers<'_> {
-        Buffers {
-            rest_normals: &mut self.rest_normals,
-            posed: &mut self.posed,
-            posed_normals: &mut self.posed_normals,
-            scratch: &mut self.scratch,
-            chunk_rows: &mut self.chunk_rows,
-            poser: &mut self.poser,
-        }
-    }
+/// [`AvatarBuffers`] of exactly the plan's sizes.
+pub fn avatar_buffers(plan: &FramePlan) -> AvatarBuffers {
+    let v = plan.vertices;
+    Storage::from_parts(
+        vec![[0.0; 3]; plan.derived_normals],
+        vec![[0.0; 3]; v],
+        vec![[0.0; 3]; v],
+        vec![ScreenVertex::default(); v],
+        vec![[0; 2]; plan.chunks],
+    )
 }
 
 /// A skinned mesh held by the host: dequantised rest positions, rest normals, influences and the
