@@ -9,10 +9,11 @@
 //! Seeds: `fuzz/corpus/avatar_file/`, written by the host-tools test `writes_the_avatar_fuzz_seeds`.
 #![no_main]
 
+use host_tools::render::scene;
 use libfuzzer_sys::fuzz_target;
-use stgt_core::avatar::{Buffers, Fit, FramePlan, Framing, Pipeline, Poser};
+use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
 use stgt_core::ik::{self, IkState};
-use stgt_core::raster::{Color, ScreenVertex, Target};
+use stgt_core::raster::{Color, Target};
 use stgt_weights::avatar::{self, AvatarView, INFLUENCES, JOINTS, LevelView, WEIGHT_SUM};
 use stgt_weights::envelope::{HEADER_LEN, seal};
 
@@ -71,25 +72,8 @@ fn check(data: &[u8]) {
     let (w, h, rows) = (32, 24, 5);
     for l in 0..a.lod_count() {
         let plan = FramePlan::for_avatar(&a, l, w, h).unwrap();
-        let v = plan.vertices;
-        let mut rest_normals = vec![[0.0f32; 3]; plan.derived_normals];
-        let (mut posed, mut posed_normals) = (vec![[0.0f32; 3]; v], vec![[0.0f32; 3]; v]);
-        let mut scratch = vec![ScreenVertex::default(); v];
-        let mut chunk_rows = vec![[0i16; 2]; plan.chunks];
-        let mut poser = Box::new(Poser::new());
-        let mut p = Pipeline::start(
-            &a,
-            l,
-            Buffers {
-                rest_normals: &mut rest_normals,
-                posed: &mut posed,
-                posed_normals: &mut posed_normals,
-                scratch: &mut scratch,
-                chunk_rows: &mut chunk_rows,
-                poser: &mut poser,
-            },
-        )
-        .unwrap();
+        let mut buffers = scene::avatar_buffers(&plan);
+        let mut p = Pipeline::start(&a, l, buffers.buffers()).unwrap();
         p.pose(&joints).unwrap();
         let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
         p.fit(&mut fit);
