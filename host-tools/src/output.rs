@@ -15,9 +15,10 @@
 //! or a socket is refused.
 
 mod palette;
+pub mod rgb;
 
 use anyhow::{Context, Result};
-use image::RgbImage;
+pub use rgb::{Rgb, RgbImage};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -645,11 +646,9 @@ impl PngSink {
     /// Writes the next frame into the staging folder.
     pub fn push(&mut self, frame: &RgbImage) -> Result<()> {
         let p = self.staging()?.join(frame_name(self.next));
-        frame
-            .save_with_format(&p, image::ImageFormat::Png)
-            .with_context(|| {
-                format!("writing {}", self.dir.join(frame_name(self.next)).display())
-            })?;
+        frame.save_png(&p).with_context(|| {
+            format!("writing {}", self.dir.join(frame_name(self.next)).display())
+        })?;
         self.next += 1;
         Ok(())
     }
@@ -811,7 +810,7 @@ mod tests {
         let mut g = GifSink::create(&gif, 12.5).unwrap();
         let mut p = PngSink::create(&pngs).unwrap();
         for i in 0..3u8 {
-            let img = RgbImage::from_pixel(8, 6, image::Rgb([i * 80, 0, 0]));
+            let img = RgbImage::from_pixel(8, 6, Rgb([i * 80, 0, 0]));
             g.push(&img).unwrap();
             p.push(&img).unwrap();
         }

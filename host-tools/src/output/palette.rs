@@ -11,7 +11,7 @@
 
 use std::collections::HashMap;
 
-use image::RgbImage;
+use super::RgbImage;
 
 /// Colours in a GIF palette.
 pub const COLOURS: usize = 256;
@@ -97,13 +97,14 @@ fn nearest(palette: &[[u8; 3]], c: [u8; 3]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::output::Rgb;
 
     /// A frame like the avatar's: a dark background, a shaded shirt and skin filling most of it,
     /// and a small patch of lip colour.
     fn frame() -> RgbImage {
         RgbImage::from_fn(320, 240, |x, y| {
             let t = (x + y) as f32 / 560.0;
-            let shade = |c: [f32; 3]| image::Rgb(c.map(|v| (v * (0.55 + 0.45 * t)) as u8));
+            let shade = |c: [f32; 3]| Rgb(c.map(|v| (v * (0.55 + 0.45 * t)) as u8));
             if (150..166).contains(&x) && (70..80).contains(&y) {
                 shade([190.0, 105.0, 94.0])
             } else if y < 120 && (100..220).contains(&x) {
@@ -111,7 +112,7 @@ mod tests {
             } else if y >= 120 && (60..260).contains(&x) {
                 shade([40.0, 70.0, 200.0])
             } else {
-                image::Rgb([24, 24, 30])
+                Rgb([24, 24, 30])
             }
         })
     }
@@ -139,7 +140,7 @@ mod tests {
 
     #[test]
     fn few_colours_are_kept_exactly() {
-        let f = RgbImage::from_fn(8, 8, |x, _| image::Rgb([x as u8 * 30, 0, 0]));
+        let f = RgbImage::from_fn(8, 8, |x, _| Rgb([x as u8 * 30, 0, 0]));
         let (palette, pixels) = quantize(&f);
         for (i, p) in f.pixels().enumerate() {
             let k = usize::from(pixels[i]) * 3;

@@ -12,8 +12,8 @@ pub mod synthetic;
 
 use std::path::Path;
 
+use crate::output::{Rgb, RgbImage};
 use anyhow::{Context, Result};
-use image::RgbImage;
 
 use scene::{EdgeGroup, Panel};
 use stgt_core::graph::JOINTS;
@@ -196,7 +196,7 @@ pub fn compose(panels: &[&Panel]) -> RgbImage {
         for y in 0..p.height {
             let row = &p.rgb[3 * y * p.width..3 * (y + 1) * p.width];
             for (x, px) in row.chunks_exact(3).enumerate() {
-                img.put_pixel((x0 + x) as u32, y as u32, image::Rgb([px[0], px[1], px[2]]));
+                img.put_pixel((x0 + x) as u32, y as u32, Rgb([px[0], px[1], px[2]]));
             }
         }
         x0 += p.width;

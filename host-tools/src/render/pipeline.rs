@@ -10,8 +10,8 @@
 
 use std::path::Path;
 
+use crate::output::RgbImage;
 use anyhow::{Context, Result};
-use image::RgbImage;
 use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
 use stgt_core::raster::Camera;
 use stgt_weights::avatar::AvatarView;

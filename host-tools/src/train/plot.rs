@@ -7,7 +7,7 @@
 
 use std::sync::OnceLock;
 
-use image::{ImageFormat, RgbImage};
+use crate::output::RgbImage;
 use plotters::prelude::*;
 use plotters::style::{FontStyle, register_font};
 
@@ -99,9 +99,7 @@ pub fn loss_png(train: &[(usize, f32)], dev: &[(usize, f32)]) -> anyhow::Result<
     }
     let img = RgbImage::from_raw(W, H, rgb)
         .ok_or_else(|| anyhow::anyhow!("the loss plot buffer is not {W}x{H} RGB"))?;
-    let mut bytes = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut bytes, ImageFormat::Png)?;
-    Ok(bytes.into_inner())
+    img.png()
 }
 
 #[cfg(test)]
