@@ -171,11 +171,12 @@ pub fn build_from(
             _ => tensors.push(quantize::float(&name, t.dims(), &values)?),
         }
     }
-    if let Some(extra) = tensors_in
-        .keys()
-        .filter(|n| !table.iter().any(|t| t.checkpoint() && t.name.is(n)))
-        .min()
-    {
+    let known: std::collections::HashSet<String> = table
+        .iter()
+        .filter(|t| t.checkpoint())
+        .map(|t| t.name.to_string())
+        .collect();
+    if let Some(extra) = tensors_in.keys().filter(|n| !known.contains(*n)).min() {
         anyhow::bail!("tensor {extra} is not in the network's table for this config");
     }
     tensors.sort_by(|a, b| a.name.cmp(&b.name));
@@ -391,7 +392,6 @@ mod tests {
         };
         let vocab: Vec<String> = ["<pad>", "A", "B"].map(String::from).to_vec();
         let tensors = checkpoint::expected(&cfg, &vocab)
-            .unwrap()
             .into_iter()
             .map(|(n, s)| {
                 let t = Tensor::ones(s.as_slice(), CDType::F32, &Device::Cpu).unwrap();
@@ -581,7 +581,6 @@ mod tests {
             ((seed >> 33) as f32 / (1u64 << 31) as f32) - 0.5
         };
         let tensors: HashMap<String, Tensor> = checkpoint::expected(&cfg, &meta.vocab)
-            .unwrap()
             .into_iter()
             .map(|(n, s)| {
                 let len: usize = s.iter().product();

@@ -168,8 +168,10 @@ pub fn save(
     let origin = dir.join(weights).display().to_string();
     meta.validate()
         .with_context(|| format!("{origin}: invalid meta"))?;
-    let tensors: HashMap<String, Tensor> = named_tensors(model).into_iter().collect();
-    check(&shapes(model), &tensors, &origin).context("refusing to save the checkpoint")?;
+    let named = named_tensors(model);
+    let tensors: HashMap<String, Tensor> = named.iter().cloned().collect();
+    check(&expected(&config.model, &meta.vocab), &tensors, &origin)
+        .context("refusing to save the checkpoint")?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     crate::output::write_atomic(
         &dir.join("config.json"),
@@ -179,29 +181,18 @@ pub fn save(
         &dir.join("meta.json"),
         serde_json::to_string_pretty(meta)?.as_bytes(),
     )?;
-    save_tensors(&dir.join(weights), &named_tensors(model))
+    save_tensors(&dir.join(weights), &named)
 }
 
 /// Name → shape of every tensor a checkpoint of `config` with `vocab` must hold: the network's
 /// table (stgt-core `model::schema`), which the float model registers exactly (a test in
 /// [`super::schema`]) and the PyTorch trainer too, so this check and the trainers cannot disagree.
-pub fn expected(
-    config: &ModelConfig,
-    vocab: &[String],
-) -> anyhow::Result<BTreeMap<String, Vec<usize>>> {
+pub fn expected(config: &ModelConfig, vocab: &[String]) -> BTreeMap<String, Vec<usize>> {
     let net = super::schema::network(config, vocab.len());
-    Ok(super::schema::tensors(&net)
+    super::schema::tensors(&net)
         .iter()
         .filter(|t| t.checkpoint())
         .map(|t| (t.name.to_string(), t.shape.dims().to_vec()))
-        .collect())
-}
-
-/// Name → shape of every tensor `model` holds.
-fn shapes(model: &Stgt) -> BTreeMap<String, Vec<usize>> {
-    named_tensors(model)
-        .into_iter()
-        .map(|(n, t)| (n, t.dims().to_vec()))
         .collect()
 }
 
@@ -315,7 +306,7 @@ pub fn load_checked(
         device,
     )
     .with_context(|| format!("{}: building the model of its config", dir.display()))?;
-    check(&shapes(&model), &tensors, &origin)?;
+    check(&expected(&config.model, &meta.vocab), &tensors, &origin)?;
     assign(&model, &tensors, &path)?;
     Ok((model, config, meta, tensors))
 }
@@ -363,7 +354,7 @@ mod tests {
 
     #[test]
     fn the_expected_set_has_the_documented_shapes() {
-        let exp = expected(&tiny(), &vocab()).unwrap();
+        let exp = expected(&tiny(), &vocab());
         assert_eq!(exp["encoder.embed.weight"], [3, 8]);
         assert_eq!(exp["decoder.layers.0.spatial.bias"], [2, 50, 50]);
         assert_eq!(exp["decoder.layers.0.temporal.bias"], [2, 8]);
@@ -376,7 +367,7 @@ mod tests {
 
     #[test]
     fn a_missing_tensor_is_named_with_its_shape() {
-        let exp = expected(&tiny(), &vocab()).unwrap();
+        let exp = expected(&tiny(), &vocab());
         let mut set = full_set(&exp);
         set.remove("decoder.layers.0.ffn.fc2.weight");
         let e = check(&exp, &set, "ckpt").unwrap_err().to_string();
@@ -388,7 +379,7 @@ mod tests {
 
     #[test]
     fn a_misshaped_tensor_is_named_with_both_shapes() {
-        let exp = expected(&tiny(), &vocab()).unwrap();
+        let exp = expected(&tiny(), &vocab());
         let mut set = full_set(&exp);
         set.insert(
             "decoder.layers.0.cross_attn.q.weight".into(),
@@ -403,7 +394,7 @@ mod tests {
 
     #[test]
     fn an_extra_tensor_is_named_with_its_shape() {
-        let exp = expected(&tiny(), &vocab()).unwrap();
+        let exp = expected(&tiny(), &vocab());
         let mut set = full_set(&exp);
         set.insert(
             "decoder.layers.1.norm_f.weight".into(),
