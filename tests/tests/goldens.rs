@@ -52,7 +52,7 @@ fn model_file(variant: DecoderVariant) -> Vec<u8> {
     let cfg = config(variant);
     let mut vocab = vec!["<pad>".to_string()];
     vocab.extend(('A'..='Z').map(String::from));
-    let expected = checkpoint::expected(&cfg, &vocab).unwrap();
+    let expected = checkpoint::expected(&cfg, &vocab);
     let graph = Buffers::from_graph(&cfg, &Device::Cpu).unwrap();
     let mut rng = Rng::new(0x5EED_0004);
     let mut tensors = HashMap::new();
