@@ -35,6 +35,41 @@ fn the_device_path_makes_no_heap_allocation_and_the_report_says_what_fits() {
 }
 
 #[test]
+fn an_sdram_variant_holds_the_display_framebuffers_there_and_checks_them() {
+    let m = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
+    let (alone, board) = (
+        profile::find("stm32h7").unwrap(),
+        profile::find("stm32h7-sdram").unwrap(),
+    );
+    let (a, b) = (Estimate::new(&m, alone), Estimate::new(&m, board));
+    // The same part: the same SRAM need and the same time; the display's two frames are extra.
+    assert_eq!((a.ram, a.sdram, a.cycles), (b.ram, 0, b.cycles));
+    assert_eq!(b.sdram, 2 * 320 * 240 * 2);
+    assert!(
+        b.to_string().contains("SDRAM: 307200 bytes of 33554432"),
+        "{b}"
+    );
+    assert!(!a.to_string().contains("SDRAM"), "{a}");
+    assert!(
+        b.json(None)
+            .contains("\"sdram\":{\"total\":307200,\"available\":33554432}")
+    );
+    assert!(a.json(None).contains("\"sdram\":null"));
+    // A board whose SDRAM cannot hold them is told so.
+    let small = Profile {
+        sdram: Some(64 << 10),
+        ..*board
+    };
+    let line = Estimate::new(&m, &small).overflow_line().unwrap();
+    assert!(line.contains("SDRAM needs 307200 bytes"), "{line}");
+    assert!(
+        budget::markdown_row(&Estimate::new(&m, board)).contains("+ SDRAM 300 KiB of 32768 KiB"),
+        "{}",
+        budget::markdown_row(&b)
+    );
+}
+
+#[test]
 fn an_allocation_on_the_device_path_fails_the_run() {
     let mut m = budget::measure(MODELS[0], None, "BERLIN", smallest_lod()).unwrap();
     // What `measure` does around the device path, with a path that allocates on purpose.

@@ -40,6 +40,11 @@ pub struct Profile {
     pub ram: usize,
     /// Flash for code and read-only data, bytes; `None` where storage is a file system.
     pub flash: Option<usize>,
+    /// External SDRAM of the board, bytes, where the display's framebuffers live (an LCD
+    /// controller scans a whole frame out of it; each band is copied there as it is finished);
+    /// `None` for the part alone, whose display keeps its own frame memory (an SPI or 8080
+    /// panel that takes the bands).
+    pub sdram: Option<usize>,
     /// The cost model of its core.
     pub cost: CostModel,
 }
@@ -104,8 +109,33 @@ const CORTEX_A53: CostModel = CostModel {
              sustained assumed; 2 f32 lanes/cycle",
 };
 
-/// The profiles `--profile` knows, smallest first.
-pub const PROFILES: [Profile; 4] = [
+const STM32H7: Profile = Profile {
+    name: "stm32h7",
+    part: "STM32H7-class Cortex-M7, 480 MHz, 1 MiB SRAM, 2 MiB flash",
+    clock_hz: 480_000_000,
+    cores: 1,
+    ram: MIB,
+    flash: Some(2 * MIB),
+    sdram: None,
+    cost: CORTEX_M7,
+};
+
+const IMXRT1170: Profile = Profile {
+    name: "imxrt1170",
+    // The RT1170 has no internal flash; 16 MiB of external QSPI NOR is an assumption (a common
+    // board size), stated in the part line.
+    part: "i.MX RT1170-class Cortex-M7, 1 GHz, 2 MiB SRAM, 16 MiB external QSPI flash (assumed)",
+    clock_hz: 1_000_000_000,
+    cores: 1,
+    ram: 2 * MIB,
+    flash: Some(16 * MIB),
+    sdram: None,
+    cost: CORTEX_M7,
+};
+
+/// The profiles `--profile` knows, smallest first; a `-sdram` variant is its part on a board
+/// with external SDRAM for the display, as the vendors' own display boards have it.
+pub const PROFILES: [Profile; 6] = [
     Profile {
         name: "stm32f4",
         part: "STM32F407-class Cortex-M4F, 168 MHz, 192 KiB SRAM, 1 MiB flash",
@@ -113,27 +143,27 @@ pub const PROFILES: [Profile; 4] = [
         cores: 1,
         ram: 192 * KIB,
         flash: Some(MIB),
+        sdram: None,
         cost: CORTEX_M4,
     },
+    STM32H7,
     Profile {
-        name: "stm32h7",
-        part: "STM32H7-class Cortex-M7, 480 MHz, 1 MiB SRAM, 2 MiB flash",
-        clock_hz: 480_000_000,
-        cores: 1,
-        ram: MIB,
-        flash: Some(2 * MIB),
-        cost: CORTEX_M7,
+        name: "stm32h7-sdram",
+        // STM32H747I-DISCO: a 256-Mbit SDRAM on the FMC beside its 4" LCD (ST UM2411).
+        part: "STM32H7-class Cortex-M7, 480 MHz, 1 MiB SRAM, 2 MiB flash, 32 MiB external SDRAM \
+               on the FMC for the display (as on the STM32H747I-DISCO)",
+        sdram: Some(32 * MIB),
+        ..STM32H7
     },
+    IMXRT1170,
     Profile {
-        name: "imxrt1170",
-        // The RT1170 has no internal flash; 16 MiB of external QSPI NOR is an assumption (a common
-        // board size), stated in the part line.
-        part: "i.MX RT1170-class Cortex-M7, 1 GHz, 2 MiB SRAM, 16 MiB external QSPI flash (assumed)",
-        clock_hz: 1_000_000_000,
-        cores: 1,
-        ram: 2 * MIB,
-        flash: Some(16 * MIB),
-        cost: CORTEX_M7,
+        name: "imxrt1170-sdram",
+        // MIMXRT1170-EVKB: two 256-Mbit SDRAMs (W9825G6KH) on the SEMC (NXP's board notes).
+        part: "i.MX RT1170-class Cortex-M7, 1 GHz, 2 MiB SRAM, 16 MiB external QSPI flash \
+               (assumed), 64 MiB external SDRAM on the SEMC for the display (as on the \
+               MIMXRT1170-EVKB)",
+        sdram: Some(64 * MIB),
+        ..IMXRT1170
     },
     Profile {
         name: "pi-zero-2w",
@@ -142,6 +172,7 @@ pub const PROFILES: [Profile; 4] = [
         cores: 4,
         ram: 512 * MIB,
         flash: None,
+        sdram: None,
         cost: CORTEX_A53,
     },
 ];

@@ -105,7 +105,8 @@ pub fn beside_qemu(e: &Estimate<'_>, q: &Counts) -> Result<String, String> {
 pub fn qemu_table(measured: &[Measured], counts: &[Counts]) -> Result<String, String> {
     let m7: Vec<&Profile> = crate::profile::PROFILES
         .iter()
-        .filter(|p| on_m7(p))
+        // A `-sdram` variant runs the same code at the same clock: no column of its own.
+        .filter(|p| on_m7(p) && p.sdram.is_none())
         .collect();
     let mut out =
         String::from("| model | LOD | decoder start | decoded frame (mean) | drawn frame |");

@@ -15,6 +15,10 @@ use crate::profile::Profile;
 /// One decoded frame kept for playback (50 joints × 3 f32), when the word is decoded ahead.
 const FRAME_BYTES: usize = stgt_core::graph::JOINTS * 3 * 4;
 
+/// The display framebuffers a board with SDRAM keeps there: two 320×240 RGB565 frames, one
+/// scanned out by the LCD controller while the bands of the next are copied into the other.
+pub const DISPLAY_FRAMEBUFFERS: usize = 2 * WIDTH * HEIGHT * 2;
+
 /// Avatar working memory per vertex of a level (`FramePlan::mesh_bytes` of one vertex), for
 /// saying how many vertices the rest of a part's RAM leaves room for.
 fn bytes_per_vertex() -> usize {
@@ -51,7 +55,7 @@ pub enum Playback {
 /// Something the profile cannot hold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Overflow {
-    /// `flash` or `RAM`.
+    /// `flash`, `RAM` or `SDRAM`.
     pub what: &'static str,
     /// Bytes needed and what they are.
     pub needed: usize,
@@ -86,6 +90,8 @@ pub struct Estimate<'a> {
     pub flash: usize,
     /// RAM needed: the sum of [`Estimate::ram_parts`].
     pub ram: usize,
+    /// External SDRAM needed ([`DISPLAY_FRAMEBUFFERS`]) where the profile has it, else 0.
+    pub sdram: usize,
     /// What the RAM holds, each part once: the report, its JSON and the overflow line all list
     /// these, so their sums agree.
     pub ram_parts: RamParts,
@@ -216,6 +222,21 @@ impl<'a> Estimate<'a> {
                 );
             }
         }
+        let sdram = if p.sdram.is_some() {
+            DISPLAY_FRAMEBUFFERS
+        } else {
+            0
+        };
+        if let Some(have) = p.sdram
+            && sdram > have
+        {
+            overflows.push(Overflow {
+                what: "SDRAM",
+                needed: sdram,
+                parts: "two 320x240 RGB565 display framebuffers".to_string(),
+                available: have,
+            });
+        }
         if let Some(have) = p.flash
             && flash > have
         {
@@ -243,6 +264,7 @@ impl<'a> Estimate<'a> {
             playback,
             flash,
             ram,
+            sdram,
             ram_parts,
             overflows,
         }

@@ -17,6 +17,8 @@ struct Report<'a> {
     word: &'a str,
     flash: Flash,
     ram: Ram,
+    /// `null` for a profile without external SDRAM.
+    sdram: Option<Sdram>,
     stack: Stack,
     heap_allocations: usize,
     fps: f64,
@@ -56,6 +58,13 @@ struct Ram {
     ik: usize,
     stack: usize,
     decoded_frames: usize,
+    available: usize,
+}
+
+/// External SDRAM, bytes: the two display framebuffers, and what the board has.
+#[derive(Serialize)]
+struct Sdram {
+    total: usize,
     available: usize,
 }
 
@@ -149,6 +158,10 @@ impl Estimate<'_> {
                 decoded_frames: r.decoded_frames,
                 available: p.ram,
             },
+            sdram: p.sdram.map(|have| Sdram {
+                total: self.sdram,
+                available: have,
+            }),
             stack: Stack {
                 parse: m.stack[0],
                 decode: m.stack[1],

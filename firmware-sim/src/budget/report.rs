@@ -79,6 +79,14 @@ impl std::fmt::Display for Estimate<'_> {
             BAND_ROWS,
             HEIGHT.div_ceil(BAND_ROWS),
         )?;
+        if let Some(have) = p.sdram {
+            writeln!(
+                f,
+                "  SDRAM: {} bytes of {have} (two 320x240 RGB565 display framebuffers the LCD \
+                 controller scans out; each band is copied there when drawn)",
+                self.sdram
+            )?;
+        }
         writeln!(
             f,
             "  peak stack (painted in {}): model parse {}, decode {}, draw {}{}",
@@ -163,6 +171,14 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
         Playback::DecodeAhead { latency } => format!("decode ahead, starts after {}", ms(latency)),
         Playback::TooSlow { fps } => format!("too slow ({fps:.1} fps)"),
     };
+    let ram = match p.sdram {
+        Some(have) => format!(
+            "{} + SDRAM {}",
+            fits("RAM", Some(p.ram), e.ram),
+            fits("SDRAM", Some(have), e.sdram)
+        ),
+        None => fits("RAM", Some(p.ram), e.ram),
+    };
     format!(
         "| {} | {} | {} ({}) | {} | {} | {} | {} | {} | {} | {} | {} |",
         p.name,
@@ -170,7 +186,7 @@ pub fn markdown_row(e: &Estimate<'_>) -> String {
         m.lod,
         m.triangles,
         fits("flash", p.flash, e.flash),
-        fits("RAM", Some(p.ram), e.ram),
+        ram,
         m.macs.mean(),
         m.stats.pixels,
         ms(e.decode_mean),
