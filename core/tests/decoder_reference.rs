@@ -1125,8 +1125,9 @@ fn memory_plan_of_the_default_config_body() {
     let view = ModelView::parse(&bytes).unwrap();
     let plan = MemoryPlan::for_model(&view, 32).unwrap();
     // f32: spatial PE 50·64 + temporal-GCN inputs 2·50·64 + 7 work areas 50·64 + FFN 50·256
-    //      + logits max(32, 50, 400) + staging max(150, 50·8) + a row 64 + LayerNorm γβ 128.
-    let f32_words = 3200 + 6400 + 7 * 3200 + 12800 + 400 + 400 + 64 + 128;
+    //      + logits max(32, 50, 400) + staging max(150, 50·8) + a row 64 + LayerNorm γβ 128
+    //      + per-token input scales max(32, 50).
+    let f32_words = 3200 + 6400 + 7 * 3200 + 12800 + 400 + 400 + 64 + 128 + 50;
     // i8: keys and values of cross-attention 2·32·64, temporal rings 2·50·400·64 and a per-frame
     //     bank 50·64, then quantised inputs max(50·64, 50·256, 400), one query 64, one row 400,
     //     and the PE divisors, 32 f64.

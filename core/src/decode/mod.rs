@@ -107,6 +107,8 @@ struct Sizes {
     cache: usize,
     tmp: usize,
     s8x: usize,
+    /// f32: the per-token scales of `s8x`'s rows.
+    x_scales: usize,
     s8q: usize,
     logits: usize,
     pe_div: usize,
@@ -146,6 +148,9 @@ impl Sizes {
             },
             tmp: rd,
             s8x: rd.max(cap(r, d.ffn)?).max(inp),
+            // The most tokens one Linear takes: the glosses, a frame's tokens, or the joints
+            // of the joint-coordinate input layers.
+            x_scales: r.max(g),
             s8q: d.d,
             logits,
             pe_div: pe_divisor_bytes(d.d),
@@ -174,6 +179,7 @@ impl Sizes {
             self.inp,
             self.row,
             self.ln,
+            self.x_scales,
         ])?;
         let i = sum(&[self.s8x, self.s8q, self.logits, self.pe_div])?;
         Ok(if self.calib {
@@ -260,6 +266,7 @@ fn split<'x>(sz: &Sizes, f32_buf: &'x mut [f32], i8_buf: &'x mut [i8]) -> Result
     let tmp = bank(sz, &mut f, &mut i, sz.tmp)?;
     let s8 = Scratch8 {
         x: take(&mut i, sz.s8x)?,
+        x_scales: take(&mut f, sz.x_scales)?,
         q: take(&mut i, sz.s8q)?,
         p: take(&mut i, sz.logits)?,
         pe_div: take(&mut i, sz.pe_div)?,

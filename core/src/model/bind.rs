@@ -152,13 +152,15 @@ impl<'m> Norm<'m> {
     }
 }
 
-/// Static activation scales of one attention (`<module>.{q,k,v,p}_scale`).
+/// Static activation scales of one attention (`<module>.{q,k,v}_scale`). Its `p_scale` is bound
+/// for its shape only: the int8 path quantises probabilities on a fixed grid of their numerators
+/// (`ops::Bank::attend`), and the file keeps the calibrated value for the format's sake.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct AttnScales {
+    /// Fallback for a query row with no finite maximum; rows are quantised on their own scale.
     pub q: f32,
     pub k: f32,
     pub v: f32,
-    pub p: f32,
 }
 
 /// Multi-head attention `<module>.{q,k,v,o}` with its four activation scales.
@@ -181,6 +183,7 @@ impl<'m> Attention<'m> {
         let (q, k, v, o) = (lin(Part::Q)?, lin(Part::K)?, lin(Part::V)?, lin(Part::O)?);
         // Shape `[1]` is checked, so the value is there.
         let scale = |l| f32s(m, module.leaf(l), &[1]).map(|s| s.get(0).unwrap_or(0.0));
+        scale(Leaf::PScale)?;
         Ok(Attention {
             q,
             k,
@@ -190,7 +193,6 @@ impl<'m> Attention<'m> {
                 q: scale(Leaf::QScale)?,
                 k: scale(Leaf::KScale)?,
                 v: scale(Leaf::VScale)?,
-                p: scale(Leaf::PScale)?,
             },
             name: module,
         })

@@ -6,9 +6,11 @@
 //! `model/`): same tensor names (docs/TENSORS.md), same operations in the same order, post-LN,
 //! ReLU FFN, PyTorch head split, logits `(q kᵀ + B)/√d_k`, sinusoidal PE (eq. 4) from f64 `libm`.
 //!
-//! Numerics (docs/DESIGN.md §5): every matrix product takes int8 activations quantised with a
-//! static scale (a Linear's `input_scale`; for attention products the `q_scale`, `k_scale`,
-//! `v_scale`, `p_scale` tensors), accumulates in i32 through [`crate::quant`], and everything
+//! Numerics (docs/DESIGN.md §5): every matrix product takes int8 activations, each row on its own
+//! grid ([`crate::quant::row_scale`]; a Linear's `input_scale` and an attention's `q_scale` are
+//! the fallbacks for a row without a finite maximum), except the KV caches' keys and values (their
+//! static `k_scale`, `v_scale`) and attention's probabilities (a fixed grid of the softmax
+//! numerators, `ops::Bank::attend`); it accumulates in i32 through [`crate::quant`], and everything
 //! between products is f32. Calibration mode (an [`Observer`] is present) runs the same graph in
 //! f32 with the int8 weights dequantised, reporting each product's input where the device would
 //! quantise it.

@@ -63,13 +63,15 @@ pub enum Leaf {
     Weight,
     /// `.bias`.
     Bias,
-    /// `.q_scale`: an attention's static query scale.
+    /// `.q_scale`: an attention's static query scale (the device's fallback for a query row with
+    /// no finite maximum).
     QScale,
     /// `.k_scale`.
     KScale,
     /// `.v_scale`.
     VScale,
-    /// `.p_scale`: the scale of its probabilities.
+    /// `.p_scale`: the calibrated scale of its probabilities (kept in the file, not read by the
+    /// int8 path, which quantises softmax numerators on a fixed grid).
     PScale,
     /// `.refine_scale` beside a Linear's `.weight`: the scale of a second int8 pass over its input's
     /// rounding residual (optional; `convert-weights --refine-all`).

@@ -13,8 +13,8 @@ use super::{Dims, Observer, Tap};
 use crate::Error;
 use crate::profile::{Op, span};
 use crate::quant::{
-    Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate, matvec, quantize, quantize_one,
-    relu_in_place, softmax_in_place,
+    InputScale, Int8, QMatrix, Scales, layer_norm, matmul_accumulate, matmul_scaled, matvec,
+    quantize, quantize_one, relu_in_place, row_scale, softmax_in_place, softmax_numerators,
 };
 
 /// Optional callbacks: with an observer the network runs in f32 (calibration).
@@ -59,28 +59,51 @@ pub(crate) fn mul(a: usize, b: usize) -> Result<usize, Error> {
     a.checked_mul(b).ok_or(Error::SizeOverflow)
 }
 
-/// The residual scale of the joint-coordinate interface (its input embedding and its heads), where
-/// every file refines: one int8 step there (a few % of a shoulder width) is coarser than the 1 % the
-/// device promises. The residual lies within `±xs/2` unless `x` was clipped.
-fn interface_refine_scale(xs: f32) -> f32 {
-    xs / 254.0
+/// Quantises the `tokens` rows of `x` (`cols` each) into `xq`, each on its own grid
+/// ([`row_scale`]; `fallback`, the layer's calibrated `input_scale`, for a row with no finite
+/// maximum), and writes each row's scale into `scales`. A static per-tensor scale spent most of
+/// its steps on the largest token of the calibration set; a row's own scale gives every token the
+/// whole int8 range (joint-token model, free-running error 0.0110 → 0.0090 shoulder widths,
+/// models/README.md).
+fn quantize_rows(
+    x: &[f32],
+    cols: usize,
+    fallback: f32,
+    xq: &mut [i8],
+    scales: &mut [f32],
+) -> Result<(), Error> {
+    for (t, s) in scales.iter_mut().enumerate() {
+        let row = sub(x, t * cols, cols)?;
+        *s = row_scale(row).unwrap_or(fallback);
+        quantize(row, *s, sub_mut(xq, t * cols, cols)?)?;
+    }
+    Ok(())
 }
 
-/// Adds `W · r` to `out` (`tokens` rows), where `r` is the rounding residual of quantising `x` to
-/// `xq` at scale `xs`, itself quantised at `rs` into `xq` and multiplied in int8: about 15 bits of
-/// input precision from the int8 kernel, `rows · cols` more MACs per token.
+/// Adds `W · r` to `out` (`scales.len()` rows), where `r` is the rounding residual of quantising
+/// `x` to `xq` at each row's scale, itself quantised at that scale / 254 (the residual lies
+/// within half a step unless `x` was clipped) into `xq` and multiplied in int8: about 15 bits of
+/// input precision from the int8 kernel, `rows · cols` more MACs per token. `scales` ends as the
+/// residuals' scales.
 fn refine_product<W: Int8>(
     m: &QMatrix<'_, W>,
     x: &[f32],
-    (xs, rs): (f32, f32),
-    tokens: usize,
     xq: &mut [i8],
+    scales: &mut [f32],
     out: &mut [f32],
 ) -> Result<(), Error> {
-    for (q, &v) in xq.iter_mut().zip(x) {
-        *q = quantize_one(v - f32::from(*q) * xs, rs);
+    let cols = m.cols();
+    for (t, s) in scales.iter_mut().enumerate() {
+        let xs = *s;
+        *s = xs / 254.0;
+        for (q, &v) in sub_mut(xq, t * cols, cols)?
+            .iter_mut()
+            .zip(sub(x, t * cols, cols)?)
+        {
+            *q = quantize_one(v - f32::from(*q) * xs, *s);
+        }
     }
-    matmul_accumulate(m, xq, tokens, rs, out)
+    matmul_accumulate(m, xq, scales.len(), InputScale::Token(scales), out)
 }
 
 /// The int8 scratch of the quantized path.
@@ -88,6 +111,8 @@ fn refine_product<W: Int8>(
 pub(crate) struct Scratch8<'a> {
     /// Quantised Linear inputs, `tokens × in`.
     pub x: &'a mut [i8],
+    /// Their per-token scales (f32), one per token of the longest batch.
+    pub x_scales: &'a mut [f32],
     /// One quantised query.
     pub q: &'a mut [i8],
     /// One quantised probability row.
@@ -190,17 +215,17 @@ impl Ctx<'_, '_> {
                 }
             }
         } else {
-            let xs = l.input_scale;
             let xq = sub_mut(self.s8.x, 0, x.len())?;
-            span(Op::Quantize, || quantize(x, xs, xq))?;
-            span(Op::Product, || matmul(m, xq, tokens, xs, None, out))?;
-            let rs = l
-                .refine_scale
-                .or_else(|| interface.then(|| interface_refine_scale(xs)));
-            if let Some(rs) = rs {
-                span(Op::Refine, || {
-                    refine_product(m, x, (xs, rs), tokens, xq, out)
-                })?;
+            let xs = sub_mut(self.s8.x_scales, 0, tokens)?;
+            span(Op::Quantize, || {
+                quantize_rows(x, cols, l.input_scale, xq, xs)
+            })?;
+            span(Op::Product, || {
+                matmul_scaled(m, xq, tokens, InputScale::Token(xs), None, out)
+            })?;
+            // A `refine_scale` tensor turns the pass on; its value is the static scale's / 254.
+            if l.refine_scale.is_some() || interface {
+                span(Op::Refine, || refine_product(m, x, xq, xs, out))?;
             }
         }
         add_bias(l, out);
@@ -232,12 +257,17 @@ impl Ctx<'_, '_> {
             }
             return Ok(());
         }
-        let x = sub(x, 0, mul(tokens, a.q.w.cols())?)?;
+        let cols = a.q.w.cols();
+        let x = sub(x, 0, mul(tokens, cols)?)?;
         let xq = sub_mut(self.s8.x, 0, x.len())?;
-        span(Op::Quantize, || quantize(x, xs, xq))?;
+        let scales = sub_mut(self.s8.x_scales, 0, tokens)?;
+        span(Op::Quantize, || quantize_rows(x, cols, xs, xq, scales))?;
         for (l, out) in ls.into_iter().zip([q, k, v]) {
             let out = sub_mut(out, 0, mul(tokens, l.w.rows())?)?;
-            span(Op::Product, || matmul(&l.w, xq, tokens, xs, None, out))?;
+            let scale = InputScale::Token(scales);
+            span(Op::Product, || {
+                matmul_scaled(&l.w, xq, tokens, scale, None, out)
+            })?;
             add_bias(l, out);
         }
         Ok(())
@@ -487,15 +517,19 @@ impl Bank<'_> {
             let lg = sub_mut(logits, 0, n)?;
             match self {
                 Bank::I8 { k, .. } => {
+                    // Each head's query on its own finest grid (its `q_scale` only when the
+                    // row has no finite maximum): the calibrated scale left a head's small
+                    // queries a few steps wide.
                     let qq = sub_mut(ctx.s8.q, 0, g.dk)?;
-                    span(Op::Quantize, || quantize(qh, sc.q, qq))?;
+                    let qs = row_scale(qh).unwrap_or(sc.q);
+                    span(Op::Quantize, || quantize(qh, qs, qq))?;
                     let km = QMatrix::new(
                         sub(k, h * block, n * g.dk)?,
                         Scales::PerTensor(sc.k),
                         n,
                         g.dk,
                     )?;
-                    span(Op::Product, || matvec(&km, qq, sc.q, None, lg))?;
+                    span(Op::Product, || matvec(&km, qq, qs, None, lg))?;
                 }
                 Bank::F32 { k, .. } => {
                     let kh = sub(k, h * block, n * g.dk)?;
@@ -512,13 +546,22 @@ impl Bank<'_> {
                 for (s, l) in lg.iter_mut().enumerate() {
                     *l += add(h, s);
                 }
-                softmax_in_place(lg);
             });
             match self {
                 Bank::I8 { v, .. } => {
-                    // Only the `n` valid value columns: the rest would meet probability 0.
+                    // The numerators `exp(l − max)` on the fixed grid 1/127, `1/Σ` folded into
+                    // the product's scale (`softmax_numerators`). Only the `n` valid value
+                    // columns: the rest would meet probability 0.
+                    let sum = span(Op::Softmax, || softmax_numerators(lg));
+                    let ps = PROBABILITY_GRID / sum;
+                    if !(ps > 0.0 && ps.is_finite()) {
+                        // Nothing to attend to (Σ = 0) or NaN logits: a zero row, as a NaN
+                        // never crosses a product.
+                        oh.fill(0.0);
+                        continue;
+                    }
                     let pq = sub_mut(ctx.s8.p, 0, n)?;
-                    span(Op::Quantize, || quantize(lg, sc.p, pq))?;
+                    span(Op::Quantize, || quantize(lg, PROBABILITY_GRID, pq))?;
                     let vm = QMatrix::with_stride(
                         sub(v, h * block, block)?,
                         Scales::PerTensor(sc.v),
@@ -526,9 +569,10 @@ impl Bank<'_> {
                         n,
                         g.cap,
                     )?;
-                    span(Op::Product, || matvec(&vm, pq, sc.p, None, oh))?;
+                    span(Op::Product, || matvec(&vm, pq, ps, None, oh))?;
                 }
                 Bank::F32 { v, .. } => {
+                    span(Op::Softmax, || softmax_in_place(lg));
                     ctx.observe_scale(a, Leaf::PScale, lg);
                     let vt = sub(v, h * block, block)?;
                     for (o, vr) in oh.iter_mut().zip(vt.chunks_exact(g.cap.max(1))) {
@@ -544,6 +588,9 @@ impl Bank<'_> {
         Ok(())
     }
 }
+
+/// The int8 grid of softmax numerators, whose largest is exactly 1 (`1 → 127`).
+const PROBABILITY_GRID: f32 = 1.0 / 127.0;
 
 /// Row `p` of the sinusoidal PE of eq. 4 (`sin` on even features, `cos` on odd), computed in f64
 /// and rounded once to f32, as the float model does.
@@ -592,7 +639,6 @@ fn sinusoid_row(divisors: &[i8], p: usize, out: &mut [f32]) {
     }
 }
 
-/// `1/√d_k` rounded once to f32, as candle's `Tensor * f64` does.
 /// The first `len` queries of `q` scaled by `inv` (`1/√d_k`) in place, before their dot products
 /// with the keys.
 pub(crate) fn scale_queries(q: &mut [f32], len: usize, inv: f32) -> Result<(), Error> {
@@ -602,6 +648,7 @@ pub(crate) fn scale_queries(q: &mut [f32], len: usize, inv: f32) -> Result<(), E
     Ok(())
 }
 
+/// `1/√d_k` rounded once to f32, as candle's `Tensor * f64` does.
 pub(crate) fn inv_sqrt(dk: usize) -> f32 {
     #[allow(clippy::cast_precision_loss, clippy::cast_possible_truncation)]
     {
@@ -680,21 +727,16 @@ mod tests {
         let x: Vec<f32> = (0..cols)
             .map(|i| ((i * 13 % 29) as f32 - 14.0) / 7.0)
             .collect();
-        let xs = 2.0 / 127.0;
         let mut xq = vec![0i8; cols];
-        quantize(&x, xs, &mut xq).unwrap();
+        let mut xs = [0f32];
+        quantize_rows(&x, cols, 1.0, &mut xq, &mut xs).unwrap();
+        // The row's own scale: its largest magnitude, 2.0, lands on 127.
+        assert_eq!(xs[0], 2.0 / 127.0);
         let mut out = vec![0f32; rows];
-        matmul(&m, &xq, 1, xs, None, &mut out).unwrap();
+        matmul_scaled(&m, &xq, 1, InputScale::Token(&xs), None, &mut out).unwrap();
         let one_pass = error(&q, &s, &x, &out);
-        refine_product(
-            &m,
-            &x,
-            (xs, interface_refine_scale(xs)),
-            1,
-            &mut xq,
-            &mut out,
-        )
-        .unwrap();
+        refine_product(&m, &x, &mut xq, &mut xs, &mut out).unwrap();
+        assert_eq!(xs[0], 2.0 / 127.0 / 254.0);
         let two_pass = error(&q, &s, &x, &out);
         assert!(one_pass > 1e-3, "the test input must round: {one_pass}");
         assert!(two_pass < one_pass / 50.0, "{two_pass} vs {one_pass}");

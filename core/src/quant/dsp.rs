@@ -21,6 +21,7 @@
 #![allow(unsafe_code)]
 
 use super::epilogue::epilogue;
+use super::kernel::InputScale;
 use super::matrix::{Int8, QMatrix};
 use super::scalar::dot;
 
@@ -156,7 +157,7 @@ pub(super) fn product<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: InputScale<'_>,
     bias: Option<&[f32]>,
     accumulate: bool,
     out: &mut [f32],
@@ -170,6 +171,7 @@ pub(super) fn product<W: Int8>(
     let base: *const u8 = data.as_ptr().cast();
     for (t, yt) in out.chunks_exact_mut(rows).take(tokens).enumerate() {
         let xt = x.get(t * cols..(t + 1) * cols).unwrap_or_default();
+        let xs = x_scale.at(t);
         let mut o = 0;
         while o < rows {
             let group = (rows - o).min(3);
@@ -193,7 +195,7 @@ pub(super) fn product<W: Int8>(
                 }
                 let b = bias.and_then(|b| b.get(o + r).copied());
                 if let Some(y) = yt.get_mut(o + r) {
-                    let v = epilogue(sum, w.scale(o + r), x_scale, b);
+                    let v = epilogue(sum, w.scale(o + r), xs, b);
                     *y = if accumulate { *y + v } else { v };
                 }
             }

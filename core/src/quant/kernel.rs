@@ -9,8 +9,29 @@
 
 use super::epilogue::epilogue;
 use super::matrix::{Int8, QMatrix};
-use super::scalar::{check_args, matmul_scalar, token};
+use super::scalar::{check_args, token};
 use crate::Error;
+
+/// The real value of one int8 step of a product's activations: one scale for every token, or one
+/// per token (activations quantised row by row, [`super::row_scale`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InputScale<'a> {
+    /// Every token's.
+    Tensor(f32),
+    /// Token `t`'s is `[t]`; as many as the product has tokens (checked).
+    Token(&'a [f32]),
+}
+
+impl InputScale<'_> {
+    /// The scale of token `t`; checked to exist by `check_args`, so the 0.0 fallback is unreachable.
+    #[inline(always)]
+    pub(super) fn at(self, t: usize) -> f32 {
+        match self {
+            InputScale::Tensor(s) => s,
+            InputScale::Token(s) => s.get(t).copied().unwrap_or(0.0),
+        }
+    }
+}
 
 /// An implementation of the int8 kernels.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -120,7 +141,34 @@ pub fn matmul_with<W: Int8>(
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    check_args(w, x, tokens, bias, out)?;
+    matmul_scaled_with(kernel, w, x, tokens, InputScale::Tensor(x_scale), bias, out)
+}
+
+/// [`matmul`] whose activations have one scale per token (`x_scale` [`InputScale::Token`] of
+/// `tokens` values) or one for all. Errors as [`matvec`], and [`Error::LengthMismatch`] unless a
+/// per-token scale list holds `tokens` values.
+pub fn matmul_scaled<W: Int8>(
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    x_scale: InputScale<'_>,
+    bias: Option<&[f32]>,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    matmul_scaled_with(Kernel::best(), w, x, tokens, x_scale, bias, out)
+}
+
+/// [`matmul_scaled`] with a named kernel; [`Error::KernelUnavailable`] if this CPU cannot run it.
+pub fn matmul_scaled_with<W: Int8>(
+    kernel: Kernel,
+    w: &QMatrix<'_, W>,
+    x: &[i8],
+    tokens: usize,
+    x_scale: InputScale<'_>,
+    bias: Option<&[f32]>,
+    out: &mut [f32],
+) -> Result<(), Error> {
+    check_args(w, x, tokens, x_scale, bias, out)?;
     let p = Product {
         w,
         x,
@@ -149,7 +197,7 @@ pub fn matmul_accumulate<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: InputScale<'_>,
     out: &mut [f32],
 ) -> Result<(), Error> {
     matmul_accumulate_with(Kernel::best(), w, x, tokens, x_scale, out)
@@ -161,10 +209,10 @@ pub fn matmul_accumulate_with<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: InputScale<'_>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    check_args(w, x, tokens, None, out)?;
+    check_args(w, x, tokens, x_scale, None, out)?;
     let p = Product {
         w,
         x,
@@ -185,10 +233,10 @@ fn run<W: Int8>(
 ) -> Result<(), Error> {
     let (w, x, x_scale) = (p.w, p.x, p.x_scale);
     match kernel {
-        Kernel::Scalar if p.accumulate => {
-            super::scalar::matmul_accumulate_scalar(w, x, tokens, x_scale, out)
+        Kernel::Scalar => {
+            super::scalar::product(w, x, x_scale, p.bias, p.accumulate, out);
+            Ok(())
         }
-        Kernel::Scalar => matmul_scalar(w, x, tokens, x_scale, p.bias, out),
         Kernel::ArmDsp => {
             super::dsp::product(w, x, tokens, x_scale, p.bias, p.accumulate, out);
             Ok(())
@@ -216,7 +264,7 @@ fn run<W: Int8>(
 struct Product<'p, 'w, W: Int8> {
     w: &'p QMatrix<'w, W>,
     x: &'p [i8],
-    x_scale: f32,
+    x_scale: InputScale<'p>,
     bias: Option<&'p [f32]>,
     /// Add the products to `out` instead of writing them.
     accumulate: bool,
@@ -243,7 +291,7 @@ impl<W: Int8> Product<'_, '_, W> {
             let b = self.bias.and_then(|b| b.get(o).copied());
             for (t, &a) in acc_r.iter().enumerate() {
                 if let Some(y) = out.get_mut((t0 + t) * rows + o) {
-                    let v = epilogue(a, w_scale, self.x_scale, b);
+                    let v = epilogue(a, w_scale, self.x_scale.at(t0 + t), b);
                     *y = if self.accumulate { *y + v } else { v };
                 }
             }

@@ -1,7 +1,9 @@
 //! Int8 kernels and f32 glue of the device decoder (docs/DESIGN.md §5, the numeric contract).
 //!
-//! Static W8A8: weights are int8, symmetric, with one f32 scale per output channel
-//! ([`quantize_per_channel`]); activations are int8 with a static per-tensor scale ([`quantize`]);
+//! W8A8: weights are int8, symmetric, with one f32 scale per output channel
+//! ([`quantize_per_channel`]); activations are int8 ([`quantize`]) with a scale per tensor or per
+//! token ([`InputScale`]; the decoder takes each row's own, [`row_scale`], and quantises
+//! attention's probabilities as [`softmax_numerators`]);
 //! products accumulate exactly in i32; the epilogue `acc · (w_scale · x_scale) + bias` is f32.
 //! The glue between matmuls (LayerNorm, softmax, sigmoid, ReLU/GELU) is f32 through `libm`.
 //!
@@ -46,14 +48,15 @@ use crate::Error;
 pub use activation::{gelu, gelu_in_place, relu, relu_in_place};
 pub use exp::exp_nonpositive;
 pub use kernel::{
-    Kernel, matmul, matmul_accumulate, matmul_accumulate_with, matmul_with, matvec, matvec_with,
+    InputScale, Kernel, matmul, matmul_accumulate, matmul_accumulate_with, matmul_scaled,
+    matmul_scaled_with, matmul_with, matvec, matvec_with,
 };
 pub use layer_norm::{LAYER_NORM_EPS, layer_norm};
 pub use matrix::{Int8, QMatrix, Scales};
-pub use quantize::{dequantize, quantize, quantize_one};
+pub use quantize::{dequantize, quantize, quantize_one, row_scale};
 pub use scalar::{matmul_accumulate_scalar, matmul_scalar, matvec_scalar};
 pub use sigmoid::{sigmoid, sigmoid_in_place};
-pub use softmax::softmax_in_place;
+pub use softmax::{softmax_in_place, softmax_numerators};
 pub use weights::quantize_per_channel;
 
 /// Largest reduction length (`in`, the matrix columns) any kernel accepts: `2^16`, so that

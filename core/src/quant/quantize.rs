@@ -92,6 +92,24 @@ pub fn quantize(x: &[f32], scale: f32, out: &mut [i8]) -> Result<(), Error> {
     Ok(())
 }
 
+/// The scale that maps `x`'s largest magnitude onto ±127, the finest grid on which nothing of
+/// `x` saturates: `max|x_i| / 127`. `None` when that is zero or not finite (an all-zero row, or
+/// one holding ±∞; NaN entries are skipped), where a caller falls back to a static scale.
+pub fn row_scale(x: &[f32]) -> Option<f32> {
+    // A compare and select, not `f32::max`: Armv7E-M's FPv4 has no VMAXNM, and `max` became a
+    // call there. NaN compares false and is skipped either way. (Eight running maxima, which
+    // x86-64 could compare side by side, cost the Cortex-M7 image 1 % more a frame.)
+    let mut max = 0.0f32;
+    for v in x {
+        let a = v.abs();
+        if a > max {
+            max = a;
+        }
+    }
+    let scale = max / f32::from(Q_MAX);
+    (scale > 0.0 && scale.is_finite()).then_some(scale)
+}
+
 /// `out[i] = q[i] · scale` (exact for every int8 when `scale` is a power of two; otherwise one rounding).
 ///
 /// Errors: [`Error::LengthMismatch`] unless `out.len() == q.len()`. The scale is not checked: any
@@ -107,6 +125,19 @@ pub fn dequantize(q: &[i8], scale: f32, out: &mut [f32]) -> Result<(), Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn row_scale_puts_the_largest_magnitude_on_127() {
+        let x = [0.5, -2.54, f32::NAN, 1.0];
+        let s = row_scale(&x).unwrap();
+        assert_eq!(s, 2.54 / 127.0);
+        let mut q = [0i8; 4];
+        quantize(&x, s, &mut q).unwrap();
+        assert_eq!(q, [25, -127, 0, 50]);
+        assert_eq!(row_scale(&[0.0, -0.0]), None);
+        assert_eq!(row_scale(&[]), None);
+        assert_eq!(row_scale(&[1.0, f32::NEG_INFINITY]), None);
+    }
 
     #[test]
     fn rounds_half_away_from_zero_and_saturates() {

@@ -4,6 +4,7 @@
 //! epilogue. No overflow is possible (module bound, `cols ≤ MAX_IN`), so plain `+` and `*` are used;
 //! in debug builds the overflow checks would catch a violation of that bound.
 
+use super::kernel::InputScale;
 use super::{QMatrix, check_len, epilogue::epilogue, matrix::Int8};
 use crate::Error;
 
@@ -22,6 +23,7 @@ pub(super) fn check_args<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
+    x_scale: InputScale<'_>,
     bias: Option<&[f32]>,
     out: &[f32],
 ) -> Result<(), Error> {
@@ -31,6 +33,9 @@ pub(super) fn check_args<W: Int8>(
     check_len(out_len, out.len())?;
     if let Some(b) = bias {
         check_len(w.rows(), b.len())?;
+    }
+    if let InputScale::Token(s) = x_scale {
+        check_len(tokens, s.len())?;
     }
     Ok(())
 }
@@ -61,15 +66,9 @@ pub fn matmul_scalar<W: Int8>(
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    check_args(w, x, tokens, bias, out)?;
-    each_dot(w, x, tokens, out, |o, acc, y| {
-        *y = epilogue(
-            acc,
-            w.scale(o),
-            x_scale,
-            bias.and_then(|b| b.get(o).copied()),
-        );
-    });
+    let x_scale = InputScale::Tensor(x_scale);
+    check_args(w, x, tokens, x_scale, bias, out)?;
+    product(w, x, x_scale, bias, false, out);
     Ok(())
 }
 
@@ -82,31 +81,37 @@ pub fn matmul_accumulate_scalar<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: InputScale<'_>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    check_args(w, x, tokens, None, out)?;
-    each_dot(w, x, tokens, out, |o, acc, y| {
-        *y += epilogue(acc, w.scale(o), x_scale, None);
-    });
+    check_args(w, x, tokens, x_scale, None, out)?;
+    product(w, x, x_scale, None, true, out);
     Ok(())
 }
 
-/// Calls `f(row, exact dot product, output)` for every output of a checked `[tokens × rows]` product.
-fn each_dot<W: Int8>(
+/// A checked product (`check_args` passed), written or added into `out`.
+pub(super) fn product<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
-    tokens: usize,
+    x_scale: InputScale<'_>,
+    bias: Option<&[f32]>,
+    accumulate: bool,
     out: &mut [f32],
-    mut f: impl FnMut(usize, i32, &mut f32),
 ) {
     if w.rows() == 0 {
         return;
     }
-    for (t, y) in out.chunks_exact_mut(w.rows()).take(tokens).enumerate() {
+    for (t, y) in out.chunks_exact_mut(w.rows()).enumerate() {
         let xt = token(x, w.cols(), t);
+        let xs = x_scale.at(t);
         for (o, yo) in y.iter_mut().enumerate() {
-            f(o, dot(w.row(o), xt), yo);
+            let v = epilogue(
+                dot(w.row(o), xt),
+                w.scale(o),
+                xs,
+                bias.and_then(|b| b.get(o).copied()),
+            );
+            *yo = if accumulate { *yo + v } else { v };
         }
     }
 }

@@ -365,12 +365,12 @@ fn accumulating_product_adds_exactly_what_the_plain_product_writes() {
     matmul_scalar(&m, &x, tokens, 0.5, None, &mut plain).unwrap();
     let start: Vec<f32> = (0..rows * tokens).map(|i| i as f32 * 0.25).collect();
     let mut acc = start.clone();
-    matmul_accumulate_scalar(&m, &x, tokens, 0.5, &mut acc).unwrap();
+    matmul_accumulate_scalar(&m, &x, tokens, InputScale::Tensor(0.5), &mut acc).unwrap();
     for ((a, p), s0) in acc.iter().zip(&plain).zip(&start) {
         assert_eq!(a.to_bits(), (s0 + p).to_bits());
     }
     assert_eq!(
-        matmul_accumulate_scalar(&m, &x[1..], tokens, 0.5, &mut acc),
+        matmul_accumulate_scalar(&m, &x[1..], tokens, InputScale::Tensor(0.5), &mut acc),
         Err(Error::LengthMismatch {
             expected: tokens * cols,
             actual: tokens * cols - 1
@@ -397,16 +397,74 @@ fn every_kernel_accumulates_like_the_scalar_kernel() {
         let s: Vec<f32> = (0..rows).map(|_| rng.unit().abs() * 0.01 + 1e-4).collect();
         let m = QMatrix::new(&w, Scales::PerChannel(&s), rows, cols).unwrap();
         let start: Vec<f32> = (0..rows * tokens).map(|_| rng.normal()).collect();
+        // One scale per token, as the residual pass has them.
+        let xs: Vec<f32> = (0..tokens)
+            .map(|_| rng.unit().abs() * 0.05 + 1e-4)
+            .collect();
         let mut want = start.clone();
-        matmul_accumulate_scalar(&m, &x, tokens, 0.021, &mut want).unwrap();
+        matmul_accumulate_scalar(&m, &x, tokens, InputScale::Token(&xs), &mut want).unwrap();
         for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
             let mut got = start.clone();
-            matmul_accumulate_with(k, &m, &x, tokens, 0.021, &mut got).unwrap();
+            matmul_accumulate_with(k, &m, &x, tokens, InputScale::Token(&xs), &mut got).unwrap();
             let same = got
                 .iter()
                 .zip(&want)
                 .all(|(a, b)| a.to_bits() == b.to_bits());
             assert!(same, "{k:?} rows {rows} cols {cols} tokens {tokens}");
+        }
+    }
+}
+
+#[test]
+fn per_token_scales_are_each_tokens_own_product_on_every_kernel() {
+    let mut rng = Rng(crate::hash::SplitMix64::new(0x5167_0003));
+    for &cols in &ODD_COLS {
+        let (rows, tokens) = (1 + rng.below(11), 1 + rng.below(9));
+        let w: Vec<i8> = (0..rows * cols).map(|_| rng.i8()).collect();
+        let x: Vec<i8> = (0..tokens * cols)
+            .map(|i| if i % 11 == 0 { -128 } else { rng.i8() })
+            .collect();
+        let s: Vec<f32> = (0..rows).map(|_| rng.unit().abs() * 0.01 + 1e-4).collect();
+        let b: Vec<f32> = (0..rows).map(|_| rng.normal()).collect();
+        let xs: Vec<f32> = (0..tokens)
+            .map(|_| rng.unit().abs() * 0.05 + 1e-4)
+            .collect();
+        let m = QMatrix::new(&w, Scales::PerChannel(&s), rows, cols).unwrap();
+        // The reference: token by token through the scalar kernel with that token's scale.
+        let mut want = vec![0f32; tokens * rows];
+        for t in 0..tokens {
+            let (xt, yt) = (
+                &x[t * cols..(t + 1) * cols],
+                &mut want[t * rows..(t + 1) * rows],
+            );
+            matvec_scalar(&m, xt, xs[t], Some(&b), yt).unwrap();
+        }
+        for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+            let mut got = vec![0f32; tokens * rows];
+            matmul_scaled_with(
+                k,
+                &m,
+                &x,
+                tokens,
+                InputScale::Token(&xs),
+                Some(&b),
+                &mut got,
+            )
+            .unwrap();
+            let same = got
+                .iter()
+                .zip(&want)
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "{k:?} rows {rows} cols {cols} tokens {tokens}");
+            // A scale list that is not one per token is refused, never read past.
+            let short = InputScale::Token(&xs[1..]);
+            assert_eq!(
+                matmul_scaled_with(k, &m, &x, tokens, short, Some(&b), &mut got),
+                Err(Error::LengthMismatch {
+                    expected: tokens,
+                    actual: tokens - 1
+                })
+            );
         }
     }
 }

@@ -8,7 +8,9 @@ use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_weights::model::ModelView;
 
 use crate::convert::calibrate::{self, Method};
-use crate::convert::{Checkpoint, Limits, Report, apply_scales, build, correct_biases, refine_all};
+use crate::convert::{
+    Checkpoint, Limits, Report, apply_scales, build, correct_biases, refine_all, refine_layers,
+};
 use crate::dataset::Dataset;
 use crate::device::core_err;
 use crate::model::checkpoint;
@@ -50,8 +52,12 @@ pub struct Args {
     /// Give every Linear a second int8 pass over its input's rounding residual (a
     /// `<layer>.refine_scale` tensor each): about 15-bit activations into every product with
     /// weights, for about twice the Linear MACs. Without it only the joint-coordinate layers refine.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "refine")]
     pub refine_all: bool,
+    /// Give the residual pass of `--refine-all` only to the Linears whose tensor name starts with
+    /// PREFIX (repeatable), e.g. `--refine encoder. --refine decoder.layers.1.ffn.`.
+    #[arg(long, value_name = "PREFIX")]
+    pub refine: Vec<String>,
     /// Print the report as JSON.
     #[arg(long)]
     pub json: bool,
@@ -101,7 +107,8 @@ pub fn run(args: Args) -> Result<()> {
     let refined = if args.refine_all {
         refine_all(&mut file)
     } else {
-        0
+        let prefixes: Vec<&str> = args.refine.iter().map(String::as_str).collect();
+        refine_layers(&mut file, &prefixes)
     };
     let bytes = file
         .to_bytes()
