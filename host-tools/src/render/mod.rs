@@ -429,6 +429,77 @@ mod tests {
         );
     }
 
+    /// German W (index, middle and ring finger spread, a real lexicon clip): at LOD 0 and at the
+    /// lowest level, 320×240, each of the three fingers is drawn and at least 2 px of background
+    /// lie between neighbouring fingers: decimation keeps the fingers apart.
+    #[test]
+    fn the_lowest_level_keeps_spread_fingers_apart() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+        let clip = Clip::read(&root.join("tests/fixtures/spread-hand/gsg-w.pose")).unwrap();
+        let bytes = std::fs::read(root.join("assets/avatar.stga")).unwrap();
+        let view = AvatarView::parse(&bytes).unwrap();
+        let (w, h) = (320usize, 240usize);
+        let (targets, _) = lift_clip(&view, &clip.frames, Lift::Auto);
+        let camera = pipeline::camera_for(&view, &targets, w, h).unwrap();
+        // Frame 12 of 31: the W held, fingers spread.
+        let hold = 12;
+        for lod in [0, view.lod_count() - 1] {
+            let plan = stgt_core::avatar::FramePlan::for_avatar(&view, lod, w, h).unwrap();
+            let mut buffers = avatar_buffers(&plan);
+            let mut avatar =
+                stgt_core::avatar::Pipeline::start(&view, lod, buffers.buffers()).unwrap();
+            for t in &targets[..=hold] {
+                avatar.pose(t).unwrap();
+            }
+            let mut panel = Panel::new(w, h);
+            avatar.draw(&camera, &mut panel.target().unwrap()).unwrap();
+            let hand = &avatar.anchors()[stgt_core::graph::R_HAND..stgt_core::graph::R_HAND + 21];
+            let px: Vec<[f32; 2]> = hand.iter().map(|&p| camera.project(p).0).collect();
+            let covered = |p: [f32; 2]| {
+                let (x, y) = (p[0].round() as usize, p[1].round() as usize);
+                x < w && y < h && panel.rgb[3 * (y * w + x)..3 * (y * w + x) + 3] != BACKGROUND
+            };
+            // Between each finger's PIP (6, 10, 14) and DIP (7, 11, 15): inside the finger, and
+            // low enough that fingers held together touch there (near the tips, rounded
+            // fingertips leave notches even in a closed hand).
+            let near_tip: Vec<[f32; 2]> = [6, 10, 14]
+                .iter()
+                .map(|&k| {
+                    [
+                        (px[k][0] + px[k + 1][0]) / 2.0,
+                        (px[k][1] + px[k + 1][1]) / 2.0,
+                    ]
+                })
+                .collect();
+            for (finger, &p) in ["index", "middle", "ring"].iter().zip(&near_tip) {
+                assert!(
+                    covered(p),
+                    "LOD {lod}: the {finger} finger is not drawn at {p:?}"
+                );
+            }
+            for pair in near_tip.windows(2) {
+                let (a, b) = (pair[0], pair[1]);
+                let gap = (0..=20)
+                    .map(|i| {
+                        let f = i as f32 / 20.0;
+                        [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])]
+                    })
+                    .filter(|&p| !covered(p))
+                    .count();
+                // Background along the line, in pixels: about 5 px between these spread
+                // fingers, about 1 px between the same fingers of a B (held together), which
+                // fails this bar.
+                let length = (b[0] - a[0]).hypot(b[1] - a[1]);
+                let gap_px = gap as f32 / 21.0 * length;
+                eprintln!("LOD {lod}: {a:?} to {b:?}: {gap_px:.1} px background");
+                assert!(
+                    gap_px >= 2.0,
+                    "LOD {lod}: {gap_px:.1} px between fingers at {a:?}, {b:?}"
+                );
+            }
+        }
+    }
+
     /// Every fixture clip is planar (their z carries no depth), and a lifted clip is not: `auto`
     /// lifts the recordings once and would leave data with real depth alone.
     #[test]
