@@ -160,9 +160,9 @@ impl Ctx<'_, '_> {
         }
     }
 
-    /// `out[t] = W x[t] + b` for `tokens` rows of `x`. Quantized: `x` is quantised with the
-    /// weight's `input_scale`, multiplied in i32, then the bias is added (the same single rounding
-    /// the kernel epilogue would do). Calibrating: the observer sees `x`, and the product is f32
+    /// `out[t] = W x[t] + b` for `tokens` rows of `x`. Quantized: each row of `x` is quantised on
+    /// its own scale ([`quantize_rows`], the weight's `input_scale` as the fallback), multiplied in
+    /// i32, then the bias is added (the same single rounding the kernel epilogue would do). Calibrating: the observer sees `x`, and the product is f32
     /// over the dequantised weights, summed in index order.
     pub fn linear(
         &mut self,
