@@ -13,8 +13,8 @@ use super::{Dims, Observer, Tap};
 use crate::Error;
 use crate::profile::{Op, span};
 use crate::quant::{
-    InputScale, Int8, QMatrix, Scales, layer_norm, matmul_accumulate, matmul_scaled, matvec,
-    quantize, quantize_one, relu_in_place, row_scale, softmax_in_place, softmax_numerators,
+    InputScale, Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate, matvec, quantize,
+    quantize_one, relu_in_place, row_scale, softmax_in_place, softmax_numerators,
 };
 
 /// Optional callbacks: with an observer the network runs in f32 (calibration).
@@ -221,7 +221,7 @@ impl Ctx<'_, '_> {
                 quantize_rows(x, cols, l.input_scale, xq, xs)
             })?;
             span(Op::Product, || {
-                matmul_scaled(m, xq, tokens, InputScale::Token(xs), None, out)
+                matmul(m, xq, tokens, InputScale::Token(xs), None, out)
             })?;
             // A `refine_scale` tensor turns the pass on; its value is the static scale's / 254.
             if l.refine_scale.is_some() || interface {
@@ -265,9 +265,7 @@ impl Ctx<'_, '_> {
         for (l, out) in ls.into_iter().zip([q, k, v]) {
             let out = sub_mut(out, 0, mul(tokens, l.w.rows())?)?;
             let scale = InputScale::Token(scales);
-            span(Op::Product, || {
-                matmul_scaled(&l.w, xq, tokens, scale, None, out)
-            })?;
+            span(Op::Product, || matmul(&l.w, xq, tokens, scale, None, out))?;
             add_bias(l, out);
         }
         Ok(())
@@ -733,7 +731,7 @@ mod tests {
         // The row's own scale: its largest magnitude, 2.0, lands on 127.
         assert_eq!(xs[0], 2.0 / 127.0);
         let mut out = vec![0f32; rows];
-        matmul_scaled(&m, &xq, 1, InputScale::Token(&xs), None, &mut out).unwrap();
+        matmul(&m, &xq, 1, InputScale::Token(&xs), None, &mut out).unwrap();
         let one_pass = error(&q, &s, &x, &out);
         refine_product(&m, &x, &mut xq, &mut xs, &mut out).unwrap();
         assert_eq!(xs[0], 2.0 / 127.0 / 254.0);

@@ -22,6 +22,12 @@ pub enum InputScale<'a> {
     Token(&'a [f32]),
 }
 
+impl From<f32> for InputScale<'_> {
+    fn from(s: f32) -> Self {
+        InputScale::Tensor(s)
+    }
+}
+
 impl InputScale<'_> {
     /// The scale of token `t`; checked to exist by `check_args`, so the 0.0 fallback is unreachable.
     #[inline(always)]
@@ -119,12 +125,14 @@ pub fn matvec_with<W: Int8>(
 }
 
 /// `out[t] = W x[t] + bias` for `tokens` activation rows with the best available kernel: `x` is
-/// `[tokens × cols]` and `out` `[tokens × rows]`, row-major. Errors as [`matvec`].
-pub fn matmul<W: Int8>(
+/// `[tokens × cols]` and `out` `[tokens × rows]`, row-major. `x_scale` is one scale (an `f32`)
+/// or one per token ([`InputScale::Token`]). Errors as [`matvec`], and [`Error::LengthMismatch`]
+/// unless a per-token list holds `tokens` values.
+pub fn matmul<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: impl Into<InputScale<'s>>,
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
@@ -132,42 +140,16 @@ pub fn matmul<W: Int8>(
 }
 
 /// [`matmul`] with a named kernel; [`Error::KernelUnavailable`] if this CPU cannot run it.
-pub fn matmul_with<W: Int8>(
+pub fn matmul_with<'s, W: Int8>(
     kernel: Kernel,
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: impl Into<InputScale<'s>>,
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    matmul_scaled_with(kernel, w, x, tokens, InputScale::Tensor(x_scale), bias, out)
-}
-
-/// [`matmul`] whose activations have one scale per token (`x_scale` [`InputScale::Token`] of
-/// `tokens` values) or one for all. Errors as [`matvec`], and [`Error::LengthMismatch`] unless a
-/// per-token scale list holds `tokens` values.
-pub fn matmul_scaled<W: Int8>(
-    w: &QMatrix<'_, W>,
-    x: &[i8],
-    tokens: usize,
-    x_scale: InputScale<'_>,
-    bias: Option<&[f32]>,
-    out: &mut [f32],
-) -> Result<(), Error> {
-    matmul_scaled_with(Kernel::best(), w, x, tokens, x_scale, bias, out)
-}
-
-/// [`matmul_scaled`] with a named kernel; [`Error::KernelUnavailable`] if this CPU cannot run it.
-pub fn matmul_scaled_with<W: Int8>(
-    kernel: Kernel,
-    w: &QMatrix<'_, W>,
-    x: &[i8],
-    tokens: usize,
-    x_scale: InputScale<'_>,
-    bias: Option<&[f32]>,
-    out: &mut [f32],
-) -> Result<(), Error> {
+    let x_scale = x_scale.into();
     check_args(w, x, tokens, x_scale, bias, out)?;
     let p = Product {
         w,
@@ -193,25 +175,26 @@ pub(super) trait Tiler: Copy {
 /// `out[t] += W x[t]` (no bias) for `tokens` activation rows with the best native kernel: the
 /// second pass of a refined Linear. Same exact integer products and epilogue rounding as
 /// [`matmul`], then one f32 addition. Errors as [`matvec`].
-pub fn matmul_accumulate<W: Int8>(
+pub fn matmul_accumulate<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: InputScale<'_>,
+    x_scale: impl Into<InputScale<'s>>,
     out: &mut [f32],
 ) -> Result<(), Error> {
     matmul_accumulate_with(Kernel::best(), w, x, tokens, x_scale, out)
 }
 
 /// [`matmul_accumulate`] with a named kernel; [`Error::KernelUnavailable`] if this CPU cannot run it.
-pub fn matmul_accumulate_with<W: Int8>(
+pub fn matmul_accumulate_with<'s, W: Int8>(
     kernel: Kernel,
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: InputScale<'_>,
+    x_scale: impl Into<InputScale<'s>>,
     out: &mut [f32],
 ) -> Result<(), Error> {
+    let x_scale = x_scale.into();
     check_args(w, x, tokens, x_scale, None, out)?;
     let p = Product {
         w,

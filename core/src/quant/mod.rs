@@ -48,8 +48,8 @@ use crate::Error;
 pub use activation::{gelu, gelu_in_place, relu, relu_in_place};
 pub use exp::exp_nonpositive;
 pub use kernel::{
-    InputScale, Kernel, matmul, matmul_accumulate, matmul_accumulate_with, matmul_scaled,
-    matmul_scaled_with, matmul_with, matvec, matvec_with,
+    InputScale, Kernel, matmul, matmul_accumulate, matmul_accumulate_with, matmul_with, matvec,
+    matvec_with,
 };
 pub use layer_norm::{LAYER_NORM_EPS, layer_norm};
 pub use matrix::{Int8, QMatrix, Scales};

@@ -77,13 +77,14 @@ pub fn matmul_scalar<W: Int8>(
 /// dot products and epilogue rounding as [`matmul_scalar`], then one f32 addition.
 ///
 /// Errors: [`Error::LengthMismatch`] on any length that does not match the shapes.
-pub fn matmul_accumulate_scalar<W: Int8>(
+pub fn matmul_accumulate_scalar<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: InputScale<'_>,
+    x_scale: impl Into<InputScale<'s>>,
     out: &mut [f32],
 ) -> Result<(), Error> {
+    let x_scale = x_scale.into();
     check_args(w, x, tokens, x_scale, None, out)?;
     product(w, x, x_scale, None, true, out);
     Ok(())

@@ -365,12 +365,12 @@ fn accumulating_product_adds_exactly_what_the_plain_product_writes() {
     matmul_scalar(&m, &x, tokens, 0.5, None, &mut plain).unwrap();
     let start: Vec<f32> = (0..rows * tokens).map(|i| i as f32 * 0.25).collect();
     let mut acc = start.clone();
-    matmul_accumulate_scalar(&m, &x, tokens, InputScale::Tensor(0.5), &mut acc).unwrap();
+    matmul_accumulate_scalar(&m, &x, tokens, 0.5, &mut acc).unwrap();
     for ((a, p), s0) in acc.iter().zip(&plain).zip(&start) {
         assert_eq!(a.to_bits(), (s0 + p).to_bits());
     }
     assert_eq!(
-        matmul_accumulate_scalar(&m, &x[1..], tokens, InputScale::Tensor(0.5), &mut acc),
+        matmul_accumulate_scalar(&m, &x[1..], tokens, 0.5, &mut acc),
         Err(Error::LengthMismatch {
             expected: tokens * cols,
             actual: tokens * cols - 1
@@ -441,7 +441,7 @@ fn per_token_scales_are_each_tokens_own_product_on_every_kernel() {
         }
         for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
             let mut got = vec![0f32; tokens * rows];
-            matmul_scaled_with(
+            matmul_with(
                 k,
                 &m,
                 &x,
@@ -459,7 +459,7 @@ fn per_token_scales_are_each_tokens_own_product_on_every_kernel() {
             // A scale list that is not one per token is refused, never read past.
             let short = InputScale::Token(&xs[1..]);
             assert_eq!(
-                matmul_scaled_with(k, &m, &x, tokens, short, Some(&b), &mut got),
+                matmul_with(k, &m, &x, tokens, short, Some(&b), &mut got),
                 Err(Error::LengthMismatch {
                     expected: tokens,
                     actual: tokens - 1
