@@ -1,6 +1,8 @@
 //! Static activation scales (docs/DESIGN.md §5): every int8 matmul input gets one symmetric
 //! per-tensor scale `c / 127`, where the clip `c` is chosen from the absolute values the decoder
-//! saw at that input while decoding calibration data in float.
+//! saw at that input while decoding calibration data in float. The device quantises the KV
+//! caches with them; Linear inputs and queries it quantises per row, these scales being the
+//! fallback for a row with no finite maximum.
 //!
 //! Values are collected in a histogram of `|x|` with [`BINS`] equal bins whose width doubles (pairs of
 //! bins merge) whenever a value falls past the end, so memory stays fixed however much data is
