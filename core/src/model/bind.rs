@@ -92,9 +92,10 @@ pub(crate) struct Linear<'m> {
     pub name: &'m str,
     pub w: QMatrix<'m, u8>,
     pub input_scale: f32,
-    /// Scale of the second int8 pass over the input's rounding residual, if the file asks for one
-    /// (`<module>.refine_scale`, F32 [1]).
-    pub refine_scale: Option<f32>,
+    /// Whether the file asks for the second int8 pass over the input's rounding residual
+    /// (`<module>.refine_scale`, F32 [1], validated; the pass derives each row's residual scale
+    /// from the row's own scale, `ops::refine_product`).
+    pub refine: bool,
     pub bias: Option<F32Le<'m>>,
 }
 
@@ -114,22 +115,19 @@ impl<'m> Linear<'m> {
             None
         };
         let refine = module.leaf(Leaf::RefineScale);
-        let refine_scale = match refine.text().and_then(|t| m.tensor(&t)) {
-            None => None,
-            Some(_) => {
-                // Shape `[1]` is checked, so the value is there.
-                let s = f32s(m, refine, &[1])?.get(0).unwrap_or(0.0);
-                if !(s.is_finite() && s > 0.0) {
-                    return Err(Error::InvalidScale);
-                }
-                Some(s)
+        let refine_present = refine.text().and_then(|t| m.tensor(&t)).is_some();
+        if refine_present {
+            // Shape `[1]` is checked, so the value is there.
+            let s = f32s(m, refine, &[1])?.get(0).unwrap_or(0.0);
+            if !(s.is_finite() && s > 0.0) {
+                return Err(Error::InvalidScale);
             }
-        };
+        }
         Ok(Linear {
             name: w.name(),
             w: QMatrix::new(w.data(), Scales::PerChannelLe(w.scales()), out, inp)?,
             input_scale: w.input_scale(),
-            refine_scale,
+            refine: refine_present,
             bias,
         })
     }

@@ -13,7 +13,7 @@ use super::{Dims, Observer, Tap};
 use crate::Error;
 use crate::profile::{Op, span};
 use crate::quant::{
-    InputScale, Int8, QMatrix, Scales, layer_norm, matmul, matmul_accumulate, matvec, quantize,
+    Int8, QMatrix, Scales, XScale, layer_norm, matmul, matmul_accumulate, matvec, quantize,
     quantize_one, relu_in_place, row_scale, softmax_in_place, softmax_numerators,
 };
 
@@ -103,7 +103,7 @@ fn refine_product<W: Int8>(
             *q = quantize_one(v - f32::from(*q) * xs, *s);
         }
     }
-    matmul_accumulate(m, xq, scales.len(), InputScale::Token(scales), out)
+    matmul_accumulate(m, xq, scales.len(), XScale::Token(scales), out)
 }
 
 /// The int8 scratch of the quantized path.
@@ -221,10 +221,9 @@ impl Ctx<'_, '_> {
                 quantize_rows(x, cols, l.input_scale, xq, xs)
             })?;
             span(Op::Product, || {
-                matmul(m, xq, tokens, InputScale::Token(xs), None, out)
+                matmul(m, xq, tokens, XScale::Token(xs), None, out)
             })?;
-            // A `refine_scale` tensor turns the pass on; its value is the static scale's / 254.
-            if l.refine_scale.is_some() || interface {
+            if l.refine || interface {
                 span(Op::Refine, || refine_product(m, x, xq, xs, out))?;
             }
         }
@@ -247,9 +246,7 @@ impl Ctx<'_, '_> {
         let xs = a.q.input_scale;
         let shared = !self.calibrating()
             && ls.iter().all(|l| {
-                l.input_scale.to_bits() == xs.to_bits()
-                    && l.refine_scale.is_none()
-                    && l.w.cols() == a.q.w.cols()
+                l.input_scale.to_bits() == xs.to_bits() && !l.refine && l.w.cols() == a.q.w.cols()
             });
         if !shared {
             for (l, out) in ls.into_iter().zip([q, k, v]) {
@@ -264,7 +261,7 @@ impl Ctx<'_, '_> {
         span(Op::Quantize, || quantize_rows(x, cols, xs, xq, scales))?;
         for (l, out) in ls.into_iter().zip([q, k, v]) {
             let out = sub_mut(out, 0, mul(tokens, l.w.rows())?)?;
-            let scale = InputScale::Token(scales);
+            let scale = XScale::Token(scales);
             span(Op::Product, || matmul(&l.w, xq, tokens, scale, None, out))?;
             add_bias(l, out);
         }
@@ -731,7 +728,7 @@ mod tests {
         // The row's own scale: its largest magnitude, 2.0, lands on 127.
         assert_eq!(xs[0], 2.0 / 127.0);
         let mut out = vec![0f32; rows];
-        matmul(&m, &xq, 1, InputScale::Token(&xs), None, &mut out).unwrap();
+        matmul(&m, &xq, 1, XScale::Token(&xs), None, &mut out).unwrap();
         let one_pass = error(&q, &s, &x, &out);
         refine_product(&m, &x, &mut xq, &mut xs, &mut out).unwrap();
         assert_eq!(xs[0], 2.0 / 127.0 / 254.0);

@@ -21,7 +21,7 @@
 #![allow(unsafe_code)]
 
 use super::epilogue::epilogue;
-use super::kernel::InputScale;
+use super::kernel::XScale;
 use super::matrix::{Int8, QMatrix};
 use super::scalar::dot;
 
@@ -157,7 +157,7 @@ pub(super) fn product<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: InputScale<'_>,
+    x_scale: XScale<'_>,
     bias: Option<&[f32]>,
     accumulate: bool,
     out: &mut [f32],

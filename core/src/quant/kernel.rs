@@ -15,26 +15,26 @@ use crate::Error;
 /// The real value of one int8 step of a product's activations: one scale for every token, or one
 /// per token (activations quantised row by row, [`super::row_scale`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum InputScale<'a> {
+pub enum XScale<'a> {
     /// Every token's.
     Tensor(f32),
     /// Token `t`'s is `[t]`; as many as the product has tokens (checked).
     Token(&'a [f32]),
 }
 
-impl From<f32> for InputScale<'_> {
+impl From<f32> for XScale<'_> {
     fn from(s: f32) -> Self {
-        InputScale::Tensor(s)
+        XScale::Tensor(s)
     }
 }
 
-impl InputScale<'_> {
+impl XScale<'_> {
     /// The scale of token `t`; checked to exist by `check_args`, so the 0.0 fallback is unreachable.
     #[inline(always)]
     pub(super) fn at(self, t: usize) -> f32 {
         match self {
-            InputScale::Tensor(s) => s,
-            InputScale::Token(s) => s.get(t).copied().unwrap_or(0.0),
+            XScale::Tensor(s) => s,
+            XScale::Token(s) => s.get(t).copied().unwrap_or(0.0),
         }
     }
 }
@@ -126,13 +126,13 @@ pub fn matvec_with<W: Int8>(
 
 /// `out[t] = W x[t] + bias` for `tokens` activation rows with the best available kernel: `x` is
 /// `[tokens × cols]` and `out` `[tokens × rows]`, row-major. `x_scale` is one scale (an `f32`)
-/// or one per token ([`InputScale::Token`]). Errors as [`matvec`], and [`Error::LengthMismatch`]
+/// or one per token ([`XScale::Token`]). Errors as [`matvec`], and [`Error::LengthMismatch`]
 /// unless a per-token list holds `tokens` values.
 pub fn matmul<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: impl Into<InputScale<'s>>,
+    x_scale: impl Into<XScale<'s>>,
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
@@ -145,7 +145,7 @@ pub fn matmul_with<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: impl Into<InputScale<'s>>,
+    x_scale: impl Into<XScale<'s>>,
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
@@ -179,7 +179,7 @@ pub fn matmul_accumulate<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: impl Into<InputScale<'s>>,
+    x_scale: impl Into<XScale<'s>>,
     out: &mut [f32],
 ) -> Result<(), Error> {
     matmul_accumulate_with(Kernel::best(), w, x, tokens, x_scale, out)
@@ -191,7 +191,7 @@ pub fn matmul_accumulate_with<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: impl Into<InputScale<'s>>,
+    x_scale: impl Into<XScale<'s>>,
     out: &mut [f32],
 ) -> Result<(), Error> {
     let x_scale = x_scale.into();
@@ -247,7 +247,7 @@ fn run<W: Int8>(
 struct Product<'p, 'w, W: Int8> {
     w: &'p QMatrix<'w, W>,
     x: &'p [i8],
-    x_scale: InputScale<'p>,
+    x_scale: XScale<'p>,
     bias: Option<&'p [f32]>,
     /// Add the products to `out` instead of writing them.
     accumulate: bool,

@@ -2,7 +2,7 @@
 //!
 //! W8A8: weights are int8, symmetric, with one f32 scale per output channel
 //! ([`quantize_per_channel`]); activations are int8 ([`quantize`]) with a scale per tensor or per
-//! token ([`InputScale`]; the decoder takes each row's own, [`row_scale`], and quantises
+//! token ([`XScale`]; the decoder takes each row's own, [`row_scale`], and quantises
 //! attention's probabilities as [`softmax_numerators`]);
 //! products accumulate exactly in i32; the epilogue `acc · (w_scale · x_scale) + bias` is f32.
 //! The glue between matmuls (LayerNorm, softmax, sigmoid, ReLU/GELU) is f32 through `libm`.
@@ -48,7 +48,7 @@ use crate::Error;
 pub use activation::{gelu, gelu_in_place, relu, relu_in_place};
 pub use exp::exp_nonpositive;
 pub use kernel::{
-    InputScale, Kernel, matmul, matmul_accumulate, matmul_accumulate_with, matmul_with, matvec,
+    Kernel, XScale, matmul, matmul_accumulate, matmul_accumulate_with, matmul_with, matvec,
     matvec_with,
 };
 pub use layer_norm::{LAYER_NORM_EPS, layer_norm};

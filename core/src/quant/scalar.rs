@@ -4,7 +4,7 @@
 //! epilogue. No overflow is possible (module bound, `cols ≤ MAX_IN`), so plain `+` and `*` are used;
 //! in debug builds the overflow checks would catch a violation of that bound.
 
-use super::kernel::InputScale;
+use super::kernel::XScale;
 use super::{QMatrix, check_len, epilogue::epilogue, matrix::Int8};
 use crate::Error;
 
@@ -23,7 +23,7 @@ pub(super) fn check_args<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: InputScale<'_>,
+    x_scale: XScale<'_>,
     bias: Option<&[f32]>,
     out: &[f32],
 ) -> Result<(), Error> {
@@ -34,7 +34,7 @@ pub(super) fn check_args<W: Int8>(
     if let Some(b) = bias {
         check_len(w.rows(), b.len())?;
     }
-    if let InputScale::Token(s) = x_scale {
+    if let XScale::Token(s) = x_scale {
         check_len(tokens, s.len())?;
     }
     Ok(())
@@ -55,18 +55,19 @@ pub fn matvec_scalar<W: Int8>(
 }
 
 /// Reference product for `tokens` activation rows: `x` is `[tokens × cols]`, `out` is
-/// `[tokens × rows]`, both row-major; token `t` gets `out[t] = W x[t] + bias`.
+/// `[tokens × rows]`, both row-major; token `t` gets `out[t] = W x[t] + bias`, with one input
+/// scale for all tokens or one each ([`XScale`]).
 ///
 /// Errors: [`Error::LengthMismatch`] on any length that does not match the shapes.
-pub fn matmul_scalar<W: Int8>(
+pub fn matmul_scalar<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: f32,
+    x_scale: impl Into<XScale<'s>>,
     bias: Option<&[f32]>,
     out: &mut [f32],
 ) -> Result<(), Error> {
-    let x_scale = InputScale::Tensor(x_scale);
+    let x_scale = x_scale.into();
     check_args(w, x, tokens, x_scale, bias, out)?;
     product(w, x, x_scale, bias, false, out);
     Ok(())
@@ -81,7 +82,7 @@ pub fn matmul_accumulate_scalar<'s, W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
     tokens: usize,
-    x_scale: impl Into<InputScale<'s>>,
+    x_scale: impl Into<XScale<'s>>,
     out: &mut [f32],
 ) -> Result<(), Error> {
     let x_scale = x_scale.into();
@@ -94,7 +95,7 @@ pub fn matmul_accumulate_scalar<'s, W: Int8>(
 pub(super) fn product<W: Int8>(
     w: &QMatrix<'_, W>,
     x: &[i8],
-    x_scale: InputScale<'_>,
+    x_scale: XScale<'_>,
     bias: Option<&[f32]>,
     accumulate: bool,
     out: &mut [f32],

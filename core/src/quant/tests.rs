@@ -402,10 +402,10 @@ fn every_kernel_accumulates_like_the_scalar_kernel() {
             .map(|_| rng.unit().abs() * 0.05 + 1e-4)
             .collect();
         let mut want = start.clone();
-        matmul_accumulate_scalar(&m, &x, tokens, InputScale::Token(&xs), &mut want).unwrap();
+        matmul_accumulate_scalar(&m, &x, tokens, XScale::Token(&xs), &mut want).unwrap();
         for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
             let mut got = start.clone();
-            matmul_accumulate_with(k, &m, &x, tokens, InputScale::Token(&xs), &mut got).unwrap();
+            matmul_accumulate_with(k, &m, &x, tokens, XScale::Token(&xs), &mut got).unwrap();
             let same = got
                 .iter()
                 .zip(&want)
@@ -441,23 +441,14 @@ fn per_token_scales_are_each_tokens_own_product_on_every_kernel() {
         }
         for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
             let mut got = vec![0f32; tokens * rows];
-            matmul_with(
-                k,
-                &m,
-                &x,
-                tokens,
-                InputScale::Token(&xs),
-                Some(&b),
-                &mut got,
-            )
-            .unwrap();
+            matmul_with(k, &m, &x, tokens, XScale::Token(&xs), Some(&b), &mut got).unwrap();
             let same = got
                 .iter()
                 .zip(&want)
                 .all(|(a, b)| a.to_bits() == b.to_bits());
             assert!(same, "{k:?} rows {rows} cols {cols} tokens {tokens}");
             // A scale list that is not one per token is refused, never read past.
-            let short = InputScale::Token(&xs[1..]);
+            let short = XScale::Token(&xs[1..]);
             assert_eq!(
                 matmul_with(k, &m, &x, tokens, short, Some(&b), &mut got),
                 Err(Error::LengthMismatch {

@@ -7,7 +7,8 @@
 //! stored scale positive and finite as the model file requires. Non-finite weights are refused:
 //! they mean a broken checkpoint, not an input to saturate.
 
-use super::{Q_MAX, check_len, quantize::quantize_one};
+use super::check_len;
+use super::quantize::{quantize_one, row_scale};
 use crate::Error;
 
 /// Quantises `w` (`rows × cols`, row-major) into `q` (same length) and `scales` (`rows` values).
@@ -33,17 +34,12 @@ pub fn quantize_per_channel(
     }
     let rows_iter = w.chunks_exact(cols).zip(q.chunks_exact_mut(cols));
     for (o, ((wr, qr), s)) in rows_iter.zip(scales.iter_mut()).enumerate() {
-        let mut max_abs = 0.0f32;
-        for (j, &v) in wr.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(Error::NonFinite {
-                    index: o * cols + j,
-                });
-            }
-            max_abs = max_abs.max(libm::fabsf(v));
+        if let Some(j) = wr.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                index: o * cols + j,
+            });
         }
-        let scale = max_abs / f32::from(Q_MAX);
-        let scale = if scale > 0.0 { scale } else { 1.0 };
+        let scale = row_scale(wr).unwrap_or(1.0);
         *s = scale;
         for (qv, &v) in qr.iter_mut().zip(wr) {
             *qv = quantize_one(v, scale);

@@ -321,9 +321,7 @@ fn print_ops(
 /// `SXTB16`/`SMLAD` against the reference, which the host tests cannot do. The count of products.
 #[inline]
 fn kernels_agree() -> Result<usize, Failure> {
-    use stgt_core::quant::{
-        InputScale, Kernel, QMatrix, Scales, matmul_accumulate_with, matmul_with,
-    };
+    use stgt_core::quant::{Kernel, QMatrix, Scales, XScale, matmul_accumulate_with, matmul_with};
     const ROWS: usize = 9;
     const COLS: usize = 67;
     const TOKENS: usize = 3;
@@ -364,8 +362,7 @@ fn kernels_agree() -> Result<usize, Failure> {
             return Err(Failure::KernelsDiffer { rows, cols, tokens });
         }
         // Accumulating with one scale per token, as the decoder's residual pass does.
-        let per_token =
-            InputScale::Token([0.5f32, 0.031, 0.0007].get(..tokens).unwrap_or_default());
+        let per_token = XScale::Token([0.5f32, 0.031, 0.0007].get(..tokens).unwrap_or_default());
         matmul_accumulate_with(Kernel::Scalar, &m, x, tokens, per_token, want)
             .map_err(Failure::Core)?;
         matmul_accumulate_with(Kernel::ArmDsp, &m, x, tokens, per_token, got)

@@ -222,11 +222,7 @@ impl<'a> Estimate<'a> {
                 );
             }
         }
-        let sdram = if p.sdram.is_some() {
-            DISPLAY_FRAMEBUFFERS
-        } else {
-            0
-        };
+        let sdram = p.sdram.map_or(0, |_| DISPLAY_FRAMEBUFFERS);
         if let Some(have) = p.sdram
             && sdram > have
         {
