@@ -4,7 +4,9 @@ README shows is what a screen shows, palette included):
 
 - docs/img/sign-berlin.png: the middle frame of the letter B, default avatar, 320x240;
 - docs/img/sign-berlin-l-{default,male,lod2,640}.png: the middle frame of the letter L with the
-  default avatar, the male avatar of README's `import-avatar` line, at `--lod 2`, and at 640x480.
+  default avatar, the male avatar of README's `import-avatar` line, at `--lod 2`, and at 640x480;
+- docs/img/sign-caption-{gsg,jos}.png: `--caption`, the L of "Berlin Hbf" and the meem of
+  Jordanian "عمان" (Amman) with the 19-language model.
 
     python3 scripts/readme_pictures.py
 
@@ -51,18 +53,21 @@ def main() -> None:
         tmp = Path(t)
         male = tmp / "male.stga"
         run(HOST, "import-avatar", "--body", "male", "--skin", "tan", "--shirt", "#7a2e2e", "--out", male)
+        multi = ["--model", "models/multi.stgt", "--language", "jos"]
         shots = [
-            ("sign-berlin.png", "B", []),
-            ("sign-berlin-l-default.png", "L", []),
-            ("sign-berlin-l-male.png", "L", ["--avatar", male]),
-            ("sign-berlin-l-lod2.png", "L", ["--lod", "2"]),
-            ("sign-berlin-l-640.png", "L", ["--size", "640x480"]),
+            ("sign-berlin.png", "BERLIN", "B", []),
+            ("sign-berlin-l-default.png", "BERLIN", "L", []),
+            ("sign-berlin-l-male.png", "BERLIN", "L", ["--avatar", male]),
+            ("sign-berlin-l-lod2.png", "BERLIN", "L", ["--lod", "2"]),
+            ("sign-berlin-l-640.png", "BERLIN", "L", ["--size", "640x480"]),
+            ("sign-caption-gsg.png", "Berlin Hbf", "L", ["--caption"]),
+            ("sign-caption-jos.png", "عمان", "م", ["--caption", *multi]),
         ]
-        for name, letter, extra in shots:
+        for name, text, letter, extra in shots:
             gif = tmp / (name + ".gif")
-            report = json.loads(run(HOST, "sign", "--text", "BERLIN", "--json", "--out", gif, *extra))
+            report = json.loads(run(HOST, "sign", "--text", text, "--json", "--out", gif, *extra))
             letter_frame(gif, report, letter).save(img / name, optimize=True)
-            print(f"wrote docs/img/{name} ({letter} of BERLIN{' ' + ' '.join(map(str, extra)) if extra else ''})")
+            print(f"wrote docs/img/{name} ({letter} of {text}{' ' + ' '.join(map(str, extra)) if extra else ''})")
 
 
 if __name__ == "__main__":

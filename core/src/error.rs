@@ -95,6 +95,13 @@ pub enum Error {
         /// Its position in the word, in characters from 0.
         at: usize,
     },
+    /// A caption strip is taller than the image it is drawn into.
+    CaptionTooTall {
+        /// Rows the strip needs.
+        rows: usize,
+        /// Rows of the image.
+        height: usize,
+    },
     /// The model has no token for the language a word is to be signed in.
     UnknownLanguage,
     /// The gloss sequence is empty: the decoder has nothing to attend to.
@@ -166,6 +173,10 @@ impl fmt::Display for Error {
             Error::UnknownLetter { letter, at } => write!(
                 f,
                 "letter {letter:?} (character {at} of the word) is not in the model's vocabulary"
+            ),
+            Error::CaptionTooTall { rows, height } => write!(
+                f,
+                "the caption needs {rows} rows, more than the image's {height}"
             ),
             Error::UnknownLanguage => write!(f, "the model has no token for this language"),
             Error::NoGlosses => write!(f, "empty gloss sequence"),

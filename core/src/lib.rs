@@ -39,6 +39,7 @@
 #[cfg(test)]
 extern crate self as stgt_core;
 
+pub mod arabic;
 pub mod avatar;
 pub mod decode;
 pub mod error;

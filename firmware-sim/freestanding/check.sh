@@ -42,3 +42,5 @@ decoded="$(echo "$out" | sed -n 's/.* \([0-9][0-9]*\) frames decoded.*/\1/p')"
 # clipped or mis-framed frame would cover far fewer.
 covered="$(echo "$out" | sed -n 's/.* \([0-9][0-9]*\) pixels covered.*/\1/p')"
 [ "${covered:-0}" -gt 10000 ] || fail "avatar frame covers ${covered:-no} pixels (want > 10000)"
+# The captioned frame must have been drawn from the embedded font.
+echo "$out" | grep -q "captioned frame ok" || fail "no captioned frame"

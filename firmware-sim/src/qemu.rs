@@ -27,6 +27,8 @@ pub struct Counts {
     pub decode_stack: u64,
     /// See [`Counts::decode_stack`].
     pub draw_stack: u64,
+    /// Captioning a frame (the strip drawn into each band); `None` from an image without it.
+    pub caption: Option<u64>,
 }
 
 /// The target dir a build script of `firmware-sim/<dir>` uses: `$CARGO_TARGET_DIR`, else the
@@ -75,6 +77,7 @@ pub fn parse(output: &str) -> Option<Counts> {
         parse_stack: get("parse_stack")?,
         decode_stack: get("decode_stack")?,
         draw_stack: get("draw_stack")?,
+        caption: get("caption"),
     })
 }
 
@@ -122,9 +125,10 @@ mod tests {
     #[test]
     fn the_counts_line_parses_and_a_missing_key_is_none() {
         let out = "stgt-m7: other\nstgt-m7 counts: model_bytes=5 frames=60 start=7 frame_mean=20 frame_max=21 \
-                   parse_stack=9 decode_stack=10340 draw_stack=12424 draw0=5 draw1=4\n";
+                   parse_stack=9 decode_stack=10340 draw_stack=12424 caption=31 draw0=5 draw1=4\n";
         let c = super::parse(out).unwrap();
         assert_eq!((c.frames, c.frame_max, &c.draw[..]), (60, 21, &[5, 4][..]));
+        assert_eq!(c.caption, Some(31));
         assert_eq!(super::for_model(&[c], 5).map(|c| c.start), Some(7));
         assert_eq!(super::parse("stgt-m7 counts: frames=60"), None);
     }

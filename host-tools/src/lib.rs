@@ -22,6 +22,7 @@ pub mod dataset;
 pub mod device;
 #[cfg(feature = "float")]
 pub mod eval;
+pub mod font;
 #[cfg(feature = "float")]
 pub mod forward;
 pub mod graph_stats;

@@ -48,6 +48,8 @@ enum Command {
     ConvertWeights(cmd::convert_weights::Args),
     /// Convert the MakeHuman avatar into the device avatar file.
     ImportAvatar(cmd::import_avatar::Args),
+    /// Bake the caption font (bitmap glyphs for every letter of the models) from a TrueType font.
+    ImportFont(cmd::import_font::Args),
     /// Sign text: fingerspell it with the int8 device model and draw the avatar (GIF, .pose, PNG).
     Sign(cmd::sign::Args),
     /// Render a `.pose` as skeleton and skinned avatar to GIF/PNG.
@@ -123,6 +125,7 @@ fn main() {
         #[cfg(feature = "float")]
         Command::ConvertWeights(a) => cmd::convert_weights::run(a),
         Command::ImportAvatar(a) => cmd::import_avatar::run(a),
+        Command::ImportFont(a) => cmd::import_font::run(a),
         Command::Sign(a) => cmd::sign::run(a),
         Command::Render(a) => cmd::render::run(a),
         #[cfg(feature = "float")]

@@ -26,6 +26,7 @@
 //! and `H = round(hold · fps_m)`, the output has `max(1, round((N + L·H) · F / (fps_m · X)))`
 //! frames.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
@@ -34,6 +35,7 @@ use stgt_core::decode::{Decoder, MemoryPlan};
 use stgt_core::graph::JOINTS;
 use stgt_weights::ModelView;
 use stgt_weights::avatar::AvatarView;
+use stgt_weights::font::FontView;
 
 use crate::pose::{Pose, layout};
 use crate::render::{Clip, Lift, pipeline};
@@ -97,6 +99,9 @@ pub struct Options {
     pub size: (usize, usize),
     /// Output frame rate.
     pub fps: f32,
+    /// Draw the text under the avatar with this caption font (the letter being signed
+    /// highlighted); `None`: no caption.
+    pub caption: Option<PathBuf>,
 }
 
 /// A letter of the signed text and where it starts in the output.
@@ -170,28 +175,34 @@ pub struct Word {
     pub glosses: Vec<String>,
     /// A phrase ended before it (a [`PAUSES`] mark): a longer rest leads in.
     pub after_pause: bool,
+    /// The characters of the text each letter is written with (counted from 0), in order.
+    pub chars: Vec<Range<usize>>,
 }
 
 /// The words of `text` as glosses, split at white space and [`WORD_BREAKS`], with a pause after
 /// each [`PAUSES`] mark; or one error naming every other character the model cannot sign.
 pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<Word>> {
-    let mut split: Vec<(String, bool)> = Vec::new();
-    let (mut current, mut pause) = (String::new(), false);
-    for c in text.chars() {
+    // Each word with whether a pause leads in and where it starts in the text (characters).
+    let mut split: Vec<(String, bool, usize)> = Vec::new();
+    let (mut current, mut pause, mut start) = (String::new(), false, 0);
+    for (i, c) in text.chars().enumerate() {
         let ends = c.is_whitespace() || WORD_BREAKS.contains(&c) || PAUSES.contains(&c);
         if ends && !current.is_empty() {
-            split.push((std::mem::take(&mut current), pause));
+            split.push((std::mem::take(&mut current), pause, start));
             pause = false;
         }
         if PAUSES.contains(&c) {
             // A mark before the first word pauses nothing.
             pause = !split.is_empty();
         } else if !ends {
+            if current.is_empty() {
+                start = i;
+            }
             current.push(c);
         }
     }
     if !current.is_empty() {
-        split.push((current, pause));
+        split.push((current, pause, start));
     }
     if split.is_empty() {
         bail!(
@@ -200,17 +211,47 @@ pub fn words(text: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<W
         );
     }
     // The whole text first, so that one error names every character of every word.
-    let all: Vec<&str> = split.iter().map(|(w, _)| w.as_str()).collect();
+    let all: Vec<&str> = split.iter().map(|(w, _, _)| w.as_str()).collect();
     spell::glosses_for(&all.join(" "), vocab, language)?;
     split
         .iter()
-        .map(|(w, after_pause)| {
+        .map(|(w, after_pause, start)| {
+            let (glosses, at) = spell::glosses_at(w, vocab, language)?;
+            let end = start + w.chars().count();
+            let chars = at
+                .iter()
+                .enumerate()
+                .map(|(k, &a)| start + a..at.get(k + 1).map_or(end, |&b| start + b))
+                .collect();
             Ok(Word {
-                glosses: spell::glosses_for(w, vocab, language)?,
+                glosses,
                 after_pause: *after_pause,
+                chars,
             })
         })
         .collect()
+}
+
+/// For every frame of `line` (at the output's rate), the characters of the text its letter is
+/// written with: a letter from its first frame to the next letter's (a word's last letter stays
+/// lit while the hands rest before the next word).
+pub fn highlights(line: &Timeline, words: &[Word]) -> Vec<Range<usize>> {
+    let mut lit = vec![0..0; line.frames.len()];
+    let mut letter_of_word = vec![0usize; words.len()];
+    for (k, (_, w, start)) in line.letters.iter().enumerate() {
+        let n = letter_of_word.get_mut(*w).map(|n| {
+            *n += 1;
+            *n - 1
+        });
+        let Some(chars) = n.and_then(|n| words.get(*w)?.chars.get(n)) else {
+            continue;
+        };
+        let end = line.letters.get(k + 1).map_or(lit.len(), |l| l.2);
+        for r in lit.iter_mut().take(end).skip(*start) {
+            *r = chars.clone();
+        }
+    }
+    lit
 }
 
 /// 1 where `glosses` starts with a language token, else 0.
@@ -493,7 +534,30 @@ pub fn sign(opts: &Options, progress: &mut dyn FnMut(&str, u64, u64)) -> Result<
     let line = timeline(&pieces, decoded, &hand, &decoder);
     anyhow::ensure!(!line.frames.is_empty(), "the model decoded no frames");
     let out = retime(opts, &line, decoder.fps)?;
-    let drawn = write_outputs(opts, &avatar, &draw, &out.frames, progress)?;
+    let font_bytes = match &opts.caption {
+        Some(p) => Some((p, read_input(p, "caption font")?)),
+        None => None,
+    };
+    let font = font_bytes
+        .as_ref()
+        .map(|(p, b)| {
+            FontView::parse(b)
+                .map_err(|e| anyhow::anyhow!("{}: not a valid caption font: {e}", p.display()))
+        })
+        .transpose()?;
+    let caption = font.as_ref().map(|font| pipeline::CaptionTrack {
+        font,
+        text: &opts.text,
+        highlights: highlights(&out, &words),
+    });
+    let drawn = write_outputs(
+        opts,
+        &avatar,
+        &draw,
+        caption.as_ref(),
+        &out.frames,
+        progress,
+    )?;
     Ok(summary(opts, &words, &decoder, &line, &out, &drawn, &hand))
 }
 
@@ -542,6 +606,7 @@ fn check(opts: &Options) -> Result<pipeline::Options> {
     let inputs: Vec<&Path> = [opts.model.as_path(), opts.avatar.as_path()]
         .into_iter()
         .chain(opts.float.as_deref())
+        .chain(opts.caption.as_deref())
         .collect();
     let outputs: Vec<&Path> = [&opts.pose, &opts.out, &opts.gltf]
         .into_iter()
@@ -754,6 +819,7 @@ fn write_outputs(
     opts: &Options,
     avatar: &AvatarView<'_>,
     draw: &pipeline::Options,
+    caption: Option<&pipeline::CaptionTrack<'_>>,
     frames: &[Joints],
     progress: &mut dyn FnMut(&str, u64, u64),
 ) -> Result<pipeline::Drawn> {
@@ -774,6 +840,7 @@ fn write_outputs(
             &clip,
             Some(avatar),
             draw,
+            caption,
             out,
             opts.png_dir.as_deref(),
             &mut |done, total| progress("draw", done, total),
@@ -871,6 +938,7 @@ pub(crate) mod tests {
             left_handed: false,
             size: (64, 48),
             fps: 25.0,
+            caption: None,
         }
     }
 
@@ -897,6 +965,82 @@ pub(crate) mod tests {
         let keys = anim.channels().next().unwrap().sampler().input().count();
         assert_eq!(keys, s.frames);
         assert!(!dir.join("out.gif").exists());
+    }
+
+    /// Each letter's characters in the text, as the caption highlights them.
+    #[test]
+    fn every_letter_knows_the_characters_it_is_written_with() {
+        let vocab = ["<pad>", "A", "B", "E", "L", "LL", "N", "R", "I"];
+        let w = words("Berlin, Alla-Bell", &vocab, None).unwrap();
+        let chars: Vec<Vec<Range<usize>>> = w.iter().map(|w| w.chars.clone()).collect();
+        assert_eq!(
+            chars,
+            [
+                vec![0..1, 1..2, 2..3, 3..4, 4..5, 5..6],
+                // "LL" is one letter of two characters.
+                vec![8..9, 9..11, 11..12],
+                vec![13..14, 14..15, 15..17],
+            ]
+        );
+        let line = Timeline {
+            frames: vec![[[0.0; 3]; JOINTS]; 6],
+            letters: vec![("A".into(), 1, 1), ("LL".into(), 1, 3), ("A".into(), 1, 4)],
+        };
+        // Letters of word 1 light the second word's characters, from their first frames on.
+        assert_eq!(
+            highlights(&line, &w),
+            [0..0, 8..9, 8..9, 9..11, 11..12, 11..12]
+        );
+    }
+
+    /// `--caption`: a strip of the text under the avatar, the letter being signed in the
+    /// highlight colour, moving along the word as it is signed (right to left in Arabic).
+    #[test]
+    fn the_caption_highlights_each_letter_as_it_is_signed() {
+        use stgt_core::raster::CaptionStyle;
+        let lit = CaptionStyle::SIGNAGE.highlight;
+        // Mean column of the highlight colour per frame (None: none lit).
+        let centres = |text: &str, language: Option<&str>, model: &str| {
+            let dir = tmp(&format!("caption-{}", language.unwrap_or("default")));
+            let mut a = options(text, &dir);
+            (a.size, a.pose, a.png_dir) = ((320, 240), None, Some(dir.join("png")));
+            a.model = root().join(model);
+            a.language = language.map(String::from);
+            a.caption = Some(root().join(crate::font::DEFAULT_FONT));
+            let s = sign(&a, &mut |_, _, _| {}).unwrap();
+            let mut out = Vec::new();
+            for f in 0..s.frames {
+                let file = std::fs::File::open(dir.join(format!("png/frame_{f:04}.png"))).unwrap();
+                let mut png = png::Decoder::new(std::io::BufReader::new(file))
+                    .read_info()
+                    .unwrap();
+                let mut rgb = vec![0; png.output_buffer_size().unwrap()];
+                png.next_frame(&mut rgb).unwrap();
+                let cols: Vec<usize> = rgb
+                    .chunks_exact(3)
+                    .enumerate()
+                    .filter(|(_, p)| **p == lit)
+                    .map(|(i, _)| i % 320)
+                    .collect();
+                let mut above = rgb.chunks_exact(3).take(320 * (240 - 24));
+                assert!(
+                    above.all(|p| p != lit),
+                    "frame {f}: highlight above the strip"
+                );
+                out.push((!cols.is_empty()).then(|| cols.iter().sum::<usize>() / cols.len()));
+            }
+            (s, out)
+        };
+        let (s, latin) = centres("BERLIN", None, "models/default.stgt");
+        // Every letter lights up at its start frame, left to right.
+        let at_starts: Vec<usize> = s.letters.iter().map(|l| latin[l.frame].unwrap()).collect();
+        assert!(at_starts.windows(2).all(|w| w[0] < w[1]), "{at_starts:?}");
+        let (s, arabic) = centres("عمان", Some("jos"), "models/multi.stgt");
+        let at_starts: Vec<usize> = s.letters.iter().map(|l| arabic[l.frame].unwrap()).collect();
+        assert!(
+            at_starts.windows(2).all(|w| w[0] > w[1]),
+            "right to left: {at_starts:?}"
+        );
     }
 
     #[test]

@@ -58,8 +58,17 @@ pub fn spell_with<'a>(
     alphabet: &[&'a str],
     language: &str,
 ) -> Result<Vec<&'a str>, char> {
+    spell_at(word, alphabet, language).map(|l| l.into_iter().map(|(name, _)| name).collect())
+}
+
+/// [`spell_with`], each letter with its first character's position in `word` (from 0).
+fn spell_at<'a>(
+    word: &str,
+    alphabet: &[&'a str],
+    language: &str,
+) -> Result<Vec<(&'a str, usize)>, char> {
     Spelling::new(word, alphabet.iter().copied(), language)
-        .map(|l| l.map(|l| l.name).map_err(|u| u.letter))
+        .map(|l| l.map(|l| (l.name, l.at)).map_err(|u| u.letter))
         .collect()
 }
 
@@ -67,6 +76,16 @@ pub fn spell_with<'a>(
 /// several languages the language token and qualified letters of `language`. Errors name the
 /// characters the alphabet lacks, or the languages to choose from.
 pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result<Vec<String>> {
+    glosses_at(word, vocab, language).map(|(glosses, _)| glosses)
+}
+
+/// [`glosses_for`], and where each letter starts in `word` (characters from 0; the language token
+/// has none): what a caption highlights.
+pub fn glosses_at(
+    word: &str,
+    vocab: &[&str],
+    language: Option<&str>,
+) -> Result<(Vec<String>, Vec<usize>)> {
     let langs = languages(vocab);
     let Some(lang) = language else {
         if !langs.is_empty() {
@@ -81,8 +100,11 @@ pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result
             .copied()
             .filter(|g| !g.starts_with('<'))
             .collect();
-        return spell_or_explain(word, &alphabet, "")
-            .map(|l| l.into_iter().map(String::from).collect());
+        return spell_or_explain(word, &alphabet, "").map(|l| {
+            l.into_iter()
+                .map(|(name, at)| (name.to_string(), at))
+                .unzip()
+        });
     };
     if !langs.contains(&lang) {
         if langs.is_empty() {
@@ -109,8 +131,8 @@ pub fn glosses_for(word: &str, vocab: &[&str], language: Option<&str>) -> Result
         .collect();
     let letters = spell_or_explain(word, &alphabet, lang)?;
     let mut out = vec![language_token(lang)];
-    out.extend(letters.into_iter().map(|l| qualified(lang, l)));
-    Ok(out)
+    out.extend(letters.iter().map(|&(l, _)| qualified(lang, l)));
+    Ok((out, letters.into_iter().map(|(_, at)| at).collect()))
 }
 
 /// The codes of `langs` closest to a code that is none of them: the same letters in another case,
@@ -153,11 +175,15 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 /// [`spell_with`], every character the alphabet lacks named in one error (`language` is "" for a
 /// model of one language).
-fn spell_or_explain<'a>(word: &str, alphabet: &[&'a str], language: &str) -> Result<Vec<&'a str>> {
+fn spell_or_explain<'a>(
+    word: &str,
+    alphabet: &[&'a str],
+    language: &str,
+) -> Result<Vec<(&'a str, usize)>> {
     let mut unknown: Vec<char> = Vec::new();
     let mut rest = word.to_string();
     loop {
-        match spell_with(&rest, alphabet, language) {
+        match spell_at(&rest, alphabet, language) {
             Ok(letters) if unknown.is_empty() => return Ok(letters),
             Ok(_) => break,
             Err(c) => {

@@ -56,6 +56,7 @@ fn args(model: &str, text: &str, language: Option<&str>, pose: &Path) -> sign::O
         left_handed: false,
         size: (64, 48),
         fps: 25.0,
+        caption: None,
     }
 }
 

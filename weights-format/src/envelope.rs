@@ -2,7 +2,7 @@
 //!
 //! | offset | size | field                                   |
 //! |-------:|-----:|-----------------------------------------|
-//! | 0      | 4    | magic (`STGM` model, `STGA` avatar)     |
+//! | 0      | 4    | magic (`STGM` model, `STGA` avatar, `STGF` font) |
 //! | 4      | 2    | format version, u16 little-endian       |
 //! | 6      | 4    | payload length `n`, u32 little-endian   |
 //! | 10     | 4    | CRC32 (IEEE) of the payload, u32 LE     |
@@ -29,6 +29,8 @@ use crate::Error;
 pub const MAGIC_MODEL: [u8; 4] = *b"STGM";
 /// File kind tag of the avatar file.
 pub const MAGIC_AVATAR: [u8; 4] = *b"STGA";
+/// File kind tag of the caption font file.
+pub const MAGIC_FONT: [u8; 4] = *b"STGF";
 
 const MAGIC_LEN: usize = 4;
 const VERSION_LEN: usize = 2;

@@ -103,6 +103,13 @@ pub enum Error {
         /// The entry (vertex, bone, joint, level of detail).
         index: usize,
     },
+    /// A font entry breaks a rule of its own: a glyph too large, its bitmap outside the file.
+    InvalidFont {
+        /// The field and the rule.
+        field: &'static str,
+        /// The glyph (0 for the font's own fields).
+        index: usize,
+    },
 }
 
 /// Postcard decode failures, reduced to a `Copy` kind (postcard's own error is not `Copy`).
@@ -230,6 +237,9 @@ impl fmt::Display for Error {
             ),
             Error::InvalidAvatar { field, index } => {
                 write!(f, "invalid avatar: {field} at entry #{index}")
+            }
+            Error::InvalidFont { field, index } => {
+                write!(f, "invalid font: {field} at glyph #{index}")
             }
         }
     }

@@ -6,6 +6,7 @@
 //! - [`envelope`]: the framing both files share (magic, version, length, CRC32).
 //! - [`model`]: the model file ([`ModelView`] to read, `ModelFile` to write with the `std` feature).
 //! - [`avatar`]: the avatar file ([`avatar::AvatarView`] to read, [`avatar::write`] to write).
+//! - [`font`]: the caption font file ([`font::FontView`] to read, `font::write` to write).
 //! - [`signed`]: sealed files (Ed25519 signature, key id, content version) and the device's
 //!   [`signed::Trust`] policy, checked by [`signed::verify`] before anything is parsed.
 #![cfg_attr(not(any(test, feature = "std")), no_std)]
@@ -24,6 +25,7 @@
 pub mod avatar;
 pub mod envelope;
 pub mod error;
+pub mod font;
 pub mod model;
 pub mod signed;
 

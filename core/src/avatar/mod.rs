@@ -309,13 +309,13 @@ impl<'a> Pipeline<'a> {
     /// Draws the posed level band by band: projects its vertices once, then for each band of
     /// `target`'s rows from the top (`target.rows()` at a time, the last one shorter) clears it
     /// to [`BACKGROUND`], draws into it and hands it to `sink` (a display driver's DMA, or a copy
-    /// into a whole image). The bands hold exactly the pixels [`Pipeline::draw`] writes into a
+    /// into a whole image; the sink may draw over the band first, as a caption does). The bands hold exactly the pixels [`Pipeline::draw`] writes into a
     /// whole image, and the returned stats are the same. A whole-image `target` is one band.
     pub fn draw_banded(
         &mut self,
         camera: &Camera,
         target: &mut Target<'_>,
-        mut sink: impl FnMut(&Target<'_>),
+        mut sink: impl FnMut(&mut Target<'_>),
     ) -> Result<DrawStats, Error> {
         let posed: &[Vec3] = self.posed;
         span(Op::Raster, || {

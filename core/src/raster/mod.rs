@@ -34,11 +34,13 @@
 //! 0 nearest, and a pixel is written only when strictly nearer than what the buffer holds.
 
 mod camera;
+mod caption;
 mod line;
 mod target;
 mod triangle;
 
 pub use camera::{Bounds, Camera};
+pub use caption::{Caption, CaptionStats, CaptionStyle, MAX_SCALE};
 pub use line::{draw_lines, draw_points};
 pub use target::{Color, Target, pack_rgb565, pack_rgb888};
 pub use triangle::{

@@ -73,6 +73,8 @@ enum Failure {
     Frame(stgt_core::Error),
     /// The avatar storage was already taken.
     StorageTaken,
+    /// The embedded caption font was rejected.
+    Font(stgt_weights::Error),
     /// stdout went away.
     Write,
 }
@@ -88,6 +90,7 @@ impl fmt::Display for Failure {
             Failure::Avatar(e) => write!(f, "embedded avatar rejected: {e}"),
             Failure::Frame(e) => write!(f, "avatar frame failed: {e}"),
             Failure::StorageTaken => f.write_str("avatar storage taken twice"),
+            Failure::Font(e) => write!(f, "embedded caption font rejected: {e}"),
             Failure::Write => f.write_str("cannot write to stdout"),
         }
     }
@@ -195,6 +198,33 @@ fn draw_avatar(out: &mut impl Write) -> Result<(), Failure> {
         "stgt-freestanding: avatar frame ok: {f}; static buffers {} bytes, frame peak stack {}",
         size_of::<avatar::Storage>(),
         Bytes(stack),
+    )?;
+    // The same frame with the word as its caption, its first letter highlighted.
+    let font = stgt_weights::font::FontView::parse(avatar::FONT).map_err(Failure::Font)?;
+    let caption = stgt_core::raster::Caption {
+        font: &font,
+        text: sign::WORD,
+        highlight: 0..1,
+        style: stgt_core::raster::CaptionStyle::for_height(avatar::HEIGHT),
+    };
+    let f = avatar::draw_lod_marked(
+        &view,
+        &avatar::FRAME,
+        0,
+        &mut stgt_core::ik::IkState::new(),
+        &mut storage.buffers(),
+        Some(&caption),
+        &mut || {},
+    )
+    .map_err(Failure::Frame)?;
+    writeln!(
+        out,
+        "stgt-freestanding: captioned frame ok: {} under the avatar in a {}-row strip, font {} \
+         bytes, framebuffer FNV-1a {:08x}",
+        sign::WORD,
+        caption.rows(),
+        avatar::FONT.len(),
+        f.checksum
     )?;
     Ok(())
 }

@@ -29,6 +29,7 @@ static MODEL_SLOT: reserved::Reserved<ModelSlot<'static>> =
 pub enum Failure {
     Model(stgt_weights::Error),
     Avatar(stgt_weights::Error),
+    Font(stgt_weights::Error),
     Core(stgt_core::Error),
     Taken,
     /// An interval reached the counter's period, so its count would be ambiguous.
@@ -47,6 +48,7 @@ impl fmt::Display for Failure {
         match self {
             Failure::Model(e) => write!(f, "embedded model rejected: {e}"),
             Failure::Avatar(e) => write!(f, "embedded avatar rejected: {e}"),
+            Failure::Font(e) => write!(f, "embedded caption font rejected: {e}"),
             Failure::Core(e) => write!(f, "device path failed: {e}"),
             Failure::Taken => f.write_str("static storage taken twice"),
             Failure::TooLong => f.write_str("an interval exceeded the SysTick period"),
@@ -239,6 +241,7 @@ fn run(
                 lod,
                 &mut state,
                 &mut buffers,
+                None,
                 &mut || {
                     k += 1;
                     if let Some(m) = marks.get_mut(k) {
@@ -272,10 +275,11 @@ fn run(
             Bytes(stack),
         )?;
     }
+    let caption = count_caption(out, scale, &mut storage.buffers())?;
     write!(
         out,
         "stgt-m7 counts: model_bytes={} frames={} start={start} frame_mean={mean} frame_max={max} \
-         parse_stack={} decode_stack={} draw_stack={}",
+         parse_stack={} decode_stack={} draw_stack={} caption={caption}",
         model.len(),
         signed.frames,
         Bytes(parse_stack),
@@ -290,6 +294,54 @@ fn run(
     }
     writeln!(out)?;
     Ok(())
+}
+
+/// Counts captioning a frame: the strip with the firmware's word, its third letter highlighted,
+/// drawn into each band of the frame in turn as the band sink does (bands above the strip return
+/// at once). Prints the strip and the instructions; returns them.
+#[inline]
+fn count_caption(
+    out: &mut impl Write,
+    scale: Scale,
+    buffers: &mut avatar::Buffers<'_>,
+) -> Result<u64, Failure> {
+    use stgt_core::raster::{Caption, CaptionStyle, Color, Target};
+    let font = stgt_weights::font::FontView::parse(avatar::FONT).map_err(Failure::Font)?;
+    let caption = Caption {
+        font: &font,
+        text: sign::WORD,
+        highlight: 2..3,
+        style: CaptionStyle::for_height(avatar::HEIGHT),
+    };
+    let mut band = Target::band(
+        avatar::WIDTH,
+        avatar::HEIGHT,
+        avatar::BAND_ROWS,
+        Color::Rgb565(&mut *buffers.color),
+        &mut *buffers.depth,
+    )
+    .map_err(Failure::Core)?;
+    let (drawn, ticks) = timed(|| {
+        let mut glyphs = 0;
+        let mut top = 0;
+        while top < avatar::HEIGHT {
+            band.set_top(top);
+            glyphs += caption.draw(&mut band)?.glyphs;
+            top += band.rows();
+        }
+        Ok::<_, stgt_core::Error>(glyphs)
+    })?;
+    let glyphs = drawn.map_err(Failure::Core)?;
+    let n = scale.of(ticks);
+    writeln!(
+        out,
+        "stgt-m7: captioned {} ({glyphs} glyphs, a {}-row strip, font {} bytes in flash): {n} \
+         instructions a frame",
+        sign::WORD,
+        caption.rows(),
+        avatar::FONT.len()
+    )?;
+    Ok(n)
 }
 
 /// With the `op-profile` feature: the instructions per frame of every op with a nonzero total in

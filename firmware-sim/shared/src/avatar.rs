@@ -17,13 +17,17 @@ use stgt_core::graph::JOINTS;
 use stgt_core::hash::Fnv1a32;
 use stgt_core::ik::{self, IkState};
 use stgt_core::math::Vec3;
-use stgt_core::raster::{self, Color, DrawStats, Target};
+use stgt_core::raster::{self, Caption, Color, DrawStats, Target};
 use stgt_weights::avatar::AvatarView;
 
 pub use stgt_core::avatar::BACKGROUND;
 
 /// The avatar file, as flash would hold it.
 pub static AVATAR: &[u8] = include_bytes!("../../../assets/avatar.stga");
+
+/// The caption font (`assets/caption.stgf`: every letter of the 19 alphabets), as flash would
+/// hold it.
+pub static FONT: &[u8] = include_bytes!("../../../assets/caption.stgf");
 
 /// The embedded pose: frame 12 of the German fingerspelled B in avatar axes (NaN: not tracked).
 pub static FRAME: [Vec3; JOINTS] = include!("../../frame_gsg_b.rs");
@@ -114,11 +118,13 @@ pub fn draw_lod(
     state: &mut IkState,
     b: &mut Buffers<'_>,
 ) -> Result<Frame, Error> {
-    draw_lod_marked(avatar, joints, lod, state, b, &mut || {})
+    draw_lod_marked(avatar, joints, lod, state, b, None, &mut || {})
 }
 
-/// [`draw_lod`], calling `mark` once the pipeline has started (once per level on a device) and
-/// once the frame is drawn and handed on: what a counter needs to tell the per-frame work apart.
+/// [`draw_lod`], with a `caption` along the bottom of the image (the avatar framed above it,
+/// each band captioned before it is handed on), calling `mark` once the pipeline has started
+/// (once per level on a device) and once the frame is drawn and handed on: what a counter needs
+/// to tell the per-frame work apart.
 #[inline]
 pub fn draw_lod_marked(
     avatar: &AvatarView<'_>,
@@ -126,6 +132,7 @@ pub fn draw_lod_marked(
     lod: usize,
     state: &mut IkState,
     b: &mut Buffers<'_>,
+    caption: Option<&Caption<'_>>,
     mark: &mut dyn FnMut(),
 ) -> Result<Frame, Error> {
     // The band is checked first: `Target::band` writes nothing, `Pipeline::start` checks all its
@@ -147,16 +154,30 @@ pub fn draw_lod_marked(
     posed?;
     let mut fit = Fit::new(p.landmarks(), Framing::DEVICE);
     p.fit(&mut fit);
+    let strip = caption.map_or(0, Caption::rows);
+    if strip >= HEIGHT {
+        return Err(Error::CaptionTooTall {
+            rows: strip,
+            height: HEIGHT,
+        });
+    }
     let bg = raster::pack_rgb565(BACKGROUND);
     let mut checksum = Fnv1a32::new();
     let mut covered = 0;
+    let mut captioned = Ok(());
     // The display driver's part: each finished band, in order.
-    let stats = p.draw_banded(&fit.camera(WIDTH, HEIGHT), &mut band, |band| {
+    let stats = p.draw_banded(&fit.camera(WIDTH, HEIGHT - strip), &mut band, |band| {
+        if let Some(c) = caption
+            && captioned.is_ok()
+        {
+            captioned = c.draw(band).map(|_| ());
+        }
         for &px in band.rgb565().unwrap_or_default() {
             checksum.bytes(&px.to_le_bytes());
             covered += usize::from(px != bg);
         }
     })?;
+    captioned?;
     mark();
     Ok(Frame {
         bones: p.poser().bones(),

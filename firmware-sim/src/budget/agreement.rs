@@ -84,10 +84,14 @@ pub fn beside_qemu(e: &Estimate<'_>, q: &Counts) -> Result<String, String> {
     }
     let hz = p.clock_hz as f64;
     let draw = q.draw.get(e.m.lod).copied().unwrap_or(0);
+    let caption = q.caption.map_or_else(String::new, |c| {
+        format!(" (and {} for the caption strip)", ms(c as f64 / hz))
+    });
     let _ = write!(
         out,
-        "\n    this build at 1 instruction per cycle on {}: decode {} per frame, draw {} per frame; \
-         painted stack on the Cortex-M7: model parse {} bytes, decode {} bytes, draw {} bytes",
+        "\n    this build at 1 instruction per cycle on {}: decode {} per frame, draw {} per \
+         frame{caption}; painted stack on the Cortex-M7: model parse {} bytes, decode {} bytes, \
+         draw {} bytes",
         p.name,
         ms(q.frame_mean as f64 / hz),
         ms(draw as f64 / hz),
@@ -149,9 +153,12 @@ pub fn qemu_table(measured: &[Measured], counts: &[Counts]) -> Result<String, St
             );
         }
         if m.lod == 0 {
+            let caption = q.caption.map_or_else(String::new, |c| {
+                format!("; the caption strip adds {c} instructions a frame")
+            });
             notes.push(format!(
                 "{}: painted stack on the Cortex-M7: model parse {} bytes, decode {} bytes, draw {} \
-                 bytes; {} frames",
+                 bytes; {} frames{caption}",
                 m.model.kind, q.parse_stack, q.decode_stack, q.draw_stack, q.frames
             ));
         }

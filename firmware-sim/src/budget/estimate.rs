@@ -188,7 +188,7 @@ impl<'a> Estimate<'a> {
             }
         };
         let code = m.code.as_ref().map_or(0, |c| c.bytes);
-        let flash = code + m.model.bytes.len() + m.avatar_flash;
+        let flash = code + m.model.bytes.len() + m.avatar_flash + m.font_flash;
         let ahead = match playback {
             Playback::DecodeAhead { .. } => m.frames * FRAME_BYTES,
             _ => 0,

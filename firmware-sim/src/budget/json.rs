@@ -43,6 +43,7 @@ struct Flash {
     code: Option<usize>,
     model: usize,
     avatar: usize,
+    caption_font: usize,
     available: Option<usize>,
 }
 
@@ -122,6 +123,8 @@ struct Qemu<'a> {
     parse_stack: u64,
     decode_stack: u64,
     draw_stack: u64,
+    /// Captioning a frame, instructions (`null` from an image without it).
+    caption: Option<u64>,
 }
 
 impl Estimate<'_> {
@@ -144,6 +147,7 @@ impl Estimate<'_> {
                 code: m.code.as_ref().map(|c| c.bytes),
                 model: m.model.bytes.len(),
                 avatar: m.avatar_flash,
+                caption_font: m.font_flash,
                 available: p.flash,
             },
             ram: Ram {
@@ -206,6 +210,7 @@ impl Estimate<'_> {
                 parse_stack: q.parse_stack,
                 decode_stack: q.decode_stack,
                 draw_stack: q.draw_stack,
+                caption: q.caption,
             }),
         };
         // serde_json fails only on a map with keys that are not strings, or on a failing writer;

@@ -66,7 +66,7 @@ pub const MODELS: [Model; 2] = [
 /// Where the code size came from.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Code {
-    /// Flash bytes of code and constants, without the embedded model and avatar.
+    /// Flash bytes of code and constants, without the embedded model, avatar and font.
     pub bytes: usize,
     /// The image it was read from.
     pub image: String,
@@ -87,6 +87,8 @@ pub struct Measured {
     pub code: Option<Code>,
     /// The avatar file with only this level's index list (the others' bytes left out).
     pub avatar_flash: usize,
+    /// The caption font (`assets/caption.stgf`), read in place.
+    pub font_flash: usize,
     /// The model's plan for [`sign::MAX_GLOSSES`] glosses.
     pub plan: MemoryPlan,
     /// Whether the decoder ran in this build's static storage (else in buffers of the plan's size
@@ -143,8 +145,9 @@ fn code_size() -> Option<Code> {
     images.iter().find_map(|path| {
         let bytes = std::fs::read(path).ok()?;
         let loaded = usize::try_from(crate::elf::loaded_bytes(&bytes)?).ok()?;
-        // Both images embed the default model and the avatar; what remains is code and constants.
-        let files = crate::MODEL.len() + avatar::AVATAR.len();
+        // Both images embed the default model, the avatar and the caption font; what remains is
+        // code and constants.
+        let files = crate::MODEL.len() + avatar::AVATAR.len() + avatar::FONT.len();
         Some(Code {
             bytes: loaded.saturating_sub(files),
             image: path
@@ -305,6 +308,7 @@ pub fn measure(
         code: code_size(),
         // The whole file: every level is in it, and it is read in place.
         avatar_flash: avatar::AVATAR.len(),
+        font_flash: avatar::FONT.len(),
         plan,
         static_decoder,
         avatar_ram: frame_plan.mesh_bytes(),

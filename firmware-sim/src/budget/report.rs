@@ -52,11 +52,12 @@ impl std::fmt::Display for Estimate<'_> {
         );
         writeln!(
             f,
-            "  flash: {} bytes = {code} + model {} + avatar LOD {} {}{}",
+            "  flash: {} bytes = {code} + model {} + avatar LOD {} {} + caption font {}{}",
             self.flash,
             m.model.bytes.len(),
             m.lod,
             m.avatar_flash,
+            m.font_flash,
             p.flash
                 .map_or(" (storage: file system)".to_string(), |h| format!(
                     " of {h}"

@@ -16,6 +16,7 @@ pub mod eval;
 pub mod forward;
 pub mod graph;
 pub mod import_avatar;
+pub mod import_font;
 #[cfg(feature = "float")]
 pub mod infer;
 pub mod pose;

@@ -135,6 +135,7 @@ pub fn run(args: Args) -> Result<()> {
         &clip,
         view.as_ref(),
         &opts,
+        None,
         out,
         args.png_dir.as_deref(),
         &mut |done, _| bar.set_position(done),

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
+use crate::font::DEFAULT_FONT;
 use crate::output;
 use crate::sign::{self, DEFAULT_AVATAR, DEFAULT_MODEL};
 
@@ -72,6 +73,14 @@ pub struct Args {
     /// Output frame rate (the model's frames are resampled to it).
     #[arg(long, default_value_t = 25.0)]
     pub fps: f32,
+    /// Draw the text under the avatar, the letter being signed in yellow and underlined (in the
+    /// animation and the PNGs; a text wider than the image scrolls with the signing).
+    #[arg(long)]
+    pub caption: bool,
+    /// The caption font (`host-tools import-font` makes one); the bundled one covers the 19
+    /// alphabets and is found as `--model`'s is.
+    #[arg(long, default_value = DEFAULT_FONT, requires = "caption")]
+    pub font: PathBuf,
 }
 
 /// `WxH` → (W, H).
@@ -106,6 +115,7 @@ impl From<Args> for sign::Options {
             left_handed: a.left_handed,
             size: a.size,
             fps: a.fps,
+            caption: a.caption.then_some(a.font),
         }
     }
 }
@@ -118,7 +128,10 @@ pub fn run(args: Args) -> Result<()> {
     for (path, default, flag) in [
         (&mut opts.model, DEFAULT_MODEL, "--model"),
         (&mut opts.avatar, DEFAULT_AVATAR, "--avatar"),
-    ] {
+    ]
+    .into_iter()
+    .chain(opts.caption.as_mut().map(|f| (f, DEFAULT_FONT, "--font")))
+    {
         if path.as_path() == Path::new(default) {
             *path = crate::input::bundled(path).context(flag)?;
         }

@@ -9,6 +9,7 @@ use stgt_weights::model::ModelView;
 
 use super::{Frame, Prediction, Row, score_method};
 use crate::backtranslate::Recogniser;
+use crate::data::motion::Motion;
 use crate::dataset::Sample;
 
 /// What scores a model row.
@@ -20,7 +21,21 @@ pub(crate) struct Model<'a> {
     /// Per joint, 1 where training ever observed it. The model outputs the others at rest, and
     /// the recogniser takes them as unknown, as in the `.pose` files `infer` writes.
     observed: [f32; JOINTS],
+    /// `(model, data)` frame rates where they differ: the output is resampled to the data's rate,
+    /// as `sign` plays a model at its output rate, so DTW-MJE and length compare like with like.
+    rates: Option<(f32, f32)>,
     kind: Kind,
+}
+
+/// `(model, data)` when the rates differ, with the note that says so.
+fn rates(what: &Path, model_fps: f32, data_fps: f32) -> Option<(f32, f32)> {
+    (model_fps != data_fps).then(|| {
+        eprintln!(
+            "note: {} decodes at {model_fps} fps; its output is resampled to the data's {data_fps} fps",
+            what.display()
+        );
+        (model_fps, data_fps)
+    })
 }
 
 enum Kind {
@@ -35,14 +50,12 @@ impl<'a> Model<'a> {
         let (model, _, meta) =
             crate::model::checkpoint::load(dir, "model.safetensors", &candle_core::Device::Cpu)
                 .with_context(|| format!("loading checkpoint {}", dir.display()))?;
-        if let Some(w) = crate::model::checkpoint::fps_mismatch(&meta, dir, fps) {
-            eprintln!("{w}");
-        }
         let obs: Vec<f32> = model.buffers.joint_observed.to_vec1()?;
         Ok(Model {
             path: dir,
             vocab: model.vocab.iter().cloned().collect(),
             observed: std::array::from_fn(|j| obs.get(j).copied().unwrap_or(1.0)),
+            rates: rates(dir, meta.fps, fps),
             kind: Kind::Float(Box::new(model)),
         })
     }
@@ -57,17 +70,11 @@ impl<'a> Model<'a> {
             let observed = crate::device::observed_joints(&v).map(f32::from);
             (v.config().fps, vocab, observed)
         };
-        if model_fps != fps {
-            eprintln!(
-                "warning: {} decodes at {model_fps} fps, the data at {fps} fps: DTW-MJE and \
-                 length error compare motions of different rates",
-                path.display()
-            );
-        }
         Ok(Model {
             path,
             vocab,
             observed,
+            rates: rates(path, model_fps, fps),
             kind: Kind::Int8(bytes),
         })
     }
@@ -77,8 +84,18 @@ impl<'a> Model<'a> {
         glosses.iter().all(|g| self.vocab.contains(g))
     }
 
-    /// Its output, with the joints it never saw marked unknown.
+    /// Its output at the data's rate, with the joints it never saw marked unknown.
     fn prediction(&self, frames: Vec<Frame>) -> Prediction {
+        let frames = match self.rates {
+            Some((model, data)) => {
+                let motion = Motion {
+                    conf: vec![self.observed; frames.len()],
+                    frames,
+                };
+                motion.resample(model, data, 1.0).frames
+            }
+            None => frames,
+        };
         Prediction {
             confidence: Some(vec![self.observed; frames.len()]),
             frames,

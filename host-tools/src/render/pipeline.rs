@@ -8,13 +8,15 @@
 //! whole clip (`Framing::CLIP`), once to draw; nothing per frame is kept between the two, so
 //! memory does not grow with the clip beyond its joints (600 bytes a frame).
 
+use std::ops::Range;
 use std::path::Path;
 
 use crate::output::RgbImage;
 use anyhow::{Context, Result};
 use stgt_core::avatar::{Fit, FramePlan, Framing, Pipeline};
-use stgt_core::raster::Camera;
+use stgt_core::raster::{Camera, Caption, CaptionStyle};
 use stgt_weights::avatar::AvatarView;
+use stgt_weights::font::FontView;
 
 use crate::output::{AnimationSink, PngSink};
 
@@ -64,6 +66,30 @@ impl Options {
     }
 }
 
+/// A caption under the avatar ([`stgt_core::raster::Caption`]): the text, and for every frame the
+/// characters being signed.
+#[derive(Debug, Clone)]
+pub struct CaptionTrack<'a> {
+    /// The caption font.
+    pub font: &'a FontView<'a>,
+    /// The text, as signed.
+    pub text: &'a str,
+    /// Per frame, the characters of `text` to highlight (empty: none).
+    pub highlights: Vec<Range<usize>>,
+}
+
+impl CaptionTrack<'_> {
+    /// The caption of frame `f` in an image `height` rows tall.
+    fn at(&self, f: usize, height: usize) -> Caption<'_> {
+        Caption {
+            font: self.font,
+            text: self.text,
+            highlight: self.highlights.get(f).cloned().unwrap_or(0..0),
+            style: CaptionStyle::for_height(height),
+        }
+    }
+}
+
 /// What [`draw`] did.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Drawn {
@@ -74,11 +100,13 @@ pub struct Drawn {
 }
 
 /// Draws every frame of `clip` and passes each image to `sink`, in order; `progress(done,
-/// total)` after each. `avatar` is required for [`Panels::Avatar`].
+/// total)` after each. `avatar` is required for [`Panels::Avatar`]; a `caption` is drawn along
+/// the bottom of the avatar panel, which frames the avatar above it.
 pub fn draw(
     clip: &Clip,
     avatar: Option<&AvatarView<'_>>,
     opts: &Options,
+    caption: Option<&CaptionTrack<'_>>,
     progress: &mut dyn FnMut(u64, u64),
     sink: &mut dyn FnMut(&RgbImage) -> Result<()>,
 ) -> Result<Drawn> {
@@ -126,7 +154,12 @@ pub fn draw(
     let plan = FramePlan::for_avatar(view, opts.lod, w, h).context("avatar buffers")?;
     let mut buffers = scene::avatar_buffers(&plan);
     let mut avatar = Pipeline::start(view, opts.lod, buffers.buffers()).context("avatar")?;
-    let camera = fit_clip(&mut avatar, &targets, w, h)?;
+    let strip = caption.map_or(0, |c| c.at(0, h).rows());
+    anyhow::ensure!(
+        strip < h,
+        "a {h}-row image has no room above its {strip}-row caption: make it taller"
+    );
+    let camera = fit_clip(&mut avatar, &targets, w, h - strip)?;
     // Pass 2: the same poses from a fresh IK state (deterministic), drawn.
     let mut right = Panel::new(w, h);
     for (f, (joints, target)) in clip.frames.iter().zip(&targets).enumerate() {
@@ -138,6 +171,9 @@ pub fn draw(
                 .context("rasterising the avatar")?;
             if opts.overlay {
                 draw_skeleton(&mut t, &camera, avatar.anchors(), &skeleton)?;
+            }
+            if let Some(c) = caption {
+                c.at(f, h).draw(&mut t).context("drawing the caption")?;
             }
         }
         if with_skeleton {
@@ -200,6 +236,7 @@ pub fn write_clip(
     clip: &Clip,
     avatar: Option<&AvatarView<'_>>,
     opts: &Options,
+    caption: Option<&CaptionTrack<'_>>,
     out: &Path,
     png_dir: Option<&Path>,
     progress: &mut dyn FnMut(u64, u64),
@@ -207,7 +244,7 @@ pub fn write_clip(
     let mut g = AnimationSink::create(out, clip.fps, clip.frames.len())?;
     let mut pngs = png_dir.map(PngSink::create).transpose()?;
     // Nothing appears under its real name until every frame is drawn.
-    let drawn = draw(clip, avatar, opts, progress, &mut |img| {
+    let drawn = draw(clip, avatar, opts, caption, progress, &mut |img| {
         g.push(img)?;
         if let Some(p) = pngs.as_mut() {
             p.push(img)?;
