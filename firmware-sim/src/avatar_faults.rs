@@ -140,15 +140,15 @@ fn every_undersized_buffer_is_a_typed_error() {
 
 /// The device frame of every level, pixel for pixel: framebuffer FNV-1a and raster counts. The
 /// Cortex-M7 image prints the same checksums (`m7/run.sh`, "drew LOD"), which is how the FPU and
-/// DSP paths are known to draw what the host draws. A change to skinning or raster that moves a
-/// pixel must say why and update these.
+/// DSP paths are known to draw what the host draws. A change to skinning, raster or the avatar
+/// file that moves a pixel must say why and update these (last: the brows at rest, issue 28).
 #[test]
 fn device_frames_are_the_committed_pixels() {
     const FRAMES: [(u32, usize, usize, usize, usize); 3] = [
         // checksum, drawn, culled, skipped, pixels written
-        (0x469b_7665, 16_053, 10_610, 373, 18_023),
-        (0x436c_df54, 7_504, 5_974, 40, 18_042),
-        (0xb932_fdf6, 3_658, 3_098, 2, 18_011),
+        (0xfc27_dd26, 16_053, 10_610, 373, 18_023),
+        (0x8a4e_b5fd, 7_504, 5_974, 40, 18_042),
+        (0xd0f9_a4f0, 3_658, 3_098, 2, 18_011),
     ];
     let view = AvatarView::parse(AVATAR).unwrap();
     let mut got = Vec::new();

@@ -62,12 +62,46 @@ pub struct Look {
     pub hair: [u8; 3],
     /// Iris.
     pub iris: [u8; 3],
+    /// Brows, lips and hair cut ([`Face::of_body`] by default).
+    pub face: Face,
+}
+
+/// How the face is painted: the brows' weight and arch, the lips, the hair's length.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Face {
+    /// Finer, more arched brows, fuller and redder lips, hair lower at the nape.
+    Feminine,
+    /// Heavier, flatter brows, thinner lips, hair short at the nape.
+    Masculine,
+}
+
+impl Face {
+    /// Feminine when the body's targets are mostly female ones, else masculine.
+    pub fn of_body(body: &[(String, f32)]) -> Face {
+        let female: f32 = body
+            .iter()
+            .filter(|(t, _)| t.contains("female"))
+            .map(|(_, w)| w)
+            .sum();
+        let male: f32 = body
+            .iter()
+            .filter(|(t, _)| t.contains("male") && !t.contains("female"))
+            .map(|(_, w)| w)
+            .sum();
+        if female > male {
+            Face::Feminine
+        } else {
+            Face::Masculine
+        }
+    }
 }
 
 impl Default for Look {
     fn default() -> Self {
+        let body = parse_body("female").unwrap_or_default();
         Look {
-            body: parse_body("female").unwrap_or_default(),
+            face: Face::of_body(&body),
+            body,
             skin: [214, 166, 128],
             shirt: [38, 84, 160],
             trousers: [46, 48, 56],
@@ -274,28 +308,62 @@ fn eyeball(look: &Look, marks: &Landmarks, p: Vec3) -> [u8; 3] {
 
 /// Brows, lips and hair on the head; skin elsewhere.
 fn face(look: &Look, marks: &Landmarks, eye_mid: Vec3, eye_gap: f32, p: Vec3) -> [u8; 3] {
+    let feminine = look.face == Face::Feminine;
     let front = p[2] > eye_mid[2] - 0.03;
-    // Brows: an arch over each eye, from a little inside to a little outside of it.
+    // Brows at rest. Drawn as an arch over each eye, low at the inner ends, they read as a frown,
+    // and lowered brows are a grammatical marker (a wh-question) in many sign languages, so the
+    // face at rest must not make them.
+    let (half, arch) = if feminine {
+        (0.0032, 0.004)
+    } else {
+        (0.0046, 0.002)
+    };
     for e in marks.eyes {
-        let dx = (p[0] - e[0]) / (0.42 * eye_gap);
-        let rise = p[1] - e[1] - 0.017 + 0.006 * dx * dx;
-        if front && dx.abs() < 1.0 && rise.abs() < 0.005 && p[2] > e[2] {
+        // t: −1 at the tail (0.4 of the eye gap out from the eye's centre), +1 at the inner end
+        // (a third of the gap in, so the brows stay apart). The brow rises a little from the
+        // tail to its peak just inside the eye's centre and is almost level to the inner end.
+        let inward = if e[0] > eye_mid[0] {
+            e[0] - p[0]
+        } else {
+            p[0] - e[0]
+        };
+        let t = inward / (if inward > 0.0 { 0.32 } else { 0.4 } * eye_gap);
+        let peak = 0.3;
+        let shape = if t < peak {
+            0.7 + 0.3 * (t + 1.0) / (peak + 1.0)
+        } else {
+            1.0 - 0.4 * ((t - peak) / (1.0 - peak)).powi(2)
+        };
+        let centre = e[1] + 0.018 + arch * shape;
+        if front && t.abs() < 1.0 && (p[1] - centre).abs() < half && p[2] > e[2] {
             return look.hair;
         }
     }
     // Lips: an ellipse around the mouth on the front of the face.
+    let (width, height) = if feminine {
+        (0.024, 0.0105)
+    } else {
+        (0.023, 0.008)
+    };
     let (lx, ly) = (
-        (p[0] - marks.mouth[0]) / 0.024,
-        (p[1] - marks.mouth[1]) / 0.009,
+        (p[0] - marks.mouth[0]) / width,
+        (p[1] - marks.mouth[1]) / height,
     );
     if p[2] > marks.mouth[2] && lx * lx + ly * ly < 1.0 {
         // Darker and redder than the skin, whatever its tone, so the mouth reads at kiosk size.
-        let lip: [u16; 3] = [150, 60, 64];
+        let lip: [u16; 3] = if feminine {
+            [168, 52, 66]
+        } else {
+            [150, 60, 64]
+        };
         return core::array::from_fn(|k| ((lip[k] * 2 + u16::from(look.skin[k])) / 3) as u8);
     }
-    // Hair: the crown above the forehead and the back of the head above the nape.
+    // Hair: the crown above the forehead and the back of the head above the nape (lower for
+    // the feminine cut). Painted hair on the sides would only darken the ears: without hair
+    // geometry the cut cannot fall past them.
     let hairline = eye_mid[1] + 0.05 - 0.25 * (eye_mid[2] - p[2]).max(0.0);
-    let back = p[2] < eye_mid[2] - 0.11 && p[1] > marks.mouth[1] - 0.01;
+    let nape = if feminine { 0.035 } else { 0.01 };
+    let back = p[2] < eye_mid[2] - 0.11 && p[1] > marks.mouth[1] - nape;
     if p[1] > hairline || back {
         return look.hair;
     }
@@ -344,6 +412,78 @@ pub fn drape(positions: &mut [Vec3], triangles: &[[u16; 3]], clothed: &[bool], i
 mod tests {
     use super::*;
 
+    /// Brow rows painted on a flat face in front of two eyes 64 mm apart: per column (1 mm
+    /// steps from one tail to the other), the mean height of the brow's points above the eyes
+    /// and its thickness (mm), if any.
+    fn brow_profile(face_kind: Face) -> Vec<Option<(f32, f32)>> {
+        let look = Look {
+            face: face_kind,
+            ..Look::default()
+        };
+        let marks = Landmarks {
+            eyes: [[0.032, 1.6, 0.10], [-0.032, 1.6, 0.10]],
+            mouth: [0.0, 1.53, 0.11],
+            neck: [0.0, 1.45, 0.0],
+            spine: [0.0, 1.2, 0.0],
+            pelvis: [0.0, 1.0, 0.0],
+            forearms: [([0.0; 3], [0.0; 3]); 2],
+        };
+        let (mid, gap) = ([0.0, 1.6, 0.10], 0.064);
+        (-60..=60)
+            .map(|x| {
+                let ys: Vec<f32> = (0..400)
+                    .map(|y| 1.6 + y as f32 * 0.0001)
+                    .filter(|&y| {
+                        let p = [x as f32 * 0.001, y, 0.12];
+                        face(&look, &marks, mid, gap, p) == look.hair
+                    })
+                    .collect();
+                (!ys.is_empty()).then(|| {
+                    let mean = ys.iter().sum::<f32>() / ys.len() as f32;
+                    (1000.0 * (mean - 1.6), 0.1 * ys.len() as f32)
+                })
+            })
+            .collect()
+    }
+
+    /// At rest the brows must not frown (inner ends below the arch read as lowered brows, a
+    /// question marker in many sign languages) nor plead (inner ends well above it); they stay
+    /// apart over the nose, and the feminine brows are finer.
+    #[test]
+    fn brows_at_rest_are_neutral_and_apart() {
+        for kind in [Face::Feminine, Face::Masculine] {
+            let p = brow_profile(kind);
+            // Columns 60 ± 10 mm are over the nose; 60 ± 32 over the eyes.
+            assert!(
+                p[50..=70].iter().all(Option::is_none),
+                "{kind:?}: brows meet"
+            );
+            for side in [-1i32, 1] {
+                let at = |mm: i32| p[(60 + side * mm) as usize].unwrap().0;
+                let (inner, centre, tail) = (at(14), at(32), at(55));
+                assert!(
+                    inner > centre - 1.5,
+                    "{kind:?}: inner end {inner} mm under {centre}: a frown"
+                );
+                assert!(
+                    inner < centre + 1.5,
+                    "{kind:?}: inner end {inner} mm over {centre}"
+                );
+                assert!(
+                    tail < centre && tail > centre - 3.0,
+                    "{kind:?}: tail {tail} against {centre}"
+                );
+            }
+        }
+        let thickness = |k: Face| brow_profile(k)[60 + 32].unwrap().1;
+        assert!(
+            thickness(Face::Feminine) < 0.8 * thickness(Face::Masculine),
+            "{} mm against {} mm",
+            thickness(Face::Feminine),
+            thickness(Face::Masculine)
+        );
+    }
+
     #[test]
     fn bodies_and_colours_parse() {
         assert_eq!(
@@ -357,6 +497,14 @@ mod tests {
             0.5
         );
         assert!(parse_body("a:x").is_err());
+        let face = |b: &str| Face::of_body(&parse_body(b).unwrap());
+        assert_eq!(face("female"), Face::Feminine);
+        assert_eq!(face("male"), Face::Masculine);
+        assert_eq!(face("male-heavy"), Face::Masculine);
+        assert_eq!(
+            face("african-male-young:0.3,asian-female-young:0.7"),
+            Face::Feminine
+        );
         assert!(parse_body("../etc").is_err());
         assert_eq!(parse_color("#102030").unwrap(), [16, 32, 48]);
         assert_eq!(parse_color("dark").unwrap(), SKINS[4].1);

@@ -39,6 +39,11 @@ pub struct Args {
     /// `.target.gz`), e.g. `asian-female-young,universal-female-young-averagemuscle-maxweight:0.5`.
     #[arg(long, default_value = "female")]
     pub body: String,
+    /// Brows, lips and hair cut: `feminine` (finer arched brows, fuller lips, longer at the nape)
+    /// or `masculine` (heavier, flatter brows, short hair). Default: from `--body` (mostly female
+    /// targets: feminine).
+    #[arg(long, value_enum)]
+    pub face: Option<FaceArg>,
     /// Skin colour: `light`, `medium`, `tan`, `brown`, `dark` or `#rrggbb`.
     #[arg(long, default_value = "medium")]
     pub skin: String,
@@ -56,6 +61,15 @@ pub struct Args {
     /// image-plane directions are the clip's.
     #[arg(long, requires = "check_ik")]
     pub planar: bool,
+}
+
+/// `--face`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FaceArg {
+    /// Finer, arched brows, fuller lips, longer at the nape.
+    Feminine,
+    /// Heavier, flatter brows, short hair.
+    Masculine,
 }
 
 /// Run the command.
@@ -83,8 +97,14 @@ pub fn run(args: Args) -> Result<()> {
             (w, Some(t))
         }
     };
+    let body = look::parse_body(&args.body)?;
     let look = look::Look {
-        body: look::parse_body(&args.body)?,
+        face: match args.face {
+            Some(FaceArg::Feminine) => look::Face::Feminine,
+            Some(FaceArg::Masculine) => look::Face::Masculine,
+            None => look::Face::of_body(&body),
+        },
+        body,
         skin: look::parse_color(&args.skin).context("--skin")?,
         shirt: look::parse_color(&args.shirt).context("--shirt")?,
         trousers: look::parse_color(&args.trousers).context("--trousers")?,
