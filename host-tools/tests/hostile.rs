@@ -512,10 +512,10 @@ const FLOAT_FRAME_CHECK: [&str; 3] = [
     "weights are broken",
 ];
 
-/// `fails`, for commands that may warn before their error (`eval` and `check` warn that the
-/// smoke corpus's 25 fps is not the checkpoint's 12.5): a non-zero exit, only `warning: ` lines
-/// before one last `error: ` line holding every one of `want`, and no file added, removed or
-/// changed under `dir`. Returns stdout.
+/// `fails`, for commands that may warn before their error (`check` warns that the smoke corpus's
+/// 25 fps is not the checkpoint's 12.5, `eval` notes that it resamples): a non-zero exit, only
+/// `warning: ` and `note: ` lines before one last `error: ` line holding every one of `want`, and
+/// no file added, removed or changed under `dir`. Returns stdout.
 fn fails_after_warnings(dir: &Path, args: &[&str], want: &[&str]) -> String {
     let contents = |dir: &Path| -> Vec<(std::path::PathBuf, Option<Vec<u8>>)> {
         common::listing(dir)
@@ -534,7 +534,9 @@ fn fails_after_warnings(dir: &Path, args: &[&str], want: &[&str]) -> String {
     let lines: Vec<&str> = stderr.lines().collect();
     let (last, warnings) = lines.split_last().expect("an error");
     assert!(
-        warnings.iter().all(|l| l.starts_with("warning: ")),
+        warnings
+            .iter()
+            .all(|l| l.starts_with("warning: ") || l.starts_with("note: ")),
         "{args:?}: {stderr}"
     );
     assert!(last.starts_with("error: "), "{args:?}: {stderr}");

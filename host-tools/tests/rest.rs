@@ -5,11 +5,10 @@
 //! The test words are the `test` splits of the corpora the bundled models were trained on, listed
 //! in `tests/fixtures/test-words/` (language, word) because CI has no lexicon to rebuild them:
 //! `gsg-12.5.tsv` from `data build --language gsg --words host-tools/words/de_places.txt --fps 12.5`
-//! (models/stgt; models/default's `--fps 25 --train-words host-tools/words/cover/de_places.txt`
-//! corpus has the same test words, since train-only words join after the split and the rate does
-//! not move it) and `all-12.5.tsv` from `data build --language all --words
-//! 'host-tools/words/{lang}.txt' --fps 12.5` (models/multi's 25 fps corpus with its cover words:
-//! the same test words); each line is a test sample's language and word as its manifest names it.
+//! (models/default and models/stgt) and `all-12.5.tsv` from `data build --language all --words
+//! 'host-tools/words/{lang}.txt' --fps 12.5` (models/multi's 25 fps corpus with its cover words has
+//! the same test words: train-only words join after the split and the rate does not move it); each
+//! line is a test sample's language and word as its manifest names it.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

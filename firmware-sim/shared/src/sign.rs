@@ -19,8 +19,9 @@ use stgt_weights::ModelView;
 pub const WORD: &str = "BERLIN";
 /// Most glosses (letters) of a word this firmware signs.
 pub const MAX_GLOSSES: usize = 24;
-/// Frames decoded at most, whatever the counter says.
-pub const MAX_FRAMES: usize = 64;
+/// Frames decoded at most, whatever the counter says: 5.1 s at the lexicon's 25 fps (the
+/// 19-language model's rate; 64 frames cut its ROMA short), 10.2 s at 12.5 fps.
+pub const MAX_FRAMES: usize = 128;
 /// Static f32 working memory, words: the bundled default model's plan for [`MAX_GLOSSES`] is 17,638.
 pub const F32_WORDS: usize = 1 << 15;
 /// Static int8 working memory, bytes: mostly the KV caches (the frame-token decoder keeps one
