@@ -18,6 +18,9 @@ use super::{Color, Target};
 use crate::Error;
 use crate::arabic::{Shaped, Shaper, is_rtl};
 
+/// Font pixels above and below the text inside the strip (the underline sits in the lower one).
+const PAD: usize = 3;
+
 /// Largest scale a caption is drawn at (each font pixel a `scale × scale` block).
 pub const MAX_SCALE: usize = 8;
 
@@ -111,14 +114,9 @@ impl<'a> Caption<'a> {
         self.style.scale.clamp(1, MAX_SCALE)
     }
 
-    /// Font pixels above and below the text inside the strip.
-    fn pad(&self) -> usize {
-        3
-    }
-
     /// Rows of the strip: the font's line and a margin above and below, scaled.
     pub fn rows(&self) -> usize {
-        (self.font.line_height() + 2 * self.pad()) * self.scale()
+        (self.font.line_height() + 2 * PAD) * self.scale()
     }
 
     /// The advance of a character the font lacks (the box drawn for it): half a line.
@@ -277,7 +275,7 @@ impl<'a> Caption<'a> {
             }
         }
         let s = self.scale() as i64;
-        let pad = self.pad() as i64;
+        let pad = PAD as i64;
         let baseline = strip as i64 + (pad + self.font.ascent() as i64) * s;
         // The underline sits in the margin below the line, clear of descenders.
         let underline = strip as i64 + (pad + self.font.line_height() as i64) * s;
